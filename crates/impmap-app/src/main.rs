@@ -1,0 +1,5 @@
+//! The `impmap` command-line tool (being built).
+mod error;
+mod output;
+mod record;
+fn main() {}

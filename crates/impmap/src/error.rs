@@ -1,0 +1,106 @@
+//! Typed errors of the core library.
+//!
+//! Every fallible constructor and every step of an integrator returns [`Error`]. The variants
+//! raised inside a hot loop ([`Error::Singular`], [`Error::NonFinite`],
+//! [`Error::SingularMass`]) carry only plain numbers, so producing them allocates nothing.
+
+use std::fmt;
+
+/// What is wrong with a gain matrix (see [`Error::InvalidGain`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GainProblem {
+    /// An element is NaN or infinite.
+    NonFinite,
+    /// `max |A - Aᵀ|` exceeds the tolerance; the value is that maximum.
+    NotSymmetric {
+        /// Largest absolute difference between `A[(i, j)]` and `A[(j, i)]`.
+        asymmetry: f64,
+    },
+    /// The matrix must be positive definite (the mass); the value is its smallest eigenvalue.
+    NotPositiveDefinite {
+        /// Smallest eigenvalue of the symmetric part.
+        min_eigenvalue: f64,
+    },
+    /// The matrix must be positive semi-definite (damping, stiffness); the value is its
+    /// smallest eigenvalue, which is negative.
+    Indefinite {
+        /// Smallest eigenvalue of the symmetric part.
+        min_eigenvalue: f64,
+    },
+}
+
+impl fmt::Display for GainProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GainProblem::NonFinite => write!(f, "has a non-finite element (NaN or infinity)"),
+            GainProblem::NotSymmetric { asymmetry } => write!(
+                f,
+                "is not symmetric (max |A - Aᵀ| = {asymmetry:.3e}); use a symmetric matrix"
+            ),
+            GainProblem::NotPositiveDefinite { min_eigenvalue } => write!(
+                f,
+                "is not positive definite (smallest eigenvalue {min_eigenvalue:.6e}); every eigenvalue must be > 0"
+            ),
+            GainProblem::Indefinite { min_eigenvalue } => write!(
+                f,
+                "is indefinite (smallest eigenvalue {min_eigenvalue:.6e}); every eigenvalue must be >= 0"
+            ),
+        }
+    }
+}
+
+/// The error type of the core library.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A Cartesian gain matrix (`field` is `"mass"`, `"damping"` or `"stiffness"`) is invalid.
+    #[error("gain `{field}` {problem}")]
+    InvalidGain {
+        /// Which gain: `"mass"`, `"damping"` or `"stiffness"`.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: GainProblem,
+    },
+    /// A scalar or vector parameter is out of its valid range.
+    #[error("`{field}` is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's name, as in the struct field or constructor argument.
+        field: &'static str,
+        /// What would be valid.
+        reason: String,
+    },
+    /// The configuration is singular: the normalised singularity measure (see
+    /// [`crate::robot::SerialChain::singularity_measure`]) fell below the threshold.
+    #[error(
+        "singular configuration: singularity measure {measure:.3e} is below the threshold {threshold:.3e}"
+    )]
+    Singular {
+        /// Normalised singularity measure at the offending state, dimensionless.
+        measure: f64,
+        /// The threshold in force, dimensionless.
+        threshold: f64,
+    },
+    /// A state, force or derivative became NaN or infinite.
+    #[error("non-finite {what} (NaN or infinity); the step size may be too large for this model")]
+    NonFinite {
+        /// What was non-finite: `"state"`, `"force"`, `"acceleration"`, ...
+        what: &'static str,
+    },
+    /// The joint-space mass matrix `Jᵀ M_x J` could not be inverted.
+    #[error("the joint-space mass matrix Jᵀ M_x J is not invertible")]
+    SingularMass,
+    /// A mapping needs an invertible (square, non-singular) Jacobian.
+    #[error("the Jacobian is not invertible at this pose")]
+    SingularJacobian,
+    /// The stiffness variant does not belong to the method (LDMM needs the quasi-stiffness
+    /// `Jᵀ K_x`; SMM and CCT a joint stiffness `K_θ`).
+    #[error("method {method} expects a {expected} stiffness")]
+    StiffnessKind {
+        /// The method asked for.
+        method: crate::mapping::Method,
+        /// What that method expects.
+        expected: &'static str,
+    },
+}
+
+/// Result alias of the core library.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,143 @@
+//! Cartesian impedance gains: the plain triple [`CartesianImpedance`] and its validated form
+//! [`CartesianGains`].
+
+use crate::{Error, GainProblem, Matrix, Result};
+
+/// Relative tolerance of the symmetry check: `|A - Aᵀ| ≤ SYMMETRY_TOL · max(1, max |A|)`.
+pub const SYMMETRY_TOL: f64 = 1e-9;
+
+/// A desired Cartesian impedance `(M_x, D_x, K_x)`, each `M×M` in task coordinates of the
+/// base frame. Units for a position task: mass [kg], damping [N·s/m], stiffness [N/m].
+///
+/// This is plain data (no checks); laws and controllers take a [`CartesianGains`], which is
+/// built from it by validation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CartesianImpedance<const M: usize> {
+    /// Desired mass `M_x`, `M×M` [kg].
+    pub mass: Matrix<M, M>,
+    /// Desired damping `D_x`, `M×M` [N·s/m].
+    pub damping: Matrix<M, M>,
+    /// Desired stiffness `K_x`, `M×M` [N/m].
+    pub stiffness: Matrix<M, M>,
+}
+
+impl<const M: usize> CartesianImpedance<M> {
+    /// Diagonal gains from per-axis values `mass[i]` [kg], `damping[i]` [N·s/m],
+    /// `stiffness[i]` [N/m].
+    #[must_use]
+    pub fn diagonal(mass: [f64; M], damping: [f64; M], stiffness: [f64; M]) -> Self {
+        Self {
+            mass: Matrix::from_diagonal(&mass.into()),
+            damping: Matrix::from_diagonal(&damping.into()),
+            stiffness: Matrix::from_diagonal(&stiffness.into()),
+        }
+    }
+}
+
+/// Validated Cartesian gains: `M_x` symmetric positive definite, `D_x` and `K_x` symmetric
+/// positive semi-definite, all finite. Also holds `M_x⁻¹`, computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CartesianGains<const M: usize> {
+    imp: CartesianImpedance<M>,
+    mass_inv: Matrix<M, M>,
+}
+
+impl<const M: usize> CartesianGains<M> {
+    /// Validates `imp`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidGain`] naming `mass`, `damping` or `stiffness` and the problem.
+    pub fn new(imp: CartesianImpedance<M>) -> Result<Self> {
+        check_matrix("mass", &imp.mass, true)?;
+        check_matrix("damping", &imp.damping, false)?;
+        check_matrix("stiffness", &imp.stiffness, false)?;
+        let mass_inv = imp
+            .mass
+            .cholesky()
+            .map(|c| c.inverse())
+            .ok_or(Error::InvalidGain {
+                field: "mass",
+                problem: GainProblem::NotPositiveDefinite {
+                    min_eigenvalue: min_eigenvalue(&imp.mass),
+                },
+            })?;
+        Ok(Self { imp, mass_inv })
+    }
+
+    /// Diagonal gains, validated (see [`CartesianImpedance::diagonal`]).
+    ///
+    /// # Errors
+    /// As [`CartesianGains::new`].
+    pub fn diagonal(mass: [f64; M], damping: [f64; M], stiffness: [f64; M]) -> Result<Self> {
+        Self::new(CartesianImpedance::diagonal(mass, damping, stiffness))
+    }
+
+    /// The gains as a plain triple.
+    #[must_use]
+    pub fn impedance(&self) -> &CartesianImpedance<M> {
+        &self.imp
+    }
+    /// `M_x` [kg].
+    #[must_use]
+    pub fn mass(&self) -> &Matrix<M, M> {
+        &self.imp.mass
+    }
+    /// `D_x` [N·s/m].
+    #[must_use]
+    pub fn damping(&self) -> &Matrix<M, M> {
+        &self.imp.damping
+    }
+    /// `K_x` [N/m].
+    #[must_use]
+    pub fn stiffness(&self) -> &Matrix<M, M> {
+        &self.imp.stiffness
+    }
+    /// `M_x⁻¹` [1/kg].
+    #[must_use]
+    pub fn mass_inverse(&self) -> &Matrix<M, M> {
+        &self.mass_inv
+    }
+}
+
+fn min_eigenvalue<const M: usize>(a: &Matrix<M, M>) -> f64 {
+    // Construction-time only: a dynamic copy reaches nalgebra's symmetric eigen-solver,
+    // which const-generic dimensions cannot name.
+    let sym = (a + a.transpose()) * 0.5;
+    let dynamic = nalgebra::DMatrix::from_column_slice(M, M, sym.as_slice());
+    dynamic.symmetric_eigenvalues().min()
+}
+
+/// Checks finiteness, symmetry and definiteness of one gain matrix.
+///
+/// # Errors
+/// [`Error::InvalidGain`] with `field` and the first problem found.
+pub fn check_matrix<const M: usize>(field: &'static str, a: &Matrix<M, M>, definite: bool) -> Result<()> {
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::InvalidGain {
+            field,
+            problem: GainProblem::NonFinite,
+        });
+    }
+    let scale = a.amax().max(1.0);
+    let asym = (a - a.transpose()).amax();
+    if asym > SYMMETRY_TOL * scale {
+        return Err(Error::InvalidGain {
+            field,
+            problem: GainProblem::NotSymmetric { asymmetry: asym },
+        });
+    }
+    let min = min_eigenvalue(a);
+    if definite && min <= 0.0 {
+        return Err(Error::InvalidGain {
+            field,
+            problem: GainProblem::NotPositiveDefinite { min_eigenvalue: min },
+        });
+    }
+    if !definite && min < -SYMMETRY_TOL * scale {
+        return Err(Error::InvalidGain {
+            field,
+            problem: GainProblem::Indefinite { min_eigenvalue: min },
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,269 @@
+//! Impedance laws as ODE right-hand sides (spec §2–§3).
+//!
+//! [`CicLaw`] is Cartesian impedance, the reference: `M_x Ẍₑ + D_x Ẋₑ + K_x Xₑ = F`.
+//! [`JointLaw`] is the joint-space law of one mapping method, each evaluating `J`, `J̇` and
+//! `K_g` at its own state:
+//!
+//! - SMM:  `(Jᵀ M_x J) θ̈ = Jᵀ F − Jᵀ D_x J θ̇ − Jᵀ K_x J θₑ`
+//! - CCT:  `(Jᵀ M_x J) θ̈ = Jᵀ F − Jᵀ D_x J θ̇ − (Jᵀ K_x J + K_g) θₑ`
+//! - LDMM: `(Jᵀ M_x J) θ̈ = Jᵀ F − (Jᵀ D_x J + Jᵀ M_x J̇) θ̇ − Jᵀ K_x (X(θ) − X₀)`
+//!
+//! The right-hand sides are evaluated in the factored form `Jᵀ(F − D_x J θ̇ − …)`, which is
+//! the same algebra with fewer operations.
+
+use crate::force::ForceInput;
+use crate::integrate::{OdeSystem, PhaseState};
+use crate::mapping::{map_to_joint, JointImpedance, Method};
+use crate::robot::{KinematicState, SerialChain};
+use crate::{CartesianGains, Error, Result, Vector};
+
+/// Default singularity threshold of joint laws: a model stops when its normalised singularity
+/// measure (for the 2R arm, `|sin θ₂|`) falls below this.
+pub const DEFAULT_SINGULARITY_THRESHOLD: f64 = 1e-2;
+
+/// Cartesian impedance (CIC) in task space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CicLaw<const M: usize> {
+    gains: CartesianGains<M>,
+}
+
+impl<const M: usize> CicLaw<M> {
+    /// A CIC law with validated gains.
+    #[must_use]
+    pub fn new(gains: CartesianGains<M>) -> Self {
+        Self { gains }
+    }
+
+    /// The gains.
+    #[must_use]
+    pub fn gains(&self) -> &CartesianGains<M> {
+        &self.gains
+    }
+
+    /// `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)` for deviation `xe` [m], its rate `xde` [m/s] and
+    /// force `f` [N]; [m/s²].
+    #[inline]
+    #[must_use]
+    pub fn acceleration(&self, xe: &Vector<M>, xde: &Vector<M>, f: &Vector<M>) -> Vector<M> {
+        self.gains.mass_inverse() * (f - self.gains.damping() * xde - self.gains.stiffness() * xe)
+    }
+
+    /// Binds the law to a force input, giving an ODE in `(Xₑ, Ẋₑ)`.
+    #[must_use]
+    pub fn driven_by<'a, F: ForceInput<M>>(&'a self, force: &'a F) -> Driven<'a, Self, F> {
+        Driven { law: self, force }
+    }
+}
+
+/// The joint-space impedance law of one mapping method for a robot `R` with `N` joints and an
+/// `M`-dimensional task. The state is absolute joint position `θ` [rad] and velocity `θ̇`
+/// [rad/s]; the equilibrium is `θ₀` with `X₀ = X(θ₀)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLaw<R, const N: usize, const M: usize> {
+    method: Method,
+    robot: R,
+    gains: CartesianGains<M>,
+    q0: Vector<N>,
+    x0: Vector<M>,
+    threshold: f64,
+}
+
+impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
+    /// A law for `method` on `robot` with equilibrium `q0` [rad] and the default singularity
+    /// threshold.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a redundant or under-actuated task (`N ≠ M`) or a
+    /// non-finite `q0`; [`Error::Singular`] when `q0` is itself (near) singular.
+    pub fn new(method: Method, robot: R, gains: CartesianGains<M>, q0: Vector<N>) -> Result<Self> {
+        Self::with_threshold(method, robot, gains, q0, DEFAULT_SINGULARITY_THRESHOLD)
+    }
+
+    /// As [`JointLaw::new`] with an explicit singularity threshold (dimensionless, `≥ 0`).
+    ///
+    /// # Errors
+    /// As [`JointLaw::new`], and [`Error::InvalidParameter`] naming `singularity_threshold`.
+    pub fn with_threshold(
+        method: Method,
+        robot: R,
+        gains: CartesianGains<M>,
+        q0: Vector<N>,
+        threshold: f64,
+    ) -> Result<Self> {
+        if N != M {
+            return Err(Error::InvalidParameter {
+                field: "robot",
+                reason: format!(
+                    "the joint law needs as many joints as task coordinates (got {N} joints, {M} coordinates); redundant arms need a null-space term"
+                ),
+            });
+        }
+        if !(threshold.is_finite() && threshold >= 0.0) {
+            return Err(Error::InvalidParameter {
+                field: "singularity_threshold",
+                reason: format!("{threshold} is not a finite number >= 0"),
+            });
+        }
+        if q0.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidParameter {
+                field: "equilibrium",
+                reason: "joint positions must be finite".into(),
+            });
+        }
+        let measure = robot.singularity_measure(&robot.jacobian(&q0));
+        if measure <= threshold {
+            return Err(Error::Singular { measure, threshold });
+        }
+        let x0 = robot.forward_kinematics(&q0);
+        Ok(Self {
+            method,
+            robot,
+            gains,
+            q0,
+            x0,
+            threshold,
+        })
+    }
+
+    /// The mapping method.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        self.method
+    }
+    /// The robot.
+    #[must_use]
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+    /// The Cartesian gains.
+    #[must_use]
+    pub fn gains(&self) -> &CartesianGains<M> {
+        &self.gains
+    }
+    /// Equilibrium joint positions `θ₀` [rad].
+    #[must_use]
+    pub fn equilibrium(&self) -> &Vector<N> {
+        &self.q0
+    }
+    /// Equilibrium task position `X₀ = X(θ₀)` [m].
+    #[must_use]
+    pub fn equilibrium_task(&self) -> &Vector<M> {
+        &self.x0
+    }
+    /// Singularity threshold (dimensionless).
+    #[must_use]
+    pub fn singularity_threshold(&self) -> f64 {
+        self.threshold
+    }
+
+    /// Evaluates the kinematics at `(q, qd, f)` into `kin` and returns `θ̈` [rad/s²].
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite force; [`Error::Singular`] when the singularity
+    /// measure is at or below the threshold; [`Error::SingularMass`] when `Jᵀ M_x J` cannot be
+    /// inverted.
+    #[inline]
+    pub fn evaluate(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &mut KinematicState<N, M>,
+    ) -> Result<Vector<N>> {
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "force" });
+        }
+        self.robot.kinematic_state_into(q, qd, f, kin);
+        let measure = self.robot.singularity_measure(&kin.j);
+        if !(measure > self.threshold) {
+            return Err(Error::Singular {
+                measure,
+                threshold: self.threshold,
+            });
+        }
+        let (m, d, k) = (self.gains.mass(), self.gains.damping(), self.gains.stiffness());
+        let j = &kin.j;
+        let xd = j * qd;
+        let mut w = f - d * xd;
+        let mut extra = Vector::<N>::zeros();
+        match self.method {
+            Method::Smm => w -= k * (j * (q - self.q0)),
+            Method::Cct => {
+                let qe = q - self.q0;
+                w -= k * (j * qe);
+                extra = kin.k_g * qe;
+            }
+            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * (kin.x - self.x0),
+        }
+        let tau = j.tr_mul(&w) - extra;
+        let m_theta = j.tr_mul(&(m * j));
+        let inv = m_theta.try_inverse().ok_or(Error::SingularMass)?;
+        let qdd = inv * tau;
+        if qdd.iter().all(|v| v.is_finite()) {
+            Ok(qdd)
+        } else {
+            Err(Error::NonFinite { what: "acceleration" })
+        }
+    }
+
+    /// `θ̈` [rad/s²] at `(q, qd)` under force `f` [N].
+    ///
+    /// # Errors
+    /// As [`JointLaw::evaluate`].
+    #[inline]
+    pub fn acceleration(&self, q: &Vector<N>, qd: &Vector<N>, f: &Vector<M>) -> Result<Vector<N>> {
+        let mut kin = KinematicState::default();
+        self.evaluate(q, qd, f, &mut kin)
+    }
+
+    /// This method's joint impedance `(M_θ, D_θ, K_θ or K'_θ)` at `(q, qd, f)`, with the
+    /// kinematics written into `kin`.
+    pub fn impedance(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &mut KinematicState<N, M>,
+    ) -> JointImpedance<N, M> {
+        self.robot.kinematic_state_into(q, qd, f, kin);
+        map_to_joint(self.method, kin, self.gains.impedance())
+    }
+
+    /// Binds the law to a force input, giving an ODE in `(θ, θ̇)`.
+    #[must_use]
+    pub fn driven_by<'a, F: ForceInput<M>>(&'a self, force: &'a F) -> Driven<'a, Self, F> {
+        Driven { law: self, force }
+    }
+}
+
+/// A law bound to a force input: an [`OdeSystem`].
+#[derive(Debug, Clone, Copy)]
+pub struct Driven<'a, L, F> {
+    /// The law.
+    pub law: &'a L,
+    /// The force input.
+    pub force: &'a F,
+}
+
+impl<const M: usize, F: ForceInput<M>> OdeSystem for Driven<'_, CicLaw<M>, F> {
+    type State = PhaseState<M>;
+    #[inline]
+    fn derivative(&self, t: f64, y: &PhaseState<M>) -> Result<PhaseState<M>> {
+        let f = self.force.force(t);
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "force" });
+        }
+        Ok(PhaseState::new(y.vel, self.law.acceleration(&y.pos, &y.vel, &f)))
+    }
+}
+
+impl<R: SerialChain<N, M>, const N: usize, const M: usize, F: ForceInput<M>> OdeSystem
+    for Driven<'_, JointLaw<R, N, M>, F>
+{
+    type State = PhaseState<N>;
+    #[inline]
+    fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
+        let f = self.force.force(t);
+        Ok(PhaseState::new(y.vel, self.law.acceleration(&y.pos, &y.vel, &f)?))
+    }
+}

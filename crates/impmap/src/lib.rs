@@ -1,0 +1,51 @@
+//! # impmap — impedance mapping between Cartesian and joint space
+//!
+//! Impedance control makes a robot behave like a mass–damper–spring `(M_x, D_x, K_x)` toward
+//! the forces on its end-effector. Joint-level controllers need that behaviour in joint space.
+//! This crate computes the three mappings of Mousavi Mohammadi, Akbarzadeh & Kardan (2017) —
+//! Salisbury's (SMM), Chen & Kao's CCT and the large-displacement LDMM, which reproduces the
+//! Cartesian law exactly far from equilibrium — integrates the resulting laws with Simulink's
+//! fixed-step solvers, and compares them with the Cartesian reference.
+//!
+//! Layout, following the math reference's sections:
+//!
+//! | module | what |
+//! | --- | --- |
+//! | [`robot`] | kinematics `X`, `J`, `J̇`, `K_g` of serial chains ([`robot::PlanarArm`]) |
+//! | [`gains`] | Cartesian gains and their validation |
+//! | [`mapping`] | SMM, CCT, LDMM, Cartesian ↔ joint |
+//! | [`law`] | CIC and the joint laws as ODE right-hand sides |
+//! | [`integrate`] | fixed-step solvers `ode1` … `ode5` |
+//! | [`force`] | force inputs: analytic pulses and sampled logs |
+//! | [`sim`] | several models side by side, with error statistics against CIC |
+//!
+//! Units are SI throughout: metres, radians, seconds, newtons, kilograms.
+//!
+//! ```
+//! use impmap::{robot::{PlanarArm, SerialChain}, mapping::{map_to_joint, Method}, CartesianImpedance, Vector};
+//! let arm = PlanarArm::fum_scara();
+//! let q = Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
+//! let kin = arm.kinematic_state(&q, &Vector::zeros(), &Vector::zeros());
+//! let cart = CartesianImpedance::diagonal([10.0; 2], [100.0; 2], [100.0; 2]);
+//! let joint = map_to_joint(Method::Smm, &kin, &cart);
+//! assert!((joint.mass - joint.mass.transpose()).amax() < 1e-12);
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod force;
+pub mod gains;
+pub mod integrate;
+pub mod law;
+pub mod mapping;
+pub mod robot;
+pub mod sim;
+
+pub use error::{Error, GainProblem, Result};
+pub use gains::{CartesianGains, CartesianImpedance};
+
+/// Column vector of `D` `f64`s on the stack.
+pub type Vector<const D: usize> = nalgebra::SVector<f64, D>;
+/// `R×C` matrix of `f64`s on the stack.
+pub type Matrix<const R: usize, const C: usize> = nalgebra::SMatrix<f64, R, C>;

@@ -1,0 +1,142 @@
+//! Serial-chain kinematics: forward kinematics `X(θ)`, Jacobian `J = ∂X/∂θ`, its time
+//! derivative `J̇`, and the geometric stiffness `K_g(θ, F) = ∂(Jᵀ F)/∂θ` (spec §1, §7).
+//!
+//! A robot is an immutable description implementing [`SerialChain`]; per-call results go into a
+//! caller-owned [`KinematicState`]. `N` is the number of joints, `M` the task dimension. All
+//! derivatives are exact (closed form or exact recursion over the manipulator Hessian
+//! `∂J/∂θₖ`); finite differences appear only in tests, as the check.
+
+mod planar;
+
+pub use planar::PlanarArm;
+
+use crate::{Matrix, Vector};
+
+/// Everything a mapping or impedance law needs at one state `(θ, θ̇, F)`.
+///
+/// Filled by [`SerialChain::kinematic_state_into`]; all quantities are in the robot's base
+/// frame, in the task coordinates of the chain (for [`PlanarArm`]: end-effector position
+/// `(x, y)` in metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicState<const N: usize, const M: usize> {
+    /// End-effector task coordinates `X(θ)`, `M`-vector [m].
+    pub x: Vector<M>,
+    /// Jacobian `J = ∂X/∂θ`, `M×N` [m/rad].
+    pub j: Matrix<M, N>,
+    /// `J̇ = Σₖ (∂J/∂θₖ) θ̇ₖ`, `M×N` [m/(rad·s)].
+    pub j_dot: Matrix<M, N>,
+    /// Geometric stiffness `K_g = ∂(Jᵀ F)/∂θ` with `F` held fixed, `N×N`, symmetric [N·m/rad].
+    pub k_g: Matrix<N, N>,
+}
+
+impl<const N: usize, const M: usize> Default for KinematicState<N, M> {
+    fn default() -> Self {
+        Self {
+            x: Vector::zeros(),
+            j: Matrix::zeros(),
+            j_dot: Matrix::zeros(),
+            k_g: Matrix::zeros(),
+        }
+    }
+}
+
+/// A serial kinematic chain with `N` joints and an `M`-dimensional task.
+///
+/// Implementors describe the robot only (no state inside). The required methods are the forward
+/// kinematics, the Jacobian and the manipulator Hessian; `J̇` and `K_g` follow from the Hessian
+/// exactly, and an implementor may override [`SerialChain::kinematic_state_into`] with a faster
+/// specialised pass (as [`PlanarArm`] does).
+pub trait SerialChain<const N: usize, const M: usize> {
+    /// Forward kinematics `X(θ)` for joint positions `q` (N-vector, [rad] or [m] per joint).
+    fn forward_kinematics(&self, q: &Vector<N>) -> Vector<M>;
+
+    /// Fills `j` with the Jacobian `∂X/∂θ` at `q` (`M×N`).
+    fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<M, N>);
+
+    /// Fills `h[k]` with `∂J/∂θₖ` at `q`, for every joint `k` (N matrices, each `M×N`).
+    fn hessian_into(&self, q: &Vector<N>, h: &mut [Matrix<M, N>; N]);
+
+    /// Normalising constant of [`SerialChain::singularity_measure`]: the measure is
+    /// `sqrt(det(J Jᵀ)) / manipulability_scale()`, dimensionless.
+    fn manipulability_scale(&self) -> f64;
+
+    /// The Jacobian at `q` (allocating-free twin: [`SerialChain::jacobian_into`]).
+    #[must_use]
+    fn jacobian(&self, q: &Vector<N>) -> Matrix<M, N> {
+        let mut j = Matrix::zeros();
+        self.jacobian_into(q, &mut j);
+        j
+    }
+
+    /// Fills `out` with `X`, `J`, `J̇` (for joint velocities `qd`) and `K_g` (for the force `f`,
+    /// an M-vector in task coordinates [N]) at `q`, in one pass.
+    fn kinematic_state_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        out: &mut KinematicState<N, M>,
+    ) {
+        let mut h = [Matrix::<M, N>::zeros(); N];
+        self.hessian_into(q, &mut h);
+        out.x = self.forward_kinematics(q);
+        self.jacobian_into(q, &mut out.j);
+        out.j_dot = jacobian_dot_from_hessian(&h, qd);
+        out.k_g = geometric_stiffness_from_hessian(&h, f);
+    }
+
+    /// The kinematic state at `(q, qd, f)` (allocating-free twin:
+    /// [`SerialChain::kinematic_state_into`]).
+    #[must_use]
+    fn kinematic_state(&self, q: &Vector<N>, qd: &Vector<N>, f: &Vector<M>) -> KinematicState<N, M> {
+        let mut s = KinematicState::default();
+        self.kinematic_state_into(q, qd, f, &mut s);
+        s
+    }
+
+    /// Normalised distance from a singularity, dimensionless, `sqrt(det(J Jᵀ))` divided by
+    /// [`SerialChain::manipulability_scale`]. It is zero exactly at a singularity; for the
+    /// planar 2R arm it equals `|sin θ₂|`.
+    fn singularity_measure(&self, j: &Matrix<M, N>) -> f64 {
+        let jjt = j * j.transpose();
+        let det = match M {
+            1 => jjt[(0, 0)],
+            2 => jjt[(0, 0)] * jjt[(1, 1)] - jjt[(0, 1)] * jjt[(1, 0)],
+            // det(J Jᵀ) = Π Lᵢᵢ² for the Cholesky factor L; not positive definite → singular.
+            _ => jjt
+                .cholesky()
+                .map_or(0.0, |c| c.l_dirty().diagonal().iter().map(|d| d * d).product()),
+        };
+        det.max(0.0).sqrt() / self.manipulability_scale()
+    }
+}
+
+/// `J̇ = Σₖ (∂J/∂θₖ) θ̇ₖ` from the manipulator Hessian `h` (see [`SerialChain::hessian_into`]).
+#[must_use]
+pub fn jacobian_dot_from_hessian<const N: usize, const M: usize>(
+    h: &[Matrix<M, N>; N],
+    qd: &Vector<N>,
+) -> Matrix<M, N> {
+    let mut jd = Matrix::<M, N>::zeros();
+    for (hk, &qdk) in h.iter().zip(qd.iter()) {
+        jd += hk * qdk;
+    }
+    jd
+}
+
+/// `K_g[(j, k)] = Σᵣ Fᵣ ∂J[(r, k)]/∂θⱼ`, i.e. row `j` of `K_g` is `(∂J/∂θⱼ)ᵀ F`, from the
+/// manipulator Hessian `h` and the force `f` (M-vector [N]); `N×N`, symmetric [N·m/rad].
+#[must_use]
+pub fn geometric_stiffness_from_hessian<const N: usize, const M: usize>(
+    h: &[Matrix<M, N>; N],
+    f: &Vector<M>,
+) -> Matrix<N, N> {
+    let mut kg = Matrix::<N, N>::zeros();
+    for (row, hj) in h.iter().enumerate() {
+        let r = hj.tr_mul(f);
+        for col in 0..N {
+            kg[(row, col)] = r[col];
+        }
+    }
+    kg
+}

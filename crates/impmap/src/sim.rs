@@ -1,0 +1,299 @@
+//! Several impedance models driven side by side by the same force (spec §5): the CIC
+//! reference and the joint law of each chosen mapping method, advanced in lockstep by one
+//! fixed-step solver, with the error statistics of each joint model against CIC updated at
+//! every integration step.
+//!
+//! [`Comparison::step`] allocates nothing; one model failing (a singularity, a non-finite
+//! state) stops that model only, and the others run on.
+
+use crate::force::ForceInput;
+use crate::integrate::{PhaseState, Solver};
+use crate::law::{CicLaw, JointLaw};
+use crate::mapping::{JointImpedance, Method};
+use crate::robot::{KinematicState, SerialChain};
+use crate::{CartesianGains, Error, Result, Vector};
+
+/// Why and when a model stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// Start time of the step that could not be completed [s].
+    pub time: f64,
+    /// What went wrong.
+    pub error: Error,
+}
+
+/// Running error statistics of one joint model against CIC; `e = X_model − X_CIC` [m].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorStats<const M: usize> {
+    /// `max ‖e‖` over every integration step [m].
+    pub max_error_norm: f64,
+    /// Per-axis `max |eᵢ|` over every integration step [m].
+    pub max_error_abs: Vector<M>,
+    /// Per force window: `(max ‖e‖, per-axis max |eᵢ|)` over the steps inside that window.
+    pub window_max: Vec<(f64, Vector<M>)>,
+    /// `‖e‖` at the last completed step [m].
+    pub final_error_norm: f64,
+    /// Smallest singularity measure seen (dimensionless).
+    pub min_singularity_measure: f64,
+}
+
+impl<const M: usize> ErrorStats<M> {
+    fn new(windows: usize) -> Self {
+        Self {
+            max_error_norm: 0.0,
+            max_error_abs: Vector::zeros(),
+            window_max: vec![(0.0, Vector::zeros()); windows],
+            final_error_norm: 0.0,
+            min_singularity_measure: f64::INFINITY,
+        }
+    }
+}
+
+/// One joint-space model of a [`Comparison`].
+#[derive(Debug, Clone)]
+pub struct JointLane<R, const N: usize, const M: usize> {
+    law: JointLaw<R, N, M>,
+    state: PhaseState<N>,
+    failure: Option<Failure>,
+    stats: ErrorStats<M>,
+    kin: KinematicState<N, M>,
+}
+
+impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
+    /// The law.
+    #[must_use]
+    pub fn law(&self) -> &JointLaw<R, N, M> {
+        &self.law
+    }
+    /// Current `(θ, θ̇)` [rad, rad/s].
+    #[must_use]
+    pub fn state(&self) -> &PhaseState<N> {
+        &self.state
+    }
+    /// `Some` once the model has stopped.
+    #[must_use]
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
+    }
+    /// Error statistics so far.
+    #[must_use]
+    pub fn stats(&self) -> &ErrorStats<M> {
+        &self.stats
+    }
+    /// Kinematics at the current state (force = 0 for `K_g`): `X`, `J`, `J̇`.
+    #[must_use]
+    pub fn kinematics(&self) -> &KinematicState<N, M> {
+        &self.kin
+    }
+    /// The joint impedance of this lane's method at its current state, under force `f` [N]
+    /// (for recording; `kin` receives the kinematics with `K_g(θ, f)`).
+    pub fn impedance(&self, f: &Vector<M>, kin: &mut KinematicState<N, M>) -> JointImpedance<N, M> {
+        self.law.impedance(&self.state.pos, &self.state.vel, f, kin)
+    }
+}
+
+/// The CIC reference and several joint models, driven by one force `F` and advanced in lockstep.
+#[derive(Debug, Clone)]
+pub struct Comparison<R, F, const N: usize, const M: usize> {
+    cic: CicLaw<M>,
+    cic_state: PhaseState<M>,
+    cic_failure: Option<Failure>,
+    cic_peak: f64,
+    x0: Vector<M>,
+    lanes: Vec<JointLane<R, N, M>>,
+    force: F,
+    solver: Solver,
+    h: f64,
+    steps_done: u64,
+    windows: Vec<(f64, f64)>,
+}
+
+/// Everything a [`Comparison`] needs apart from the force.
+#[derive(Debug, Clone)]
+pub struct ComparisonConfig<R, const N: usize, const M: usize> {
+    /// The robot, shared by every joint model.
+    pub robot: R,
+    /// Validated Cartesian gains.
+    pub gains: CartesianGains<M>,
+    /// Equilibrium (initial) joint positions `θ₀` [rad].
+    pub equilibrium: Vector<N>,
+    /// Joint models to run beside CIC.
+    pub methods: Vec<Method>,
+    /// Fixed-step solver.
+    pub solver: Solver,
+    /// Step size `h` [s], `> 0`.
+    pub step: f64,
+    /// Singularity threshold of every joint model (dimensionless).
+    pub singularity_threshold: f64,
+    /// Time windows `[start, end]` [s] over which error maxima are also kept separately
+    /// (typically one per force pulse).
+    pub windows: Vec<(f64, f64)>,
+}
+
+impl<R, F, const N: usize, const M: usize> Comparison<R, F, N, M>
+where
+    R: SerialChain<N, M> + Clone,
+    F: ForceInput<M>,
+{
+    /// Builds the models at rest at the equilibrium, `t = 0`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `step`; any error of [`JointLaw::with_threshold`].
+    pub fn new(cfg: ComparisonConfig<R, N, M>, force: F) -> Result<Self> {
+        if !(cfg.step.is_finite() && cfg.step > 0.0) {
+            return Err(Error::InvalidParameter {
+                field: "step",
+                reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
+            });
+        }
+        let mut lanes = Vec::with_capacity(cfg.methods.len());
+        for &method in &cfg.methods {
+            let law = JointLaw::with_threshold(
+                method,
+                cfg.robot.clone(),
+                cfg.gains,
+                cfg.equilibrium,
+                cfg.singularity_threshold,
+            )?;
+            let mut kin = KinematicState::default();
+            cfg.robot
+                .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &Vector::zeros(), &mut kin);
+            let mut stats = ErrorStats::new(cfg.windows.len());
+            stats.min_singularity_measure = cfg.robot.singularity_measure(&kin.j);
+            lanes.push(JointLane {
+                law,
+                state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
+                failure: None,
+                stats,
+                kin,
+            });
+        }
+        Ok(Self {
+            cic: CicLaw::new(cfg.gains),
+            cic_state: PhaseState::new(Vector::zeros(), Vector::zeros()),
+            cic_failure: None,
+            cic_peak: 0.0,
+            x0: cfg.robot.forward_kinematics(&cfg.equilibrium),
+            lanes,
+            force,
+            solver: cfg.solver,
+            h: cfg.step,
+            steps_done: 0,
+            windows: cfg.windows,
+        })
+    }
+
+    /// Current time `t = k h` [s].
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.steps_done as f64 * self.h
+    }
+    /// Step size [s].
+    #[must_use]
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+    /// Completed steps.
+    #[must_use]
+    pub fn steps_done(&self) -> u64 {
+        self.steps_done
+    }
+    /// Equilibrium task position `X₀` [m].
+    #[must_use]
+    pub fn equilibrium_task(&self) -> &Vector<M> {
+        &self.x0
+    }
+    /// The force input.
+    #[must_use]
+    pub fn force(&self) -> &F {
+        &self.force
+    }
+    /// CIC state `(Xₑ, Ẋₑ)` [m, m/s].
+    #[must_use]
+    pub fn cic_state(&self) -> &PhaseState<M> {
+        &self.cic_state
+    }
+    /// CIC end-effector position `X₀ + Xₑ` [m].
+    #[must_use]
+    pub fn cic_position(&self) -> Vector<M> {
+        self.x0 + self.cic_state.pos
+    }
+    /// `Some` once CIC has stopped (a non-finite state: the step is too large for the gains).
+    #[must_use]
+    pub fn cic_failure(&self) -> Option<&Failure> {
+        self.cic_failure.as_ref()
+    }
+    /// `max ‖X_CIC − X₀‖` over every step so far [m].
+    #[must_use]
+    pub fn cic_peak_displacement(&self) -> f64 {
+        self.cic_peak
+    }
+    /// The joint models, in the order of `methods`.
+    #[must_use]
+    pub fn lanes(&self) -> &[JointLane<R, N, M>] {
+        &self.lanes
+    }
+
+    /// Advances every live model by one step `h` and updates the statistics. Allocates nothing.
+    pub fn step(&mut self) {
+        let t = self.time();
+        let t_new = (self.steps_done + 1) as f64 * self.h;
+        if self.cic_failure.is_none() {
+            match self
+                .solver
+                .step(&self.cic.driven_by(&self.force), t, &self.cic_state, self.h)
+            {
+                Ok(s) => {
+                    self.cic_state = s;
+                    self.cic_peak = self.cic_peak.max(s.pos.norm());
+                }
+                Err(error) => self.cic_failure = Some(Failure { time: t, error }),
+            }
+        }
+        let x_cic = self.x0 + self.cic_state.pos;
+        let cic_ok = self.cic_failure.is_none();
+        for lane in &mut self.lanes {
+            if lane.failure.is_some() {
+                continue;
+            }
+            match self
+                .solver
+                .step(&lane.law.driven_by(&self.force), t, &lane.state, self.h)
+            {
+                Ok(s) => lane.state = s,
+                Err(error) => {
+                    lane.failure = Some(Failure { time: t, error });
+                    continue;
+                }
+            }
+            let robot = lane.law.robot();
+            robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &Vector::zeros(), &mut lane.kin);
+            let st = &mut lane.stats;
+            st.min_singularity_measure = st
+                .min_singularity_measure
+                .min(robot.singularity_measure(&lane.kin.j));
+            if cic_ok {
+                let e = lane.kin.x - x_cic;
+                let n = e.norm();
+                let a = e.abs();
+                st.max_error_norm = st.max_error_norm.max(n);
+                st.max_error_abs = st.max_error_abs.sup(&a);
+                st.final_error_norm = n;
+                for (w, wm) in self.windows.iter().zip(st.window_max.iter_mut()) {
+                    if t_new >= w.0 && t_new <= w.1 {
+                        wm.0 = wm.0.max(n);
+                        wm.1 = wm.1.sup(&a);
+                    }
+                }
+            }
+        }
+        self.steps_done += 1;
+    }
+
+    /// Runs steps until `t ≥ end_time − h/2`.
+    pub fn run_until(&mut self, end_time: f64) {
+        while self.time() < end_time - 0.5 * self.h {
+            self.step();
+        }
+    }
+}
