@@ -1,5 +1,7 @@
 //! The `impmap` command-line tool (being built).
 mod error;
 mod output;
+mod plots;
 mod record;
+mod report;
 fn main() {}

@@ -33,12 +33,14 @@
 
 #![warn(missing_docs)]
 
+pub mod control;
 pub mod error;
 pub mod force;
 pub mod gains;
 pub mod integrate;
 pub mod law;
 pub mod mapping;
+pub mod plant;
 pub mod robot;
 pub mod sim;
 

@@ -6,6 +6,7 @@
 //! derivatives are exact (closed form or exact recursion over the manipulator Hessian
 //! `∂J/∂θₖ`); finite differences appear only in tests, as the check.
 
+mod ik;
 mod planar;
 
 pub use planar::PlanarArm;

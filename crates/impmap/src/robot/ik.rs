@@ -1,0 +1,1 @@
+//! Exact inverse kinematics (being built).
