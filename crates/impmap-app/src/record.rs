@@ -28,6 +28,35 @@ pub struct ModelSeries {
     pub stiffness: Vec<[f64; 4]>,
 }
 
+impl ModelSeries {
+    /// Empty series with room for `n` samples in every column.
+    #[must_use]
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            q: Vec::with_capacity(n),
+            qd: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            error: Vec::with_capacity(n),
+            singularity: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+            damping: Vec::with_capacity(n),
+            stiffness: Vec::with_capacity(n),
+        }
+    }
+
+    /// Number of samples (every column has this length).
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// `true` when there are no samples.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+}
+
 /// Failure of one model: when and why it stopped.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FailureRecord {

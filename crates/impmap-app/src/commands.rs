@@ -1,0 +1,221 @@
+//! The commands: parse → validate → run → export.
+
+use crate::cli::MapArgs;
+use crate::error::{AppError, AppResult};
+use crate::output::write_atomic;
+use crate::scenario::{Scenario, ScenarioForce};
+use crate::shim::{plots, report};
+use crate::{export, run, summary, table};
+use impmap::mapping::{map_to_joint, JointStiffness, Method};
+use impmap::robot::SerialChain;
+use impmap::{Matrix, Vector};
+use std::path::Path;
+use std::time::Instant;
+
+/// Runs `scn` and writes every output into `out`; prints the summary table.
+///
+/// Order: the run, `timeseries.csv`, a copy of the scenario as `scenario.toml`, the figures,
+/// `report.html`, then `summary.json` last. Each file is written whole or not at all.
+///
+/// # Errors
+/// Any write or figure error; a model failing is not an error (it is in the summary).
+pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
+    let outcome = run::run(scn)?;
+    let csv = export::timeseries_csv(&outcome.record)?;
+    write_atomic(&out.join("timeseries.csv"), &csv)?;
+    write_atomic(&out.join("scenario.toml"), scn.toml.as_bytes())?;
+    let figures = plots::write_figures(&outcome.record, out)?;
+    let summary = summary::build(scn, &outcome, started.elapsed());
+    let value = serde_json::to_value(&summary).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
+    report::write_report(&outcome.record, &figures, &value, &scn.toml, out)?;
+    let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
+    json.push(b'\n');
+    write_atomic(&out.join("summary.json"), &json)?;
+
+    print!(
+        "{}",
+        table::summary_table(&summary, started.elapsed().as_secs_f64(), &scn.methods)
+    );
+    for (method, m) in scn.methods.iter().zip(&outcome.models) {
+        if let Some(f) = &m.failure {
+            eprintln!("warning: {method} stopped at t = {:.4} s: {}", f.time, f.reason);
+        }
+    }
+    if let Some(f) = &outcome.cic_failure {
+        eprintln!(
+            "warning: the CIC reference stopped at t = {:.4} s: {}",
+            f.time, f.reason
+        );
+    }
+    println!(
+        "wrote {} (timeseries.csv, summary.json, scenario.toml{}{})",
+        out.display(),
+        if figures.is_empty() {
+            String::new()
+        } else {
+            format!(", {} figures", figures.len())
+        },
+        if out.join("report.html").exists() {
+            ", report.html"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+/// Prints a one-paragraph summary of a valid scenario.
+#[must_use]
+pub fn check_summary(scn: &Scenario) -> String {
+    let force = match &scn.force {
+        ScenarioForce::Segments(p) => format!("{} force segment(s)", p.segments().len()),
+        ScenarioForce::Log { path, samples } => {
+            format!("force log {} ({} samples)", path.display(), samples.times().len())
+        }
+    };
+    let methods: Vec<&str> = scn.methods.iter().map(|m| m.label()).collect();
+    format!(
+        "OK: {}: scenario `{}`: {} (l = {:?} m), θ0 = ({:.3}°, {:.3}°), {}, {} with h = {} s to {} s ({} steps), output every {} s, models CIC + {}\n",
+        scn.file,
+        scn.name,
+        scn.robot_kind.name(),
+        scn.robot.link_lengths(),
+        scn.equilibrium[0].to_degrees(),
+        scn.equilibrium[1].to_degrees(),
+        force,
+        scn.solver,
+        scn.step,
+        scn.end_time,
+        scn.steps(),
+        scn.output_interval,
+        methods.join(", ")
+    )
+}
+
+fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {
+    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+}
+
+/// `impmap map`: the joint impedance of every method at one state, as a table or JSON.
+///
+/// # Errors
+/// [`AppError::Usage`] for a non-finite flag value; scenario errors of `--scenario`.
+pub fn map(args: &MapArgs) -> AppResult<String> {
+    for (name, v) in [
+        ("--q1", args.q1),
+        ("--q2", args.q2),
+        ("--qd1", args.qd1),
+        ("--qd2", args.qd2),
+        ("--fx", args.fx),
+        ("--fy", args.fy),
+    ] {
+        if !v.is_finite() {
+            return Err(AppError::Usage(format!("{name} = {v} is not a finite number")));
+        }
+    }
+    let scn = match &args.scenario {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::canonical()?,
+    };
+    let q = Vector::<2>::new(args.q1.to_radians(), args.q2.to_radians());
+    let qd = Vector::<2>::new(args.qd1, args.qd2);
+    let f = Vector::<2>::new(args.fx, args.fy);
+    let kin = scn.robot.kinematic_state(&q, &qd, &f);
+    let measure = scn.robot.singularity_measure(&kin.j);
+    let maps: Vec<(Method, impmap::mapping::JointImpedance<2, 2>)> = Method::ALL
+        .iter()
+        .map(|&m| (m, map_to_joint(m, &kin, scn.gains.impedance())))
+        .collect();
+
+    if args.json {
+        let mut methods = serde_json::Map::new();
+        for (m, imp) in &maps {
+            let (kind, k) = match imp.stiffness {
+                JointStiffness::Joint(k) => ("joint", rows(&k)),
+                JointStiffness::Quasi(k) => ("quasi", rows(&k)),
+            };
+            methods.insert(
+                m.label().to_string(),
+                serde_json::json!({
+                    "mass": rows(&imp.mass),
+                    "damping": rows(&imp.damping),
+                    "stiffness": k,
+                    "stiffness_kind": kind,
+                }),
+            );
+        }
+        let v = serde_json::json!({
+            "robot": scn.robot_kind.name(),
+            "link_lengths": scn.robot.link_lengths(),
+            "q_deg": [args.q1, args.q2],
+            "q_rad": [q[0], q[1]],
+            "qd": [qd[0], qd[1]],
+            "force": [f[0], f[1]],
+            "x": [kin.x[0], kin.x[1]],
+            "jacobian": rows(&kin.j),
+            "singularity_measure": measure,
+            "methods": methods,
+        });
+        let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;
+        s.push('\n');
+        return Ok(s);
+    }
+
+    let mut out = format!(
+        "{} at θ = ({}°, {}°), θ̇ = ({}, {}) rad/s, F = ({}, {}) N: X = ({:.6}, {:.6}) m, |sin θ2| = {:.4}{}\n\n",
+        scn.robot_kind.name(),
+        args.q1,
+        args.q2,
+        args.qd1,
+        args.qd2,
+        args.fx,
+        args.fy,
+        kin.x[0],
+        kin.x[1],
+        measure,
+        if measure <= scn.singularity_threshold {
+            " (singular: the joint laws would stop here)"
+        } else {
+            ""
+        }
+    );
+    let mut t = vec![vec![
+        "method".to_string(),
+        "matrix".into(),
+        "unit".into(),
+        "(1,1)".into(),
+        "(1,2)".into(),
+        "(2,1)".into(),
+        "(2,2)".into(),
+    ]];
+    for (m, imp) in &maps {
+        let (kname, kunit, k) = match imp.stiffness {
+            JointStiffness::Joint(k) => ("K_θ", "N·m/rad", k),
+            JointStiffness::Quasi(k) => ("K'_θ = Jᵀ K_x", "N", k),
+        };
+        for (i, (name, unit, a)) in [
+            ("M_θ", "kg·m²", imp.mass),
+            ("D_θ", "N·m·s/rad", imp.damping),
+            (kname, kunit, k),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            t.push(vec![
+                if i == 0 {
+                    m.label().to_string()
+                } else {
+                    String::new()
+                },
+                name.to_string(),
+                unit.to_string(),
+                format!("{:.6}", a[(0, 0)]),
+                format!("{:.6}", a[(0, 1)]),
+                format!("{:.6}", a[(1, 0)]),
+                format!("{:.6}", a[(1, 1)]),
+            ]);
+        }
+    }
+    out.push_str(&table::render(&t, 3));
+    Ok(out)
+}

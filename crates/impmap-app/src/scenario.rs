@@ -1,0 +1,1083 @@
+//! Scenario files: parsing (TOML), validation and the validated [`Scenario`].
+//!
+//! Parsing goes in two stages. The TOML text is first read into plain `Raw*` structs that keep
+//! the byte span of every value (`toml::Spanned`) and reject unknown keys; then each value is
+//! checked and converted into the core library's validated types (`PlanarArm`,
+//! `CartesianGains`, `ForceSegment`, ...). Every error names the file, the 1-based line and the
+//! dotted key (`gains.mass`, `force.segments[1].duration`) and says what would be valid.
+//!
+//! The format is documented key by key in `scenarios/paper-simulation.toml`, which is also
+//! the canonical scenario embedded in the binary ([`Scenario::canonical`]).
+
+use crate::error::{AppError, AppResult};
+use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SampledForce};
+use impmap::integrate::Solver;
+use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
+use impmap::mapping::Method;
+use impmap::robot::{PlanarArm, SerialChain};
+use impmap::{CartesianGains, CartesianImpedance, Matrix, Vector};
+use serde::Deserialize;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The canonical scenario of spec §5, as shipped in `scenarios/paper-simulation.toml`.
+pub const CANONICAL_TOML: &str = include_str!("../../../scenarios/paper-simulation.toml");
+
+/// File label used in messages about the embedded canonical scenario.
+pub const CANONICAL_FILE: &str = "<embedded>/paper-simulation.toml";
+
+/// Default output interval [s] when a scenario gives none (rounded to a whole number of steps).
+pub const DEFAULT_OUTPUT_INTERVAL: f64 = 0.01;
+
+/// Which robot a scenario names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotKind {
+    /// The FUM SCARA's planar part: 2R, `l₁ = 0.4 m`, `l₂ = 0.3 m`.
+    FumScara,
+    /// A planar 2R arm with the scenario's `link_lengths`.
+    Planar2R,
+}
+
+impl RobotKind {
+    /// The name used in scenario files (`"fum-scara"`, `"planar-2r"`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            RobotKind::FumScara => "fum-scara",
+            RobotKind::Planar2R => "planar-2r",
+        }
+    }
+}
+
+/// The external force of a scenario, in base-frame task coordinates [N].
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioForce {
+    /// A sum of analytic pulses.
+    Segments(ForceProfile<2>),
+    /// A recorded log, linearly interpolated (zero outside its time range).
+    Log {
+        /// The CSV file it was read from (resolved against the scenario's folder).
+        path: PathBuf,
+        /// The samples.
+        samples: SampledForce<2>,
+    },
+}
+
+impl ScenarioForce {
+    /// Time windows `[start, end]` [s] over which error maxima are kept separately: one per
+    /// pulse, or the whole run `[0, end_time]` for a log.
+    #[must_use]
+    pub fn windows(&self, end_time: f64) -> Vec<(f64, f64)> {
+        match self {
+            ScenarioForce::Segments(p) => p.segments().iter().map(|s| (s.start(), s.end())).collect(),
+            ScenarioForce::Log { .. } => vec![(0.0, end_time)],
+        }
+    }
+}
+
+impl ForceInput<2> for ScenarioForce {
+    fn force(&self, t: f64) -> Vector<2> {
+        match self {
+            ScenarioForce::Segments(p) => p.force(t),
+            ScenarioForce::Log { samples, .. } => samples.force(t),
+        }
+    }
+}
+
+/// A validated scenario: everything a run needs, in SI units (angles in radians).
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Scenario name (the file's `name`, else the file stem).
+    pub name: String,
+    /// Free-text description (may be empty).
+    pub description: String,
+    /// Where it came from, as shown in messages (a path, or [`CANONICAL_FILE`]).
+    pub file: String,
+    /// The TOML text it was parsed from.
+    pub toml: String,
+    /// Robot kind.
+    pub robot_kind: RobotKind,
+    /// The robot.
+    pub robot: PlanarArm<2>,
+    /// Equilibrium (initial) joint positions `θ₀` [rad].
+    pub equilibrium: Vector<2>,
+    /// Validated Cartesian gains `(M_x, D_x, K_x)`.
+    pub gains: CartesianGains<2>,
+    /// External force.
+    pub force: ScenarioForce,
+    /// Fixed-step solver.
+    pub solver: Solver,
+    /// Step size `h` [s].
+    pub step: f64,
+    /// End time [s] (`steps · h`, see [`Scenario::steps`]).
+    pub end_time: f64,
+    /// Output interval [s], a whole multiple of `h` (see [`Scenario::output_stride`]).
+    pub output_interval: f64,
+    /// Joint models run beside the CIC reference, in file order.
+    pub methods: Vec<Method>,
+    /// Singularity threshold of the joint models (dimensionless).
+    pub singularity_threshold: f64,
+}
+
+impl Scenario {
+    /// The canonical scenario embedded in the binary.
+    ///
+    /// # Errors
+    /// Only if the embedded file were invalid (a build defect); see [`Scenario::parse`].
+    pub fn canonical() -> AppResult<Self> {
+        Self::parse(CANONICAL_TOML, CANONICAL_FILE, None)
+    }
+
+    /// Reads and validates the scenario file at `path`; a force CSV is resolved against the
+    /// file's folder.
+    ///
+    /// # Errors
+    /// [`AppError::Io`] when the file cannot be read; see [`Scenario::parse`].
+    pub fn load(path: &Path) -> AppResult<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let base = path.parent().map(Path::to_path_buf);
+        let mut s = Self::parse(&text, &path.display().to_string(), base.as_deref())?;
+        if s.name.is_empty() {
+            s.name = path
+                .file_stem()
+                .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
+        }
+        Ok(s)
+    }
+
+    /// Parses and validates scenario text `src`; `file` labels messages, `base_dir` resolves a
+    /// relative force CSV path (the current folder when `None`).
+    ///
+    /// # Errors
+    /// [`AppError::Scenario`] naming file, line and key; [`AppError::Csv`] for a malformed
+    /// force log; [`AppError::Io`] when the force log cannot be read.
+    pub fn parse(src: &str, file: &str, base_dir: Option<&Path>) -> AppResult<Self> {
+        let loc = Locator { src, file };
+        let raw: Raw = toml::from_str(src).map_err(|e| loc.toml_error(&e))?;
+        build(&loc, raw, base_dir)
+    }
+
+    /// Number of integration steps, `round(end_time / h)`.
+    #[must_use]
+    pub fn steps(&self) -> u64 {
+        (self.end_time / self.step).round() as u64
+    }
+
+    /// Steps between two output samples, `round(output_interval / h)` (≥ 1).
+    #[must_use]
+    pub fn output_stride(&self) -> u64 {
+        ((self.output_interval / self.step).round() as u64).max(1)
+    }
+
+    /// The force's error windows (see [`ScenarioForce::windows`]).
+    #[must_use]
+    pub fn windows(&self) -> Vec<(f64, f64)> {
+        self.force.windows(self.end_time)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw (spanned) form
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: Option<Spanned<String>>,
+    description: Option<String>,
+    robot: RawRobot,
+    equilibrium: RawEquilibrium,
+    gains: RawGains,
+    force: RawForce,
+    simulation: RawSimulation,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    kind: Spanned<String>,
+    link_lengths: Option<Spanned<Vec<Spanned<f64>>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEquilibrium {
+    unit: Spanned<String>,
+    joints: Spanned<Vec<Spanned<f64>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGains {
+    mass: Spanned<toml::Value>,
+    damping: Spanned<toml::Value>,
+    stiffness: Spanned<toml::Value>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawForce {
+    segments: Option<Vec<RawSegment>>,
+    csv: Option<Spanned<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    shape: Spanned<String>,
+    start: Spanned<f64>,
+    duration: Spanned<f64>,
+    amplitude: Spanned<f64>,
+    direction: Spanned<Vec<Spanned<f64>>>,
+    rise: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSimulation {
+    solver: Option<Spanned<String>>,
+    step: Spanned<f64>,
+    end_time: Spanned<f64>,
+    output_interval: Option<Spanned<f64>>,
+    methods: Option<Spanned<Vec<Spanned<String>>>>,
+    singularity_threshold: Option<Spanned<f64>>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Locations
+
+/// Turns byte spans of the scenario text into file/line/key error messages.
+struct Locator<'a> {
+    src: &'a str,
+    file: &'a str,
+}
+
+impl Locator<'_> {
+    /// 1-based line of byte offset `at`.
+    fn line(&self, at: usize) -> usize {
+        let at = at.min(self.src.len());
+        self.src.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1
+    }
+
+    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> AppError {
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// An error about a whole table (`[force]`): located at its header, else line 1.
+    fn table_err(&self, table: &str, message: impl Into<String>) -> AppError {
+        let line = self
+            .src
+            .lines()
+            .position(|l| header_of(l).is_some_and(|h| h == table))
+            .map_or(1, |i| i + 1);
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key: table.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// A TOML syntax or shape error (unknown key, wrong type, missing key).
+    fn toml_error(&self, e: &toml::de::Error) -> AppError {
+        let message = e.message().trim().to_string();
+        let (line, mut key) = match e.span() {
+            Some(span) => (self.line(span.start), self.key_at(span.start)),
+            None => (1, String::new()),
+        };
+        // Name the offending key itself for unknown and missing fields.
+        for prefix in ["unknown field `", "missing field `"] {
+            if let Some(rest) = message.strip_prefix(prefix) {
+                if let Some(field) = rest.split('`').next() {
+                    let table = self.table_at(e.span().map_or(0, |s| s.start));
+                    key = if table.is_empty() {
+                        field.to_string()
+                    } else {
+                        format!("{table}.{field}")
+                    };
+                }
+            }
+        }
+        if key.is_empty() {
+            key = "<document>".into();
+        }
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key,
+            message,
+        }
+    }
+
+    /// The dotted table path in force at byte offset `at` (`force.segments[1]`), or `""` at
+    /// the top level. When `at` is on a header line, that header's table.
+    fn table_at(&self, at: usize) -> String {
+        let line = self.line(at);
+        let mut table = String::new();
+        let mut counts: Vec<(String, usize)> = Vec::new();
+        for l in self.src.lines().take(line) {
+            if let Some(h) = header_of(l) {
+                if l.trim_start().starts_with("[[") {
+                    let n = match counts.iter_mut().find(|(name, _)| *name == h) {
+                        Some((_, n)) => {
+                            *n += 1;
+                            *n
+                        }
+                        None => {
+                            counts.push((h.clone(), 0));
+                            0
+                        }
+                    };
+                    table = format!("{h}[{n}]");
+                } else {
+                    table = h;
+                }
+            }
+        }
+        table
+    }
+
+    /// The dotted key of the value at byte offset `at`: its table plus the key on the nearest
+    /// `key = ...` line at or above it.
+    fn key_at(&self, at: usize) -> String {
+        let table = self.table_at(at);
+        let line = self.line(at);
+        let lines: Vec<&str> = self.src.lines().take(line).collect();
+        for l in lines.iter().rev() {
+            if header_of(l).is_some() {
+                break;
+            }
+            if let Some(k) = key_of(l) {
+                return if table.is_empty() {
+                    k
+                } else {
+                    format!("{table}.{k}")
+                };
+            }
+        }
+        table
+    }
+}
+
+/// The table name of a header line `[a.b]` or `[[a.b]]`.
+fn header_of(line: &str) -> Option<String> {
+    let t = line.trim();
+    if !t.starts_with('[') {
+        return None;
+    }
+    let inner = t.trim_start_matches('[');
+    let end = inner.find(']')?;
+    Some(inner[..end].trim().replace(' ', ""))
+}
+
+/// The key of a line `key = value` (bare or dotted keys).
+fn key_of(line: &str) -> Option<String> {
+    let t = line.trim_start();
+    let eq = t.find('=')?;
+    let k = t[..eq].trim();
+    let ok = !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
+    ok.then(|| k.replace(['"', '\''], ""))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation
+
+fn finite(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = *v.get_ref();
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(loc.err(
+            v.span(),
+            key,
+            format!("{x} is not a finite number; expected {what}"),
+        ))
+    }
+}
+
+fn pair(loc: &Locator, v: &Spanned<Vec<Spanned<f64>>>, key: &str, what: &str) -> AppResult<[f64; 2]> {
+    let items = v.get_ref();
+    if items.len() != 2 {
+        return Err(loc.err(
+            v.span(),
+            key,
+            format!("has {} entries; expected 2 ({what})", items.len()),
+        ));
+    }
+    Ok([
+        finite(loc, &items[0], key, what)?,
+        finite(loc, &items[1], key, what)?,
+    ])
+}
+
+fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario> {
+    let name = match &raw.name {
+        Some(n) => {
+            let s = n.get_ref().trim();
+            if s.is_empty() || s.contains(['/', '\\']) {
+                return Err(loc.err(
+                    n.span(),
+                    "name",
+                    "must be a non-empty name without path separators, e.g. \"paper-simulation\"",
+                ));
+            }
+            s.to_string()
+        }
+        None => String::new(),
+    };
+
+    let (robot_kind, robot) = build_robot(loc, &raw.robot)?;
+    let gains = build_gains(loc, &raw.gains)?;
+    let (solver, step, end_time, output_interval, methods, threshold) =
+        build_simulation(loc, &raw.simulation)?;
+    let equilibrium = build_equilibrium(loc, &raw.equilibrium, &robot, threshold)?;
+    let force = build_force(loc, &raw.force, base_dir)?;
+
+    Ok(Scenario {
+        name,
+        description: raw.description.unwrap_or_default(),
+        file: loc.file.to_string(),
+        toml: loc.src.to_string(),
+        robot_kind,
+        robot,
+        equilibrium,
+        gains,
+        force,
+        solver,
+        step,
+        end_time,
+        output_interval,
+        methods,
+        singularity_threshold: threshold,
+    })
+}
+
+fn build_robot(loc: &Locator, r: &RawRobot) -> AppResult<(RobotKind, PlanarArm<2>)> {
+    let kind = match r.kind.get_ref().as_str() {
+        "fum-scara" => RobotKind::FumScara,
+        "planar-2r" => RobotKind::Planar2R,
+        other => {
+            return Err(loc.err(
+                r.kind.span(),
+                "robot.kind",
+                format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (planar 2R, l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
+            ))
+        }
+    };
+    match (kind, &r.link_lengths) {
+        (RobotKind::FumScara, None) => Ok((kind, PlanarArm::fum_scara())),
+        (RobotKind::FumScara, Some(l)) => Err(loc.err(
+            l.span(),
+            "robot.link_lengths",
+            "the fum-scara has fixed link lengths (0.4 m, 0.3 m); remove this key or use kind = \"planar-2r\"",
+        )),
+        (RobotKind::Planar2R, None) => Err(loc.err(
+            r.kind.span(),
+            "robot.link_lengths",
+            "kind \"planar-2r\" needs link_lengths = [l1, l2] in metres, each > 0",
+        )),
+        (RobotKind::Planar2R, Some(l)) => {
+            let what = "two link lengths [m], each > 0";
+            let ls = pair(loc, l, "robot.link_lengths", what)?;
+            let arm = PlanarArm::new(ls).map_err(|e| loc.err(l.span(), "robot.link_lengths", core_reason(&e)))?;
+            Ok((kind, arm))
+        }
+    }
+}
+
+fn core_reason(e: &impmap::Error) -> String {
+    match e {
+        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn build_equilibrium(
+    loc: &Locator,
+    e: &RawEquilibrium,
+    robot: &PlanarArm<2>,
+    threshold: f64,
+) -> AppResult<Vector<2>> {
+    let scale = match e.unit.get_ref().as_str() {
+        "deg" => std::f64::consts::PI / 180.0,
+        "rad" => 1.0,
+        other => {
+            return Err(loc.err(
+                e.unit.span(),
+                "equilibrium.unit",
+                format!("unknown unit `{other}`; valid units: \"deg\", \"rad\""),
+            ))
+        }
+    };
+    let q = pair(loc, &e.joints, "equilibrium.joints", "two joint angles")?;
+    let q = Vector::<2>::new(q[0] * scale, q[1] * scale);
+    let measure = robot.singularity_measure(&robot.jacobian(&q));
+    if measure <= threshold {
+        return Err(loc.err(
+            e.joints.span(),
+            "equilibrium.joints",
+            format!(
+                "the pose is singular: its singularity measure |sin θ2| = {measure:.3e} is at or below the threshold {threshold:.3e}; choose θ2 away from 0° and ±180°"
+            ),
+        ));
+    }
+    Ok(q)
+}
+
+/// Reads a gain given as a diagonal `[a, b]` or a full matrix `[[a, b], [c, d]]`.
+fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) -> AppResult<Matrix<2, 2>> {
+    let shape_msg = "expected a diagonal [a, b] or a full 2×2 matrix [[a11, a12], [a21, a22]] of numbers";
+    let num = |x: &toml::Value| -> Option<f64> {
+        match x {
+            toml::Value::Integer(i) => Some(*i as f64),
+            toml::Value::Float(f) => Some(*f),
+            _ => None,
+        }
+    };
+    let toml::Value::Array(items) = v.get_ref() else {
+        return Err(loc.err(v.span(), key, shape_msg));
+    };
+    let m = if items.len() == 2 && items.iter().all(|x| num(x).is_some()) {
+        let d: Vec<f64> = items.iter().filter_map(num).collect();
+        Matrix::<2, 2>::new(d[0], 0.0, 0.0, d[1])
+    } else if items.len() == 2
+        && items
+            .iter()
+            .all(|r| matches!(r, toml::Value::Array(row) if row.len() == 2 && row.iter().all(|x| num(x).is_some())))
+    {
+        let e: Vec<f64> = items
+            .iter()
+            .filter_map(|r| r.as_array())
+            .flat_map(|row| row.iter().filter_map(num))
+            .collect();
+        Matrix::<2, 2>::new(e[0], e[1], e[2], e[3])
+    } else {
+        return Err(loc.err(v.span(), key, shape_msg));
+    };
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape_msg}")));
+    }
+    Ok(m)
+}
+
+fn build_gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>> {
+    let imp = CartesianImpedance {
+        mass: gain_matrix(loc, &g.mass, "gains.mass")?,
+        damping: gain_matrix(loc, &g.damping, "gains.damping")?,
+        stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
+    };
+    CartesianGains::new(imp).map_err(|e| match e {
+        impmap::Error::InvalidGain { field, problem } => {
+            let (span, need) = match field {
+                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
+                "damping" => (
+                    g.damping.span(),
+                    "D_x must be symmetric positive semi-definite [N·s/m]",
+                ),
+                _ => (
+                    g.stiffness.span(),
+                    "K_x must be symmetric positive semi-definite [N/m]",
+                ),
+            };
+            loc.err(
+                span,
+                &format!("gains.{field}"),
+                format!("the matrix {problem}; {need}"),
+            )
+        }
+        other => loc.table_err("gains", other.to_string()),
+    })
+}
+
+fn build_force(loc: &Locator, f: &RawForce, base_dir: Option<&Path>) -> AppResult<ScenarioForce> {
+    match (&f.segments, &f.csv) {
+        (Some(_), Some(c)) => Err(loc.err(
+            c.span(),
+            "force.csv",
+            "give either [[force.segments]] or force.csv, not both",
+        )),
+        (None, None) => Err(loc.table_err(
+            "force",
+            "needs either [[force.segments]] tables (analytic pulses) or csv = \"file.csv\" (a force log with columns t,Fx,Fy)",
+        )),
+        (Some(segs), None) => {
+            let mut out = Vec::with_capacity(segs.len());
+            for (i, s) in segs.iter().enumerate() {
+                out.push(build_segment(loc, s, i)?);
+            }
+            Ok(ScenarioForce::Segments(ForceProfile::new(out)))
+        }
+        (None, Some(c)) => {
+            let rel = Path::new(c.get_ref());
+            if c.get_ref().trim().is_empty() {
+                return Err(loc.err(c.span(), "force.csv", "must name a CSV file with columns t,Fx,Fy"));
+            }
+            let path = match base_dir {
+                Some(d) if rel.is_relative() => d.join(rel),
+                _ => rel.to_path_buf(),
+            };
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                loc.err(
+                    c.span(),
+                    "force.csv",
+                    format!("cannot read {}: {e}; the path is relative to the scenario file", path.display()),
+                )
+            })?;
+            let samples = read_force_csv(&text, &path.display().to_string())?;
+            Ok(ScenarioForce::Log { path, samples })
+        }
+    }
+}
+
+fn build_segment(loc: &Locator, s: &RawSegment, i: usize) -> AppResult<ForceSegment<2>> {
+    let key = |k: &str| format!("force.segments[{i}].{k}");
+    let shape = match (s.shape.get_ref().as_str(), &s.rise) {
+        ("sin2", None) => PulseShape::Sin2,
+        ("constant", None) => PulseShape::Constant,
+        ("ramp", None) => PulseShape::Ramp,
+        ("trapezoid", Some(r)) => PulseShape::Trapezoid {
+            rise: finite(loc, r, &key("rise"), "a rise time [s]")?,
+        },
+        ("trapezoid", None) => {
+            return Err(loc.err(
+                s.shape.span(),
+                &key("rise"),
+                "shape \"trapezoid\" needs rise = <seconds>, with 0 < rise <= duration / 2",
+            ))
+        }
+        ("sin2" | "constant" | "ramp", Some(r)) => {
+            return Err(loc.err(
+                r.span(),
+                &key("rise"),
+                "only shape \"trapezoid\" takes a rise time",
+            ))
+        }
+        (other, _) => {
+            return Err(loc.err(
+                s.shape.span(),
+                &key("shape"),
+                format!(
+                    "unknown shape `{other}`; valid shapes: \"sin2\", \"constant\", \"ramp\", \"trapezoid\""
+                ),
+            ))
+        }
+    };
+    let start = finite(loc, &s.start, &key("start"), "a start time [s]")?;
+    let duration = finite(loc, &s.duration, &key("duration"), "a duration [s] > 0")?;
+    let amplitude = finite(loc, &s.amplitude, &key("amplitude"), "a peak force [N]")?;
+    let d = pair(
+        loc,
+        &s.direction,
+        &key("direction"),
+        "a non-zero direction [ux, uy]",
+    )?;
+    ForceSegment::new(shape, start, duration, amplitude, Vector::<2>::new(d[0], d[1])).map_err(|e| {
+        let field = match &e {
+            impmap::Error::InvalidParameter { field, .. } => *field,
+            _ => "shape",
+        };
+        let span = match field {
+            "start" => s.start.span(),
+            "duration" => s.duration.span(),
+            "amplitude" => s.amplitude.span(),
+            "direction" => s.direction.span(),
+            "rise" => s.rise.as_ref().map_or(s.shape.span(), Spanned::span),
+            _ => s.shape.span(),
+        };
+        loc.err(span, &key(field), core_reason(&e))
+    })
+}
+
+type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
+
+fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
+    let solver = match &s.solver {
+        None => Solver::Ode3,
+        Some(name) => Solver::ALL
+            .into_iter()
+            .find(|v| v.name() == name.get_ref())
+            .ok_or_else(|| {
+                loc.err(
+                    name.span(),
+                    "simulation.solver",
+                    format!(
+                        "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
+                        name.get_ref()
+                    ),
+                )
+            })?,
+    };
+    let end_time = finite(loc, &s.end_time, "simulation.end_time", "an end time [s] > 0")?;
+    if end_time <= 0.0 {
+        return Err(loc.err(
+            s.end_time.span(),
+            "simulation.end_time",
+            format!("{end_time} is not > 0; expected an end time [s] > 0"),
+        ));
+    }
+    let step = finite(loc, &s.step, "simulation.step", "a step size [s] > 0")?;
+    if step <= 0.0 {
+        return Err(loc.err(
+            s.step.span(),
+            "simulation.step",
+            format!("{step} is not > 0; expected a step size h [s] with 0 < h <= end_time"),
+        ));
+    }
+    if step > end_time {
+        return Err(loc.err(
+            s.step.span(),
+            "simulation.step",
+            format!("h = {step} s is larger than end_time = {end_time} s; expected 0 < h <= end_time"),
+        ));
+    }
+    if end_time / step > 1e9 {
+        return Err(loc.err(
+            s.step.span(),
+            "simulation.step",
+            format!(
+                "end_time / h = {:.3e} steps is too many; at most 1e9 steps",
+                end_time / step
+            ),
+        ));
+    }
+    let output_interval = match &s.output_interval {
+        None => (DEFAULT_OUTPUT_INTERVAL / step).round().max(1.0) * step,
+        Some(v) => {
+            let dt = finite(
+                loc,
+                v,
+                "simulation.output_interval",
+                "an output interval [s] >= h",
+            )?;
+            if dt <= 0.0 {
+                return Err(loc.err(
+                    v.span(),
+                    "simulation.output_interval",
+                    format!(
+                        "{dt} is not > 0; expected an interval [s] that is a whole multiple of h = {step} s"
+                    ),
+                ));
+            }
+            if dt < step * (1.0 - 1e-9) {
+                return Err(loc.err(
+                    v.span(),
+                    "simulation.output_interval",
+                    format!("{dt} s is smaller than the step h = {step} s; expected a whole multiple of h"),
+                ));
+            }
+            let k = (dt / step).round();
+            if (k * step - dt).abs() > 1e-6 * dt {
+                return Err(loc.err(
+                    v.span(),
+                    "simulation.output_interval",
+                    format!(
+                        "{dt} s is not a whole multiple of the step h = {step} s; try {}",
+                        k.max(1.0) * step
+                    ),
+                ));
+            }
+            dt
+        }
+    };
+    let methods = match &s.methods {
+        None => Method::ALL.to_vec(),
+        Some(list) => {
+            let mut out: Vec<Method> = Vec::new();
+            for m in list.get_ref() {
+                let method = Method::ALL.into_iter().find(|v| v.name() == m.get_ref()).ok_or_else(|| {
+                    loc.err(
+                        m.span(),
+                        "simulation.methods",
+                        format!(
+                            "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" (CIC always runs as the reference)",
+                            m.get_ref()
+                        ),
+                    )
+                })?;
+                if out.contains(&method) {
+                    return Err(loc.err(
+                        m.span(),
+                        "simulation.methods",
+                        format!("method `{}` is listed twice; list each method once", m.get_ref()),
+                    ));
+                }
+                out.push(method);
+            }
+            if out.is_empty() {
+                return Err(loc.err(
+                    list.span(),
+                    "simulation.methods",
+                    "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
+                ));
+            }
+            out
+        }
+    };
+    let threshold = match &s.singularity_threshold {
+        None => DEFAULT_SINGULARITY_THRESHOLD,
+        Some(v) => {
+            let th = finite(loc, v, "simulation.singularity_threshold", "a number in [0, 1)")?;
+            if !(0.0..1.0).contains(&th) {
+                return Err(loc.err(
+                    v.span(),
+                    "simulation.singularity_threshold",
+                    format!("{th} is outside [0, 1); the measure |sin θ2| lies in [0, 1]"),
+                ));
+            }
+            th
+        }
+    };
+    let steps = (end_time / step).round() * step;
+    Ok((solver, step, steps, output_interval, methods, threshold))
+}
+
+/// Reads a force log: a header `t,Fx,Fy`, then rows of time [s] and force [N]; times strictly
+/// increasing, every value finite. `#` starts a comment line.
+///
+/// # Errors
+/// [`AppError::Csv`] naming `file` and the 1-based line of the first malformed row.
+pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
+    let csv_err = |line: u64, message: String| AppError::Csv {
+        file: file.to_string(),
+        line: line as usize,
+        message,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header_line = rdr.position().line();
+    let headers = rdr
+        .headers()
+        .map_err(|e| csv_err(header_line, format!("cannot read the header: {e}")))?
+        .clone();
+    let names: Vec<String> = headers.iter().map(str::to_ascii_lowercase).collect();
+    if names != ["t", "fx", "fy"] {
+        return Err(csv_err(
+            1,
+            format!(
+                "header is `{}`; expected `t,Fx,Fy` (time [s], force [N] along x and y)",
+                headers.iter().collect::<Vec<_>>().join(",")
+            ),
+        ));
+    }
+    let mut t = Vec::new();
+    let mut f = Vec::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line_before = rdr.position().line();
+        match rdr.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                let line = match e.kind() {
+                    csv::ErrorKind::UnequalLengths { pos: Some(p), .. } => p.line(),
+                    _ => e.position().map_or(line_before, csv::Position::line),
+                };
+                let message = match e.kind() {
+                    csv::ErrorKind::UnequalLengths { len, .. } => {
+                        format!("row has {len} fields; expected 3 (t,Fx,Fy)")
+                    }
+                    _ => format!("malformed row: {e}"),
+                };
+                return Err(csv_err(line, message));
+            }
+        }
+        let line = record.position().map_or(line_before, csv::Position::line);
+        let mut vals = [0.0; 3];
+        for (k, (v, col)) in vals.iter_mut().zip(["t", "Fx", "Fy"]).enumerate() {
+            let cell = record.get(k).unwrap_or("");
+            *v = match cell.parse::<f64>() {
+                Ok(x) if x.is_finite() => x,
+                Ok(x) => {
+                    return Err(csv_err(
+                        line,
+                        format!("{col} = {x} is not finite; expected a finite number"),
+                    ))
+                }
+                Err(_) => {
+                    return Err(csv_err(
+                        line,
+                        format!("{col} = `{cell}` is not a number; expected a finite number"),
+                    ))
+                }
+            };
+        }
+        if let Some(&prev) = t.last() {
+            if vals[0] <= prev {
+                return Err(csv_err(
+                    line,
+                    format!(
+                        "time {} does not increase (previous row: {prev}); times must be strictly increasing",
+                        vals[0]
+                    ),
+                ));
+            }
+        }
+        t.push(vals[0]);
+        f.push(Vector::<2>::new(vals[1], vals[2]));
+    }
+    if t.is_empty() {
+        return Err(csv_err(1, "the log has no rows; expected rows of t,Fx,Fy".into()));
+    }
+    SampledForce::new(t, f).map_err(|e| csv_err(1, core_reason(&e)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+name = "unit"
+[robot]
+kind = "fum-scara"
+[equilibrium]
+unit = "deg"
+joints = [0, 90]
+[gains]
+mass = [10, 10]
+damping = [100, 100]
+stiffness = [100, 100]
+[force]
+[[force.segments]]
+shape = "sin2"
+start = 0
+duration = 5
+amplitude = 20
+direction = [0, -1]
+[simulation]
+solver = "ode3"
+step = 1e-4
+end_time = 20
+"#;
+
+    fn parse(src: &str) -> AppResult<Scenario> {
+        Scenario::parse(src, "unit.toml", None)
+    }
+
+    fn scenario_err(src: &str) -> (usize, String, String) {
+        match parse(src) {
+            Err(AppError::Scenario {
+                line, key, message, ..
+            }) => (line, key, message),
+            other => panic!("expected a scenario error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn canonical_scenario_matches_the_spec() {
+        let s = Scenario::canonical().expect("the embedded scenario is valid");
+        assert_eq!(s.name, "paper-simulation");
+        assert_eq!(s.robot.link_lengths(), &[0.4, 0.3]);
+        assert_eq!(s.equilibrium, Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2));
+        assert_eq!(*s.gains.mass(), Matrix::<2, 2>::from_diagonal_element(10.0));
+        assert_eq!(*s.gains.damping(), Matrix::<2, 2>::from_diagonal_element(100.0));
+        assert_eq!(*s.gains.stiffness(), Matrix::<2, 2>::from_diagonal_element(100.0));
+        assert_eq!(s.solver, Solver::Ode3);
+        assert_eq!(s.step, 1e-4);
+        assert_eq!(s.steps(), 200_000);
+        assert_eq!(s.methods, Method::ALL.to_vec());
+        assert_eq!(s.windows(), vec![(0.0, 5.0), (10.0, 15.0)]);
+        // The profile equals the core library's canonical one at a few times.
+        let reference = ForceProfile::canonical();
+        for t in [0.0, 1.3, 2.5, 7.0, 12.5, 14.9, 19.0] {
+            assert!((s.force.force(t) - reference.force(t)).norm() < 1e-12, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn diagonal_shorthand_equals_full_matrix() {
+        let full = MINIMAL.replace("mass = [10, 10]", "mass = [[10, 0], [0, 10.0]]");
+        let a = parse(MINIMAL).unwrap();
+        let b = parse(&full).unwrap();
+        assert_eq!(a.gains.mass(), b.gains.mass());
+        let off = MINIMAL.replace("stiffness = [100, 100]", "stiffness = [[100, 20], [20, 50]]");
+        let c = parse(&off).unwrap();
+        assert_eq!(*c.gains.stiffness(), Matrix::<2, 2>::new(100.0, 20.0, 20.0, 50.0));
+    }
+
+    #[test]
+    fn degrees_and_radians_agree() {
+        let rad = MINIMAL.replace("unit = \"deg\"", "unit = \"rad\"").replace(
+            "joints = [0, 90]",
+            "joints = [0.5235987755982988, 1.5707963267948966]",
+        );
+        let deg = MINIMAL.replace("joints = [0, 90]", "joints = [30, 90]");
+        let a = parse(&rad).unwrap();
+        let b = parse(&deg).unwrap();
+        assert!((a.equilibrium - b.equilibrium).norm() < 1e-15);
+        assert!((b.equilibrium[0] - std::f64::consts::PI / 6.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn defaults_apply() {
+        let s = parse(MINIMAL).unwrap();
+        assert_eq!(s.singularity_threshold, DEFAULT_SINGULARITY_THRESHOLD);
+        assert_eq!(s.output_stride(), 100);
+        assert_eq!(s.methods.len(), 3);
+    }
+
+    #[test]
+    fn planar_2r_takes_link_lengths() {
+        let src = MINIMAL.replace(
+            "kind = \"fum-scara\"",
+            "kind = \"planar-2r\"\nlink_lengths = [0.5, 0.25]",
+        );
+        let s = parse(&src).unwrap();
+        assert_eq!(s.robot.link_lengths(), &[0.5, 0.25]);
+    }
+
+    #[test]
+    fn errors_name_line_and_key() {
+        let bad = MINIMAL.replace("mass = [10, 10]", "mass = [10, -1]");
+        let (line, key, msg) = scenario_err(&bad);
+        let expected = MINIMAL.lines().position(|l| l.starts_with("mass")).unwrap() + 1;
+        assert_eq!((line, key.as_str()), (expected, "gains.mass"));
+        assert!(msg.contains("positive definite"), "{msg}");
+
+        let bad = MINIMAL.replace("duration = 5", "duration = 5\ncolour = 3");
+        let (line, key, _) = scenario_err(&bad);
+        let expected = bad.lines().position(|l| l.starts_with("colour")).unwrap() + 1;
+        assert_eq!((line, key.as_str()), (expected, "force.segments[0].colour"));
+    }
+
+    #[test]
+    fn second_segment_is_indexed() {
+        let bad = format!(
+            "{MINIMAL}\n[[force.segments]]\nshape = \"sin2\"\nstart = 10\nduration = -1\namplitude = 1\ndirection = [1, 0]\n"
+        );
+        // The [simulation] table precedes the second segment here; that is valid TOML.
+        let (line, key, _) = scenario_err(&bad);
+        assert_eq!(key, "force.segments[1].duration");
+        assert_eq!(line, bad.lines().position(|l| l == "duration = -1").unwrap() + 1);
+    }
+
+    #[test]
+    fn force_csv_rows_are_checked() {
+        let ok = read_force_csv("t,Fx,Fy\n0,0,0\n1,2,-2\n", "f.csv").unwrap();
+        assert!((ok.force(0.5) - Vector::<2>::new(1.0, -1.0)).norm() < 1e-15);
+        for (text, line) in [
+            ("t,Fx,Fy\n0,0,0\n1,x,0\n", 3),
+            ("t,Fx,Fy\n0,0,0\n1,0\n", 3),
+            ("t,Fx,Fy\n0,0,0\n1,0,0\n1,0,0\n", 4),
+            ("t,Fx,Fy\n0,0,0\n1,nan,0\n", 3),
+            ("time,a,b\n0,0,0\n", 1),
+        ] {
+            match read_force_csv(text, "f.csv") {
+                Err(AppError::Csv { line: l, .. }) => assert_eq!(l, line, "{text:?}"),
+                other => panic!("{text:?}: {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! The run summary, `summary.json`.
+//!
+//! ```text
+//! {
+//!   "scenario": "paper-simulation",      name of the scenario
+//!   "robot": "fum-scara", "link_lengths": [0.4, 0.3],      [m]
+//!   "solver": "ode3", "step": 1e-4,       fixed-step solver and h [s]
+//!   "steps": 200000, "end_time": 20.0,    integration steps, end time [s]
+//!   "output_interval": 0.01, "samples": 2001,
+//!   "cic": { "peak_displacement": …,      max ‖X_CIC − X₀‖ over every step [m]
+//!            "failure": null },           or {time, reason} if CIC itself diverged
+//!   "models": { "SMM": {
+//!       "max_error_norm": …,              max ‖X − X_CIC‖ over every step [m]
+//!       "max_error_x": …, "max_error_y": …,   per-axis max |X − X_CIC| [m]
+//!       "windows": [ { "start": 0, "end": 5, "max_error_norm": …,
+//!                      "max_error_x": …, "max_error_y": … }, … ],  one per force segment
+//!       "final_error_norm": …,            ‖X − X_CIC‖ at the last completed step [m]
+//!       "min_singularity_measure": …,     smallest |sin θ₂| seen
+//!       "failure": null | { "time": …, "reason": "…" }
+//!     }, "CCT": …, "LDMM": … },
+//!   "timing": { "integration_seconds": …,  the integration loop alone [s]
+//!               "total_seconds": … }        parse, run, CSV and figures [s]
+//! }
+//! ```
+
+use crate::record::FailureRecord;
+use crate::run::RunOutcome;
+use crate::scenario::Scenario;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+/// Error maxima over one force window.
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowSummary {
+    /// Window start [s].
+    pub start: f64,
+    /// Window end [s].
+    pub end: f64,
+    /// `max ‖e‖` over the steps in the window [m].
+    pub max_error_norm: f64,
+    /// `max |e_x|` [m].
+    pub max_error_x: f64,
+    /// `max |e_y|` [m].
+    pub max_error_y: f64,
+}
+
+/// One joint model's entry under `models`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelSummary {
+    /// `max ‖X − X_CIC‖` over every integration step [m].
+    pub max_error_norm: f64,
+    /// `max |x − x_CIC|` [m].
+    pub max_error_x: f64,
+    /// `max |y − y_CIC|` [m].
+    pub max_error_y: f64,
+    /// The same maxima per force window.
+    pub windows: Vec<WindowSummary>,
+    /// `‖X − X_CIC‖` at the last completed step [m].
+    pub final_error_norm: f64,
+    /// Smallest singularity measure seen (dimensionless).
+    pub min_singularity_measure: f64,
+    /// `None` (null) or when and why the model stopped.
+    pub failure: Option<FailureRecord>,
+}
+
+/// The `cic` entry.
+#[derive(Debug, Clone, Serialize)]
+pub struct CicSummary {
+    /// `max ‖X_CIC − X₀‖` over every step [m].
+    pub peak_displacement: f64,
+    /// `None` (null) unless the reference diverged.
+    pub failure: Option<FailureRecord>,
+}
+
+/// The `timing` entry.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimingSummary {
+    /// Wall time of the integration loop alone [s].
+    pub integration_seconds: f64,
+    /// Wall time of the command up to this summary [s].
+    pub total_seconds: f64,
+}
+
+/// The whole `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Robot kind.
+    pub robot: String,
+    /// Link lengths [m].
+    pub link_lengths: [f64; 2],
+    /// Solver name (`ode1` … `ode5`).
+    pub solver: String,
+    /// Step size h [s].
+    pub step: f64,
+    /// Integration steps taken.
+    pub steps: u64,
+    /// End time [s].
+    pub end_time: f64,
+    /// Output interval [s].
+    pub output_interval: f64,
+    /// Rows of `timeseries.csv`.
+    pub samples: usize,
+    /// The reference.
+    pub cic: CicSummary,
+    /// Joint models by upper-case label (`SMM`, `CCT`, `LDMM`).
+    pub models: BTreeMap<String, ModelSummary>,
+    /// Wall times.
+    pub timing: TimingSummary,
+}
+
+/// Builds the summary of `out`, a run of `scn`; `total` is the wall time so far.
+#[must_use]
+pub fn build(scn: &Scenario, out: &RunOutcome, total: Duration) -> Summary {
+    let models = out
+        .models
+        .iter()
+        .map(|m| {
+            let s = &m.stats;
+            let windows = out
+                .windows
+                .iter()
+                .zip(&s.window_max)
+                .map(|(&(start, end), (n, a))| WindowSummary {
+                    start,
+                    end,
+                    max_error_norm: *n,
+                    max_error_x: a[0],
+                    max_error_y: a[1],
+                })
+                .collect();
+            let summary = ModelSummary {
+                max_error_norm: s.max_error_norm,
+                max_error_x: s.max_error_abs[0],
+                max_error_y: s.max_error_abs[1],
+                windows,
+                final_error_norm: s.final_error_norm,
+                min_singularity_measure: s.min_singularity_measure,
+                failure: m.failure.clone(),
+            };
+            (m.method.label().to_string(), summary)
+        })
+        .collect();
+    Summary {
+        scenario: scn.name.clone(),
+        robot: scn.robot_kind.name().to_string(),
+        link_lengths: *scn.robot.link_lengths(),
+        solver: scn.solver.name().to_string(),
+        step: scn.step,
+        steps: out.steps,
+        end_time: scn.end_time,
+        output_interval: scn.output_interval,
+        samples: out.record.t.len(),
+        cic: CicSummary {
+            peak_displacement: out.cic_peak_displacement,
+            failure: out.cic_failure.clone(),
+        },
+        models,
+        timing: TimingSummary {
+            integration_seconds: out.integration.as_secs_f64(),
+            total_seconds: total.as_secs_f64(),
+        },
+    }
+}

@@ -1,0 +1,117 @@
+//! Plain-text tables for the terminal: the run summary and `impmap map`'s matrices.
+
+use crate::summary::Summary;
+
+/// Aligns `rows` (the first is the header) into columns separated by two spaces, with a rule
+/// under the header: the first `left` columns left-aligned (labels), the rest right-aligned
+/// (numbers). Column widths count characters, not bytes.
+#[must_use]
+pub fn render(rows: &[Vec<String>], left: usize) -> String {
+    let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let mut width = vec![0; cols];
+    for r in rows {
+        for (w, c) in width.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        let mut line = String::new();
+        for (k, c) in r.iter().enumerate() {
+            if k > 0 {
+                line.push_str("  ");
+            }
+            let pad = width[k] - c.chars().count();
+            if k < left {
+                line.push_str(c);
+                line.extend(std::iter::repeat_n(' ', pad));
+            } else {
+                line.extend(std::iter::repeat_n(' ', pad));
+                line.push_str(c);
+            }
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+        if i == 0 {
+            let total: usize = width.iter().sum::<usize>() + 2 * cols.saturating_sub(1);
+            out.extend(std::iter::repeat_n('─', total));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// A length in metres in scientific notation, e.g. `1.234e-2`.
+#[must_use]
+pub fn sci(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "—".into()
+    }
+}
+
+/// The terminal summary of a run: one row per joint model (max error norm, x, y against CIC,
+/// min singularity measure, failure), then the CIC peak displacement and the wall times.
+#[must_use]
+pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::Method]) -> String {
+    let mut rows = vec![vec![
+        "model".to_string(),
+        "max ‖e‖ [m]".into(),
+        "max |ex| [m]".into(),
+        "max |ey| [m]".into(),
+        "min |sin θ2|".into(),
+        "failure".into(),
+    ]];
+    for method in order {
+        let Some(m) = s.models.get(method.label()) else {
+            continue;
+        };
+        rows.push(vec![
+            method.label().to_string(),
+            sci(m.max_error_norm),
+            sci(m.max_error_x),
+            sci(m.max_error_y),
+            format!("{:.4}", m.min_singularity_measure),
+            m.failure.as_ref().map_or_else(
+                || "—".to_string(),
+                |f| format!("at t = {:.4} s: {}", f.time, f.reason),
+            ),
+        ]);
+    }
+    let mut out = format!(
+        "scenario `{}`: {} steps of {} with h = {} s\n\n",
+        s.scenario, s.steps, s.solver, s.step
+    );
+    out.push_str(&render(&rows, 1));
+    out.push_str(&format!(
+        "CIC peak displacement max ‖X − X0‖ = {} m{}\n",
+        sci(s.cic.peak_displacement),
+        s.cic.failure.as_ref().map_or_else(String::new, |f| format!(
+            " (CIC failed at t = {:.4} s: {})",
+            f.time, f.reason
+        ))
+    ));
+    out.push_str(&format!(
+        "wall time: integration {:.3} s, total {:.3} s\n",
+        s.timing.integration_seconds, total_seconds
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_align_by_characters() {
+        let t = render(
+            &[vec!["a".into(), "‖e‖".into()], vec!["long".into(), "1".into()]],
+            1,
+        );
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines[0], "a     ‖e‖");
+        assert_eq!(lines[2], "long    1");
+        assert_eq!(lines[1].chars().count(), 9);
+    }
+}
