@@ -57,14 +57,16 @@ impl<const D: usize> Mul<f64> for PhaseState<D> {
 }
 
 impl<const D: usize> OdeState for PhaseState<D> {
+    #[inline]
     fn zero() -> Self {
         Self {
             pos: Vector::zeros(),
             vel: Vector::zeros(),
         }
     }
+    #[inline]
     fn is_finite(&self) -> bool {
-        self.pos.iter().chain(self.vel.iter()).all(|v| v.is_finite())
+        self.pos.iter().all(|v| v.is_finite()) && self.vel.iter().all(|v| v.is_finite())
     }
 }
 
@@ -137,6 +139,15 @@ impl Solver {
         }
     }
 
+    /// The times `t + cᵢ h` at which a step from `t` evaluates the right-hand side, computed
+    /// exactly as the step computes them (so they compare equal bit for bit); entries past
+    /// [`Solver::stages`] are unused.
+    #[inline]
+    pub(crate) fn stage_times(self, t: f64, h: f64) -> [f64; MAX_STAGES] {
+        let c = &self.tableau().c;
+        std::array::from_fn(|i| stage_time(c, i, t, h))
+    }
+
     const fn tableau(self) -> &'static Tableau {
         match self {
             Solver::Ode1 => &ODE1,
@@ -175,7 +186,8 @@ impl fmt::Display for Solver {
     }
 }
 
-const MAX_STAGES: usize = 6;
+/// Largest number of stages of any solver (ode5's six).
+pub(crate) const MAX_STAGES: usize = 6;
 
 /// Butcher tableau of an explicit method (`a` strictly lower triangular).
 struct Tableau {
@@ -266,6 +278,12 @@ const ODE5: Tableau = Tableau {
     c: [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0],
 };
 
+/// Time of stage `i` of a step `h` from `t`: `t + cᵢ h`.
+#[inline(always)]
+fn stage_time(c: &[f64; MAX_STAGES], i: usize, t: f64, h: f64) -> f64 {
+    t + c[i] * h
+}
+
 #[inline(always)]
 fn rk_step<S: OdeSystem>(tab: &Tableau, sys: &S, t: f64, y: &S::State, h: f64) -> Result<S::State> {
     let mut k = [S::State::zero(); MAX_STAGES];
@@ -278,7 +296,7 @@ fn rk_step<S: OdeSystem>(tab: &Tableau, sys: &S, t: f64, y: &S::State, h: f64) -
                 yi = yi + *kj * (h * a);
             }
         }
-        k[i] = sys.derivative(t + tab.c[i] * h, &yi)?;
+        k[i] = sys.derivative(stage_time(&tab.c, i, t, h), &yi)?;
         if tab.b[i] != 0.0 {
             acc = acc + k[i] * (h * tab.b[i]);
         }

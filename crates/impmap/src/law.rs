@@ -170,10 +170,24 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         f: &Vector<M>,
         kin: &mut KinematicState<N, M>,
     ) -> Result<Vector<N>> {
+        self.robot.kinematic_state_into(q, qd, f, kin);
+        self.acceleration_from_kinematics(q, qd, f, kin)
+    }
+
+    /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` (the second half
+    /// of [`JointLaw::evaluate`]; the comparison reuses the kinematics it computed at the end
+    /// of the previous step for the first stage of the next one).
+    #[inline]
+    pub(crate) fn acceleration_from_kinematics(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &KinematicState<N, M>,
+    ) -> Result<Vector<N>> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
-        self.robot.kinematic_state_into(q, qd, f, kin);
         let measure = self.robot.singularity_measure(&kin.j);
         if !(measure > self.threshold) {
             return Err(Error::Singular {

@@ -7,11 +7,11 @@
 //! state) stops that model only, and the others run on.
 
 use crate::force::ForceInput;
-use crate::integrate::{PhaseState, Solver};
+use crate::integrate::{OdeSystem, PhaseState, Solver, MAX_STAGES};
 use crate::law::{CicLaw, JointLaw};
 use crate::mapping::{JointImpedance, Method};
 use crate::robot::{KinematicState, SerialChain};
-use crate::{CartesianGains, Error, Result, Vector};
+use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
 /// Why and when a model stopped.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,7 +56,12 @@ pub struct JointLane<R, const N: usize, const M: usize> {
     state: PhaseState<N>,
     failure: Option<Failure>,
     stats: ErrorStats<M>,
+    /// Kinematics at the current state with `K_g` for zero force (what [`JointLane::kinematics`]
+    /// shows).
     kin: KinematicState<N, M>,
+    /// Kinematics at the current state with `K_g` for the force at the current time: exactly
+    /// what the first stage of the next step evaluates, so that stage reuses it.
+    kin_next: KinematicState<N, M>,
 }
 
 impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
@@ -106,6 +111,8 @@ pub struct Comparison<R, F, const N: usize, const M: usize> {
     h: f64,
     steps_done: u64,
     windows: Vec<(f64, f64)>,
+    /// `F(t)` at the current time `t`.
+    f_now: Vector<M>,
 }
 
 /// Everything a [`Comparison`] needs apart from the force.
@@ -146,6 +153,7 @@ where
                 reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
             });
         }
+        let f_now = force.force(0.0);
         let mut lanes = Vec::with_capacity(cfg.methods.len());
         for &method in &cfg.methods {
             let law = JointLaw::with_threshold(
@@ -155,17 +163,18 @@ where
                 cfg.equilibrium,
                 cfg.singularity_threshold,
             )?;
-            let mut kin = KinematicState::default();
+            let mut kin_next = KinematicState::default();
             cfg.robot
-                .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &Vector::zeros(), &mut kin);
+                .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &f_now, &mut kin_next);
             let mut stats = ErrorStats::new(cfg.windows.len());
-            stats.min_singularity_measure = cfg.robot.singularity_measure(&kin.j);
+            stats.min_singularity_measure = cfg.robot.singularity_measure(&kin_next.j);
             lanes.push(JointLane {
                 law,
                 state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
                 failure: None,
                 stats,
-                kin,
+                kin: zero_force_view(&kin_next),
+                kin_next,
             });
         }
         Ok(Self {
@@ -180,6 +189,7 @@ where
             h: cfg.step,
             steps_done: 0,
             windows: cfg.windows,
+            f_now,
         })
     }
 
@@ -238,10 +248,13 @@ where
     pub fn step(&mut self) {
         let t = self.time();
         let t_new = (self.steps_done + 1) as f64 * self.h;
+        // Every model samples the force at the same stage times: evaluate it once per stage.
+        let forces = StageForces::new(self.solver, t, self.h, &self.f_now, &self.force);
+        let f_new = self.force.force(t_new);
         if self.cic_failure.is_none() {
             match self
                 .solver
-                .step(&self.cic.driven_by(&self.force), t, &self.cic_state, self.h)
+                .step(&self.cic.driven_by(&forces), t, &self.cic_state, self.h)
             {
                 Ok(s) => {
                     self.cic_state = s;
@@ -256,10 +269,14 @@ where
             if lane.failure.is_some() {
                 continue;
             }
-            match self
-                .solver
-                .step(&lane.law.driven_by(&self.force), t, &lane.state, self.h)
-            {
+            let sys = LaneSystem {
+                law: &lane.law,
+                force: &forces,
+                t0: t,
+                y0: lane.state,
+                kin0: &lane.kin_next,
+            };
+            match self.solver.step(&sys, t, &lane.state, self.h) {
                 Ok(s) => lane.state = s,
                 Err(error) => {
                     lane.failure = Some(Failure { time: t, error });
@@ -267,7 +284,8 @@ where
                 }
             }
             let robot = lane.law.robot();
-            robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &Vector::zeros(), &mut lane.kin);
+            robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &f_new, &mut lane.kin_next);
+            lane.kin = zero_force_view(&lane.kin_next);
             let st = &mut lane.stats;
             st.min_singularity_measure = st
                 .min_singularity_measure
@@ -287,6 +305,7 @@ where
                 }
             }
         }
+        self.f_now = f_new;
         self.steps_done += 1;
     }
 
@@ -295,5 +314,89 @@ where
         while self.time() < end_time - 0.5 * self.h {
             self.step();
         }
+    }
+}
+
+/// The kinematics `kin` with `K_g` for zero force (`K_g` is linear in `F`, so it is zero).
+#[inline]
+fn zero_force_view<const N: usize, const M: usize>(kin: &KinematicState<N, M>) -> KinematicState<N, M> {
+    KinematicState {
+        k_g: Matrix::zeros(),
+        ..*kin
+    }
+}
+
+/// The force sampled once at the stage times of one step, shared by every model; any other
+/// time falls through to the force input itself.
+struct StageForces<'a, F, const M: usize> {
+    times: [f64; MAX_STAGES],
+    forces: [Vector<M>; MAX_STAGES],
+    stages: usize,
+    input: &'a F,
+}
+
+impl<'a, F: ForceInput<M>, const M: usize> StageForces<'a, F, M> {
+    /// Samples `input` at the stage times of a step `h` from `t`; `f_t` is `F(t)`, known
+    /// already.
+    #[inline]
+    fn new(solver: Solver, t: f64, h: f64, f_t: &Vector<M>, input: &'a F) -> Self {
+        let times = solver.stage_times(t, h);
+        let stages = solver.stages();
+        let mut forces = [Vector::<M>::zeros(); MAX_STAGES];
+        for i in 0..stages {
+            forces[i] = if times[i] == t {
+                *f_t
+            } else {
+                input.force(times[i])
+            };
+        }
+        Self {
+            times,
+            forces,
+            stages,
+            input,
+        }
+    }
+}
+
+impl<F: ForceInput<M>, const M: usize> ForceInput<M> for StageForces<'_, F, M> {
+    #[inline]
+    fn force(&self, t: f64) -> Vector<M> {
+        for i in 0..self.stages {
+            if self.times[i] == t {
+                return self.forces[i];
+            }
+        }
+        self.input.force(t)
+    }
+}
+
+/// One joint model's right-hand side within a step from `(t0, y0)`: the first stage, at
+/// exactly that time and state, reuses the kinematics `kin0` computed at the end of the
+/// previous step (same `θ`, `θ̇` and force, hence the same values); other stages evaluate
+/// their own.
+struct LaneSystem<'a, R, F, const N: usize, const M: usize> {
+    law: &'a JointLaw<R, N, M>,
+    force: &'a F,
+    t0: f64,
+    y0: PhaseState<N>,
+    kin0: &'a KinematicState<N, M>,
+}
+
+impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> OdeSystem
+    for LaneSystem<'_, R, F, N, M>
+{
+    type State = PhaseState<N>;
+    #[inline]
+    fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
+        let f = self.force.force(t);
+        let qdd = if t == self.t0 && *y == self.y0 {
+            self.law
+                .acceleration_from_kinematics(&y.pos, &y.vel, &f, self.kin0)?
+        } else {
+            let mut kin = KinematicState::default();
+            self.law.evaluate(&y.pos, &y.vel, &f, &mut kin)?
+        };
+        Ok(PhaseState::new(y.vel, qdd))
     }
 }

@@ -99,6 +99,11 @@ pub trait SerialChain<const N: usize, const M: usize> {
     /// [`SerialChain::manipulability_scale`]. It is zero exactly at a singularity; for the
     /// planar 2R arm it equals `|sin θ₂|`.
     fn singularity_measure(&self, j: &Matrix<M, N>) -> f64 {
+        if M == 2 && N == 2 {
+            // Square J: sqrt(det(J Jᵀ)) = |det J|, without the square root.
+            let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
+            return det.abs() / self.manipulability_scale();
+        }
         let jjt = j * j.transpose();
         let det = match M {
             1 => jjt[(0, 0)],
