@@ -1,1 +1,81 @@
-//! Real-time admittance controller (being built).
+//! Real-time admittance control: measured force in, joint position commands out.
+//!
+//! This is the loop of the paper's experiment (spec §5, fig. 3): a force/torque sensor at the
+//! end-effector, a joint-space admittance law turning the force into a joint displacement
+//! `θₑ` added to the equilibrium `θ₀`, and the robot's own joint position controller
+//! following `θ = θ₀ + θₑ`. The [`Controller`] is that middle block, shaped like a loop
+//! (as ruckig's): built once with [`Controller::new`], which validates everything, then called
+//! every cycle with [`Controller::update`]`(&input, &mut output)`.
+//!
+//! # One cycle
+//!
+//! 1. Check the [`Input`]: a finite `dt` in `(0, max_dt]` and, if given, a finite
+//!    `q_measured` (used only for [`Output::tracking_error`]).
+//! 2. Advance a running gain blend (see [`Controller::set_gains`]).
+//! 3. Process the raw wrench through the [`sensor`] pipeline: bias (tare) → range check →
+//!    rotation to the base frame → low-pass → dead-band → axis selection.
+//! 4. Integrate the admittance model over `dt` with that force held (zero-order hold), with the
+//!    configured [`Solver`](crate::integrate::Solver) (default ode3) and `substeps`:
+//!    - [`Mode::Joint`]`(method)` integrates the joint law [`JointLaw`](crate::law::JointLaw)
+//!      of SMM, CCT or LDMM in `(θ, θ̇)`;
+//!    - [`Mode::Cic`] integrates Cartesian impedance [`CicLaw`](crate::law::CicLaw) in
+//!      `(Xₑ, Ẋₑ)` and maps the result to joints by exact inverse kinematics
+//!      ([`ik::InverseKinematics`]) on the equilibrium's branch, `θ̇ = J⁻¹ Ẋ`,
+//!      `θ̈ = J⁻¹ (Ẍ − J̇ θ̇)`.
+//! 5. Saturate joint velocity and acceleration ([`Limits`]).
+//! 6. Write `q_cmd`, `qd_cmd`, `qdd_cmd` and the [`Status`] flags into the [`Output`].
+//!
+//! Whatever goes wrong inside a cycle — a NaN or out-of-range wrench, a NaN measurement,
+//! a bad `dt`, a step that would reach the singularity stop threshold, an unreachable CIC
+//! target — the cycle *holds* the last safe command (zero velocity and acceleration) and
+//! reports a `HELD_*` flag; the next good cycle continues from there. Before the stop
+//! threshold, [`Status::SINGULARITY_WARNING`] reports the approach.
+//!
+//! # Real-time use
+//!
+//! Build the controller (and any new gains for [`Controller::set_gains`]) outside the control
+//! thread: construction validates and allocates. [`Controller::update`],
+//! [`Controller::set_gains`] and [`Controller::tare`] then allocate nothing, take no lock,
+//! do no I/O and never panic on data; everything lives on the stack or inside the
+//! controller. One update of the 2-DOF arm costs a few hundred nanoseconds.
+//!
+//! ```
+//! use impmap::control::{Controller, ControllerConfig, Input, Mode, Output, SensorConfig};
+//! use impmap::mapping::Method;
+//! use impmap::robot::PlanarArm;
+//! use impmap::{CartesianGains, Vector};
+//!
+//! // Table 2 of the paper; push along −y only (axis selection keeps base axis 1).
+//! let gains = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2])?;
+//! let q0 = Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
+//! let mut cfg = ControllerConfig::new(PlanarArm::fum_scara(), Mode::Joint(Method::Ldmm), gains, q0);
+//! cfg.sensor = SensorConfig { cutoff_hz: Some(20.0), ..SensorConfig::default() }.with_only_axis(1);
+//! let mut ctrl = Controller::new(cfg)?;
+//!
+//! let mut out = ctrl.rest_output();
+//! for _ in 0..1000 {
+//!     let wrench = Vector::<2>::new(0.3, -10.0); // from the sensor driver [N]
+//!     let status = ctrl.update(&Input::new(wrench, 1e-3), &mut out);
+//!     assert!(!status.is_held());
+//!     // send out.q_cmd (and out.qd_cmd, out.qdd_cmd as feedforward) to the robot
+//! }
+//! assert!(out.x_cmd[1] < 0.3 && (out.x_cmd[0] - 0.4).abs() < 1e-9); // moved along −y only
+//! # Ok::<(), impmap::Error>(())
+//! ```
+//!
+//! Design helpers for the gains (allocating; call them before the loop) are in [`design`].
+
+mod controller;
+pub mod design;
+pub mod ik;
+pub mod sensor;
+mod status;
+
+pub use controller::{
+    Controller, ControllerConfig, Input, Limits, Mode, Output, BLEND_SNAP_TOL, DEFAULT_GAIN_TIME_CONSTANT,
+    DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL,
+};
+pub use design::damping_from_ratio;
+pub use ik::{Elbow, IkError, InverseKinematics};
+pub use sensor::{ForcePipeline, Rejection, SensorConfig};
+pub use status::Status;
