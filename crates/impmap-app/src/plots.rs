@@ -1,1 +1,821 @@
-//! Figures of a run, as SVG and PNG (being built).
+//! Figures of a run, as SVG and PNG: the paper's set (spec §5, figures 5–21).
+//!
+//! - `force`: the external force `F(t)` [N] (paper fig. 5);
+//! - `paths`: end-effector paths in the workspace with the arm at `θ₀` and the reachable
+//!   boundary `|l₁ − l₂| ≤ |X| ≤ l₁ + l₂` (fig. 6), equal aspect ratio, whole workspace and a
+//!   zoom on the paths side by side;
+//! - `x`, `y`: end-effector coordinates of CIC and every joint model over time (figs. 7–8);
+//! - `error_x`, `error_y`: `X_model − X_CIC` of every joint model (figs. 9–10);
+//! - `<method>_<stiffness|damping|mass>`: the four elements of `K_θ` (LDMM: `K'_θ = JᵀK_x`),
+//!   `D_θ` and `M_θ` of each method over time, one subplot per element (figs. 11–21).
+//!
+//! Text is drawn with DejaVu Sans embedded in the binary (plotters' `ab_glyph` backend), so PNGs
+//! render the same on a machine without any system font. Colours are fixed per model: CIC
+//! black, SMM blue, CCT red, LDMM green (dashed, since it lies on top of CIC).
+//!
+//! Every file is written whole or not at all: SVGs through [`write_atomic`], PNGs encoded into
+//! a temporary file in the destination folder and renamed into place.
+
+mod draw;
+
+use crate::error::{AppError, AppResult};
+use crate::output::write_atomic;
+use crate::record::{ModelRecord, RunRecord};
+use draw::{Body, FigureData, Line, Marker, Panel, Stroke, Workspace};
+use impmap::mapping::Method;
+use plotters::prelude::{BitMapBackend, IntoDrawingArea, RGBColor, SVGBackend};
+use plotters::style::{FontStyle, BLACK};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+/// Size of every figure, `(width, height)` [px].
+pub const FIGURE_SIZE: (u32, u32) = (900, 600);
+/// At most this many points are drawn per line; longer series are decimated evenly
+/// (the last sample is always kept, so a failed model's series ends where it stopped).
+pub const MAX_POINTS_PER_LINE: usize = 2000;
+/// Number of threads the figures are rendered on.
+const RENDER_THREADS: usize = 2;
+
+/// One written figure.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Figure {
+    /// File stem, e.g. `"paths"` or `"ldmm_damping"`.
+    pub name: String,
+    /// Human-readable title, as drawn on the figure.
+    pub title: String,
+    /// Path of the SVG file.
+    pub svg: PathBuf,
+    /// Path of the PNG file.
+    pub png: PathBuf,
+}
+
+/// Renders the paper's figure set of `rec` into `dir` (created if missing) as
+/// `<name>.svg` and `<name>.png`, [`FIGURE_SIZE`] pixels each, on two threads.
+///
+/// Returns the figures in a fixed order: force, paths, x, y, error_x, error_y, then for each
+/// model in the record's order its stiffness, damping and mass.
+///
+/// # Errors
+/// [`AppError::Io`] when a file cannot be written, [`AppError::Plot`] when rendering fails
+/// (including when the embedded font cannot be loaded).
+pub fn write_figures(rec: &RunRecord, dir: &Path) -> AppResult<Vec<Figure>> {
+    register_embedded_font()?;
+    std::fs::create_dir_all(dir).map_err(|source| AppError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let figures = figure_set(rec);
+    let next = AtomicUsize::new(0);
+    let rendered: Vec<Vec<(usize, AppResult<Figure>)>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..RENDER_THREADS)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(fig) = figures.get(i) else { break };
+                        done.push((i, render(fig, dir)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    let mut slots: Vec<Option<AppResult<Figure>>> = figures.iter().map(|_| None).collect();
+    for (i, result) in rendered.into_iter().flatten() {
+        slots[i] = Some(result);
+    }
+    slots
+        .into_iter()
+        .zip(&figures)
+        .map(|(slot, fig)| {
+            slot.unwrap_or_else(|| {
+                Err(AppError::Plot {
+                    name: fig.name.clone(),
+                    message: "the rendering thread stopped unexpectedly".to_string(),
+                })
+            })
+        })
+        .collect()
+}
+
+/// Registers DejaVu Sans (regular and bold) as plotters' `sans-serif` family, once per process.
+fn register_embedded_font() -> AppResult<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(draw::FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
+            && plotters::style::register_font(draw::FONT, FontStyle::Bold, dejavu::sans::bold()).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(AppError::Plot {
+            name: "font".to_string(),
+            message: "the embedded DejaVu Sans font could not be parsed".to_string(),
+        })
+    }
+}
+
+/// Renders one figure to its SVG and PNG files in `dir`.
+fn render(fig: &FigureData, dir: &Path) -> AppResult<Figure> {
+    let plot_err = |message: String| AppError::Plot {
+        name: fig.name.clone(),
+        message,
+    };
+    let svg_path = dir.join(format!("{}.svg", fig.name));
+    let png_path = dir.join(format!("{}.png", fig.name));
+
+    let svg = render_svg(fig).map_err(plot_err)?;
+    write_atomic(&svg_path, svg.as_bytes())?;
+
+    let io = |source| AppError::Io {
+        path: png_path.clone(),
+        source,
+    };
+    // plotters encodes PNGs only to a path (chosen by extension): encode into a temporary
+    // `.png` next to the destination, then rename it into place.
+    let tmp = tempfile::Builder::new()
+        .prefix(".impmap-")
+        .suffix(".png")
+        .tempfile_in(dir)
+        .map_err(io)?;
+    {
+        let root = BitMapBackend::new(tmp.path(), FIGURE_SIZE).into_drawing_area();
+        draw::draw_figure(fig, &root).map_err(plot_err)?;
+        root.present().map_err(|e| plot_err(e.to_string()))?;
+    }
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(&png_path).map_err(|e| io(e.error))?;
+
+    Ok(Figure {
+        name: fig.name.clone(),
+        title: fig.title.clone(),
+        svg: svg_path,
+        png: png_path,
+    })
+}
+
+/// Renders one figure to an SVG document.
+fn render_svg(fig: &FigureData) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE).into_drawing_area();
+        draw::draw_figure(fig, &root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// Colour of a joint model in every figure.
+fn model_color(method: Method) -> RGBColor {
+    match method {
+        Method::Smm => RGBColor(31, 100, 200),
+        Method::Cct => RGBColor(214, 39, 40),
+        Method::Ldmm => RGBColor(30, 160, 60),
+    }
+}
+
+/// Stroke of a joint model's lines.
+fn model_stroke(method: Method) -> Stroke {
+    Stroke {
+        color: model_color(method),
+        width: 2,
+        dashed: method == Method::Ldmm,
+    }
+}
+
+/// Stroke of CIC's lines: thick black, drawn first so the models show on top.
+const CIC_STROKE: Stroke = Stroke {
+    color: BLACK,
+    width: 3,
+    dashed: false,
+};
+
+/// A time series `value(i)` over the first `n` samples of `t`, decimated to
+/// [`MAX_POINTS_PER_LINE`].
+fn time_line(t: &[f64], n: usize, value: impl Fn(usize) -> f64, label: &str, stroke: Stroke) -> Line {
+    let n = n.min(t.len());
+    let step = draw::stride(n, MAX_POINTS_PER_LINE);
+    Line {
+        label: Some(label.to_string()),
+        stroke,
+        points: draw::sample_indices(n, step).map(|i| (t[i], value(i))).collect(),
+    }
+}
+
+/// The `x`–`y` path of `n` positions, decimated to [`MAX_POINTS_PER_LINE`].
+fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
+    let step = draw::stride(x.len(), MAX_POINTS_PER_LINE);
+    Line {
+        label: Some(label.to_string()),
+        stroke,
+        points: draw::sample_indices(x.len(), step)
+            .map(|i| (x[i][0], x[i][1]))
+            .collect(),
+    }
+}
+
+/// Failure markers of the given models.
+fn failure_markers<'a>(models: impl Iterator<Item = &'a ModelRecord>) -> Vec<Marker> {
+    models
+        .filter_map(|m| {
+            m.failure.as_ref().map(|f| Marker {
+                at: f.time,
+                color: model_color(m.method),
+                label: format!("{} stops at t = {:.3} s", m.method.label(), f.time),
+            })
+        })
+        .collect()
+}
+
+/// Time span of the run [s].
+fn time_range(rec: &RunRecord) -> (f64, f64) {
+    match (rec.t.first(), rec.t.last()) {
+        (Some(&a), Some(&b)) if a.is_finite() && b.is_finite() => (a, b),
+        _ => (0.0, 1.0),
+    }
+}
+
+/// A matrix series of a joint model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MatrixKind {
+    Stiffness,
+    Damping,
+    Mass,
+}
+
+impl MatrixKind {
+    const ALL: [MatrixKind; 3] = [MatrixKind::Stiffness, MatrixKind::Damping, MatrixKind::Mass];
+
+    fn name(self) -> &'static str {
+        match self {
+            MatrixKind::Stiffness => "stiffness",
+            MatrixKind::Damping => "damping",
+            MatrixKind::Mass => "mass",
+        }
+    }
+
+    /// Symbol and unit of the matrix under `method`.
+    fn symbol_unit(self, method: Method) -> (&'static str, &'static str) {
+        match (self, method) {
+            (MatrixKind::Stiffness, Method::Ldmm) => ("K'_θ", "N"),
+            (MatrixKind::Stiffness, _) => ("K_θ", "N·m/rad"),
+            (MatrixKind::Damping, _) => ("D_θ", "N·m·s/rad"),
+            (MatrixKind::Mass, _) => ("M_θ", "kg·m²"),
+        }
+    }
+
+    /// Title of the figure, with the mapping's formula.
+    fn title(self, method: Method) -> String {
+        let what = match (self, method) {
+            (MatrixKind::Stiffness, Method::Smm) => "joint stiffness K_θ = JᵀK_xJ",
+            (MatrixKind::Stiffness, Method::Cct) => "joint stiffness K_θ = JᵀK_xJ + K_g(θ, F)",
+            (MatrixKind::Stiffness, Method::Ldmm) => "quasi-stiffness K'_θ = JᵀK_x",
+            (MatrixKind::Damping, Method::Ldmm) => "joint damping D_θ = JᵀD_xJ + JᵀM_x dJ/dt",
+            (MatrixKind::Damping, _) => "joint damping D_θ = JᵀD_xJ",
+            (MatrixKind::Mass, _) => "joint inertia M_θ = JᵀM_xJ",
+        };
+        format!("{}: {what}", method.label())
+    }
+
+    fn series(self, m: &ModelRecord) -> &[[f64; 4]] {
+        match self {
+            MatrixKind::Stiffness => &m.series.stiffness,
+            MatrixKind::Damping => &m.series.damping,
+            MatrixKind::Mass => &m.series.mass,
+        }
+    }
+}
+
+/// Legend entries: CIC (when `with_cic`) and every model.
+fn model_legend(rec: &RunRecord, with_cic: bool) -> Vec<(String, Stroke)> {
+    let mut legend = Vec::new();
+    if with_cic {
+        legend.push(("CIC".to_string(), CIC_STROKE));
+    }
+    for m in &rec.models {
+        legend.push((m.method.label().to_string(), model_stroke(m.method)));
+    }
+    legend
+}
+
+/// Describes every figure of the set, in output order.
+fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
+    let t = &rec.t;
+    let t_range = time_range(rec);
+    let mut figs = Vec::new();
+
+    // Force (fig. 5).
+    let n_force = rec.force.len();
+    let force_lines = vec![
+        time_line(t, n_force, |i| rec.force[i][0], "Fx", fx_stroke()),
+        time_line(t, n_force, |i| rec.force[i][1], "Fy", fy_stroke()),
+    ];
+    figs.push(FigureData {
+        name: "force".to_string(),
+        title: "External force on the end-effector".to_string(),
+        legend: vec![("Fx".to_string(), fx_stroke()), ("Fy".to_string(), fy_stroke())],
+        body: Body::Single(Panel {
+            caption: None,
+            x_range: t_range,
+            x_desc: "t [s]".to_string(),
+            y_desc: "F [N]".to_string(),
+            lines: force_lines,
+            markers: Vec::new(),
+        }),
+    });
+
+    // Paths in the workspace (fig. 6).
+    let [l1, l2] = rec.link_lengths;
+    let [q1, q2] = rec.q0;
+    let elbow = (l1 * q1.cos(), l1 * q1.sin());
+    let tip = (elbow.0 + l2 * (q1 + q2).cos(), elbow.1 + l2 * (q1 + q2).sin());
+    let mut paths = vec![path_line(&rec.cic_x, "CIC", CIC_STROKE)];
+    paths.extend(
+        rec.models
+            .iter()
+            .map(|m| path_line(&m.series.x, m.method.label(), model_stroke(m.method))),
+    );
+    let mut legend = model_legend(rec, true);
+    legend.push((
+        "arm at θ₀".to_string(),
+        Stroke {
+            color: RGBColor(105, 105, 115),
+            width: 6,
+            dashed: false,
+        },
+    ));
+    legend.push((
+        "reach |l₁ − l₂| ≤ |X| ≤ l₁ + l₂".to_string(),
+        Stroke {
+            color: RGBColor(150, 150, 150),
+            width: 2,
+            dashed: true,
+        },
+    ));
+    figs.push(FigureData {
+        name: "paths".to_string(),
+        title: "End-effector paths in the workspace".to_string(),
+        legend,
+        body: Body::Workspace(Workspace {
+            link_lengths: rec.link_lengths,
+            arm: [(0.0, 0.0), elbow, tip],
+            paths,
+        }),
+    });
+
+    // x(t), y(t) (figs. 7–8) and errors against CIC (figs. 9–10).
+    let markers = failure_markers(rec.models.iter());
+    for (axis, coord) in [(0, "x"), (1, "y")] {
+        let mut lines = vec![time_line(
+            t,
+            rec.cic_x.len(),
+            |i| rec.cic_x[i][axis],
+            "CIC",
+            CIC_STROKE,
+        )];
+        lines.extend(rec.models.iter().map(|m| {
+            let x = &m.series.x;
+            time_line(
+                t,
+                x.len(),
+                |i| x[i][axis],
+                m.method.label(),
+                model_stroke(m.method),
+            )
+        }));
+        figs.push(FigureData {
+            name: coord.to_string(),
+            title: format!("End-effector {coord}(t)"),
+            legend: model_legend(rec, true),
+            body: Body::Single(Panel {
+                caption: None,
+                x_range: t_range,
+                x_desc: "t [s]".to_string(),
+                y_desc: format!("{coord} [m]"),
+                lines,
+                markers: markers.clone(),
+            }),
+        });
+    }
+    for (axis, coord) in [(0, "x"), (1, "y")] {
+        let lines = rec
+            .models
+            .iter()
+            .map(|m| {
+                let e = &m.series.error;
+                time_line(
+                    t,
+                    e.len(),
+                    |i| e[i][axis],
+                    m.method.label(),
+                    model_stroke(m.method),
+                )
+            })
+            .collect();
+        figs.push(FigureData {
+            name: format!("error_{coord}"),
+            title: format!("Error against CIC in {coord}"),
+            legend: model_legend(rec, false),
+            body: Body::Single(Panel {
+                caption: None,
+                x_range: t_range,
+                x_desc: "t [s]".to_string(),
+                y_desc: format!("e_{coord} = {coord} − {coord}_CIC [m]"),
+                lines,
+                markers: markers.clone(),
+            }),
+        });
+    }
+
+    // Matrix elements over time (figs. 11–21).
+    for m in &rec.models {
+        let own_marker = failure_markers(std::iter::once(m));
+        for kind in MatrixKind::ALL {
+            let (symbol, unit) = kind.symbol_unit(m.method);
+            let series = kind.series(m);
+            let panels = (0..4)
+                .map(|k| {
+                    let element = format!("{symbol}({},{})", k / 2 + 1, k % 2 + 1);
+                    let mut line = time_line(t, series.len(), |i| series[i][k], "", model_stroke(m.method));
+                    line.label = None;
+                    line.stroke.dashed = false;
+                    Panel {
+                        caption: Some(element.clone()),
+                        x_range: t_range,
+                        x_desc: "t [s]".to_string(),
+                        y_desc: format!("{element} [{unit}]"),
+                        lines: vec![line],
+                        markers: own_marker.clone(),
+                    }
+                })
+                .collect();
+            figs.push(FigureData {
+                name: format!("{}_{}", m.method.name(), kind.name()),
+                title: kind.title(m.method),
+                legend: Vec::new(),
+                body: Body::Grid {
+                    rows: 2,
+                    cols: 2,
+                    panels,
+                },
+            });
+        }
+    }
+    figs
+}
+
+fn fx_stroke() -> Stroke {
+    Stroke {
+        color: RGBColor(31, 100, 200),
+        width: 2,
+        dashed: false,
+    }
+}
+
+fn fy_stroke() -> Stroke {
+    Stroke {
+        color: RGBColor(230, 120, 20),
+        width: 2,
+        dashed: false,
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::record::{FailureRecord, ModelSeries};
+    use draw::{clip_polyline, clip_segment, equal_aspect, tick_formatter, y_range, Window};
+
+    /// A synthetic run: 10 s at 1 ms (10 001 samples), CIC on a circle arc, SMM offset from it,
+    /// CCT stopping at 4 s, LDMM equal to CIC.
+    pub(crate) fn synthetic_record() -> RunRecord {
+        let n = 10_001;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
+        let (l1, l2) = (0.4, 0.3);
+        let q0 = [0.0, std::f64::consts::FRAC_PI_2];
+        let x0 = [0.4, 0.3];
+        let cic_x: Vec<[f64; 2]> = t
+            .iter()
+            .map(|&s| {
+                let a = 0.2 * s;
+                [x0[0] + 0.1 * (a.cos() - 1.0), x0[1] - 0.1 * a.sin()]
+            })
+            .collect();
+        let force = t
+            .iter()
+            .map(|&s| [20.0 * (0.3 * s).sin().powi(2), -10.0 * (0.5 * s).sin()])
+            .collect();
+        let model = |len: usize, offset: f64| {
+            let x: Vec<[f64; 2]> = cic_x[..len]
+                .iter()
+                .zip(&t)
+                .map(|(p, &s)| [p[0] + offset * s, p[1] - 0.5 * offset * s])
+                .collect();
+            let error = x
+                .iter()
+                .zip(&cic_x)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+                .collect();
+            let mat = |scale: f64| {
+                t[..len]
+                    .iter()
+                    .map(|&s| {
+                        [
+                            scale * (1.0 + 0.1 * s.sin()),
+                            0.5 * scale,
+                            0.4 * scale * s.cos(),
+                            scale,
+                        ]
+                    })
+                    .collect::<Vec<_>>()
+            };
+            ModelSeries {
+                q: vec![[0.0, 1.5]; len],
+                qd: vec![[0.0, 0.0]; len],
+                x,
+                error,
+                singularity: vec![1.0; len],
+                mass: mat(2.5),
+                damping: mat(25.0),
+                stiffness: mat(30.0),
+            }
+        };
+        let models = vec![
+            ModelRecord {
+                method: Method::Smm,
+                series: model(n, 2e-3),
+                failure: None,
+            },
+            ModelRecord {
+                method: Method::Cct,
+                series: model(4001, -3e-3),
+                failure: Some(FailureRecord {
+                    time: 4.0,
+                    reason: "singularity measure below threshold".to_string(),
+                }),
+            },
+            ModelRecord {
+                method: Method::Ldmm,
+                series: model(n, 0.0),
+                failure: None,
+            },
+        ];
+        RunRecord {
+            name: "synthetic".to_string(),
+            link_lengths: [l1, l2],
+            q0,
+            x0,
+            t,
+            force,
+            cic_x,
+            models,
+        }
+    }
+
+    fn expected_names() -> Vec<String> {
+        let mut names: Vec<String> = ["force", "paths", "x", "y", "error_x", "error_y"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for m in ["smm", "cct", "ldmm"] {
+            for k in ["stiffness", "damping", "mass"] {
+                names.push(format!("{m}_{k}"));
+            }
+        }
+        names
+    }
+
+    /// Width and height from a PNG's IHDR chunk, after checking the signature.
+    fn png_size(bytes: &[u8]) -> (u32, u32) {
+        assert!(bytes.len() > 24, "PNG too short");
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+        assert_eq!(&bytes[12..16], b"IHDR", "first chunk is IHDR");
+        let w = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
+        let h = u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]);
+        (w, h)
+    }
+
+    #[test]
+    fn writes_every_figure_as_svg_and_png() {
+        let rec = synthetic_record();
+        let dir = tempfile::tempdir().expect("tempdir");
+        let figures = write_figures(&rec, dir.path()).expect("figures");
+        let names: Vec<String> = figures.iter().map(|f| f.name.clone()).collect();
+        assert_eq!(names, expected_names());
+        for f in &figures {
+            assert_eq!(f.svg, dir.path().join(format!("{}.svg", f.name)));
+            assert_eq!(f.png, dir.path().join(format!("{}.png", f.name)));
+            let png = std::fs::read(&f.png).expect("png");
+            assert_eq!(png_size(&png), FIGURE_SIZE, "{}", f.name);
+            let svg = std::fs::read_to_string(&f.svg).expect("svg");
+            assert!(svg.starts_with("<svg"), "{}", f.name);
+            assert!(svg.trim_end().ends_with("</svg>"), "{}", f.name);
+            assert!(svg.contains(&f.title.replace('\'', "&apos;")), "{} title", f.name);
+        }
+        // Nothing but the figures is left in the folder (no temporary files).
+        let mut present: Vec<String> = std::fs::read_dir(dir.path())
+            .expect("read_dir")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        present.sort();
+        let mut wanted: Vec<String> = expected_names()
+            .iter()
+            .flat_map(|n| [format!("{n}.svg"), format!("{n}.png")])
+            .collect();
+        wanted.sort();
+        assert_eq!(present, wanted);
+    }
+
+    #[test]
+    fn svgs_carry_axis_labels_with_units_and_failure_markers() {
+        register_embedded_font().expect("font");
+        let rec = synthetic_record();
+        let svg = |name: &str| {
+            let fig = figure_set(&rec).into_iter().find(|f| f.name == name).expect(name);
+            render_svg(&fig).expect("svg")
+        };
+        let force = svg("force");
+        for label in ["t [s]", "F [N]", "Fx", "Fy"] {
+            assert!(force.contains(label), "force: {label}");
+        }
+        let paths = svg("paths");
+        for label in ["x [m]", "y [m]", "CIC", "SMM", "CCT", "LDMM", "arm at θ₀"] {
+            assert!(paths.contains(label), "paths: {label}");
+        }
+        assert!(svg("x").contains("x [m]"));
+        assert!(svg("y").contains("y [m]"));
+        let ex = svg("error_x");
+        assert!(ex.contains("e_x = x − x_CIC [m]"));
+        assert!(ex.contains("CCT stops at t = 4.000 s"));
+        assert!(!ex.contains("SMM stops"), "SMM did not fail");
+        assert!(svg("smm_stiffness").contains("K_θ(1,2) [N·m/rad]"));
+        assert!(svg("cct_damping").contains("D_θ(2,1) [N·m·s/rad]"));
+        assert!(svg("ldmm_mass").contains("M_θ(2,2) [kg·m²]"));
+        assert!(svg("ldmm_stiffness").contains("K&apos;_θ(1,1) [N]"));
+    }
+
+    #[test]
+    fn long_series_are_decimated() {
+        register_embedded_font().expect("font");
+        let rec = synthetic_record();
+        let fig = figure_set(&rec).into_iter().find(|f| f.name == "x").expect("x");
+        let svg = render_svg(&fig).expect("svg");
+        let mut counts = Vec::new();
+        for chunk in svg.split("<polyline").skip(1) {
+            let points = chunk
+                .split("points=\"")
+                .nth(1)
+                .and_then(|p| p.split('"').next())
+                .unwrap_or("");
+            counts.push(points.split_whitespace().count());
+        }
+        let longest = counts.iter().copied().max().unwrap_or(0);
+        // 10 001 samples in the record; the longest drawn line must be cut to the limit.
+        assert!(
+            longest > MAX_POINTS_PER_LINE / 2,
+            "longest line has {longest} points"
+        );
+        assert!(
+            longest <= MAX_POINTS_PER_LINE + 1,
+            "longest line has {longest} points"
+        );
+    }
+
+    /// Renders `fig` to an RGB buffer.
+    fn raster(fig: &FigureData) -> Vec<u8> {
+        let (w, h) = FIGURE_SIZE;
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, FIGURE_SIZE).into_drawing_area();
+            draw::draw_figure(fig, &root).expect("draw");
+            root.present().expect("present");
+        }
+        buf
+    }
+
+    /// Number of non-white pixels in the rectangle `[x0, x1) × [y0, y1)`.
+    fn ink(buf: &[u8], (x0, x1): (u32, u32), (y0, y1): (u32, u32)) -> usize {
+        let w = FIGURE_SIZE.0;
+        let mut n = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = ((y * w + x) * 3) as usize;
+                if buf[i] < 200 || buf[i + 1] < 200 || buf[i + 2] < 200 {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    #[test]
+    fn png_text_renders_with_the_embedded_font() {
+        register_embedded_font().expect("font");
+        let rec = synthetic_record();
+        let with_text = figure_set(&rec)
+            .into_iter()
+            .find(|f| f.name == "force")
+            .expect("force");
+        let mut blank = with_text.clone();
+        blank.title = String::new();
+        blank.legend.clear();
+        if let Body::Single(p) = &mut blank.body {
+            p.y_desc = String::new();
+        }
+        let a = raster(&with_text);
+        let b = raster(&blank);
+        // Title region (top band, centre) and the rotated y-axis description (left strip).
+        let title = ((250, 650), (0, 30));
+        let y_desc = ((0, 30), (150, 450));
+        assert!(
+            ink(&a, title.0, title.1) > 200,
+            "title drawn: {}",
+            ink(&a, title.0, title.1)
+        );
+        assert_eq!(ink(&b, title.0, title.1), 0, "no title, no ink");
+        assert!(
+            ink(&a, y_desc.0, y_desc.1) > 30,
+            "y label drawn: {}",
+            ink(&a, y_desc.0, y_desc.1)
+        );
+        assert_eq!(ink(&b, y_desc.0, y_desc.1), 0, "no y label, no ink");
+    }
+
+    #[test]
+    fn equal_aspect_gives_same_scale_on_both_axes_and_contains_the_window() {
+        let w = Window {
+            x: (0.1, 0.5),
+            y: (-0.2, 0.0),
+        };
+        for px in [(400, 300), (300, 500), (640, 480)] {
+            let e = equal_aspect(w, px);
+            let sx = (e.x.1 - e.x.0) / f64::from(px.0);
+            let sy = (e.y.1 - e.y.0) / f64::from(px.1);
+            assert!((sx - sy).abs() < 1e-12 * sx, "{px:?}: {sx} vs {sy}");
+            assert!(e.x.0 <= w.x.0 && e.x.1 >= w.x.1 && e.y.0 <= w.y.0 && e.y.1 >= w.y.1);
+            // Tight along one axis.
+            let tight_x = ((e.x.1 - e.x.0) - 0.4).abs() < 1e-12;
+            let tight_y = ((e.y.1 - e.y.0) - 0.2).abs() < 1e-12;
+            assert!(tight_x || tight_y);
+        }
+    }
+
+    #[test]
+    fn clipping_keeps_the_visible_part_only() {
+        let w = Window {
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+        };
+        let (a, b) = clip_segment((-1.0, 0.5), (2.0, 0.5), &w).expect("crosses");
+        assert!((a.0 - 0.0).abs() < 1e-15 && (b.0 - 1.0).abs() < 1e-15);
+        assert!(clip_segment((-1.0, 2.0), (2.0, 2.0), &w).is_none());
+        let (a, b) = clip_segment((0.5, -1.0), (0.5, 0.25), &w).expect("enters");
+        assert_eq!((a, b), ((0.5, 0.0), (0.5, 0.25)));
+        // In, out, in again: two pieces.
+        let pieces = clip_polyline(&[(0.2, 0.2), (0.8, 0.2), (0.8, 1.5), (0.2, 1.5), (0.2, 0.8)], &w);
+        assert_eq!(pieces.len(), 2);
+        assert_eq!(pieces[0].first(), Some(&(0.2, 0.2)));
+        assert_eq!(pieces[0].last(), Some(&(0.8, 1.0)));
+        assert_eq!(pieces[1].first(), Some(&(0.2, 1.0)));
+        assert_eq!(pieces[1].last(), Some(&(0.2, 0.8)));
+    }
+
+    #[test]
+    fn decimation_keeps_first_and_last_sample() {
+        let idx: Vec<usize> = draw::sample_indices(10, draw::stride(10, 4)).collect();
+        assert_eq!(idx, vec![0, 3, 6, 9]);
+        let idx: Vec<usize> = draw::sample_indices(11, draw::stride(11, 4)).collect();
+        assert_eq!(idx, vec![0, 3, 6, 9, 10]);
+        assert_eq!(draw::sample_indices(0, 1).count(), 0);
+        assert_eq!(draw::sample_indices(5, draw::stride(5, 2000)).count(), 5);
+    }
+
+    #[test]
+    fn ranges_and_ticks_are_sensible() {
+        let line = |pts: Vec<(f64, f64)>| Line {
+            label: None,
+            stroke: CIC_STROKE,
+            points: pts,
+        };
+        assert_eq!(y_range(&[line(vec![(0.0, 0.0), (1.0, 10.0)])]), (-0.5, 10.5));
+        // A constant series is centred with ±5 % of its magnitude.
+        let (lo, hi) = y_range(&[line(vec![(0.0, 30.0), (1.0, 30.0), (2.0, f64::NAN)])]);
+        assert!((lo - 28.5).abs() < 1e-12 && (hi - 31.5).abs() < 1e-12);
+        assert_eq!(y_range(&[line(vec![])]), (-1.0, 1.0));
+        let f = tick_formatter(0.0, 20.0);
+        assert_eq!(f(&5.0), "5");
+        let f = tick_formatter(-0.2, 0.4);
+        assert_eq!(f(&0.1), "0.1");
+        let f = tick_formatter(0.0, 0.3);
+        assert_eq!(f(&0.1), "0.10");
+        assert_eq!(f(&1e-17), "0");
+        let f = tick_formatter(-2e-3, 1e-3);
+        assert_eq!(f(&-1.5e-3), "-1.5e-3");
+    }
+}
