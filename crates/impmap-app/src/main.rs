@@ -11,7 +11,6 @@ mod record;
 mod report;
 mod run;
 mod scenario;
-mod shim;
 mod summary;
 mod table;
 

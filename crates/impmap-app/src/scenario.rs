@@ -288,7 +288,7 @@ impl Locator<'_> {
 
     /// A TOML syntax or shape error (unknown key, wrong type, missing key).
     fn toml_error(&self, e: &toml::de::Error) -> AppError {
-        let message = e.message().trim().to_string();
+        let message = e.message().trim().replace('\n', "; ");
         let (line, mut key) = match e.span() {
             Some(span) => (self.line(span.start), self.key_at(span.start)),
             None => (1, String::new()),

@@ -1,0 +1,62 @@
+//! Helpers shared by the CLI tests: running the built binary and editing the canonical scenario.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// The canonical scenario's text, as shipped.
+pub const CANONICAL: &str = include_str!("../../../../scenarios/paper-simulation.toml");
+
+/// Runs `impmap` with `args` in `cwd`.
+pub fn impmap(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_impmap"))
+        .current_dir(cwd)
+        .args(args)
+        .output()
+        .expect("the impmap binary runs")
+}
+
+/// stdout as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The canonical text with the first line that starts with `from` (after indentation)
+/// replaced by `to` (which may span several lines, or be empty to delete it).
+pub fn replace_line(text: &str, from: &str, to: &str) -> String {
+    let mut done = false;
+    let mut out = String::new();
+    for l in text.lines() {
+        if !done && l.trim_start().starts_with(from) {
+            done = true;
+            if !to.is_empty() {
+                out.push_str(to);
+                out.push('\n');
+            }
+        } else {
+            out.push_str(l);
+            out.push('\n');
+        }
+    }
+    assert!(done, "no line starts with {from:?}");
+    out
+}
+
+/// 1-based number of the first line equal to `line` (trimmed).
+pub fn line_of(text: &str, line: &str) -> usize {
+    text.lines()
+        .position(|l| l.trim() == line.trim())
+        .unwrap_or_else(|| panic!("no line {line:?}"))
+        + 1
+}
+
+/// Reads `summary.json` in `dir`.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json exists");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
