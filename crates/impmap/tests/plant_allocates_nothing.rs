@@ -1,0 +1,116 @@
+//! A warmed-up control period of the simulated robot (controller + saturation + k plant
+//! steps) allocates nothing, for every law and solver, and neither do the bare dynamics or a
+//! rejected command.
+
+use impmap::integrate::{PhaseState, Solver};
+use impmap::plant::{
+    forward_dynamics, inverse_dynamics, rnea, HeldTorque, JointCommand, PlantParams, PositionController,
+    PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming,
+};
+use impmap::Vector;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.load(Ordering::SeqCst)
+}
+
+fn command(t: f64) -> JointCommand {
+    let w = 3.0;
+    JointCommand {
+        pos: Vector::<2>::new(0.2 * (w * t).sin(), 1.5 - 0.3 * (w * t).sin()),
+        vel: Vector::<2>::new(0.2 * w * (w * t).cos(), -0.3 * w * (w * t).cos()),
+        acc: Vector::<2>::new(-0.2 * w * w * (w * t).sin(), 0.3 * w * w * (w * t).sin()),
+    }
+}
+
+// One test function only, so no other test thread allocates while we count.
+#[test]
+fn control_periods_allocate_nothing() {
+    let p = PlantParams::fum_scara();
+    let start = PhaseState::new(Vector::<2>::new(0.0, 1.5), Vector::zeros());
+    let mut sims = Vec::new();
+    for law in [
+        PositionLaw::ComputedTorque,
+        PositionLaw::PdFeedforward,
+        PositionLaw::Pd,
+    ] {
+        for solver in Solver::ALL {
+            let cfg = PositionControllerConfig {
+                law,
+                gains: PositionGains::uniform(40.0, 1.0),
+            };
+            let ctrl = PositionController::new(p, cfg).unwrap();
+            let timing = SimTiming {
+                solver,
+                ..Default::default()
+            };
+            sims.push(RobotSim::new(p, ctrl, timing, start).unwrap());
+        }
+    }
+    sims.push(RobotSim::ideal(1e-3, start.pos).unwrap());
+    let mut bad = command(0.0);
+    bad.pos[0] = f64::INFINITY;
+    // Warm up.
+    for sim in &mut sims {
+        sim.step(&command(0.0)).unwrap();
+    }
+
+    let before = allocations();
+    let mut checksum = 0.0;
+    for sim in &mut sims {
+        for k in 1..2000 {
+            let m = sim.step(&command(k as f64 * 1e-3)).unwrap();
+            checksum += m.pos[0] + m.torque_applied[1];
+            if k % 100 == 0 {
+                assert!(sim.step(&bad).is_err());
+            }
+        }
+    }
+    // The bare algorithms and one plant step.
+    let (q, qd, qdd) = (
+        Vector::<2>::new(0.3, 1.1),
+        Vector::<2>::new(-0.5, 2.0),
+        Vector::<2>::new(4.0, -1.0),
+    );
+    checksum += inverse_dynamics(&p, &q, &qd, &qdd)[0] + rnea(&p, &q, &qd, &qdd)[1];
+    checksum += forward_dynamics(&p, &q, &qd, &qdd)[0];
+    let sys = HeldTorque {
+        params: &p,
+        torque: qdd,
+    };
+    checksum += Solver::Ode5
+        .step(&sys, 0.0, &PhaseState::new(q, qd), 1e-4)
+        .unwrap()
+        .pos[0];
+    let after = allocations();
+
+    assert!(checksum.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in the stepping loop",
+        after - before
+    );
+}
