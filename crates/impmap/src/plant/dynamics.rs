@@ -271,8 +271,8 @@ impl PlantParams {
                     format!("{}; must be finite and >= 0 [N·m]", j.coulomb),
                 ));
             }
-            // `NaN > 0` is false, so NaN is rejected; +∞ means "no limit".
-            if !(j.torque_limit > 0.0) {
+            // +∞ means "no limit".
+            if j.torque_limit.is_nan() || j.torque_limit <= 0.0 {
                 return Err(invalid(
                     JOINT_LIMIT[i],
                     format!("{}; must be > 0 [N·m] (infinity for no limit)", j.torque_limit),
@@ -285,8 +285,8 @@ impl PlantParams {
                 format!("{}; must be finite and > 0 [rad/s]", self.coulomb_smoothing),
             ));
         }
-        for i in 0..2 {
-            if self.joints[i].armature + self.links[i].inertia_about_joint() <= 0.0 {
+        for (i, (link, joint)) in self.links.iter().zip(&self.joints).enumerate() {
+            if joint.armature + link.inertia_about_joint() <= 0.0 {
                 return Err(invalid(
                     LINK_INERTIA[i],
                     format!(
@@ -346,12 +346,23 @@ fn inertia_constants(p: &PlantParams) -> (f64, f64, f64) {
 #[inline]
 #[must_use]
 pub fn mass_matrix(params: &PlantParams, q: &Vector<2>) -> Matrix<2, 2> {
-    let (alpha, beta, delta) = inertia_constants(params);
-    let c2 = q[1].cos();
+    mass_matrix_at(params, &inertia_constants(params), q[1].cos())
+}
+
+/// `M` from the constants of [`inertia_constants`] and `c₂ = cos θ₂`.
+#[inline]
+fn mass_matrix_at(params: &PlantParams, k: &(f64, f64, f64), c2: f64) -> Matrix<2, 2> {
+    let (alpha, beta, delta) = *k;
     let m11 = alpha + 2.0 * beta * c2 + params.joints[0].armature;
     let m12 = delta + beta * c2;
     let m22 = delta + params.joints[1].armature;
     Matrix::<2, 2>::new(m11, m12, m12, m22)
+}
+
+/// `C θ̇` from `h = β sin θ₂`.
+#[inline]
+fn bias_at(h: f64, qd: &Vector<2>) -> Vector<2> {
+    Vector::<2>::new(-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0])
 }
 
 /// Coriolis/centrifugal matrix `C(θ, θ̇)`, 2×2 [kg·m²/s], from the Christoffel symbols of
@@ -369,8 +380,7 @@ pub fn coriolis(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2
 #[must_use]
 pub fn bias_torque(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
     let (_, beta, _) = inertia_constants(params);
-    let h = beta * q[1].sin();
-    Vector::<2>::new(-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0])
+    bias_at(beta * q[1].sin(), qd)
 }
 
 /// Joint friction torque `τ_f,i = bᵢ θ̇ᵢ + τ_c,i tanh(θ̇ᵢ / v_ε)` [N·m], opposing motion
@@ -412,8 +422,10 @@ pub fn saturate_torque(params: &PlantParams, tau: &Vector<2>) -> (Vector<2>, [bo
 #[inline]
 #[must_use]
 pub fn forward_dynamics(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>, tau: &Vector<2>) -> Vector<2> {
-    let m = mass_matrix(params, q);
-    let rhs = tau - bias_torque(params, q, qd) - friction_torque(params, qd);
+    let k = inertia_constants(params);
+    let (s2, c2) = q[1].sin_cos();
+    let m = mass_matrix_at(params, &k, c2);
+    let rhs = tau - bias_at(k.1 * s2, qd) - friction_torque(params, qd);
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
     Vector::<2>::new(
         (m[(1, 1)] * rhs[0] - m[(0, 1)] * rhs[1]) / det,

@@ -140,6 +140,8 @@ pub struct JointMeasurement {
     pub saturated: [bool; 2],
 }
 
+// One lane per robot; boxing the large variant would allocate and lose `Copy`.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Lane {
     Dynamic {
