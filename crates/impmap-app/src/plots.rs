@@ -144,6 +144,14 @@ fn render(fig: &FigureData, dir: &Path) -> AppResult<Figure> {
         .suffix(".png")
         .tempfile_in(dir)
         .map_err(io)?;
+    // Temporary files are created private (0600); outputs are ordinary files (0644).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(io)?;
+    }
     {
         let root = BitMapBackend::new(tmp.path(), FIGURE_SIZE).into_drawing_area();
         draw::draw_figure(fig, &root).map_err(plot_err)?;
@@ -808,14 +816,23 @@ pub(crate) mod tests {
         let (lo, hi) = y_range(&[line(vec![(0.0, 30.0), (1.0, 30.0), (2.0, f64::NAN)])]);
         assert!((lo - 28.5).abs() < 1e-12 && (hi - 31.5).abs() < 1e-12);
         assert_eq!(y_range(&[line(vec![])]), (-1.0, 1.0));
-        let f = tick_formatter(0.0, 20.0);
+        // Integer steps print without decimals, 0.05 steps with two.
+        let f = tick_formatter(0.0, 20.0, 9);
         assert_eq!(f(&5.0), "5");
-        let f = tick_formatter(-0.2, 0.4);
+        let f = tick_formatter(4.2, 9.2, 7);
+        assert_eq!(f(&8.0), "8");
+        let f = tick_formatter(-0.2, 0.4, 7);
         assert_eq!(f(&0.1), "0.1");
-        let f = tick_formatter(0.0, 0.3);
-        assert_eq!(f(&0.1), "0.10");
         assert_eq!(f(&1e-17), "0");
-        let f = tick_formatter(-2e-3, 1e-3);
+        let f = tick_formatter(0.0, 0.3, 7);
+        assert_eq!(f(&0.1), "0.10");
+        assert_eq!(f(&0.15), "0.15");
+        // A value finer than the expected step still prints exactly.
+        let f = tick_formatter(0.0, 20.0, 9);
+        assert_eq!(f(&2.5), "2.5");
+        // Small magnitudes in scientific notation.
+        let f = tick_formatter(-2e-3, 1e-3, 7);
         assert_eq!(f(&-1.5e-3), "-1.5e-3");
+        assert_eq!(f(&1e-3), "1.0e-3");
     }
 }

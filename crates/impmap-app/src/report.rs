@@ -86,26 +86,32 @@ fn render_html(
         h,
         "<p class=\"sub\">Planar 2R arm, l₁ = {} m, l₂ = {} m; equilibrium θ₀ = ({}°, {}°), \
          X₀ = ({} m, {} m); {} output samples over t ∈ [{} s, {} s].</p>",
-        num(l1),
-        num(l2),
-        num(rec.q0[0].to_degrees()),
-        num(rec.q0[1].to_degrees()),
-        num(rec.x0[0]),
-        num(rec.x0[1]),
+        short(l1),
+        short(l2),
+        short(rec.q0[0].to_degrees()),
+        short(rec.q0[1].to_degrees()),
+        short(rec.x0[0]),
+        short(rec.x0[1]),
         rec.t.len(),
-        num(rec.t.first().copied().unwrap_or(0.0)),
-        num(rec.t.last().copied().unwrap_or(0.0)),
+        short(rec.t.first().copied().unwrap_or(0.0)),
+        short(rec.t.last().copied().unwrap_or(0.0)),
     );
     if !figures.is_empty() {
         h.push_str("<nav>Figures: ");
         for f in figures {
-            let _ = write!(h, "<a href=\"#fig-{}\">{}</a>", escape(&f.name), escape(&f.title));
+            let _ = write!(
+                h,
+                "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
+                escape(&f.name),
+                escape(&f.title)
+            );
         }
         h.push_str("</nav>\n");
     }
 
     h.push_str("<h2>Summary</h2>\n");
     summary_table(&mut h, rec, summary);
+    windows_table(&mut h, rec, summary);
     h.push_str("<table>\n");
     let row = |h: &mut String, label: &str, v: Option<f64>, unit: &str| {
         let cell = v.map_or_else(|| "–".to_string(), |v| format!("{} {unit}", num(v)));
@@ -189,21 +195,78 @@ fn summary_table(h: &mut String, rec: &RunRecord, summary: &Value) {
         match entry.and_then(|e| e.get("failure")) {
             Some(Value::Null) => h.push_str("<td class=\"ok\">none</td>"),
             Some(f) => {
-                let time = f.get("time").and_then(Value::as_f64);
-                let reason = f.get("reason").and_then(Value::as_str).unwrap_or("");
-                let when = time.map_or_else(String::new, |t| format!("at t = {} s", num(t)));
-                let sep = if when.is_empty() || reason.is_empty() {
-                    ""
-                } else {
-                    ": "
-                };
-                let _ = write!(h, "<td class=\"fail\">{when}{sep}{}</td>", escape(reason));
+                let _ = write!(h, "<td class=\"fail\">{}</td>", failure_text(f));
             }
             None => h.push_str("<td>–</td>"),
         }
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+}
+
+/// The maxima of `‖e‖` per force window (`models.<label>.windows[k].{start, end,
+/// max_error_norm}`), one column per window of the first model that has them; nothing when no
+/// model has windows.
+fn windows_table(h: &mut String, rec: &RunRecord, summary: &Value) {
+    let Some(models) = summary.get("models").and_then(Value::as_object) else {
+        return;
+    };
+    let windows_of = |label: &str| {
+        models
+            .get(label)
+            .and_then(|m| m.get("windows"))
+            .and_then(Value::as_array)
+    };
+    let mut labels: Vec<String> = rec.models.iter().map(|m| m.method.label().to_string()).collect();
+    labels.extend(
+        models
+            .keys()
+            .filter(|k| !labels.contains(k))
+            .cloned()
+            .collect::<Vec<_>>(),
+    );
+    let Some(header) = labels
+        .iter()
+        .find_map(|l| windows_of(l).filter(|w| !w.is_empty()))
+    else {
+        return;
+    };
+    h.push_str("<table>\n<tr><th>max |e| per force window [m]</th>");
+    for w in header {
+        let bound = |k: &str| {
+            w.get(k)
+                .and_then(Value::as_f64)
+                .map_or_else(|| "?".to_string(), short)
+        };
+        let _ = write!(h, "<th>t ∈ [{}, {}] s</th>", bound("start"), bound("end"));
+    }
+    h.push_str("</tr>\n");
+    for label in &labels {
+        let Some(ws) = windows_of(label) else { continue };
+        let _ = write!(h, "<tr><td>{}</td>", escape(label));
+        for k in 0..header.len() {
+            let v = ws
+                .get(k)
+                .and_then(|w| w.get("max_error_norm"))
+                .and_then(Value::as_f64);
+            let _ = write!(h, "<td>{}</td>", v.map_or_else(|| "–".to_string(), sci));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+}
+
+/// `at t = … s: reason` of a failure object `{time, reason}`, escaped.
+fn failure_text(f: &Value) -> String {
+    let time = f.get("time").and_then(Value::as_f64);
+    let reason = f.get("reason").and_then(Value::as_str).unwrap_or("");
+    let when = time.map_or_else(String::new, |t| format!("at t = {} s", num(t)));
+    let sep = if when.is_empty() || reason.is_empty() {
+        ""
+    } else {
+        ": "
+    };
+    format!("{when}{sep}{}", escape(reason))
 }
 
 /// `summary[path[0]][path[1]]…` as a number.
@@ -231,6 +294,25 @@ fn num(v: f64) -> String {
         format!("{v:.digits$}")
     } else {
         sci(v)
+    }
+}
+
+/// Up to six significant digits without trailing zeros (`0.4`, `90`, `1.5708`).
+fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
     }
 }
 
@@ -271,7 +353,9 @@ mod tests {
         json!({
             "models": {
                 "SMM": {"max_error_norm": 0.001234, "max_error_x": 0.0009876, "max_error_y": 0.0005,
-                        "final_error_norm": 2.5e-7, "min_singularity_measure": 0.8125, "failure": null},
+                        "final_error_norm": 2.5e-7, "min_singularity_measure": 0.8125, "failure": null,
+                        "windows": [{"start": 0.0, "end": 10.0, "max_error_norm": 0.001234},
+                                    {"start": 10.0, "end": 20.0, "max_error_norm": 0.000321}]},
                 "CCT": {"max_error_norm": 0.0421, "max_error_x": 0.03, "max_error_y": 0.02,
                         "final_error_norm": 0.0421, "min_singularity_measure": 0.000731,
                         "failure": {"time": 4.0, "reason": "singularity <measure> below 1e-3"}},
@@ -315,6 +399,18 @@ mod tests {
         }
         assert!(html.contains("at t = 4.000 s: singularity &lt;measure&gt; below 1e-3"));
         assert!(html.contains("0.2000 m"), "peak displacement");
+        assert!(
+            html.contains("<th>t ∈ [0, 10] s</th><th>t ∈ [10, 20] s</th>"),
+            "window header"
+        );
+        assert!(
+            html.contains("<tr><td>SMM</td><td>1.234e-3</td><td>3.210e-4</td></tr>"),
+            "windows"
+        );
+        assert!(
+            html.contains("l₁ = 0.4 m, l₂ = 0.3 m; equilibrium θ₀ = (0°, 90°)"),
+            "robot line"
+        );
         assert!(html.contains("0.06250 s") && html.contains("0.7500 s"), "timing");
         // LDMM has only some fields: the rest show as missing.
         let ldmm_row = html.split("<tr><td>LDMM</td>").nth(1).expect("LDMM row");
@@ -347,6 +443,11 @@ mod tests {
         assert_eq!(num(90.0), "90.00");
         assert_eq!(num(12346.0), "1.235e4");
         assert_eq!(num(2e-5), "2.000e-5");
+        assert_eq!(short(0.4), "0.4");
+        assert_eq!(short(std::f64::consts::FRAC_PI_2.to_degrees()), "90");
+        assert_eq!(short(1.234567), "1.23457");
+        assert_eq!(short(-1e-7), "-0.0000001");
+        assert_eq!(short(20.0), "20");
         assert_eq!(strip_xml_prolog("<?xml version=\"1.0\"?>\n<svg/>"), "<svg/>");
     }
 }

@@ -20,6 +20,10 @@ const DESC_SIZE: u32 = 16;
 const TICK_SIZE: u32 = 13;
 /// Legend font size [px].
 const LEGEND_SIZE: u32 = 15;
+/// Most tick labels on a time axis, on an ordinate, and on a workspace view's axes.
+const X_LABELS: usize = 9;
+const Y_LABELS: usize = 7;
+const VIEW_LABELS: usize = 7;
 /// Height of the legend strip below the title [px].
 const LEGEND_HEIGHT: u32 = 28;
 /// Grid colours.
@@ -229,27 +233,47 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
-/// Tick label formatter for an axis spanning `[lo, hi]`: fixed decimals matched to the tick
-/// step, or scientific notation for very small or very large magnitudes.
-pub fn tick_formatter(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
-    let span = (hi - lo).abs();
+/// The tick step plotters uses on a `span` with at most `n` labels: the smallest of
+/// `{1, 2, 5} × 10ᵏ` that gives no more than `n` ticks.
+fn tick_step(span: f64, n: usize) -> f64 {
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
+    }
+    let n = n.max(2) as f64;
+    let p = 10f64.powf((span / n).log10().floor());
+    [1.0, 2.0, 5.0, 10.0, 20.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|&step| (span / step).floor() + 1.0 <= n)
+        .unwrap_or(20.0 * p)
+}
+
+/// Tick label formatter for an axis spanning `[lo, hi]` with at most `n` labels: decimals
+/// matched to the tick step, or scientific notation for very small or very large magnitudes.
+/// A value the chosen precision would misstate gets one more digit.
+pub fn tick_formatter(lo: f64, hi: f64, n: usize) -> impl Fn(&f64) -> String {
+    let step = tick_step((hi - lo).abs(), n);
     let mag = lo.abs().max(hi.abs());
-    let step = if span > 0.0 { span / 6.0 } else { 1.0 };
-    let sci = mag > 0.0 && (mag < 1e-2 || mag >= 1e5);
-    let sci_digits = if sci {
-        ((mag / step).log10().ceil() as i64).clamp(1, 4) as usize
-    } else {
-        0
-    };
-    let decimals = (-(step.log10().floor()) as i64).clamp(0, 8) as usize;
+    let sci = mag > 0.0 && !(1e-2..1e5).contains(&mag);
+    let decimals = (-(step.log10().floor()) as i64).clamp(0, 12) as usize;
+    let sci_digits = (mag.log10().floor() - step.log10().floor()).clamp(0.0, 6.0) as usize;
     move |v: &f64| {
         let v = if v.abs() < 1e-6 * step { 0.0 } else { *v };
         if v == 0.0 {
-            "0".to_string()
-        } else if sci {
-            format!("{v:.sci_digits$e}")
-        } else {
-            format!("{v:.decimals$}")
+            return "0".to_string();
+        }
+        let (mut d, max_d) = if sci { (sci_digits, 12) } else { (decimals, 15) };
+        loop {
+            let s = if sci {
+                format!("{v:.d$e}")
+            } else {
+                format!("{v:.d$}")
+            };
+            let exact = s.parse::<f64>().is_ok_and(|back| (back - v).abs() <= 1e-3 * step);
+            if exact || d >= max_d {
+                return s;
+            }
+            d += 1;
         }
     }
 }
@@ -284,12 +308,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         builder.caption(caption, (FONT, DESC_SIZE).into_font());
     }
     let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(de)?;
-    let fx = tick_formatter(x0, x1);
-    let fy = tick_formatter(y0, y1);
+    let fx = tick_formatter(x0, x1, X_LABELS);
+    let fy = tick_formatter(y0, y1, Y_LABELS);
     chart
         .configure_mesh()
-        .x_labels(9)
-        .y_labels(7)
+        .x_labels(X_LABELS)
+        .y_labels(Y_LABELS)
         .max_light_lines(4)
         .bold_line_style(GRID_BOLD)
         .light_line_style(GRID_LIGHT)
@@ -555,12 +579,12 @@ fn draw_view<DB: DrawingBackend>(
     let mut chart = chart_builder(area, VIEW_TOP)
         .build_cartesian_2d(win.x.0..win.x.1, win.y.0..win.y.1)
         .map_err(de)?;
-    let fx = tick_formatter(win.x.0, win.x.1);
-    let fy = tick_formatter(win.y.0, win.y.1);
+    let fx = tick_formatter(win.x.0, win.x.1, VIEW_LABELS);
+    let fy = tick_formatter(win.y.0, win.y.1, VIEW_LABELS);
     chart
         .configure_mesh()
-        .x_labels(7)
-        .y_labels(7)
+        .x_labels(VIEW_LABELS)
+        .y_labels(VIEW_LABELS)
         .max_light_lines(4)
         .bold_line_style(GRID_BOLD)
         .light_line_style(GRID_LIGHT)
