@@ -59,8 +59,13 @@
 //! The default [`PositionLaw::ComputedTorque`]:
 //! `τ = M̂(θ)(θ̈_cmd + ω_n²(θ_cmd − θ) + 2ζω_n(θ̇_cmd − θ̇)) + Ĉ(θ, θ̇) θ̇ + τ̂_f(θ̇)`,
 //! evaluated at every control tick (1 kHz by default) and held over the period. With a
-//! perfect model the only tracking error left comes from holding the torque over the period;
-//! it falls as `1/ω_n²`. [`PositionLaw::PdFeedforward`] feeds forward along the command, and
+//! perfect model the only tracking error left comes from holding the torque over the period:
+//! the reference's acceleration drifts during the period (an error falling as `1/ω_n²`),
+//! and at velocity reversals the friction compensation, computed at the sampled velocity,
+//! is briefly wrong by up to `τ_c` because the smoothed Coulomb term switches within a few
+//! periods (an impulse whose error falls only as `1/ω_n`). Raising the gains therefore
+//! always shrinks the error — 2–4× per doubling of `ω_n` — and it is exactly zero only for
+//! the ideal plant ([`PlantKind::Ideal`]). [`PositionLaw::PdFeedforward`] feeds forward along the command, and
 //! [`PositionLaw::Pd`] has no feedforward (the arm then lags by about `θ̈_cmd/ω_n²`). The
 //! default gains are `ω_n = 50 rad/s`, `ζ = 1`.
 //!
