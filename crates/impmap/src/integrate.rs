@@ -166,11 +166,11 @@ impl Solver {
     #[inline]
     pub fn step<S: OdeSystem>(self, sys: &S, t: f64, y: &S::State, h: f64) -> Result<S::State> {
         let out = match self {
-            Solver::Ode1 => rk_step(&ODE1, sys, t, y, h),
-            Solver::Ode2 => rk_step(&ODE2, sys, t, y, h),
-            Solver::Ode3 => rk_step(&ODE3, sys, t, y, h),
-            Solver::Ode4 => rk_step(&ODE4, sys, t, y, h),
-            Solver::Ode5 => rk_step(&ODE5, sys, t, y, h),
+            Solver::Ode1 => rk_step::<S, 1>(&ODE1, sys, t, y, h),
+            Solver::Ode2 => rk_step::<S, 2>(&ODE2, sys, t, y, h),
+            Solver::Ode3 => rk_step::<S, 3>(&ODE3, sys, t, y, h),
+            Solver::Ode4 => rk_step::<S, 4>(&ODE4, sys, t, y, h),
+            Solver::Ode5 => rk_step::<S, 6>(&ODE5, sys, t, y, h),
         }?;
         if out.is_finite() {
             Ok(out)
@@ -284,16 +284,25 @@ fn stage_time(c: &[f64; MAX_STAGES], i: usize, t: f64, h: f64) -> f64 {
     t + c[i] * h
 }
 
+/// One explicit Runge–Kutta step with the first `STAGES` stages of `tab`; the constant stage
+/// count lets the compiler unroll the stage loops and drop the zero coefficients.
 #[inline(always)]
-fn rk_step<S: OdeSystem>(tab: &Tableau, sys: &S, t: f64, y: &S::State, h: f64) -> Result<S::State> {
-    let mut k = [S::State::zero(); MAX_STAGES];
+fn rk_step<S: OdeSystem, const STAGES: usize>(
+    tab: &Tableau,
+    sys: &S,
+    t: f64,
+    y: &S::State,
+    h: f64,
+) -> Result<S::State> {
+    debug_assert_eq!(STAGES, tab.stages);
+    let mut k = [S::State::zero(); STAGES];
     let mut acc = *y;
-    for i in 0..tab.stages {
+    for i in 0..STAGES {
         let mut yi = *y;
-        for (j, kj) in k.iter().enumerate().take(i) {
+        for j in 0..i {
             let a = tab.a[i][j];
             if a != 0.0 {
-                yi = yi + *kj * (h * a);
+                yi = yi + k[j] * (h * a);
             }
         }
         k[i] = sys.derivative(stage_time(&tab.c, i, t, h), &yi)?;

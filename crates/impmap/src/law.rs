@@ -162,7 +162,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     /// [`Error::NonFinite`] for a non-finite force; [`Error::Singular`] when the singularity
     /// measure is at or below the threshold; [`Error::SingularMass`] when `Jᵀ M_x J` cannot be
     /// inverted.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &self,
         q: &Vector<N>,
@@ -177,7 +177,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` (the second half
     /// of [`JointLaw::evaluate`]; the comparison reuses the kinematics it computed at the end
     /// of the previous step for the first stage of the next one).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn acceleration_from_kinematics(
         &self,
         q: &Vector<N>,

@@ -387,7 +387,7 @@ impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> Ode
     for LaneSystem<'_, R, F, N, M>
 {
     type State = PhaseState<N>;
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
         let f = self.force.force(t);
         let qdd = if t == self.t0 && *y == self.y0 {

@@ -87,7 +87,7 @@ impl<const N: usize> PlanarArm<N> {
     }
 
     /// Suffix sums `Sₖ` (see the type's docs), one pair of `sin`/`cos` per joint.
-    #[inline]
+    #[inline(always)]
     fn suffix_sums(&self, q: &Vector<N>) -> [[f64; 2]; N] {
         let mut s = [[0.0; 2]; N];
         let mut phi = 0.0;
@@ -141,6 +141,8 @@ impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
         }
     }
 
+    // Always inlined: the laws call it at every stage, and the caller then keeps `out` in registers.
+    #[inline(always)]
     fn kinematic_state_into(
         &self,
         q: &Vector<N>,
