@@ -641,6 +641,28 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_model_that_failed_at_once_and_non_finite_samples_still_render() {
+        let mut rec = synthetic_record();
+        rec.models[1].series = ModelSeries::default();
+        rec.models[1].failure = Some(FailureRecord {
+            time: 0.0,
+            reason: "singular at start".to_string(),
+        });
+        // A run of non-finite samples longer than the decimation stride, so some are drawn.
+        for i in 600..620 {
+            rec.models[0].series.x[i] = [f64::NAN, f64::INFINITY];
+            rec.models[0].series.error[i] = [f64::NAN, f64::NAN];
+            rec.models[0].series.stiffness[i] = [f64::NAN; 4];
+        }
+        let dir = tempfile::tempdir().expect("tempdir");
+        let figures = write_figures(&rec, dir.path()).expect("figures");
+        assert_eq!(figures.len(), expected_names().len());
+        let svg = std::fs::read_to_string(dir.path().join("error_y.svg")).expect("svg");
+        assert!(svg.contains("CCT stops at t = 0.000 s"));
+        assert!(!svg.contains("NaN") && !svg.contains("inf"));
+    }
+
+    #[test]
     fn svgs_carry_axis_labels_with_units_and_failure_markers() {
         register_embedded_font().expect("font");
         let rec = synthetic_record();
