@@ -18,6 +18,8 @@
 //! | [`integrate`] | fixed-step solvers `ode1` … `ode5` |
 //! | [`force`] | force inputs: analytic pulses and sampled logs |
 //! | [`sim`] | several models side by side, with error statistics against CIC |
+//! | [`control`] | the real-time admittance controller: sensor processing, limits, gain blending |
+//! | [`plant`] | simulated SCARA plant: rigid-body dynamics, friction, torque limits, joint position control, `RobotSim` |
 //!
 //! Units are SI throughout: metres, radians, seconds, newtons, kilograms.
 //!
@@ -32,6 +34,8 @@
 //! ```
 
 #![warn(missing_docs)]
+// Unit annotations such as `[N/m]` in field docs are units, not intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod control;
 pub mod error;
