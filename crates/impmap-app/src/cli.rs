@@ -7,7 +7,12 @@ use std::path::PathBuf;
 /// Cartesian ↔ joint impedance mapping (SMM, CCT, LDMM): reproduce the paper's simulation,
 /// run scenario files, and inspect the joint-space impedance of each method.
 #[derive(Debug, Parser)]
-#[command(name = "impmap", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "impmap",
+    version,
+    propagate_version = true,
+    after_help = "Examples:\n  impmap paper                          reproduce the paper's simulation into out/paper-simulation\n  impmap simulate my.toml --out res     run a scenario file\n  impmap check my.toml                  validate a scenario file\n  impmap map --q1 0 --q2 90 --fy -20    joint impedance of each method at one state"
+)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]

@@ -73,10 +73,9 @@ pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::
             sci(m.max_error_x),
             sci(m.max_error_y),
             format!("{:.4}", m.min_singularity_measure),
-            m.failure.as_ref().map_or_else(
-                || "—".to_string(),
-                |f| format!("at t = {:.4} s: {}", f.time, f.reason),
-            ),
+            m.failure
+                .as_ref()
+                .map_or_else(|| "—".to_string(), |f| format!("stopped at t = {:.4} s", f.time)),
         ]);
     }
     let mut out = format!(

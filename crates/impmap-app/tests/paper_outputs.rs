@@ -29,6 +29,33 @@ fn paper_writes_every_output_and_ldmm_matches_cic() {
     for f in ["timeseries.csv", "summary.json", "scenario.toml"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    // The paper's figure set (figs 5–21), each as SVG and PNG, and the one-page report.
+    let mut figures: Vec<String> = ["force", "paths", "x", "y", "error_x", "error_y"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for m in ["smm", "cct", "ldmm"] {
+        for k in ["stiffness", "damping", "mass"] {
+            figures.push(format!("{m}_{k}"));
+        }
+    }
+    for f in &figures {
+        for ext in ["svg", "png"] {
+            let p = out.join(format!("{f}.{ext}"));
+            assert!(
+                std::fs::metadata(&p).map(|m| m.len() > 0).unwrap_or(false),
+                "{} missing",
+                p.display()
+            );
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.html")).expect("report.html exists");
+    assert!(report.contains("paper-simulation") && report.contains("LDMM"));
+    assert!(
+        stdout(&o).contains(&format!("{} figures", figures.len())),
+        "{}",
+        stdout(&o)
+    );
     // No temporary file is left behind.
     for e in std::fs::read_dir(&out).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
