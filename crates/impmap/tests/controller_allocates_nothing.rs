@@ -1,0 +1,141 @@
+//! `Controller::update`, `set_gains` and `tare` allocate nothing: thousands of cycles in every
+//! mode, with NaN and out-of-range wrenches, bad cycle times, NaN measurements, saturation,
+//! singular holds, unreachable targets and gain changes, counted by a global allocator.
+
+use impmap::control::{Controller, ControllerConfig, Input, Limits, Mode, Output, SensorConfig};
+use impmap::mapping::Method;
+use impmap::robot::PlanarArm;
+use impmap::{CartesianGains, Matrix, Vector};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations() -> usize {
+    COUNT.with(|c| c.get())
+}
+
+#[test]
+fn update_allocates_nothing_whatever_the_data() {
+    let q0 = Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
+    let soft = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2]).unwrap();
+    let stiff = CartesianGains::new(impmap::CartesianImpedance {
+        mass: Matrix::<2, 2>::new(30.0, 2.0, 2.0, 20.0),
+        damping: Matrix::<2, 2>::new(200.0, 10.0, 10.0, 150.0),
+        stiffness: Matrix::<2, 2>::new(250.0, -40.0, -40.0, 180.0),
+    })
+    .unwrap();
+    let (s, c) = 0.2f64.sin_cos();
+    let sensor = SensorConfig {
+        bias: Some(Vector::<2>::new(0.1, -0.2)),
+        rotation: Some(Matrix::<2, 2>::new(c, -s, s, c)),
+        cutoff_hz: Some(30.0),
+        dead_band: Some(Vector::<2>::new(0.3, 0.3)),
+        keep_axes: None,
+        max_force: Some(150.0),
+    };
+    let modes = [
+        Mode::Joint(Method::Smm),
+        Mode::Joint(Method::Cct),
+        Mode::Joint(Method::Ldmm),
+        Mode::Cic,
+    ];
+    let mut ctrls: Vec<_> = modes
+        .iter()
+        .map(|&mode| {
+            let mut cfg = ControllerConfig::new(PlanarArm::fum_scara(), mode, soft, q0);
+            cfg.sensor = sensor;
+            cfg.substeps = 2;
+            cfg.gain_time_constant = 0.05;
+            cfg.limits = Limits {
+                max_velocity: Some(Vector::<2>::repeat(1.5)),
+                max_acceleration: Some(Vector::<2>::repeat(40.0)),
+            };
+            cfg.singularity_threshold = if mode == Mode::Cic { 0.0 } else { 0.02 };
+            Controller::new(cfg).unwrap()
+        })
+        .collect();
+    let mut out = Output::default();
+    let mut seen = impmap::control::Status::OK;
+
+    let before = allocations();
+    for ctrl in &mut ctrls {
+        for k in 0..6000usize {
+            let t = k as f64 * 1e-3;
+            // Pushes outward hard in the middle of the run (saturation, singular holds,
+            // unreachable targets), gently otherwise.
+            let push = if (2000..3500).contains(&k) {
+                120.0
+            } else {
+                15.0 * (0.5 + 0.5 * (1.7 * t).sin())
+            };
+            let mut wrench = Vector::<2>::new(0.8, 0.6) * push;
+            let mut dt = 1e-3;
+            let mut q_measured = Some(ctrl.command().pos);
+            match k % 211 {
+                13 => wrench[0] = f64::NAN,
+                29 => wrench[1] = f64::NEG_INFINITY,
+                47 => wrench = Vector::<2>::new(500.0, 0.0),
+                61 => dt = 0.0,
+                83 => dt = f64::NAN,
+                101 => q_measured = Some(Vector::<2>::new(f64::NAN, 0.0)),
+                127 => q_measured = None,
+                _ => {}
+            }
+            if k % 1000 == 500 {
+                ctrl.set_gains(if (k / 1000) % 2 == 0 { stiff } else { soft })
+                    .unwrap();
+            }
+            if k == 100 {
+                let _ = ctrl.tare();
+            }
+            let input = Input {
+                wrench,
+                q_measured,
+                dt,
+            };
+            seen |= ctrl.update(&input, &mut out);
+        }
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "update allocated {} times", after - before);
+
+    // The run did exercise the bad-data and saturation paths.
+    use impmap::control::Status as S;
+    for flag in [
+        S::HELD_WRENCH_NON_FINITE,
+        S::HELD_WRENCH_OVER_LIMIT,
+        S::HELD_DT_INVALID,
+        S::HELD_Q_MEASURED_NON_FINITE,
+        S::VELOCITY_LIMITED,
+        S::BLENDING_GAINS,
+        S::SINGULARITY_WARNING,
+    ] {
+        assert!(seen.contains(flag), "flag {flag} never raised ({seen})");
+    }
+    assert!(seen.intersects(S::HELD_SINGULAR | S::HELD_UNREACHABLE), "{seen}");
+    // And the counter does count: a Vec allocates.
+    let v = vec![1u8; 16];
+    assert!(allocations() > after && v.len() == 16);
+}
