@@ -88,7 +88,11 @@ pub fn check_summary(scn: &Scenario) -> String {
         scn.steps(),
         scn.output_interval,
         methods.join(", ")
-    )
+    ) + &if scn.description.is_empty() {
+        String::new()
+    } else {
+        format!("    {}\n", scn.description)
+    }
 }
 
 fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {

@@ -49,12 +49,6 @@ impl ModelSeries {
     pub fn len(&self) -> usize {
         self.q.len()
     }
-
-    /// `true` when there are no samples.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.q.is_empty()
-    }
 }
 
 /// Failure of one model: when and why it stopped.

@@ -77,3 +77,29 @@ fn smm_and_cct_fail_at_the_singularity_and_the_rest_is_written() {
         assert!(!r[col("ldmm_x")].is_empty() && !r[col("cic_x")].is_empty());
     }
 }
+
+#[test]
+fn a_diverging_reference_is_reported_and_the_run_still_writes() {
+    // Euler with h = 0.5 s is unstable for these gains (D_x/M_x = 10 /s, so h·|λ| ≈ 4.4 > 2):
+    // every model, CIC included, blows up or runs into a singularity.
+    let dir = tempfile::tempdir().unwrap();
+    let t = replace_line(CANONICAL, "solver =", "solver = \"ode1\"");
+    let t = replace_line(&t, "step =", "step = 0.5");
+    let t = replace_line(&t, "end_time =", "end_time = 400.0");
+    let t = replace_line(&t, "output_interval =", "output_interval = 0.5");
+    std::fs::write(dir.path().join("d.toml"), t).unwrap();
+    let o = impmap(dir.path(), &["simulate", "d.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(&dir.path().join("res"));
+    let f = &s["cic"]["failure"];
+    assert!(f["reason"].as_str().unwrap().contains("non-finite"), "{f}");
+    for m in ["SMM", "CCT", "LDMM"] {
+        assert!(!s["models"][m]["failure"].is_null(), "{m} should have stopped");
+    }
+    assert!(stderr(&o).contains("warning: the CIC reference stopped"));
+    // After the reference failed, its cells are empty.
+    let mut rdr = csv::Reader::from_path(dir.path().join("res/timeseries.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 801);
+    assert!(rows[800][3].is_empty() && !rows[0][3].is_empty());
+}
