@@ -424,7 +424,7 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario
     let name = match &raw.name {
         Some(n) => {
             let s = n.get_ref().trim();
-            if s.is_empty() || s.contains(['/', '\\']) {
+            if s.is_empty() || s == "." || s == ".." || s.contains(['/', '\\']) {
                 return Err(loc.err(
                     n.span(),
                     "name",
