@@ -136,6 +136,6 @@ fn update_allocates_nothing_whatever_the_data() {
     }
     assert!(seen.intersects(S::HELD_SINGULAR | S::HELD_UNREACHABLE), "{seen}");
     // And the counter does count: a Vec allocates.
-    let v = vec![1u8; 16];
-    assert!(allocations() > after && v.len() == 16);
+    let v: Vec<u8> = Vec::with_capacity(16);
+    assert!(allocations() > after && v.capacity() >= 16);
 }

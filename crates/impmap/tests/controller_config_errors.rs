@@ -7,6 +7,7 @@ use impmap::{CartesianGains, Error, Matrix, Vector};
 use std::f64::consts::FRAC_PI_2;
 
 type Cfg = ControllerConfig<PlanarArm<2>, 2, 2>;
+type IkFn = fn(&PlanarArm<2>, &Vector<2>, &Vector<2>) -> Result<Vector<2>, IkError>;
 
 fn base(mode: Mode) -> Cfg {
     let gains = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2]).unwrap();
@@ -111,7 +112,7 @@ fn a_redundant_arm_is_refused() {
 #[derive(Clone)]
 struct Wrapped {
     arm: PlanarArm<2>,
-    ik: Option<fn(&PlanarArm<2>, &Vector<2>, &Vector<2>) -> Result<Vector<2>, IkError>>,
+    ik: Option<IkFn>,
 }
 
 impl SerialChain<2, 2> for Wrapped {
@@ -155,11 +156,9 @@ fn cic_mode_needs_a_working_inverse_kinematics() {
     };
     assert_eq!(field_of(cfg(None)), "mode");
     // An IK that answers the other elbow branch does not reproduce the equilibrium.
-    let wrong_branch: fn(&PlanarArm<2>, &Vector<2>, &Vector<2>) -> Result<Vector<2>, IkError> =
-        |arm, x, _| arm.inverse_kinematics_elbow(x, impmap::control::Elbow::Negative);
+    let wrong_branch: IkFn = |arm, x, _| arm.inverse_kinematics_elbow(x, impmap::control::Elbow::Negative);
     assert_eq!(field_of(cfg(Some(wrong_branch))), "mode");
-    let right: fn(&PlanarArm<2>, &Vector<2>, &Vector<2>) -> Result<Vector<2>, IkError> =
-        |arm, x, r| arm.inverse_kinematics(x, r);
+    let right: IkFn = |arm, x, r| arm.inverse_kinematics(x, r);
     assert!(Controller::new(cfg(Some(right))).is_ok());
     // Joint modes do not need inverse kinematics at all.
     let joint = ControllerConfig::new(

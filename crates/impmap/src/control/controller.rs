@@ -1,5 +1,8 @@
 //! The admittance controller: configuration, per-cycle input and output, and the loop itself.
 
+// `!(x > t)` is deliberate throughout: it is true for NaN, which must count as failing.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::ik::{IkError, InverseKinematics};
 use super::sensor::{ForcePipeline, Rejection, SensorConfig};
 use super::status::Status;
