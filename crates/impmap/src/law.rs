@@ -15,7 +15,7 @@ use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState};
 use crate::mapping::{map_to_joint, JointImpedance, Method};
 use crate::robot::{KinematicState, SerialChain};
-use crate::{CartesianGains, Error, Result, Vector};
+use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
 /// Default singularity threshold of joint laws: a model stops when its normalised singularity
 /// measure (for the 2R arm, `|sin θ₂|`) falls below this.
@@ -171,12 +171,14 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         kin: &mut KinematicState<N, M>,
     ) -> Result<Vector<N>> {
         self.robot.kinematic_state_into(q, qd, f, kin);
-        self.acceleration_from_kinematics(q, qd, f, kin)
+        let measure = self.robot.singularity_measure(&kin.j);
+        self.acceleration_from_kinematics(q, qd, f, kin, measure)
     }
 
-    /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` (the second half
-    /// of [`JointLaw::evaluate`]; the comparison reuses the kinematics it computed at the end
-    /// of the previous step for the first stage of the next one).
+    /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` and the
+    /// singularity measure of `kin.j` (the second half of [`JointLaw::evaluate`]; the
+    /// comparison reuses what it computed at the end of the previous step for the first stage
+    /// of the next one).
     #[inline(always)]
     pub(crate) fn acceleration_from_kinematics(
         &self,
@@ -184,11 +186,11 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         qd: &Vector<N>,
         f: &Vector<M>,
         kin: &KinematicState<N, M>,
+        measure: f64,
     ) -> Result<Vector<N>> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
-        let measure = self.robot.singularity_measure(&kin.j);
         if !(measure > self.threshold) {
             return Err(Error::Singular {
                 measure,
@@ -211,8 +213,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         }
         let tau = j.tr_mul(&w) - extra;
         let m_theta = j.tr_mul(&(m * j));
-        let inv = m_theta.try_inverse().ok_or(Error::SingularMass)?;
-        let qdd = inv * tau;
+        let qdd = solve_mass(&m_theta, &tau).ok_or(Error::SingularMass)?;
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
         } else {
@@ -279,5 +280,25 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize, F: ForceInput<M>> Ode
     fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
         let f = self.force.force(t);
         Ok(PhaseState::new(y.vel, self.law.acceleration(&y.pos, &y.vel, &f)?))
+    }
+}
+
+/// `M_θ⁻¹ τ`, or `None` when `M_θ` is not invertible. The 2×2 case (the planar arm) is
+/// Cramer's rule with one division, which the integration loop notices.
+#[inline(always)]
+fn solve_mass<const N: usize>(m_theta: &Matrix<N, N>, tau: &Vector<N>) -> Option<Vector<N>> {
+    if N == 2 {
+        let (a, b, c, d) = (m_theta[(0, 0)], m_theta[(0, 1)], m_theta[(1, 0)], m_theta[(1, 1)]);
+        let det = a * d - b * c;
+        if det == 0.0 {
+            return None;
+        }
+        let r = 1.0 / det;
+        let mut x = Vector::<N>::zeros();
+        x[0] = (d * tau[0] - b * tau[1]) * r;
+        x[1] = (a * tau[1] - c * tau[0]) * r;
+        Some(x)
+    } else {
+        m_theta.try_inverse().map(|inv| inv * tau)
     }
 }

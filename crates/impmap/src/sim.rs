@@ -62,6 +62,8 @@ pub struct JointLane<R, const N: usize, const M: usize> {
     /// Kinematics at the current state with `K_g` for the force at the current time: exactly
     /// what the first stage of the next step evaluates, so that stage reuses it.
     kin_next: KinematicState<N, M>,
+    /// Singularity measure of `kin_next.j`.
+    measure_next: f64,
 }
 
 impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
@@ -167,7 +169,8 @@ where
             cfg.robot
                 .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &f_now, &mut kin_next);
             let mut stats = ErrorStats::new(cfg.windows.len());
-            stats.min_singularity_measure = cfg.robot.singularity_measure(&kin_next.j);
+            let measure_next = cfg.robot.singularity_measure(&kin_next.j);
+            stats.min_singularity_measure = measure_next;
             lanes.push(JointLane {
                 law,
                 state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
@@ -175,6 +178,7 @@ where
                 stats,
                 kin: zero_force_view(&kin_next),
                 kin_next,
+                measure_next,
             });
         }
         Ok(Self {
@@ -275,6 +279,7 @@ where
                 t0: t,
                 y0: lane.state,
                 kin0: &lane.kin_next,
+                measure0: lane.measure_next,
             };
             match self.solver.step(&sys, t, &lane.state, self.h) {
                 Ok(s) => lane.state = s,
@@ -287,9 +292,8 @@ where
             robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &f_new, &mut lane.kin_next);
             lane.kin = zero_force_view(&lane.kin_next);
             let st = &mut lane.stats;
-            st.min_singularity_measure = st
-                .min_singularity_measure
-                .min(robot.singularity_measure(&lane.kin.j));
+            lane.measure_next = robot.singularity_measure(&lane.kin_next.j);
+            st.min_singularity_measure = st.min_singularity_measure.min(lane.measure_next);
             if cic_ok {
                 let e = lane.kin.x - x_cic;
                 let n = e.norm();
@@ -372,8 +376,9 @@ impl<F: ForceInput<M>, const M: usize> ForceInput<M> for StageForces<'_, F, M> {
 }
 
 /// One joint model's right-hand side within a step from `(t0, y0)`: the first stage, at
-/// exactly that time and state, reuses the kinematics `kin0` computed at the end of the
-/// previous step (same `θ`, `θ̇` and force, hence the same values); other stages evaluate
+/// exactly that time and state, reuses the kinematics `kin0` and singularity measure
+/// `measure0` computed at the end of the previous step (same `θ`, `θ̇` and force, hence the
+/// same values); other stages evaluate
 /// their own.
 struct LaneSystem<'a, R, F, const N: usize, const M: usize> {
     law: &'a JointLaw<R, N, M>,
@@ -381,6 +386,7 @@ struct LaneSystem<'a, R, F, const N: usize, const M: usize> {
     t0: f64,
     y0: PhaseState<N>,
     kin0: &'a KinematicState<N, M>,
+    measure0: f64,
 }
 
 impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> OdeSystem
@@ -392,7 +398,7 @@ impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> Ode
         let f = self.force.force(t);
         let qdd = if t == self.t0 && *y == self.y0 {
             self.law
-                .acceleration_from_kinematics(&y.pos, &y.vel, &f, self.kin0)?
+                .acceleration_from_kinematics(&y.pos, &y.vel, &f, self.kin0, self.measure0)?
         } else {
             let mut kin = KinematicState::default();
             self.law.evaluate(&y.pos, &y.vel, &f, &mut kin)?
