@@ -262,7 +262,7 @@ pub struct Driven<'a, L, F> {
 
 impl<const M: usize, F: ForceInput<M>> OdeSystem for Driven<'_, CicLaw<M>, F> {
     type State = PhaseState<M>;
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, t: f64, y: &PhaseState<M>) -> Result<PhaseState<M>> {
         let f = self.force.force(t);
         if f.iter().any(|v| !v.is_finite()) {
