@@ -11,7 +11,7 @@ use std::path::PathBuf;
     name = "impmap",
     version,
     propagate_version = true,
-    after_help = "Examples:\n  impmap paper                          reproduce the paper's simulation into out/paper-simulation\n  impmap simulate my.toml --out res     run a scenario file\n  impmap check my.toml                  validate a scenario file\n  impmap map --q1 0 --q2 90 --fy -20    joint impedance of each method at one state"
+    after_help = "Examples:\n  impmap paper                          reproduce the paper's simulation into out/paper-simulation\n  impmap simulate my.toml --out res     run a scenario file\n  impmap check my.toml                  validate a scenario file\n  impmap map --q1 0 --q2 90 --fy -20    joint impedance of each method at one state\n  impmap experiment                     the paper's hardware experiment, in software, into out/paper-experiment\n  impmap replay push.csv --method ldmm  a recorded force log through the controller"
 )]
 pub struct Cli {
     /// The command to run.
@@ -49,6 +49,67 @@ pub enum Command {
     /// Print the joint-space impedance (M_θ, D_θ, K_θ; LDMM: K'_θ) of every method at one
     /// state (θ, θ̇, F), using the gains and robot of a scenario.
     Map(MapArgs),
+    /// The paper's experiment on the real robot, in software (spec §5): a simulated operator
+    /// pushes the end-effector along −y; SMM, CCT and LDMM run one after another through the
+    /// admittance controller, the joint position controller and the rigid-body arm, each
+    /// compared with the CIC response to its own measured force. Writes timeseries.csv,
+    /// summary.json, the figures and report.html.
+    Experiment {
+        /// Experiment file (TOML; see scenarios/paper-experiment.toml for every key)
+        /// [default: the embedded paper experiment].
+        #[arg(value_name = "FILE")]
+        file: Option<PathBuf>,
+        /// Output folder [default: out/<experiment name>, i.e. out/paper-experiment].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Feed a recorded force log (CSV with header t,Fx,Fy: time [s], raw force [N]) through the
+    /// admittance controller and write the joint commands it would have sent (commands.csv)
+    /// and their error against the CIC response to the same processed force (summary.json).
+    Replay(ReplayArgs),
+}
+
+/// Controller mode of `impmap replay`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReplayMethod {
+    /// Large-displacement mapping (the paper's).
+    Ldmm,
+    /// Salisbury's mapping.
+    Smm,
+    /// Chen & Kao's conservative congruence transformation.
+    Cct,
+    /// Cartesian impedance in task space followed by exact inverse kinematics.
+    Cic,
+}
+
+/// Which robot `impmap replay` drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReplayPlant {
+    /// A robot that follows every command exactly.
+    Ideal,
+    /// The plant of the experiment file (`[plant]`).
+    Scenario,
+}
+
+/// Arguments of `impmap replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The force log (CSV: header t,Fx,Fy; times strictly increasing; # starts a comment).
+    #[arg(value_name = "FORCE.csv")]
+    pub log: PathBuf,
+    /// Controller mode.
+    #[arg(long, value_enum, default_value_t = ReplayMethod::Ldmm)]
+    pub method: ReplayMethod,
+    /// Output folder [default: out/replay-<log file stem>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Experiment file whose controller (gains, equilibrium, sensor processing, limits) and
+    /// plant to use [default: the embedded paper experiment].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Robot: the ideal plant, or the experiment file's own plant.
+    #[arg(long, value_enum, default_value_t = ReplayPlant::Ideal)]
+    pub plant: ReplayPlant,
 }
 
 /// Arguments of `impmap map`.

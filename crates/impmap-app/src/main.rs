@@ -1,9 +1,11 @@
-//! `impmap`: reproduce the paper's simulation, run scenario files, and print the joint-space
-//! impedance of each mapping method. See `impmap --help`.
+//! `impmap`: reproduce the paper's simulation and its hardware experiment, run scenario files,
+//! replay recorded force logs, and print the joint-space impedance of each mapping method.
+//! See `impmap --help`.
 
 mod cli;
 mod commands;
 mod error;
+mod experiment;
 mod export;
 mod output;
 mod plots;
@@ -15,8 +17,10 @@ mod summary;
 mod table;
 
 use clap::Parser;
-use cli::{Cli, Command};
+use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
+use impmap::control::Mode;
+use impmap::mapping::Method;
 use scenario::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +44,43 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
         }
         Command::Map(args) => {
             print!("{}", commands::map(&args)?);
+            Ok(())
+        }
+        Command::Experiment { file, out } => {
+            let exp = match &file {
+                Some(f) => experiment::config::Experiment::load(f)?,
+                None => experiment::config::Experiment::paper()?,
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+            print!("{}", experiment::command(&exp, &out, started)?);
+            Ok(())
+        }
+        Command::Replay(args) => {
+            let exp = match &args.scenario {
+                Some(f) => experiment::config::Experiment::load(f)?,
+                None => experiment::config::Experiment::paper()?,
+            };
+            let exp = match args.plant {
+                ReplayPlant::Ideal => exp.with_ideal_plant(),
+                ReplayPlant::Scenario => exp,
+            };
+            let mode = match args.method {
+                ReplayMethod::Ldmm => Mode::Joint(Method::Ldmm),
+                ReplayMethod::Smm => Mode::Joint(Method::Smm),
+                ReplayMethod::Cct => Mode::Joint(Method::Cct),
+                ReplayMethod::Cic => Mode::Cic,
+            };
+            let out = args.out.unwrap_or_else(|| {
+                let stem = args
+                    .log
+                    .file_stem()
+                    .map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+                PathBuf::from("out").join(format!("replay-{stem}"))
+            });
+            print!(
+                "{}",
+                experiment::replay::command(&exp, mode, &args.log, &out, started)?
+            );
             Ok(())
         }
     }

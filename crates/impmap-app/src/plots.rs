@@ -16,7 +16,7 @@
 //! Every file is written whole or not at all: SVGs through [`write_atomic`], PNGs encoded into
 //! a temporary file in the destination folder and renamed into place.
 
-mod draw;
+pub(crate) mod draw;
 
 use crate::error::{AppError, AppResult};
 use crate::output::write_atomic;
@@ -60,12 +60,20 @@ pub struct Figure {
 /// [`AppError::Io`] when a file cannot be written, [`AppError::Plot`] when rendering fails
 /// (including when the embedded font cannot be loaded).
 pub fn write_figures(rec: &RunRecord, dir: &Path) -> AppResult<Vec<Figure>> {
+    write_figure_data(&figure_set(rec), dir)
+}
+
+/// Renders prepared figure descriptions into `dir` (created if missing) as `<name>.svg` and
+/// `<name>.png`, [`FIGURE_SIZE`] pixels each, on two threads; returns them in the given order.
+///
+/// # Errors
+/// As [`write_figures`].
+pub(crate) fn write_figure_data(figures: &[FigureData], dir: &Path) -> AppResult<Vec<Figure>> {
     register_embedded_font()?;
     std::fs::create_dir_all(dir).map_err(|source| AppError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
-    let figures = figure_set(rec);
     let next = AtomicUsize::new(0);
     let rendered: Vec<Vec<(usize, AppResult<Figure>)>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..RENDER_THREADS)
@@ -92,7 +100,7 @@ pub fn write_figures(rec: &RunRecord, dir: &Path) -> AppResult<Vec<Figure>> {
     }
     slots
         .into_iter()
-        .zip(&figures)
+        .zip(figures)
         .map(|(slot, fig)| {
             slot.unwrap_or_else(|| {
                 Err(AppError::Plot {
@@ -180,7 +188,7 @@ fn render_svg(fig: &FigureData) -> Result<String, String> {
 }
 
 /// Colour of a joint model in every figure.
-fn model_color(method: Method) -> RGBColor {
+pub(crate) fn model_color(method: Method) -> RGBColor {
     match method {
         Method::Smm => RGBColor(31, 100, 200),
         Method::Cct => RGBColor(214, 39, 40),
@@ -189,7 +197,7 @@ fn model_color(method: Method) -> RGBColor {
 }
 
 /// Stroke of a joint model's lines.
-fn model_stroke(method: Method) -> Stroke {
+pub(crate) fn model_stroke(method: Method) -> Stroke {
     Stroke {
         color: model_color(method),
         width: 2,
@@ -198,7 +206,7 @@ fn model_stroke(method: Method) -> Stroke {
 }
 
 /// Stroke of CIC's lines: thick black, drawn first so the models show on top.
-const CIC_STROKE: Stroke = Stroke {
+pub(crate) const CIC_STROKE: Stroke = Stroke {
     color: BLACK,
     width: 3,
     dashed: false,
@@ -206,7 +214,13 @@ const CIC_STROKE: Stroke = Stroke {
 
 /// A time series `value(i)` over the first `n` samples of `t`, decimated to
 /// [`MAX_POINTS_PER_LINE`].
-fn time_line(t: &[f64], n: usize, value: impl Fn(usize) -> f64, label: &str, stroke: Stroke) -> Line {
+pub(crate) fn time_line(
+    t: &[f64],
+    n: usize,
+    value: impl Fn(usize) -> f64,
+    label: &str,
+    stroke: Stroke,
+) -> Line {
     let n = n.min(t.len());
     let step = draw::stride(n, MAX_POINTS_PER_LINE);
     Line {
@@ -217,7 +231,7 @@ fn time_line(t: &[f64], n: usize, value: impl Fn(usize) -> f64, label: &str, str
 }
 
 /// The `x`–`y` path of `n` positions, decimated to [`MAX_POINTS_PER_LINE`].
-fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
+pub(crate) fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
     let step = draw::stride(x.len(), MAX_POINTS_PER_LINE);
     Line {
         label: Some(label.to_string()),
@@ -229,7 +243,7 @@ fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
 }
 
 /// Failure markers of the given models.
-fn failure_markers<'a>(models: impl Iterator<Item = &'a ModelRecord>) -> Vec<Marker> {
+pub(crate) fn failure_markers<'a>(models: impl Iterator<Item = &'a ModelRecord>) -> Vec<Marker> {
     models
         .filter_map(|m| {
             m.failure.as_ref().map(|f| Marker {
@@ -251,16 +265,16 @@ fn time_range(rec: &RunRecord) -> (f64, f64) {
 
 /// A matrix series of a joint model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum MatrixKind {
+pub(crate) enum MatrixKind {
     Stiffness,
     Damping,
     Mass,
 }
 
 impl MatrixKind {
-    const ALL: [MatrixKind; 3] = [MatrixKind::Stiffness, MatrixKind::Damping, MatrixKind::Mass];
+    pub(crate) const ALL: [MatrixKind; 3] = [MatrixKind::Stiffness, MatrixKind::Damping, MatrixKind::Mass];
 
-    fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             MatrixKind::Stiffness => "stiffness",
             MatrixKind::Damping => "damping",
@@ -269,7 +283,7 @@ impl MatrixKind {
     }
 
     /// Symbol and unit of the matrix under `method`.
-    fn symbol_unit(self, method: Method) -> (&'static str, &'static str) {
+    pub(crate) fn symbol_unit(self, method: Method) -> (&'static str, &'static str) {
         match (self, method) {
             (MatrixKind::Stiffness, Method::Ldmm) => ("K'_θ", "N"),
             (MatrixKind::Stiffness, _) => ("K_θ", "N·m/rad"),
@@ -279,7 +293,7 @@ impl MatrixKind {
     }
 
     /// Title of the figure, with the mapping's formula.
-    fn title(self, method: Method) -> String {
+    pub(crate) fn title(self, method: Method) -> String {
         let what = match (self, method) {
             (MatrixKind::Stiffness, Method::Smm) => "joint stiffness K_θ = JᵀK_xJ",
             (MatrixKind::Stiffness, Method::Cct) => "joint stiffness K_θ = JᵀK_xJ + K_g(θ, F)",
@@ -478,7 +492,7 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     figs
 }
 
-fn fx_stroke() -> Stroke {
+pub(crate) fn fx_stroke() -> Stroke {
     Stroke {
         color: RGBColor(31, 100, 200),
         width: 2,
@@ -486,7 +500,7 @@ fn fx_stroke() -> Stroke {
     }
 }
 
-fn fy_stroke() -> Stroke {
+pub(crate) fn fy_stroke() -> Stroke {
     Stroke {
         color: RGBColor(230, 120, 20),
         width: 2,

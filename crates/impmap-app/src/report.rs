@@ -45,7 +45,7 @@ pub fn write_report(
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
 
-const STYLE: &str = "
+pub(crate) const STYLE: &str = "
 body { font-family: 'DejaVu Sans', Helvetica, Arial, sans-serif; color: #222; margin: 0; background: #f4f5f7; }
 main { max-width: 980px; margin: 0 auto; padding: 24px 28px 48px; background: #fff; }
 h1 { font-size: 1.7em; margin: 0.2em 0 0.1em; }
@@ -275,7 +275,7 @@ fn get_f64(v: &Value, path: &[&str]) -> Option<f64> {
 }
 
 /// Scientific notation with four significant digits (`1.234e-3`), `0` for zero.
-fn sci(v: f64) -> String {
+pub(crate) fn sci(v: f64) -> String {
     if v == 0.0 {
         "0".to_string()
     } else {
@@ -284,7 +284,7 @@ fn sci(v: f64) -> String {
 }
 
 /// Four significant digits: fixed notation for magnitudes in [10⁻², 10⁴), scientific otherwise.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
@@ -298,7 +298,7 @@ fn num(v: f64) -> String {
 }
 
 /// Up to six significant digits without trailing zeros (`0.4`, `90`, `1.5708`).
-fn short(v: f64) -> String {
+pub(crate) fn short(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
@@ -317,7 +317,7 @@ fn short(v: f64) -> String {
 }
 
 /// Escapes text for HTML element content and attribute values.
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -333,7 +333,7 @@ fn escape(s: &str) -> String {
 }
 
 /// The SVG without an `<?xml …?>` prolog, which is not allowed inside HTML.
-fn strip_xml_prolog(svg: &str) -> &str {
+pub(crate) fn strip_xml_prolog(svg: &str) -> &str {
     let s = svg.trim_start();
     if s.starts_with("<?xml") {
         s.find("?>").map_or(s, |i| s[i + 2..].trim_start())

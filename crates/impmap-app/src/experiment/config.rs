@@ -1,0 +1,1234 @@
+//! Experiment files: parsing (TOML), validation and the validated [`Experiment`].
+//!
+//! As for simulation scenarios, the TOML text is first read into `Raw*` structs that keep the
+//! byte span of every value (`toml::Spanned`) and reject unknown keys, then every value is
+//! checked and turned into the core library's validated types (`CartesianGains`,
+//! `PlantParams`, `PositionController`, `SensorConfig`, `Controller` configurations). Every
+//! error names the file, the 1-based line and the dotted key (`plant.link_masses`,
+//! `plant.control_period`) and says what would be valid; nothing is run or written before the
+//! whole file is valid.
+//!
+//! The format is documented key by key in `scenarios/paper-experiment.toml`, which is also the
+//! experiment embedded in the binary ([`Experiment::paper`]).
+
+// `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::operator::{HandParams, SensorParams};
+use crate::error::{AppError, AppResult};
+use impmap::control::{
+    Controller, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_SINGULARITY_WARNING,
+};
+use impmap::integrate::Solver;
+use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
+use impmap::mapping::Method;
+use impmap::plant::{
+    JointDrive, LinkInertia, PlantKind, PlantParams, PositionController, PositionControllerConfig,
+    PositionGains, PositionLaw, SimTiming,
+};
+use impmap::robot::{PlanarArm, SerialChain};
+use impmap::{CartesianGains, CartesianImpedance, Matrix, Vector};
+use serde::Deserialize;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+/// The paper's hardware experiment (spec §5), as shipped in `scenarios/paper-experiment.toml`.
+pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper-experiment.toml");
+
+/// File label used in messages about the embedded experiment.
+pub const PAPER_FILE: &str = "<embedded>/paper-experiment.toml";
+
+/// The admittance controller's settings shared by every run (everything of a
+/// [`ControllerConfig`] but the mode).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerSettings {
+    /// Solver of one control cycle.
+    pub solver: Solver,
+    /// Solver steps per cycle, `≥ 1`.
+    pub substeps: usize,
+    /// Force processing (bias, low-pass, dead-band, axis selection, range).
+    pub sensor: SensorConfig<2>,
+    /// Joint command limits.
+    pub limits: Limits<2>,
+    /// Singularity stop threshold (dimensionless).
+    pub singularity_threshold: f64,
+    /// Singularity warning threshold (dimensionless).
+    pub singularity_warning: f64,
+}
+
+/// The simulated robot: plant, joint position controller and rates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantSettings {
+    /// Dynamic plant or ideal position servo.
+    pub kind: PlantKind,
+    /// The plant model.
+    pub params: PlantParams,
+    /// The position controller's own model of the plant (`params` with link masses, link
+    /// inertias and armatures scaled by `plant.position_controller.model_mass_scale`).
+    pub model: PlantParams,
+    /// Law and gains of the joint position controller.
+    pub position: PositionControllerConfig,
+    /// Plant step, control period and plant solver.
+    pub timing: SimTiming,
+    /// Plant steps per control period.
+    pub steps_per_period: usize,
+}
+
+/// A validated experiment: everything a run needs, in SI units (angles in radians).
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// Name (the file's `name`, else the file stem).
+    pub name: String,
+    /// Free-text description (may be empty).
+    pub description: String,
+    /// Where it came from, as shown in messages.
+    pub file: String,
+    /// The TOML text it was parsed from.
+    pub toml: String,
+    /// Kinematics of the arm (the plant's link lengths).
+    pub robot: PlanarArm<2>,
+    /// Equilibrium joint positions `θ₀` [rad]; the arm starts there at rest.
+    pub equilibrium: Vector<2>,
+    /// Cartesian gains `(M_x, D_x, K_x)`.
+    pub gains: CartesianGains<2>,
+    /// Methods run one after another, in file order.
+    pub methods: Vec<Method>,
+    /// The admittance controller's settings.
+    pub controller: ControllerSettings,
+    /// The simulated robot.
+    pub plant: PlantSettings,
+    /// The operator's hand.
+    pub hand: HandParams,
+    /// The force sensor.
+    pub sensor: SensorParams,
+    /// Duration of each run [s], a whole number of control periods.
+    pub end_time: f64,
+    /// Interval of the rows of `timeseries.csv` [s], a whole number of control periods.
+    pub output_interval: f64,
+}
+
+impl Experiment {
+    /// The experiment embedded in the binary.
+    ///
+    /// # Errors
+    /// Only if the embedded file were invalid (a build defect); see [`Experiment::parse`].
+    pub fn paper() -> AppResult<Self> {
+        Self::parse(PAPER_TOML, PAPER_FILE)
+    }
+
+    /// Reads and validates the experiment file at `path`.
+    ///
+    /// # Errors
+    /// [`AppError::Io`] when the file cannot be read; see [`Experiment::parse`].
+    pub fn load(path: &Path) -> AppResult<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut e = Self::parse(&text, &path.display().to_string())?;
+        if e.name.is_empty() {
+            e.name = path
+                .file_stem()
+                .map_or_else(|| "experiment".into(), |n| n.to_string_lossy().into_owned());
+        }
+        Ok(e)
+    }
+
+    /// Parses and validates experiment text `src`; `file` labels messages.
+    ///
+    /// # Errors
+    /// [`AppError::Scenario`] naming file, line and key.
+    pub fn parse(src: &str, file: &str) -> AppResult<Self> {
+        let loc = Locator { src, file };
+        let raw: Raw = toml::from_str(src).map_err(|e| loc.toml_error(&e))?;
+        build(&loc, raw)
+    }
+
+    /// Control period [s].
+    #[must_use]
+    pub fn control_period(&self) -> f64 {
+        self.plant.timing.control_period
+    }
+
+    /// Control cycles per run, `round(end_time / control_period)`.
+    #[must_use]
+    pub fn cycles(&self) -> usize {
+        (self.end_time / self.control_period()).round() as usize
+    }
+
+    /// Control cycles between two rows of `timeseries.csv` (≥ 1).
+    #[must_use]
+    pub fn output_stride(&self) -> usize {
+        ((self.output_interval / self.control_period()).round() as usize).max(1)
+    }
+
+    /// The controller configuration of one run in `mode`.
+    #[must_use]
+    pub fn controller_config(&self, mode: Mode) -> ControllerConfig<PlanarArm<2>, 2, 2> {
+        let c = &self.controller;
+        let mut cfg = ControllerConfig::new(self.robot, mode, self.gains, self.equilibrium);
+        cfg.solver = c.solver;
+        cfg.substeps = c.substeps;
+        cfg.sensor = c.sensor;
+        cfg.limits = c.limits;
+        cfg.singularity_threshold = c.singularity_threshold;
+        cfg.singularity_warning = c.singularity_warning;
+        // A cycle is never longer than the control period; allow some slack for replayed logs.
+        cfg.max_dt = cfg.max_dt.max(2.0 * self.control_period());
+        cfg
+    }
+
+    /// The position controller of the dynamic plant (validated at parse time).
+    ///
+    /// # Errors
+    /// Only for an experiment that bypassed validation.
+    pub fn position_controller(&self) -> impmap::Result<PositionController> {
+        PositionController::new(self.plant.model, self.plant.position)
+    }
+
+    /// The same experiment with an ideal plant (replay's default).
+    #[must_use]
+    pub fn with_ideal_plant(mut self) -> Self {
+        self.plant.kind = PlantKind::Ideal;
+        self
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw (spanned) form
+
+type SPair = Spanned<Vec<Spanned<f64>>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: Option<Spanned<String>>,
+    description: Option<String>,
+    robot: RawRobot,
+    equilibrium: RawEquilibrium,
+    gains: RawGains,
+    controller: RawController,
+    plant: RawPlant,
+    operator: RawOperator,
+    sensor: RawSensor,
+    run: RawRun,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRobot {
+    kind: Spanned<String>,
+    link_lengths: Option<SPair>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEquilibrium {
+    unit: Spanned<String>,
+    joints: SPair,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGains {
+    mass: Spanned<toml::Value>,
+    damping: Spanned<toml::Value>,
+    stiffness: Spanned<toml::Value>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    methods: Option<Spanned<Vec<Spanned<String>>>>,
+    solver: Option<Spanned<String>>,
+    substeps: Option<Spanned<i64>>,
+    singularity_threshold: Option<Spanned<f64>>,
+    singularity_warning: Option<Spanned<f64>>,
+    sensor: Option<RawProcessing>,
+    limits: Option<RawLimits>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProcessing {
+    bias: Option<SPair>,
+    cutoff_hz: Option<Spanned<f64>>,
+    dead_band: Option<SPair>,
+    keep_axes: Option<Spanned<Vec<Spanned<bool>>>>,
+    max_force: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    max_velocity: Option<SPair>,
+    max_acceleration: Option<SPair>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlant {
+    kind: Spanned<String>,
+    plant_step: Spanned<f64>,
+    control_period: Spanned<f64>,
+    solver: Option<Spanned<String>>,
+    link_masses: Option<SPair>,
+    com_distances: Option<SPair>,
+    link_inertias: Option<SPair>,
+    armatures: Option<SPair>,
+    viscous_friction: Option<SPair>,
+    coulomb_friction: Option<SPair>,
+    torque_limits: Option<SPair>,
+    coulomb_smoothing: Option<Spanned<f64>>,
+    position_controller: RawPosition,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPosition {
+    law: Spanned<String>,
+    natural_frequency: SPair,
+    damping_ratio: SPair,
+    model_mass_scale: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOperator {
+    direction: SPair,
+    stiffness: Spanned<f64>,
+    damping: Spanned<f64>,
+    lateral_stiffness: Spanned<f64>,
+    lateral_damping: Spanned<f64>,
+    start: Spanned<f64>,
+    reach_time: Spanned<f64>,
+    reach: Spanned<f64>,
+    hold_time: Spanned<f64>,
+    release_time: Spanned<f64>,
+    retract: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSensor {
+    bias: SPair,
+    noise_std: SPair,
+    seed: Spanned<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRun {
+    end_time: Spanned<f64>,
+    output_interval: Option<Spanned<f64>>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Locations (the scheme of the simulation scenarios: line of a span, dotted key of a line)
+
+struct Locator<'a> {
+    src: &'a str,
+    file: &'a str,
+}
+
+impl Locator<'_> {
+    fn line(&self, at: usize) -> usize {
+        let at = at.min(self.src.len());
+        self.src.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1
+    }
+
+    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> AppError {
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn toml_error(&self, e: &toml::de::Error) -> AppError {
+        let message = e.message().trim().replace('\n', "; ");
+        let at = e.span().map_or(0, |s| s.start);
+        let (line, mut key) = match e.span() {
+            Some(_) => (self.line(at), self.key_at(at)),
+            None => (1, String::new()),
+        };
+        for prefix in ["unknown field `", "missing field `"] {
+            if let Some(field) = message.strip_prefix(prefix).and_then(|r| r.split('`').next()) {
+                let table = self.table_at(at);
+                key = if table.is_empty() {
+                    field.to_string()
+                } else {
+                    format!("{table}.{field}")
+                };
+            }
+        }
+        if key.is_empty() {
+            key = "<document>".into();
+        }
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key,
+            message,
+        }
+    }
+
+    /// The dotted table in force at byte offset `at`.
+    fn table_at(&self, at: usize) -> String {
+        let line = self.line(at);
+        self.src
+            .lines()
+            .take(line)
+            .filter_map(header_of)
+            .last()
+            .unwrap_or_default()
+    }
+
+    /// The dotted key of the value at byte offset `at`.
+    fn key_at(&self, at: usize) -> String {
+        let table = self.table_at(at);
+        let line = self.line(at);
+        let lines: Vec<&str> = self.src.lines().take(line).collect();
+        for l in lines.iter().rev() {
+            if header_of(l).is_some() {
+                break;
+            }
+            if let Some(k) = key_of(l) {
+                return if table.is_empty() {
+                    k
+                } else {
+                    format!("{table}.{k}")
+                };
+            }
+        }
+        table
+    }
+}
+
+fn header_of(line: &str) -> Option<String> {
+    let t = line.trim();
+    if !t.starts_with('[') {
+        return None;
+    }
+    let inner = t.trim_start_matches('[');
+    let end = inner.find(']')?;
+    Some(inner[..end].trim().replace(' ', ""))
+}
+
+fn key_of(line: &str) -> Option<String> {
+    let t = line.trim_start();
+    let eq = t.find('=')?;
+    let k = t[..eq].trim();
+    let ok = !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
+    ok.then(|| k.replace(['"', '\''], ""))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checked values
+
+/// A finite number.
+fn finite(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = *v.get_ref();
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(loc.err(
+            v.span(),
+            key,
+            format!("{x} is not a finite number; expected {what}"),
+        ))
+    }
+}
+
+/// A finite number `> 0`.
+fn positive(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = finite(loc, v, key, what)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(loc.err(v.span(), key, format!("{x} is not > 0; expected {what}")))
+    }
+}
+
+/// A finite number `≥ 0`.
+fn non_negative(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = finite(loc, v, key, what)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(loc.err(v.span(), key, format!("{x} is negative; expected {what}")))
+    }
+}
+
+/// Two finite numbers.
+fn pair(loc: &Locator, v: &SPair, key: &str, what: &str) -> AppResult<[f64; 2]> {
+    let items = v.get_ref();
+    if items.len() != 2 {
+        return Err(loc.err(
+            v.span(),
+            key,
+            format!("has {} entries; expected 2 ({what})", items.len()),
+        ));
+    }
+    Ok([
+        finite(loc, &items[0], key, what)?,
+        finite(loc, &items[1], key, what)?,
+    ])
+}
+
+/// Two numbers, each passing `check` (`> 0` or `≥ 0`).
+fn pair_with(
+    loc: &Locator,
+    v: &SPair,
+    key: &str,
+    what: &str,
+    check: fn(&Locator, &Spanned<f64>, &str, &str) -> AppResult<f64>,
+) -> AppResult<[f64; 2]> {
+    pair(loc, v, key, what)?;
+    let items = v.get_ref();
+    Ok([
+        check(loc, &items[0], key, what)?,
+        check(loc, &items[1], key, what)?,
+    ])
+}
+
+fn vec2(a: [f64; 2]) -> Vector<2> {
+    Vector::<2>::new(a[0], a[1])
+}
+
+fn solver_named(
+    loc: &Locator,
+    name: &Option<Spanned<String>>,
+    key: &str,
+    default: Solver,
+) -> AppResult<Solver> {
+    match name {
+        None => Ok(default),
+        Some(n) => Solver::ALL.into_iter().find(|s| s.name() == n.get_ref()).ok_or_else(|| {
+            loc.err(
+                n.span(),
+                key,
+                format!(
+                    "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
+                    n.get_ref()
+                ),
+            )
+        }),
+    }
+}
+
+fn core_reason(e: &impmap::Error) -> String {
+    match e {
+        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
+        other => other.to_string(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Building
+
+fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
+    let name = match &raw.name {
+        Some(n) => {
+            let s = n.get_ref().trim();
+            if s.is_empty() || s == "." || s == ".." || s.contains(['/', '\\']) {
+                return Err(loc.err(
+                    n.span(),
+                    "name",
+                    "must be a non-empty name without path separators, e.g. \"paper-experiment\"",
+                ));
+            }
+            s.to_string()
+        }
+        None => String::new(),
+    };
+    let link_lengths = build_robot(loc, &raw.robot)?;
+    let gains = build_gains(loc, &raw.gains)?;
+    let plant = build_plant(loc, &raw.plant, link_lengths)?;
+    let robot = plant
+        .params
+        .arm()
+        .map_err(|e| loc.err(raw.robot.kind.span(), "robot.link_lengths", core_reason(&e)))?;
+    let (methods, controller) = build_controller(loc, &raw.controller)?;
+    let equilibrium = build_equilibrium(loc, &raw.equilibrium, &robot, controller.singularity_threshold)?;
+    let hand = build_operator(loc, &raw.operator)?;
+    let sensor = build_sensor(loc, &raw.sensor)?;
+    let period = plant.timing.control_period;
+    let end_time = positive(loc, &raw.run.end_time, "run.end_time", "a run duration [s] > 0")?;
+    let cycles = (end_time / period).round();
+    if cycles < 1.0 || cycles > 1e8 {
+        return Err(loc.err(
+            raw.run.end_time.span(),
+            "run.end_time",
+            format!("{end_time} s is {cycles} control periods of {period} s; expected 1 to 1e8 periods"),
+        ));
+    }
+    let output_interval = match &raw.run.output_interval {
+        None => period * (0.01 / period).round().max(1.0),
+        Some(v) => {
+            let dt = positive(
+                loc,
+                v,
+                "run.output_interval",
+                "an interval [s] that is a whole number of control periods",
+            )?;
+            let k = (dt / period).round();
+            if k < 1.0 || (k * period - dt).abs() > 1e-6 * dt {
+                return Err(loc.err(
+                    v.span(),
+                    "run.output_interval",
+                    format!(
+                        "{dt} s is not a whole number of control periods of {period} s; try {}",
+                        k.max(1.0) * period
+                    ),
+                ));
+            }
+            dt
+        }
+    };
+    let exp = Experiment {
+        name,
+        description: raw.description.clone().unwrap_or_default(),
+        file: loc.file.to_string(),
+        toml: loc.src.to_string(),
+        robot,
+        equilibrium,
+        gains,
+        methods,
+        controller,
+        plant,
+        hand,
+        sensor,
+        end_time: cycles * period,
+        output_interval,
+    };
+    // Build one controller per method now, so that nothing the core rejects reaches a run.
+    for &m in &exp.methods {
+        Controller::new(exp.controller_config(Mode::Joint(m)))
+            .map_err(|e| controller_error(loc, &raw, &e))?;
+    }
+    Ok(exp)
+}
+
+/// Locates a core error of `Controller::new` at the key it names.
+fn controller_error(loc: &Locator, raw: &Raw, e: &impmap::Error) -> AppError {
+    let c = &raw.controller;
+    let field = match e {
+        impmap::Error::InvalidParameter { field, .. } => *field,
+        impmap::Error::Singular { .. } => "equilibrium",
+        _ => "",
+    };
+    let sensor = c.sensor.as_ref();
+    let span_of = |s: Option<Range<usize>>| s.unwrap_or_else(|| raw.robot.kind.span());
+    let (key, span) = match field {
+        "equilibrium" => ("equilibrium.joints".to_string(), raw.equilibrium.joints.span()),
+        "substeps" => (
+            "controller.substeps".into(),
+            span_of(c.substeps.as_ref().map(Spanned::span)),
+        ),
+        "singularity_threshold" => (
+            "controller.singularity_threshold".into(),
+            span_of(c.singularity_threshold.as_ref().map(Spanned::span)),
+        ),
+        "singularity_warning" => (
+            "controller.singularity_warning".into(),
+            span_of(c.singularity_warning.as_ref().map(Spanned::span)),
+        ),
+        f if f.starts_with("sensor.") => {
+            let s = sensor.and_then(|s| match f {
+                "sensor.bias" => s.bias.as_ref().map(Spanned::span),
+                "sensor.cutoff_hz" => s.cutoff_hz.as_ref().map(Spanned::span),
+                "sensor.dead_band" => s.dead_band.as_ref().map(Spanned::span),
+                "sensor.keep_axes" => s.keep_axes.as_ref().map(Spanned::span),
+                "sensor.max_force" => s.max_force.as_ref().map(Spanned::span),
+                _ => None,
+            });
+            (format!("controller.{f}"), span_of(s))
+        }
+        f if f.starts_with("limits.") => {
+            let s = c.limits.as_ref().and_then(|l| match f {
+                "limits.max_velocity" => l.max_velocity.as_ref().map(Spanned::span),
+                _ => l.max_acceleration.as_ref().map(Spanned::span),
+            });
+            (format!("controller.{f}"), span_of(s))
+        }
+        _ => ("controller".into(), span_of(None)),
+    };
+    loc.err(span, &key, core_reason(e))
+}
+
+fn build_robot(loc: &Locator, r: &RawRobot) -> AppResult<[f64; 2]> {
+    match (r.kind.get_ref().as_str(), &r.link_lengths) {
+        ("fum-scara", None) => Ok([0.4, 0.3]),
+        ("fum-scara", Some(l)) => Err(loc.err(
+            l.span(),
+            "robot.link_lengths",
+            "the fum-scara has fixed link lengths (0.4 m, 0.3 m); remove this key or use kind = \"planar-2r\"",
+        )),
+        ("planar-2r", None) => Err(loc.err(
+            r.kind.span(),
+            "robot.link_lengths",
+            "kind \"planar-2r\" needs link_lengths = [l1, l2] in metres, each > 0",
+        )),
+        ("planar-2r", Some(l)) => pair_with(loc, l, "robot.link_lengths", "two link lengths [m], each > 0", positive),
+        (other, _) => Err(loc.err(
+            r.kind.span(),
+            "robot.kind",
+            format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
+        )),
+    }
+}
+
+fn build_equilibrium(
+    loc: &Locator,
+    e: &RawEquilibrium,
+    robot: &PlanarArm<2>,
+    threshold: f64,
+) -> AppResult<Vector<2>> {
+    let scale = match e.unit.get_ref().as_str() {
+        "deg" => std::f64::consts::PI / 180.0,
+        "rad" => 1.0,
+        other => {
+            return Err(loc.err(
+                e.unit.span(),
+                "equilibrium.unit",
+                format!("unknown unit `{other}`; valid units: \"deg\", \"rad\""),
+            ))
+        }
+    };
+    let q = pair(loc, &e.joints, "equilibrium.joints", "two joint angles")?;
+    let q = Vector::<2>::new(q[0] * scale, q[1] * scale);
+    let measure = robot.singularity_measure(&robot.jacobian(&q));
+    if !(measure > threshold) {
+        return Err(loc.err(
+            e.joints.span(),
+            "equilibrium.joints",
+            format!(
+                "the pose is singular: |sin θ2| = {measure:.3e} is at or below the threshold {threshold:.3e}; choose θ2 away from 0° and ±180°"
+            ),
+        ));
+    }
+    Ok(q)
+}
+
+fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) -> AppResult<Matrix<2, 2>> {
+    let shape = "expected a diagonal [a, b] or a full 2×2 matrix [[a11, a12], [a21, a22]] of numbers";
+    let num = |x: &toml::Value| match x {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(f) => Some(*f),
+        _ => None,
+    };
+    let toml::Value::Array(items) = v.get_ref() else {
+        return Err(loc.err(v.span(), key, shape));
+    };
+    let flat: Vec<f64> = items.iter().filter_map(num).collect();
+    let rows: Vec<Vec<f64>> = items
+        .iter()
+        .filter_map(|r| r.as_array())
+        .map(|row| row.iter().filter_map(num).collect())
+        .collect();
+    let m = if items.len() == 2 && flat.len() == 2 {
+        Matrix::<2, 2>::new(flat[0], 0.0, 0.0, flat[1])
+    } else if items.len() == 2 && rows.len() == 2 && rows.iter().all(|r| r.len() == 2) {
+        Matrix::<2, 2>::new(rows[0][0], rows[0][1], rows[1][0], rows[1][1])
+    } else {
+        return Err(loc.err(v.span(), key, shape));
+    };
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape}")));
+    }
+    Ok(m)
+}
+
+fn build_gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>> {
+    let imp = CartesianImpedance {
+        mass: gain_matrix(loc, &g.mass, "gains.mass")?,
+        damping: gain_matrix(loc, &g.damping, "gains.damping")?,
+        stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
+    };
+    CartesianGains::new(imp).map_err(|e| match e {
+        impmap::Error::InvalidGain { field, problem } => {
+            let (span, need) = match field {
+                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
+                "damping" => (
+                    g.damping.span(),
+                    "D_x must be symmetric positive semi-definite [N·s/m]",
+                ),
+                _ => (
+                    g.stiffness.span(),
+                    "K_x must be symmetric positive semi-definite [N/m]",
+                ),
+            };
+            loc.err(
+                span,
+                &format!("gains.{field}"),
+                format!("the matrix {problem}; {need}"),
+            )
+        }
+        other => loc.err(g.mass.span(), "gains", other.to_string()),
+    })
+}
+
+fn build_controller(loc: &Locator, c: &RawController) -> AppResult<(Vec<Method>, ControllerSettings)> {
+    let methods = match &c.methods {
+        None => Method::ALL.to_vec(),
+        Some(list) => {
+            let mut out: Vec<Method> = Vec::new();
+            for m in list.get_ref() {
+                let method = Method::ALL.into_iter().find(|v| v.name() == m.get_ref()).ok_or_else(|| {
+                    loc.err(
+                        m.span(),
+                        "controller.methods",
+                        format!(
+                            "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" (each run is compared with its own CIC twin)",
+                            m.get_ref()
+                        ),
+                    )
+                })?;
+                if out.contains(&method) {
+                    return Err(loc.err(
+                        m.span(),
+                        "controller.methods",
+                        format!("method `{}` is listed twice", m.get_ref()),
+                    ));
+                }
+                out.push(method);
+            }
+            if out.is_empty() {
+                return Err(loc.err(
+                    list.span(),
+                    "controller.methods",
+                    "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
+                ));
+            }
+            out
+        }
+    };
+    let solver = solver_named(loc, &c.solver, "controller.solver", Solver::Ode3)?;
+    let substeps = match &c.substeps {
+        None => 1,
+        Some(s) => {
+            let n = *s.get_ref();
+            if !(1..=1000).contains(&n) {
+                return Err(loc.err(
+                    s.span(),
+                    "controller.substeps",
+                    format!("{n} is not in 1..=1000; expected solver steps per control cycle"),
+                ));
+            }
+            n as usize
+        }
+    };
+    let threshold = match &c.singularity_threshold {
+        None => DEFAULT_SINGULARITY_THRESHOLD,
+        Some(v) => {
+            let th = non_negative(loc, v, "controller.singularity_threshold", "a number in [0, 1)")?;
+            if th >= 1.0 {
+                return Err(loc.err(
+                    v.span(),
+                    "controller.singularity_threshold",
+                    format!("{th} is not below 1; the measure |sin θ2| lies in [0, 1]"),
+                ));
+            }
+            th
+        }
+    };
+    let warning = match &c.singularity_warning {
+        None => DEFAULT_SINGULARITY_WARNING.max(threshold * 2.0),
+        Some(v) => {
+            let w = finite(
+                loc,
+                v,
+                "controller.singularity_warning",
+                "a number above singularity_threshold",
+            )?;
+            if !(w > threshold) {
+                return Err(loc.err(
+                    v.span(),
+                    "controller.singularity_warning",
+                    format!("{w} is not above the stop threshold {threshold}"),
+                ));
+            }
+            w
+        }
+    };
+    let mut sensor = SensorConfig::<2>::default();
+    if let Some(s) = &c.sensor {
+        if let Some(b) = &s.bias {
+            sensor.bias = Some(vec2(pair(
+                loc,
+                b,
+                "controller.sensor.bias",
+                "the sensor bias [bx, by] in N",
+            )?));
+        }
+        if let Some(f) = &s.cutoff_hz {
+            sensor.cutoff_hz = Some(positive(
+                loc,
+                f,
+                "controller.sensor.cutoff_hz",
+                "a cut-off frequency [Hz] > 0",
+            )?);
+        }
+        if let Some(d) = &s.dead_band {
+            sensor.dead_band = Some(vec2(pair_with(
+                loc,
+                d,
+                "controller.sensor.dead_band",
+                "two dead-band widths [N], each >= 0",
+                non_negative,
+            )?));
+        }
+        if let Some(k) = &s.keep_axes {
+            let items = k.get_ref();
+            if items.len() != 2 {
+                return Err(loc.err(
+                    k.span(),
+                    "controller.sensor.keep_axes",
+                    format!(
+                        "has {} entries; expected 2 booleans [keep x, keep y]",
+                        items.len()
+                    ),
+                ));
+            }
+            let keep = [*items[0].get_ref(), *items[1].get_ref()];
+            if !keep.iter().any(|&k| k) {
+                return Err(loc.err(
+                    k.span(),
+                    "controller.sensor.keep_axes",
+                    "keeps no axis; the force would always be zero",
+                ));
+            }
+            sensor.keep_axes = Some(keep);
+        }
+        if let Some(m) = &s.max_force {
+            sensor.max_force = Some(positive(
+                loc,
+                m,
+                "controller.sensor.max_force",
+                "a force [N] > 0",
+            )?);
+        }
+    }
+    let mut limits = Limits::<2>::default();
+    if let Some(l) = &c.limits {
+        if let Some(v) = &l.max_velocity {
+            limits.max_velocity = Some(vec2(pair_with(
+                loc,
+                v,
+                "controller.limits.max_velocity",
+                "two joint velocity limits [rad/s], each > 0",
+                positive,
+            )?));
+        }
+        if let Some(a) = &l.max_acceleration {
+            limits.max_acceleration = Some(vec2(pair_with(
+                loc,
+                a,
+                "controller.limits.max_acceleration",
+                "two joint acceleration limits [rad/s²], each > 0",
+                positive,
+            )?));
+        }
+    }
+    Ok((
+        methods,
+        ControllerSettings {
+            solver,
+            substeps,
+            sensor,
+            limits,
+            singularity_threshold: threshold,
+            singularity_warning: warning,
+        },
+    ))
+}
+
+fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult<PlantSettings> {
+    let kind = match p.kind.get_ref().as_str() {
+        "dynamic" => PlantKind::Dynamic,
+        "ideal" => PlantKind::Ideal,
+        other => {
+            return Err(loc.err(
+                p.kind.span(),
+                "plant.kind",
+                format!("unknown plant `{other}`; valid kinds: \"dynamic\" (rigid-body arm under its position controller), \"ideal\" (follows the command exactly)"),
+            ))
+        }
+    };
+    let plant_step = positive(
+        loc,
+        &p.plant_step,
+        "plant.plant_step",
+        "a plant integration step [s] > 0",
+    )?;
+    let control_period = positive(
+        loc,
+        &p.control_period,
+        "plant.control_period",
+        "a control period [s] > 0",
+    )?;
+    let solver = solver_named(loc, &p.solver, "plant.solver", Solver::Ode4)?;
+    let timing = SimTiming {
+        plant_step,
+        control_period,
+        solver,
+    };
+    let steps_per_period = timing.steps_per_period().map_err(|e| {
+        let (key, span) = match &e {
+            impmap::Error::InvalidParameter {
+                field: "plant_step", ..
+            } => ("plant.plant_step", p.plant_step.span()),
+            _ => ("plant.control_period", p.control_period.span()),
+        };
+        loc.err(span, key, core_reason(&e))
+    })?;
+
+    let mut params = PlantParams::fum_scara();
+    params.link_lengths = link_lengths;
+    let set = |v: &Option<SPair>,
+               key: &str,
+               what: &str,
+               check: fn(&Locator, &Spanned<f64>, &str, &str) -> AppResult<f64>,
+               apply: &mut dyn FnMut(usize, f64)|
+     -> AppResult<()> {
+        if let Some(v) = v {
+            let a = pair_with(loc, v, key, what, check)?;
+            apply(0, a[0]);
+            apply(1, a[1]);
+        }
+        Ok(())
+    };
+    let (mut links, mut joints): ([LinkInertia; 2], [JointDrive; 2]) = (params.links, params.joints);
+    set(
+        &p.link_masses,
+        "plant.link_masses",
+        "two link masses [kg], each > 0",
+        positive,
+        &mut |i, v| links[i].mass = v,
+    )?;
+    set(
+        &p.com_distances,
+        "plant.com_distances",
+        "two centre-of-mass distances [m]",
+        finite,
+        &mut |i, v| {
+            links[i].com_distance = v;
+        },
+    )?;
+    set(
+        &p.link_inertias,
+        "plant.link_inertias",
+        "two link inertias about their centres of mass [kg·m²], each >= 0",
+        non_negative,
+        &mut |i, v| {
+            links[i].inertia = v;
+        },
+    )?;
+    set(
+        &p.armatures,
+        "plant.armatures",
+        "two reflected rotor inertias [kg·m²], each >= 0",
+        non_negative,
+        &mut |i, v| {
+            joints[i].armature = v;
+        },
+    )?;
+    set(
+        &p.viscous_friction,
+        "plant.viscous_friction",
+        "two viscous friction coefficients [N·m·s/rad], each >= 0",
+        non_negative,
+        &mut |i, v| {
+            joints[i].viscous = v;
+        },
+    )?;
+    set(
+        &p.coulomb_friction,
+        "plant.coulomb_friction",
+        "two Coulomb friction torques [N·m], each >= 0",
+        non_negative,
+        &mut |i, v| {
+            joints[i].coulomb = v;
+        },
+    )?;
+    set(
+        &p.torque_limits,
+        "plant.torque_limits",
+        "two motor torque limits [N·m], each > 0",
+        positive,
+        &mut |i, v| {
+            joints[i].torque_limit = v;
+        },
+    )?;
+    params.links = links;
+    params.joints = joints;
+    if let Some(v) = &p.coulomb_smoothing {
+        params.coulomb_smoothing =
+            positive(loc, v, "plant.coulomb_smoothing", "a velocity scale [rad/s] > 0")?;
+    }
+    params.validate().map_err(|e| {
+        let field = match &e {
+            impmap::Error::InvalidParameter { field, .. } => *field,
+            _ => "",
+        };
+        let (key, span) = match field {
+            f if f.ends_with(".inertia") => {
+                ("plant.link_inertias", p.link_inertias.as_ref().map(Spanned::span))
+            }
+            f if f.ends_with(".mass") => ("plant.link_masses", p.link_masses.as_ref().map(Spanned::span)),
+            _ => ("plant", None),
+        };
+        loc.err(span.unwrap_or_else(|| p.kind.span()), key, core_reason(&e))
+    })?;
+
+    let pc = &p.position_controller;
+    let law = match pc.law.get_ref().as_str() {
+        "computed_torque" => PositionLaw::ComputedTorque,
+        "pd_feedforward" => PositionLaw::PdFeedforward,
+        "pd" => PositionLaw::Pd,
+        other => {
+            return Err(loc.err(
+                pc.law.span(),
+                "plant.position_controller.law",
+                format!("unknown law `{other}`; valid laws: \"computed_torque\", \"pd_feedforward\", \"pd\""),
+            ))
+        }
+    };
+    let gains = PositionGains {
+        natural_frequency: pair_with(
+            loc,
+            &pc.natural_frequency,
+            "plant.position_controller.natural_frequency",
+            "two closed-loop natural frequencies ω_n [rad/s], each > 0",
+            positive,
+        )?,
+        damping_ratio: pair_with(
+            loc,
+            &pc.damping_ratio,
+            "plant.position_controller.damping_ratio",
+            "two damping ratios ζ, each > 0",
+            positive,
+        )?,
+    };
+    gains.check_sampled_stability(control_period).map_err(|e| {
+        loc.err(
+            pc.natural_frequency.span(),
+            "plant.position_controller.natural_frequency",
+            core_reason(&e),
+        )
+    })?;
+    let scale = match &pc.model_mass_scale {
+        None => 1.0,
+        Some(v) => positive(
+            loc,
+            v,
+            "plant.position_controller.model_mass_scale",
+            "a scale factor > 0 (1 = perfect model)",
+        )?,
+    };
+    let mut model = params;
+    for (link, joint) in model.links.iter_mut().zip(model.joints.iter_mut()) {
+        link.mass *= scale;
+        link.inertia *= scale;
+        joint.armature *= scale;
+    }
+    let position = PositionControllerConfig { law, gains };
+    PositionController::new(model, position)
+        .map_err(|e| loc.err(pc.law.span(), "plant.position_controller", core_reason(&e)))?;
+    Ok(PlantSettings {
+        kind,
+        params,
+        model,
+        position,
+        timing,
+        steps_per_period,
+    })
+}
+
+fn build_operator(loc: &Locator, o: &RawOperator) -> AppResult<HandParams> {
+    let k = |name: &str| format!("operator.{name}");
+    let d = pair(
+        loc,
+        &o.direction,
+        &k("direction"),
+        "a non-zero push direction [ux, uy]",
+    )?;
+    let norm = d[0].hypot(d[1]);
+    if !(norm > 1e-12) {
+        return Err(loc.err(
+            o.direction.span(),
+            &k("direction"),
+            "is zero; expected a non-zero push direction [ux, uy]",
+        ));
+    }
+    Ok(HandParams {
+        direction: Vector::<2>::new(d[0] / norm, d[1] / norm),
+        stiffness: positive(
+            loc,
+            &o.stiffness,
+            &k("stiffness"),
+            "the hand's stiffness along the push [N/m] > 0",
+        )?,
+        damping: non_negative(loc, &o.damping, &k("damping"), "the hand's damping [N·s/m] >= 0")?,
+        lateral_stiffness: non_negative(
+            loc,
+            &o.lateral_stiffness,
+            &k("lateral_stiffness"),
+            "a lateral stiffness [N/m] >= 0",
+        )?,
+        lateral_damping: non_negative(
+            loc,
+            &o.lateral_damping,
+            &k("lateral_damping"),
+            "a lateral damping [N·s/m] >= 0",
+        )?,
+        start: non_negative(loc, &o.start, &k("start"), "the time the reach starts [s] >= 0")?,
+        reach_time: positive(loc, &o.reach_time, &k("reach_time"), "a reach duration [s] > 0")?,
+        reach: positive(
+            loc,
+            &o.reach,
+            &k("reach"),
+            "the distance the hand travels [m] > 0",
+        )?,
+        hold_time: non_negative(loc, &o.hold_time, &k("hold_time"), "a hold duration [s] >= 0")?,
+        release_time: positive(
+            loc,
+            &o.release_time,
+            &k("release_time"),
+            "a release duration [s] > 0",
+        )?,
+        retract: non_negative(loc, &o.retract, &k("retract"), "a withdrawal distance [m] >= 0")?,
+    })
+}
+
+fn build_sensor(loc: &Locator, s: &RawSensor) -> AppResult<SensorParams> {
+    let seed = *s.seed.get_ref();
+    if seed < 0 {
+        return Err(loc.err(
+            s.seed.span(),
+            "sensor.seed",
+            format!("{seed} is negative; expected a seed >= 0"),
+        ));
+    }
+    Ok(SensorParams {
+        bias: vec2(pair(
+            loc,
+            &s.bias,
+            "sensor.bias",
+            "the sensor's bias [bx, by] in N",
+        )?),
+        noise_std: vec2(pair_with(
+            loc,
+            &s.noise_std,
+            "sensor.noise_std",
+            "two noise standard deviations [N], each >= 0",
+            non_negative,
+        )?),
+        seed: seed as u64,
+    })
+}

@@ -1,0 +1,95 @@
+//! `timeseries.csv` of `impmap experiment`: one row every output interval.
+//!
+//! Columns: `t` [s], then for each run, prefixed with its method (`smm_`, `cct_`, `ldmm_`):
+//!
+//! | column | what | unit |
+//! | --- | --- | --- |
+//! | `Fx_raw`, `Fy_raw` | raw sensor reading held over the cycle ending at `t` | N |
+//! | `Fx`, `Fy` | processed force the controller used over that cycle (axis-selected) | N |
+//! | `q1_cmd`, `q2_cmd` | joint position command θ_cmd | rad |
+//! | `q1`, `q2` | measured joint positions θ | rad |
+//! | `x`, `y` | actual end-effector position X(θ) | m |
+//! | `x_twin`, `y_twin` | the run's CIC twin | m |
+//! | `ex`, `ey` | actual error X(θ) − X_twin | m |
+//! | `ex_cmd`, `ey_cmd` | command-level error X(θ_cmd) − X_twin | m |
+//! | `K11` … `K22` | K_θ (SMM, CCT) [N·m/rad]; LDMM: K'_θ = Jᵀ K_x [N], row-major | |
+//! | `D11` … `D22` | D_θ, row-major | N·m·s/rad |
+//! | `M11` … `M22` | M_θ = Jᵀ M_x J, row-major | kg·m² |
+//! | `status` | the controller's status bits of the cycle | – |
+//!
+//! A run that stopped early has empty cells from then on. Numbers are written in Rust's
+//! shortest round-trip form.
+
+use super::run::{mode_name, RunSeries};
+use crate::error::{AppError, AppResult};
+use std::fmt::Write as _;
+
+/// Per-run column suffixes, in order.
+pub const RUN_COLUMNS: [&str; 29] = [
+    "Fx_raw", "Fy_raw", "Fx", "Fy", "q1_cmd", "q2_cmd", "q1", "q2", "x", "y", "x_twin", "y_twin", "ex", "ey",
+    "ex_cmd", "ey_cmd", "K11", "K12", "K21", "K22", "D11", "D12", "D21", "D22", "M11", "M12", "M21", "M22",
+    "status",
+];
+
+/// `timeseries.csv` of `runs` (each with its `[K, D, M]` per sample), every `stride` samples.
+///
+/// # Errors
+/// [`AppError::Usage`] only on an encoder defect (it writes to memory).
+pub fn timeseries_csv(runs: &[(&RunSeries, &[[[f64; 4]; 3]])], stride: usize) -> AppResult<Vec<u8>> {
+    let rows = runs.iter().map(|(r, _)| r.len()).max().unwrap_or(0);
+    let t: &[f64] = runs
+        .iter()
+        .map(|(r, _)| &r.t[..])
+        .max_by_key(|t| t.len())
+        .unwrap_or(&[]);
+    let width = 1 + RUN_COLUMNS.len() * runs.len();
+    let mut header = Vec::with_capacity(width);
+    header.push("t".to_string());
+    for (r, _) in runs {
+        for c in RUN_COLUMNS {
+            header.push(format!("{}_{c}", mode_name(r.mode)));
+        }
+    }
+    let enc = |e: csv::Error| AppError::Usage(format!("encoding timeseries.csv: {e}"));
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(rows / stride.max(1) * width * 14));
+    w.write_record(&header).map_err(enc)?;
+    let mut vals: Vec<f64> = Vec::with_capacity(width);
+    let mut cell = String::with_capacity(32);
+    for i in (0..rows).step_by(stride.max(1)) {
+        vals.clear();
+        vals.push(t[i]);
+        for (r, imp) in runs {
+            if i < r.len() {
+                vals.extend_from_slice(&r.force_raw[i]);
+                vals.extend_from_slice(&r.force[i]);
+                vals.extend_from_slice(&r.q_cmd[i]);
+                vals.extend_from_slice(&r.q[i]);
+                vals.extend_from_slice(&r.x[i]);
+                vals.extend_from_slice(&r.x_twin[i]);
+                vals.extend_from_slice(&r.error(i));
+                vals.extend_from_slice(&r.command_error(i));
+                match imp.get(i) {
+                    Some(m) => {
+                        for a in m {
+                            vals.extend_from_slice(a);
+                        }
+                    }
+                    None => vals.extend(std::iter::repeat_n(f64::NAN, 12)),
+                }
+                vals.push(f64::from(r.status[i]));
+            } else {
+                vals.extend(std::iter::repeat_n(f64::NAN, RUN_COLUMNS.len()));
+            }
+        }
+        for v in &vals {
+            cell.clear();
+            if v.is_finite() {
+                let _ = write!(cell, "{v}");
+            }
+            w.write_field(cell.as_bytes()).map_err(enc)?;
+        }
+        w.write_record(None::<&[u8]>).map_err(enc)?;
+    }
+    w.into_inner()
+        .map_err(|e| AppError::Usage(format!("encoding timeseries.csv: {e}")))
+}

@@ -1,0 +1,159 @@
+//! The paper's experiment on the real robot (spec §5, figures 22–35), in software, and the
+//! replay of recorded force logs.
+//!
+//! | module | what |
+//! | --- | --- |
+//! | [`operator`] | the operator's hand (spring–damper with a moving target) and the noisy force sensor |
+//! | [`plant`] | the arm under its position controller and the hand's force |
+//! | [`config`] | experiment files: parsing, located errors, the validated [`config::Experiment`] |
+//! | [`run`] | one run: sensor → controller → robot, beside its CIC twin |
+//! | [`summary`] | statistics and `summary.json` |
+//! | [`export`], [`figures`], [`report`] | `timeseries.csv`, the figures, `report.html` |
+//! | [`replay`] | `impmap replay`: a recorded force log through the controller |
+
+pub mod config;
+pub mod export;
+pub mod figures;
+pub mod operator;
+pub mod plant;
+pub mod replay;
+pub mod report;
+pub mod run;
+pub mod summary;
+
+use crate::error::{AppError, AppResult};
+use crate::output::write_atomic;
+use crate::table::{render, sci};
+use config::Experiment;
+use run::{mode_label, mode_method, RunSeries};
+use std::path::Path;
+use std::time::Instant;
+use summary::{law_name, plant_name, RunStats};
+
+/// Every run's `[K, D, M]` (row-major) at every sample; empty for a CIC-mode run.
+#[must_use]
+pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]>> {
+    runs.iter()
+        .map(|r| {
+            (0..r.len())
+                .map_while(|i| r.impedance(i, &exp.robot, exp.gains.impedance()))
+                .collect()
+        })
+        .collect()
+}
+
+/// `impmap experiment`: runs every method of `exp` and writes `timeseries.csv`,
+/// `experiment.toml` (a copy of the input), the figures, `report.html` and `summary.json`
+/// (last) into `out`, each whole or not at all; returns the terminal summary.
+///
+/// # Errors
+/// Any write or figure error; a run that stops early is not an error (it is in the summary).
+pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<String> {
+    let runs = run::run_experiment(exp)?;
+    let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
+    let x0 = runs.first().map_or([0.0; 2], |r| r.x_twin[0]);
+    let stats: Vec<RunStats> = runs
+        .iter()
+        .map(|r| summary::stats(r, &exp.hand.direction, x0))
+        .collect();
+    let imps = impedances(exp, &runs);
+    let pairs: Vec<(&RunSeries, &[[[f64; 4]; 3]])> =
+        runs.iter().zip(&imps).map(|(r, i)| (r, &i[..])).collect();
+    write_atomic(
+        &out.join("timeseries.csv"),
+        &export::timeseries_csv(&pairs, exp.output_stride())?,
+    )?;
+    write_atomic(&out.join("experiment.toml"), exp.toml.as_bytes())?;
+    let fig_runs: Vec<figures::FigureRun<'_>> = runs
+        .iter()
+        .zip(&imps)
+        .filter_map(|(r, i)| {
+            mode_method(r.mode).map(|method| figures::FigureRun {
+                method,
+                series: r,
+                impedance: i,
+            })
+        })
+        .collect();
+    let u = exp.hand.direction;
+    let figs = figures::write(
+        &fig_runs,
+        *exp.robot.link_lengths(),
+        [exp.equilibrium[0], exp.equilibrium[1]],
+        [u[0], u[1]],
+        exp.end_time,
+        out,
+    )?;
+    let value = summary::summary_json(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());
+    report::write_report(exp, &runs, &stats, &figs, &value, out)?;
+    let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
+    json.push(b'\n');
+    write_atomic(&out.join("summary.json"), &json)?;
+    let mut text = summary_table(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());
+    text.push_str(&format!(
+        "wrote {} (timeseries.csv, summary.json, experiment.toml, {} figures, report.html)\n",
+        out.display(),
+        figs.len()
+    ));
+    Ok(text)
+}
+
+/// The terminal summary of an experiment: one row per run against its CIC twin, the setup and
+/// the wall times [s].
+#[must_use]
+pub fn summary_table(
+    exp: &Experiment,
+    runs: &[RunSeries],
+    stats: &[RunStats],
+    integration: f64,
+    total: f64,
+) -> String {
+    let p = &exp.plant;
+    let mut out = format!(
+        "experiment `{}` ({}): {} runs of {} s, control every {} s, {} plant ({} at ω_n = {:?} rad/s, plant step {} s)\n\n",
+        exp.name,
+        exp.file,
+        runs.len(),
+        exp.end_time,
+        p.timing.control_period,
+        plant_name(p.kind),
+        law_name(p.position.law),
+        p.position.gains.natural_frequency,
+        p.timing.plant_step,
+    );
+    let mut rows = vec![vec![
+        "method".to_string(),
+        "max ‖e‖ [m]".into(),
+        "max |ex| [m]".into(),
+        "max |ey| [m]".into(),
+        "max ‖e_cmd‖ [m]".into(),
+        "off-axis [m]".into(),
+        "peak |f| [N]".into(),
+        "held".into(),
+        "failure".into(),
+    ]];
+    for (r, s) in runs.iter().zip(stats) {
+        rows.push(vec![
+            mode_label(r.mode).to_string(),
+            sci(s.max_error_norm),
+            sci(s.max_error_x),
+            sci(s.max_error_y),
+            sci(s.max_command_error_norm),
+            sci(s.max_off_axis_drift),
+            format!("{:.2}", s.peak_force),
+            s.held_cycles.to_string(),
+            s.failure
+                .as_ref()
+                .map_or_else(|| "—".to_string(), |f| format!("stopped at t = {:.4} s", f.time)),
+        ]);
+    }
+    out.push_str(&render(&rows, 1));
+    out.push_str(
+        "e = X(θ) − X_twin (mapping + position control), e_cmd = X(θ_cmd) − X_twin (mapping alone), \
+         each against the CIC response to the run's own processed force\n",
+    );
+    out.push_str(&format!(
+        "wall time: integration {integration:.3} s, total {total:.3} s\n"
+    ));
+    out
+}

@@ -1,0 +1,264 @@
+//! `impmap replay FORCE.csv`: a recorded raw force log through the admittance controller.
+//!
+//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]) is what a real
+//! sensor recorded. It is interpolated linearly at every control tick from its first time to
+//! its last and fed, as the raw reading, through the controller of an experiment file (the
+//! embedded paper experiment by default: its gains, equilibrium, sensor processing and limits)
+//! and a robot — the ideal plant by default, or the file's own plant — so users can see the
+//! joint commands a method would have sent, and how far they are from the CIC response to
+//! the same processed force, before running it on their robot. The log's force does not act
+//! on the simulated arm.
+//!
+//! Outputs: `commands.csv` (one row per control cycle) and `summary.json`; a summary table on
+//! the terminal. Nothing is written unless the log and the experiment file are valid.
+
+use super::config::Experiment;
+use super::run::{mode_label, run_mode, ForceSource, RunSeries};
+use super::summary::{plant_name, stats, RunStats};
+use crate::error::{AppError, AppResult};
+use crate::output::write_atomic;
+use crate::scenario::read_force_csv;
+use crate::table::{render, sci};
+use impmap::control::{Mode, Status};
+use impmap::force::SampledForce;
+use impmap::Vector;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// Columns of `commands.csv`, in order.
+pub const COMMAND_COLUMNS: [&str; 24] = [
+    "t", "Fx_raw", "Fy_raw", "Fx", "Fy", "q1_cmd", "q2_cmd", "qd1_cmd", "qd2_cmd", "qdd1_cmd", "qdd2_cmd",
+    "x_cmd", "y_cmd", "x_twin", "y_twin", "ex_cmd", "ey_cmd", "q1", "q2", "ex", "ey", "status", "held",
+    "flags",
+];
+
+/// What a replay produced.
+#[derive(Debug)]
+pub struct Replay {
+    /// Time of the log's first sample [s]; the run's `t = 0` is there.
+    pub t0: f64,
+    /// The run.
+    pub series: RunSeries,
+    /// Its statistics against the CIC twin.
+    pub stats: RunStats,
+}
+
+/// Reads the log at `path` and shifts it to start at `t = 0`; returns it with its first time.
+///
+/// # Errors
+/// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
+pub fn read_log(path: &Path) -> AppResult<(SampledForce<2>, f64)> {
+    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let file = path.display().to_string();
+    let log = read_force_csv(&text, &file)?;
+    let t0 = log.times()[0];
+    let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
+    let shifted = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
+        file: file.clone(),
+        line: 1,
+        message: e.to_string(),
+    })?;
+    Ok((shifted, t0))
+}
+
+/// Replays `log` (starting at `t = 0`, first recorded time `t0`) through `exp`'s controller
+/// in `mode` and `exp`'s robot.
+///
+/// # Errors
+/// [`AppError::Usage`] when the log is shorter than one control period; core errors only for
+/// an experiment that bypassed validation.
+pub fn replay(exp: &Experiment, mode: Mode, log: &SampledForce<2>, t0: f64, file: &str) -> AppResult<Replay> {
+    let span = log.times().last().copied().unwrap_or(0.0);
+    let period = exp.control_period();
+    let cycles = (span / period * (1.0 + 1e-12)).floor() as usize;
+    if cycles == 0 {
+        return Err(AppError::Csv {
+            file: file.to_string(),
+            line: 1,
+            message: format!("the log spans {span} s, less than one control period ({period} s); record at least two samples"),
+        });
+    }
+    let series = run_mode(exp, mode, ForceSource::Log(log), cycles)?;
+    let x0 = series.x_twin[0];
+    let stats = stats(&series, &exp.hand.direction, x0);
+    Ok(Replay { t0, series, stats })
+}
+
+/// `commands.csv` of a replay: one row per control cycle (see [`COMMAND_COLUMNS`]; `t` is the
+/// log's own time, `flags` the status names joined by `|`).
+#[must_use]
+pub fn commands_csv(r: &Replay) -> Vec<u8> {
+    let s = &r.series;
+    let mut out = String::with_capacity(s.len() * 260);
+    out.push_str(&COMMAND_COLUMNS.join(","));
+    out.push('\n');
+    let put = |out: &mut String, v: f64| {
+        if v.is_finite() {
+            let _ = write!(out, "{v},");
+        } else {
+            out.push(',');
+        }
+    };
+    for i in 0..s.len() {
+        put(&mut out, r.t0 + s.t[i]);
+        for a in [
+            s.force_raw[i],
+            s.force[i],
+            s.q_cmd[i],
+            s.qd_cmd[i],
+            s.qdd_cmd[i],
+            s.x_cmd[i],
+            s.x_twin[i],
+        ] {
+            put(&mut out, a[0]);
+            put(&mut out, a[1]);
+        }
+        for a in [s.command_error(i), s.q[i], s.error(i)] {
+            put(&mut out, a[0]);
+            put(&mut out, a[1]);
+        }
+        let bits = s.status[i];
+        let status = status_of(bits);
+        let _ = write!(out, "{bits},{},", u8::from(status.is_held()));
+        for (k, n) in status.names().enumerate() {
+            if k > 0 {
+                out.push('|');
+            }
+            out.push_str(n);
+        }
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
+/// The status with the given bits.
+fn status_of(bits: u16) -> Status {
+    let mut s = Status::OK;
+    for flag in [
+        Status::HELD_WRENCH_NON_FINITE,
+        Status::HELD_WRENCH_OVER_LIMIT,
+        Status::HELD_Q_MEASURED_NON_FINITE,
+        Status::HELD_DT_INVALID,
+        Status::HELD_SINGULAR,
+        Status::HELD_UNREACHABLE,
+        Status::HELD_NUMERICAL,
+        Status::SINGULARITY_WARNING,
+        Status::VELOCITY_LIMITED,
+        Status::ACCELERATION_LIMITED,
+        Status::BLENDING_GAINS,
+    ] {
+        if bits & flag.bits() != 0 {
+            s |= flag;
+        }
+    }
+    s
+}
+
+/// `summary.json` of a replay.
+#[must_use]
+pub fn summary_json(exp: &Experiment, r: &Replay, log_file: &str, total: f64) -> serde_json::Value {
+    let last = r.series.len().saturating_sub(1);
+    let v = |a: [f64; 2]| Vector::<2>::new(a[0], a[1]);
+    serde_json::json!({
+        "log": log_file,
+        "experiment": exp.name,
+        "method": mode_label(r.series.mode),
+        "plant": plant_name(exp.plant.kind),
+        "control_period": exp.control_period(),
+        "cycles": last,
+        "t_start": r.t0,
+        "t_end": r.t0 + r.series.t[last],
+        "final_q_cmd": r.series.q_cmd[last],
+        "final_error_norm": v(r.series.error(last)).norm(),
+        "stats": r.stats,
+        "timing": { "integration_seconds": r.series.integration.as_secs_f64(), "total_seconds": total },
+    })
+}
+
+/// The terminal summary of a replay.
+#[must_use]
+pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
+    let s = &r.stats;
+    let last = r.series.len() - 1;
+    let mut out = format!(
+        "replay of {log_file}: {} cycles of {} s from t = {} s through {} ({} plant)\n\n",
+        last,
+        exp.control_period(),
+        r.t0,
+        mode_label(r.series.mode),
+        plant_name(exp.plant.kind),
+    );
+    let rows = vec![
+        vec![
+            "method".to_string(),
+            "max ‖e‖ [m]".into(),
+            "max |ex| [m]".into(),
+            "max |ey| [m]".into(),
+            "max ‖e_cmd‖ [m]".into(),
+            "peak |f| [N]".into(),
+            "held".into(),
+            "limited".into(),
+        ],
+        vec![
+            mode_label(r.series.mode).to_string(),
+            sci(s.max_error_norm),
+            sci(s.max_error_x),
+            sci(s.max_error_y),
+            sci(s.max_command_error_norm),
+            format!("{:.2}", s.peak_force),
+            s.held_cycles.to_string(),
+            s.limited_cycles.to_string(),
+        ],
+    ];
+    out.push_str(&render(&rows, 1));
+    let q = r.series.q_cmd[last];
+    let _ = writeln!(
+        out,
+        "final command θ = ({:.6}, {:.6}) rad; errors are against the CIC response to the same processed force",
+        q[0], q[1]
+    );
+    if let Some(h) = &s.first_hold {
+        let _ = writeln!(
+            out,
+            "first held cycle at t = {:.4} s: {}",
+            r.t0 + h.time,
+            h.flags.join(", ")
+        );
+    }
+    if let Some(f) = &s.failure {
+        let _ = writeln!(out, "stopped at t = {:.4} s: {}", r.t0 + f.time, f.reason);
+    }
+    let _ = writeln!(
+        out,
+        "wall time: integration {:.3} s",
+        r.series.integration.as_secs_f64()
+    );
+    out
+}
+
+/// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`,
+/// return the terminal summary.
+///
+/// # Errors
+/// Any read, validation or write error; nothing is written unless the inputs are valid.
+pub fn command(
+    exp: &Experiment,
+    mode: Mode,
+    log_path: &Path,
+    out: &Path,
+    started: Instant,
+) -> AppResult<String> {
+    let file = log_path.display().to_string();
+    let (log, t0) = read_log(log_path)?;
+    let r = replay(exp, mode, &log, t0, &file)?;
+    write_atomic(&out.join("commands.csv"), &commands_csv(&r))?;
+    let value = summary_json(exp, &r, &file, started.elapsed().as_secs_f64());
+    let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
+    json.push(b'\n');
+    write_atomic(&out.join("summary.json"), &json)?;
+    Ok(summary_table(exp, &r, &file) + &format!("wrote {} (commands.csv, summary.json)\n", out.display()))
+}

@@ -1,0 +1,180 @@
+//! `report.html` of `impmap experiment`: the setup, the comparison of every run with its CIC
+//! twin, the timing, the experiment file and every figure, in one self-contained page (the
+//! figures' SVGs are inlined), in the style of the simulation's report ([`crate::report`]).
+
+use super::config::Experiment;
+use super::run::RunSeries;
+use super::summary::{law_name, plant_name, RunStats};
+use crate::error::{AppError, AppResult};
+use crate::output::write_atomic;
+use crate::plots::Figure;
+use crate::report::{escape, num, sci, short, strip_xml_prolog, REPORT_FILE, STYLE};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Writes `report.html` into `dir`, atomically; `summary` is the `summary.json` value.
+///
+/// # Errors
+/// [`AppError::Io`] when a figure cannot be read or the report cannot be written.
+pub fn write_report(
+    exp: &Experiment,
+    runs: &[RunSeries],
+    stats: &[RunStats],
+    figures: &[Figure],
+    summary: &serde_json::Value,
+    dir: &Path,
+) -> AppResult<()> {
+    let mut svgs = Vec::with_capacity(figures.len());
+    for f in figures {
+        svgs.push(std::fs::read_to_string(&f.svg).map_err(|source| AppError::Io {
+            path: f.svg.clone(),
+            source,
+        })?);
+    }
+    let html = render(exp, runs, stats, figures, &svgs, summary);
+    write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
+}
+
+fn render(
+    exp: &Experiment,
+    runs: &[RunSeries],
+    stats: &[RunStats],
+    figures: &[Figure],
+    svgs: &[String],
+    summary: &serde_json::Value,
+) -> String {
+    let mut h = String::with_capacity(svgs.iter().map(String::len).sum::<usize>() + 16_384);
+    let name = escape(&exp.name);
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>impmap experiment: {name}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n"
+    );
+    let _ = writeln!(h, "<h1>impmap experiment: {name}</h1>");
+    if !exp.description.is_empty() {
+        let _ = writeln!(h, "<p>{}</p>", escape(&exp.description));
+    }
+    let [l1, l2] = *exp.robot.link_lengths();
+    let p = &exp.plant;
+    let g = exp.gains.impedance();
+    let u = exp.hand.direction;
+    let _ = writeln!(
+        h,
+        "<p class=\"sub\">Planar 2R arm, l₁ = {} m, l₂ = {} m, θ₀ = ({}°, {}°); M_x = diag({}, {}) kg, \
+         D_x = diag({}, {}) N·s/m, K_x = diag({}, {}) N/m; push along u = ({}, {}); {} plant, \
+         position controller {} with ω_n = ({}, {}) rad/s, ζ = ({}, {}); control every {} s, plant step {} s; \
+         {} s per run.</p>",
+        short(l1),
+        short(l2),
+        short(exp.equilibrium[0].to_degrees()),
+        short(exp.equilibrium[1].to_degrees()),
+        short(g.mass[(0, 0)]),
+        short(g.mass[(1, 1)]),
+        short(g.damping[(0, 0)]),
+        short(g.damping[(1, 1)]),
+        short(g.stiffness[(0, 0)]),
+        short(g.stiffness[(1, 1)]),
+        short(u[0]),
+        short(u[1]),
+        plant_name(p.kind),
+        law_name(p.position.law),
+        short(p.position.gains.natural_frequency[0]),
+        short(p.position.gains.natural_frequency[1]),
+        short(p.position.gains.damping_ratio[0]),
+        short(p.position.gains.damping_ratio[1]),
+        short(p.timing.control_period),
+        short(p.timing.plant_step),
+        short(exp.end_time),
+    );
+    h.push_str(
+        "<p>Each method runs separately, so each run has its own force history; each is compared \
+         with the CIC response to its own processed force (its <em>CIC twin</em>). The actual error \
+         X(θ) − X_twin is the mapping's error plus the position controller's tracking; the command \
+         error X(θ_cmd) − X_twin is the mapping's alone.</p>\n",
+    );
+    if !figures.is_empty() {
+        h.push_str("<nav>Figures: ");
+        for f in figures {
+            let _ = write!(
+                h,
+                "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
+                escape(&f.name),
+                escape(&f.title)
+            );
+        }
+        h.push_str("</nav>\n");
+    }
+    h.push_str(
+        "<h2>Against the CIC twin</h2>\n<table>\n<tr><th>method</th><th>max |e| [m]</th>\
+         <th>max |e<sub>x</sub>| [m]</th><th>max |e<sub>y</sub>| [m]</th><th>max |e<sub>cmd</sub>| [m]</th>\
+         <th>max off-axis drift [m]</th><th>peak |f| [N]</th><th>max |θ_cmd − θ| [rad]</th>\
+         <th>held cycles</th><th>failure</th></tr>\n",
+    );
+    for (r, s) in runs.iter().zip(stats) {
+        let _ = write!(h, "<tr><td>{}</td>", super::run::mode_label(r.mode));
+        for v in [
+            s.max_error_norm,
+            s.max_error_x,
+            s.max_error_y,
+            s.max_command_error_norm,
+            s.max_off_axis_drift,
+        ] {
+            let _ = write!(h, "<td>{}</td>", sci(v));
+        }
+        let _ = write!(
+            h,
+            "<td>{}</td><td>{}</td><td>{}</td>",
+            num(s.peak_force),
+            sci(s.max_tracking_error),
+            s.held_cycles
+        );
+        match &s.failure {
+            None => h.push_str("<td class=\"ok\">none</td>"),
+            Some(f) => {
+                let _ = write!(
+                    h,
+                    "<td class=\"fail\">at t = {} s: {}</td>",
+                    num(f.time),
+                    escape(&f.reason)
+                );
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n<table>\n");
+    let timing = |k: &str| {
+        summary
+            .get("timing")
+            .and_then(|t| t.get(k))
+            .and_then(serde_json::Value::as_f64)
+    };
+    for (label, v) in [
+        ("Integration time (all runs)", timing("integration_seconds")),
+        ("Total time", timing("total_seconds")),
+    ] {
+        let cell = v.map_or_else(|| "–".to_string(), |v| format!("{} s", num(v)));
+        let _ = writeln!(h, "<tr><td>{label}</td><td>{cell}</td></tr>");
+    }
+    h.push_str("</table>\n<h2>Experiment</h2>\n<pre>");
+    h.push_str(&escape(&exp.toml));
+    h.push_str("</pre>\n");
+    if !figures.is_empty() {
+        h.push_str("<h2>Figures</h2>\n");
+    }
+    for (f, svg) in figures.iter().zip(svgs) {
+        let _ = writeln!(
+            h,
+            "<figure id=\"fig-{}\">\n<figcaption>{}</figcaption>",
+            escape(&f.name),
+            escape(&f.title)
+        );
+        h.push_str(strip_xml_prolog(svg));
+        h.push_str("\n</figure>\n");
+    }
+    h.push_str("<h2>summary.json</h2>\n<details><summary>Show</summary>\n<pre>");
+    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|_| summary.to_string());
+    h.push_str(&escape(&json));
+    h.push_str("</pre>\n</details>\n</main>\n</body>\n</html>\n");
+    h
+}

@@ -1,0 +1,358 @@
+//! One run of the experiment: the operator, the sensor, the admittance controller, the robot
+//! and the CIC twin, advanced together one control period at a time.
+//!
+//! # One control cycle `k` (from `t_k` to `t_{k+1} = t_k + T`)
+//!
+//! 1. The sensor reads the hand's force on the arm as it is at `t_k`: `w_k = F_k + b + noise`.
+//! 2. The controller processes `w_k` (bias, low-pass, axis selection) into `f_k`, integrates
+//!    the admittance model over `T` with `f_k` held and returns the command
+//!    `(θ_cmd, θ̇_cmd, θ̈_cmd)(t_{k+1})`; the measured `θ(t_k)` goes in for monitoring.
+//! 3. The robot follows the command for one period (its position controller at the tick, the
+//!    plant at its own step, the hand pushing all along) and reaches `θ(t_{k+1})`.
+//! 4. The CIC twin integrates `M_x Ẍₑ + D_x Ẋₑ + K_x Xₑ = f_k` over `T` with the controller's
+//!    own solver and substeps, so it sees exactly the force the controller saw.
+//!
+//! Sample `k + 1` then records `θ(t_{k+1})`, the command, `X_twin(t_{k+1})` and the force
+//! `f_k` that was held over the cycle ending at `t_{k+1}` (sample 0: the rest state, no
+//! force). Every vector is allocated before the loop; the loop itself allocates nothing.
+
+use super::config::Experiment;
+use super::operator::{ForceSensor, Hand};
+use super::plant::{EndEffectorLoad, LoadedRobot};
+use crate::record::FailureRecord;
+use impmap::control::{Controller, Input, Mode, Status};
+use impmap::force::ConstantForce;
+use impmap::integrate::PhaseState;
+use impmap::law::CicLaw;
+use impmap::mapping::{map_to_joint, JointStiffness, Method};
+use impmap::plant::{JointCommand, PlantKind};
+use impmap::robot::SerialChain;
+use impmap::{Matrix, Vector};
+use std::time::{Duration, Instant};
+
+/// Where the raw sensor reading of each cycle comes from.
+pub enum ForceSource<'a> {
+    /// The simulated operator, read through the simulated sensor.
+    Operator {
+        /// The hand (also the load on the arm).
+        hand: Hand,
+        /// The sensor.
+        sensor: ForceSensor,
+    },
+    /// A recorded raw sensor log `t, Fx, Fy` (its times relative to the run's start),
+    /// interpolated linearly at each tick; it does not act on the arm.
+    Log(&'a impmap::force::SampledForce<2>),
+}
+
+/// Full-rate record of one run: sample `i` at `t_i = i T`, `i = 0 … cycles` (see the module
+/// docs for what each sample holds). Positions in the base frame.
+#[derive(Debug, Clone)]
+pub struct RunSeries {
+    /// What the controller integrated.
+    pub mode: Mode,
+    /// Sample times [s].
+    pub t: Vec<f64>,
+    /// Raw sensor reading held over the cycle ending at `t_i` [N] (sample 0: zero).
+    pub force_raw: Vec<[f64; 2]>,
+    /// Processed force the controller used over that cycle [N] (sample 0: zero).
+    pub force: Vec<[f64; 2]>,
+    /// Joint position command `θ_cmd(t_i)` [rad].
+    pub q_cmd: Vec<[f64; 2]>,
+    /// Joint velocity command [rad/s].
+    pub qd_cmd: Vec<[f64; 2]>,
+    /// Joint acceleration command [rad/s²].
+    pub qdd_cmd: Vec<[f64; 2]>,
+    /// Measured joint positions `θ(t_i)` [rad].
+    pub q: Vec<[f64; 2]>,
+    /// Actual end-effector position `X(θ)` [m].
+    pub x: Vec<[f64; 2]>,
+    /// Commanded end-effector position `X(θ_cmd)` [m].
+    pub x_cmd: Vec<[f64; 2]>,
+    /// The CIC twin's end-effector position `X₀ + Xₑ` [m].
+    pub x_twin: Vec<[f64; 2]>,
+    /// The controller's status bits of the cycle ending at `t_i` (see
+    /// [`impmap::control::Status::bits`]).
+    pub status: Vec<u16>,
+    /// `Some` when the plant diverged; the series end there.
+    pub failure: Option<FailureRecord>,
+    /// First held cycle: its end time [s] and flags.
+    pub first_hold: Option<(f64, Status)>,
+    /// Cycles held, and cycles with a saturated velocity or acceleration command.
+    pub held_cycles: usize,
+    /// Cycles whose command was velocity- or acceleration-limited.
+    pub limited_cycles: usize,
+    /// Plant periods in which a motor hit its torque limit.
+    pub torque_saturated_periods: usize,
+    /// Wall time of the loop alone.
+    pub integration: Duration,
+}
+
+impl RunSeries {
+    fn with_capacity(mode: Mode, n: usize) -> Self {
+        Self {
+            mode,
+            t: Vec::with_capacity(n),
+            force_raw: Vec::with_capacity(n),
+            force: Vec::with_capacity(n),
+            q_cmd: Vec::with_capacity(n),
+            qd_cmd: Vec::with_capacity(n),
+            qdd_cmd: Vec::with_capacity(n),
+            q: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            x_cmd: Vec::with_capacity(n),
+            x_twin: Vec::with_capacity(n),
+            status: Vec::with_capacity(n),
+            failure: None,
+            first_hold: None,
+            held_cycles: 0,
+            limited_cycles: 0,
+            torque_saturated_periods: 0,
+            integration: Duration::ZERO,
+        }
+    }
+
+    /// Number of samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Actual error against the twin, `X(θ) − X_twin` [m], at sample `i`.
+    #[must_use]
+    pub fn error(&self, i: usize) -> [f64; 2] {
+        sub(self.x[i], self.x_twin[i])
+    }
+
+    /// Command-level error against the twin, `X(θ_cmd) − X_twin` [m] (the mapping alone).
+    #[must_use]
+    pub fn command_error(&self, i: usize) -> [f64; 2] {
+        sub(self.x_cmd[i], self.x_twin[i])
+    }
+
+    /// The method's joint impedance `(K_θ or K'_θ, D_θ, M_θ)` at sample `i`, evaluated at the
+    /// command `(θ_cmd, θ̇_cmd)` and the processed force, each row-major; `None` in CIC mode.
+    #[must_use]
+    pub fn impedance<R: SerialChain<2, 2>>(
+        &self,
+        i: usize,
+        robot: &R,
+        gains: &impmap::CartesianImpedance<2>,
+    ) -> Option<[[f64; 4]; 3]> {
+        let Mode::Joint(method) = self.mode else {
+            return None;
+        };
+        let v = |a: [f64; 2]| Vector::<2>::new(a[0], a[1]);
+        let kin = robot.kinematic_state(&v(self.q_cmd[i]), &v(self.qd_cmd[i]), &v(self.force[i]));
+        let imp = map_to_joint(method, &kin, gains);
+        let k = match imp.stiffness {
+            JointStiffness::Joint(k) | JointStiffness::Quasi(k) => k,
+        };
+        Some([row_major(&k), row_major(&imp.damping), row_major(&imp.mass)])
+    }
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn pair(v: &Vector<2>) -> [f64; 2] {
+    [v[0], v[1]]
+}
+
+fn row_major(m: &Matrix<2, 2>) -> [f64; 4] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
+}
+
+/// The arm of a run, as the experiment's plant settings say.
+///
+/// # Errors
+/// Only for an experiment that bypassed validation.
+pub fn robot_for(exp: &Experiment) -> impmap::Result<LoadedRobot> {
+    let p = &exp.plant;
+    match p.kind {
+        PlantKind::Ideal => Ok(LoadedRobot::ideal(
+            exp.robot,
+            p.timing.control_period,
+            exp.equilibrium,
+        )),
+        PlantKind::Dynamic => LoadedRobot::dynamic(
+            p.params,
+            exp.position_controller()?,
+            p.timing.solver,
+            p.timing.plant_step,
+            p.steps_per_period,
+            exp.equilibrium,
+        ),
+    }
+}
+
+/// Runs `mode` through the controller and the robot for `cycles` control periods, reading
+/// the force from `source`.
+///
+/// # Errors
+/// [`impmap::Error`] when the controller or the robot cannot be built (only for an
+/// experiment that bypassed validation). A diverging plant is not an error: it ends the
+/// series and is reported in [`RunSeries::failure`].
+pub fn run_mode(
+    exp: &Experiment,
+    mode: Mode,
+    source: ForceSource<'_>,
+    cycles: usize,
+) -> impmap::Result<RunSeries> {
+    let mut ctrl = Controller::new(exp.controller_config(mode))?;
+    let mut robot = robot_for(exp)?;
+    let mut rec = RunSeries::with_capacity(mode, cycles + 1);
+    let period = exp.control_period();
+    let solver = exp.controller.solver;
+    let substeps = exp.controller.substeps;
+    let h = period / substeps as f64;
+    let twin_law = CicLaw::new(exp.gains);
+    let x0 = *ctrl.equilibrium_task();
+    let mut twin = PhaseState::new(Vector::<2>::zeros(), Vector::<2>::zeros());
+    let mut twin_time = 0.0;
+    let mut out = ctrl.rest_output();
+
+    // Sample 0: at rest at the equilibrium.
+    let q0 = pair(&exp.equilibrium);
+    rec.t.push(0.0);
+    rec.force_raw.push([0.0; 2]);
+    rec.force.push([0.0; 2]);
+    rec.q_cmd.push(q0);
+    rec.qd_cmd.push([0.0; 2]);
+    rec.qdd_cmd.push([0.0; 2]);
+    rec.q.push(q0);
+    rec.x.push(pair(&x0));
+    rec.x_cmd.push(pair(&x0));
+    rec.x_twin.push(pair(&x0));
+    rec.status.push(0);
+
+    let (load, mut sensor, log): (Option<Hand>, Option<ForceSensor>, _) = match source {
+        ForceSource::Operator { hand, sensor } => (Some(hand), Some(sensor), None),
+        ForceSource::Log(l) => (None, None, Some(l)),
+    };
+    let no_load = super::plant::NoLoad;
+    let started = Instant::now();
+    for k in 0..cycles {
+        let t = k as f64 * period;
+        let state = *robot.state();
+        let raw = match (&load, &mut sensor, log) {
+            (Some(hand), Some(sensor), _) => {
+                let (xe, xd) = robot.end_effector();
+                sensor.read(&EndEffectorLoad::force(hand, t, &xe, &xd))
+            }
+            (_, _, Some(log)) => impmap::force::ForceInput::force(log, t),
+            _ => Vector::zeros(),
+        };
+        let input = Input {
+            wrench: raw,
+            q_measured: Some(state.pos),
+            dt: period,
+        };
+        let status = ctrl.update(&input, &mut out);
+        let cmd = JointCommand {
+            pos: out.q_cmd,
+            vel: out.qd_cmd,
+            acc: out.qdd_cmd,
+        };
+        let stepped = match &load {
+            Some(hand) => robot.step(&cmd, hand),
+            None => robot.step(&cmd, &no_load),
+        };
+        if let Err(e) = stepped {
+            rec.failure = Some(FailureRecord {
+                time: t,
+                reason: format!("the plant stopped: {e}"),
+            });
+            break;
+        }
+        // The twin: the same solver, substeps and held force as the controller.
+        let force = ConstantForce(out.force);
+        for _ in 0..substeps {
+            match solver.step(&twin_law.driven_by(&force), twin_time, &twin, h) {
+                Ok(y) => twin = y,
+                Err(e) => {
+                    rec.failure = Some(FailureRecord {
+                        time: t,
+                        reason: format!("the CIC twin stopped: {e}"),
+                    });
+                    break;
+                }
+            }
+            twin_time += h;
+        }
+        if rec.failure.is_some() {
+            break;
+        }
+        if status.is_held() {
+            rec.held_cycles += 1;
+            if rec.first_hold.is_none() {
+                rec.first_hold = Some((t + period, status));
+            }
+        }
+        if status.intersects(Status::VELOCITY_LIMITED | Status::ACCELERATION_LIMITED) {
+            rec.limited_cycles += 1;
+        }
+        if robot.saturated().iter().any(|&s| s) {
+            rec.torque_saturated_periods += 1;
+        }
+        let q = robot.state().pos;
+        rec.t.push(t + period);
+        rec.force_raw.push(pair(&raw));
+        rec.force.push(pair(&out.force));
+        rec.q_cmd.push(pair(&out.q_cmd));
+        rec.qd_cmd.push(pair(&out.qd_cmd));
+        rec.qdd_cmd.push(pair(&out.qdd_cmd));
+        rec.q.push(pair(&q));
+        rec.x.push(pair(&exp.robot.forward_kinematics(&q)));
+        rec.x_cmd.push(pair(&out.x_cmd));
+        rec.x_twin.push(pair(&(x0 + twin.pos)));
+        rec.status.push(status.bits());
+    }
+    rec.integration = started.elapsed();
+    Ok(rec)
+}
+
+/// Every method of the experiment, one after another, each with its own operator and a
+/// sensor started from the same seed.
+///
+/// # Errors
+/// As [`run_mode`].
+pub fn run_experiment(exp: &Experiment) -> impmap::Result<Vec<RunSeries>> {
+    exp.methods
+        .iter()
+        .map(|&m| {
+            let source = ForceSource::Operator {
+                hand: Hand::new(exp.hand),
+                sensor: ForceSensor::new(exp.sensor),
+            };
+            run_mode(exp, Mode::Joint(m), source, exp.cycles())
+        })
+        .collect()
+}
+
+/// Label of a mode (`SMM`, `CCT`, `LDMM`, `CIC`).
+#[must_use]
+pub fn mode_label(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Joint(m) => m.label(),
+        Mode::Cic => "CIC",
+    }
+}
+
+/// Lower-case name of a mode (`smm`, …, `cic`).
+#[must_use]
+pub fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Joint(m) => m.name(),
+        Mode::Cic => "cic",
+    }
+}
+
+/// The method of a joint mode.
+#[must_use]
+pub fn mode_method(mode: Mode) -> Option<Method> {
+    match mode {
+        Mode::Joint(m) => Some(m),
+        Mode::Cic => None,
+    }
+}
