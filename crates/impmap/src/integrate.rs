@@ -299,10 +299,10 @@ fn rk_step<S: OdeSystem, const STAGES: usize>(
     let mut acc = *y;
     for i in 0..STAGES {
         let mut yi = *y;
-        for j in 0..i {
+        for (j, kj) in k.iter().enumerate().take(i) {
             let a = tab.a[i][j];
             if a != 0.0 {
-                yi = yi + k[j] * (h * a);
+                yi = yi + *kj * (h * a);
             }
         }
         k[i] = sys.derivative(stage_time(&tab.c, i, t, h), &yi)?;
