@@ -58,7 +58,7 @@ fn main() -> Result<(), impmap::Error> {
         };
         let wrench = Vector::<2>::new(0.4 + 0.1 * push, -0.3 - push); // raw sensor frame [N]
         if k == 8_000 {
-            ctrl.set_gains(stiff)?; // blended in over gain_time_constant, no jump
+            ctrl.set_gains(stiff); // blended in over gain_time_constant, no jump
         }
         let input = Input {
             wrench,

@@ -72,6 +72,23 @@ impl<const M: usize> CartesianGains<M> {
         Self::new(CartesianImpedance::diagonal(mass, damping, stiffness))
     }
 
+    /// Moves every gain the fraction `beta` (clamped to `[0, 1]`) of the way toward `target`:
+    /// `G ← G + beta (G_target − G)` for `M_x`, `D_x` and `K_x`. The result is a convex
+    /// combination of two valid gains, hence valid, so no eigenvalue check is repeated;
+    /// `M_x⁻¹` is refactored by a stack Cholesky. Allocates nothing (for gain blending inside a
+    /// control loop). Should rounding ever defeat the factorisation, the gains snap to `target`.
+    pub fn blend_toward(&mut self, target: &CartesianGains<M>, beta: f64) {
+        let beta = if beta.is_nan() { 1.0 } else { beta.clamp(0.0, 1.0) };
+        let (a, t) = (&mut self.imp, &target.imp);
+        a.mass += (t.mass - a.mass) * beta;
+        a.damping += (t.damping - a.damping) * beta;
+        a.stiffness += (t.stiffness - a.stiffness) * beta;
+        match a.mass.cholesky() {
+            Some(c) => self.mass_inv = c.inverse(),
+            None => *self = *target,
+        }
+    }
+
     /// The gains as a plain triple.
     #[must_use]
     pub fn impedance(&self) -> &CartesianImpedance<M> {

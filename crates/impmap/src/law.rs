@@ -40,6 +40,11 @@ impl<const M: usize> CicLaw<M> {
         &self.gains
     }
 
+    /// Replaces the gains (already validated, so this cannot fail and allocates nothing).
+    pub fn set_gains(&mut self, gains: CartesianGains<M>) {
+        self.gains = gains;
+    }
+
     /// `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)` for deviation `xe` [m], its rate `xde` [m/s] and
     /// force `f` [N]; [m/s²].
     #[inline]
@@ -139,6 +144,12 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     #[must_use]
     pub fn gains(&self) -> &CartesianGains<M> {
         &self.gains
+    }
+    /// Replaces the gains; method, robot, equilibrium and threshold stay. The gains are
+    /// already validated, so this cannot fail and allocates nothing (for gain changes inside a
+    /// control loop).
+    pub fn set_gains(&mut self, gains: CartesianGains<M>) {
+        self.gains = gains;
     }
     /// Equilibrium joint positions `θ₀` [rad].
     #[must_use]

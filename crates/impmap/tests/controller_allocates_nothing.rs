@@ -104,8 +104,7 @@ fn update_allocates_nothing_whatever_the_data() {
                 _ => {}
             }
             if k % 1000 == 500 {
-                ctrl.set_gains(if (k / 1000) % 2 == 0 { stiff } else { soft })
-                    .unwrap();
+                ctrl.set_gains(if (k / 1000) % 2 == 0 { stiff } else { soft });
             }
             if k == 100 {
                 let _ = ctrl.tare();

@@ -49,7 +49,7 @@ fn max_qdd_step(mode: Mode, tau: f64, switch: usize, from: usize, to: usize) -> 
     let mut worst: f64 = 0.0;
     for k in 0..to {
         if k == switch {
-            ctrl.set_gains(stiff()).unwrap();
+            ctrl.set_gains(stiff());
         }
         let prev = out.qdd_cmd;
         assert!(!ctrl.update(&Input::new(force(k), DT), &mut out).is_held());
@@ -68,7 +68,7 @@ fn gains_follow_a_first_order_filter_with_the_time_constant() {
     for k in 0..100 {
         ctrl.update(&Input::new(force(k), DT), &mut out);
     }
-    ctrl.set_gains(stiff()).unwrap();
+    ctrl.set_gains(stiff());
     let (g0, g1) = (*start().impedance(), *stiff().impedance());
     for n in 1..=400 {
         let s = ctrl.update(&Input::new(force(100 + n), DT), &mut out);
@@ -99,7 +99,7 @@ fn blended_cycles_integrate_the_joint_law_with_the_blended_gains() {
     for k in 0..200 {
         ctrl.update(&Input::new(force(k), DT), &mut out);
     }
-    ctrl.set_gains(stiff()).unwrap();
+    ctrl.set_gains(stiff());
     for k in 200..400 {
         let y0 = *ctrl.command();
         ctrl.update(&Input::new(force(k), DT), &mut out);

@@ -7,7 +7,7 @@ use super::ik::{IkError, InverseKinematics};
 use super::sensor::{ForcePipeline, Rejection, SensorConfig};
 use super::status::Status;
 use crate::force::ConstantForce;
-use crate::integrate::{OdeSystem, PhaseState, Solver};
+use crate::integrate::{PhaseState, Solver};
 use crate::law::{CicLaw, JointLaw, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::mapping::Method;
 use crate::robot::{KinematicState, SerialChain};
@@ -180,13 +180,6 @@ enum Law<R, const N: usize, const M: usize> {
     Cic(CicLaw<M>),
 }
 
-/// Gains on their way to the target: a convex combination of valid gains, so valid too.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Blend<const M: usize> {
-    imp: CartesianImpedance<M>,
-    mass_inv: Matrix<M, M>,
-}
-
 /// The real-time admittance controller (see the [module docs](super) for the loop).
 ///
 /// Built once by [`Controller::new`]; then [`Controller::update`] every cycle. `update`,
@@ -198,7 +191,8 @@ pub struct Controller<R, const N: usize, const M: usize> {
     mode: Mode,
     law: Law<R, N, M>,
     target: CartesianGains<M>,
-    blend: Option<Blend<M>>,
+    /// `true` while the law's gains are still on their way to `target`.
+    blending: bool,
     solver: Solver,
     substeps: usize,
     limits: Limits<N>,
@@ -356,7 +350,7 @@ where
             mode,
             law,
             target: gains,
-            blend: None,
+            blending: false,
             solver,
             substeps,
             limits,
@@ -417,10 +411,7 @@ where
     /// The gains in effect this cycle (blended while a blend is running) [kg, N·s/m, N/m].
     #[must_use]
     pub fn gains(&self) -> &CartesianImpedance<M> {
-        match &self.blend {
-            Some(b) => &b.imp,
-            None => self.target.impedance(),
-        }
+        self.law_gains().impedance()
     }
     /// The target gains of the last [`Controller::set_gains`] (or of the configuration).
     #[must_use]
@@ -430,7 +421,7 @@ where
     /// `true` while gains are being blended toward the target.
     #[must_use]
     pub fn is_blending(&self) -> bool {
-        self.blend.is_some()
+        self.blending
     }
     /// The force processing and its state.
     #[must_use]
@@ -464,7 +455,8 @@ where
         self.x_cmd = self.x0;
         self.robot.jacobian_into(&self.q0, &mut self.kin.j);
         self.measure = self.robot.singularity_measure(&self.kin.j);
-        self.blend = None;
+        self.blending = false;
+        self.set_law_gains(self.target);
         self.time = 0.0;
         self.sensor.reset();
     }
@@ -474,29 +466,30 @@ where
     /// (`τ` = `gain_time_constant`; the exact discretisation of `τ Ġ = G_target − G`), applied
     /// to `M_x`, `D_x` and `K_x`, so the command does not jump. Every intermediate gain is a
     /// convex combination of two valid gains, hence valid. With `τ = 0` the switch is immediate.
-    /// Allocates nothing (if `R::clone` does not).
-    ///
-    /// # Errors
-    /// Only what [`JointLaw::with_threshold`] reports, which construction already ruled out.
-    pub fn set_gains(&mut self, gains: CartesianGains<M>) -> Result<()> {
-        let law = match self.mode {
-            Mode::Joint(method) => Law::Joint(JointLaw::with_threshold(
-                method,
-                self.robot.clone(),
-                gains,
-                self.q0,
-                self.stop,
-            )?),
-            Mode::Cic => Law::Cic(CicLaw::new(gains)),
-        };
-        let current = self.blend.unwrap_or(Blend {
-            imp: *self.target.impedance(),
-            mass_inv: *self.target.mass_inverse(),
-        });
-        self.law = law;
+    /// `gains` are validated by their type, so this cannot fail; it allocates nothing.
+    pub fn set_gains(&mut self, gains: CartesianGains<M>) {
         self.target = gains;
-        self.blend = if self.gain_tau > 0.0 { Some(current) } else { None };
-        Ok(())
+        if self.gain_tau > 0.0 {
+            self.blending = true;
+        } else {
+            self.set_law_gains(gains);
+            self.blending = false;
+        }
+    }
+
+    /// The gains the law uses this cycle.
+    fn law_gains(&self) -> &CartesianGains<M> {
+        match &self.law {
+            Law::Joint(law) => law.gains(),
+            Law::Cic(law) => law.gains(),
+        }
+    }
+
+    fn set_law_gains(&mut self, gains: CartesianGains<M>) {
+        match &mut self.law {
+            Law::Joint(law) => law.set_gains(gains),
+            Law::Cic(law) => law.set_gains(gains),
+        }
     }
 
     /// One control cycle: processes `input.wrench`, integrates the admittance model over
@@ -523,7 +516,7 @@ where
             return self.hold(status | Status::HELD_DT_INVALID, None, output);
         }
         self.advance_blend(dt);
-        if self.blend.is_some() {
+        if self.blending {
             status |= Status::BLENDING_GAINS;
         }
         let force = match self.sensor.process(&input.wrench, dt) {
@@ -588,39 +581,30 @@ where
     }
 
     fn advance_blend(&mut self, dt: f64) {
-        let Some(b) = &mut self.blend else {
+        if !self.blending {
             return;
-        };
+        }
         if self.beta_cache.0 != dt {
             self.beta_cache = (dt, -(-dt / self.gain_tau).exp_m1());
         }
-        let beta = self.beta_cache.1;
-        let t = self.target.impedance();
-        b.imp.mass += (t.mass - b.imp.mass) * beta;
-        b.imp.damping += (t.damping - b.imp.damping) * beta;
-        b.imp.stiffness += (t.stiffness - b.imp.stiffness) * beta;
+        let mut g = *self.law_gains();
+        g.blend_toward(&self.target, self.beta_cache.1);
+        let (a, t) = (g.impedance(), self.target.impedance());
         let scale = 1f64
             .max(t.mass.amax())
             .max(t.damping.amax())
             .max(t.stiffness.amax());
-        let diff = (t.mass - b.imp.mass)
+        let diff = (t.mass - a.mass)
             .amax()
-            .max((t.damping - b.imp.damping).amax())
-            .max((t.stiffness - b.imp.stiffness).amax());
+            .max((t.damping - a.damping).amax())
+            .max((t.stiffness - a.stiffness).amax());
         if diff <= BLEND_SNAP_TOL * scale {
-            self.blend = None;
-            return;
+            g = self.target;
+            self.blending = false;
         }
-        if matches!(self.mode, Mode::Cic) {
-            // SPD by convexity; should rounding ever defeat Cholesky, keep the previous inverse.
-            if let Some(c) = b.imp.mass.cholesky() {
-                b.mass_inv = c.inverse();
-            }
-        }
+        self.set_law_gains(g);
     }
 
-    /// Saturates the velocity change and the velocity of `(q_new, v_new)` reached from
-    /// `prev` over `dt`; a saturated joint's position follows the trapezoidal rule.
     fn limit(
         &self,
         prev: &PhaseState<N>,
@@ -679,20 +663,15 @@ where
         let mut y = self.joint;
         let mut t = t0;
         for _ in 0..self.substeps {
-            y = match &self.blend {
-                None => self.solver.step(&law.driven_by(&force), t, &y, h),
-                Some(b) => self.solver.step(&BlendedJoint::new(law, &b.imp, *f), t, &y, h),
-            }
-            .map_err(|e| held_flag(&e))?;
+            y = self
+                .solver
+                .step(&law.driven_by(&force), t, &y, h)
+                .map_err(|e| held_flag(&e))?;
             t += h;
         }
         let (q, qd, mut flags) = self.limit(&self.joint, &y.pos, &y.vel, dt);
         let mut kin = self.kin;
-        let mut qdd = match &self.blend {
-            None => law.evaluate(&q, &qd, f, &mut kin),
-            Some(b) => BlendedJoint::new(law, &b.imp, *f).evaluate(&q, &qd, &mut kin),
-        }
-        .map_err(|e| held_flag(&e))?;
+        let mut qdd = law.evaluate(&q, &qd, f, &mut kin).map_err(|e| held_flag(&e))?;
         self.clamp_acceleration(&mut qdd, &mut flags);
         self.kin = kin;
         self.measure = self.robot.singularity_measure(&kin.j);
@@ -711,11 +690,10 @@ where
         let mut y = self.task;
         let mut t = t0;
         for _ in 0..self.substeps {
-            y = match &self.blend {
-                None => self.solver.step(&law.driven_by(&force), t, &y, h),
-                Some(b) => self.solver.step(&BlendedCic { blend: b, force: *f }, t, &y, h),
-            }
-            .map_err(|e| held_flag(&e))?;
+            y = self
+                .solver
+                .step(&law.driven_by(&force), t, &y, h)
+                .map_err(|e| held_flag(&e))?;
             t += h;
         }
         let x = self.x0 + y.pos;
@@ -744,10 +722,7 @@ where
             // A saturated command leaves the model where the command is.
             PhaseState::new(kin.x - self.x0, kin.j * qd)
         };
-        let xdd = match &self.blend {
-            None => law.acceleration(&task.pos, &task.vel, f),
-            Some(b) => b.mass_inv * (f - b.imp.damping * task.vel - b.imp.stiffness * task.pos),
-        };
+        let xdd = law.acceleration(&task.pos, &task.vel, f);
         let mut qdd = jtj_inv * kin.j.tr_mul(&(xdd - kin.j_dot * qd));
         if !(qdd.iter().all(|v| v.is_finite()) && qd.iter().all(|v| v.is_finite())) {
             return Err(Status::HELD_NUMERICAL);
@@ -769,77 +744,5 @@ where
             return Err(Status::HELD_SINGULAR);
         }
         j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)
-    }
-}
-
-/// The joint law of a [`JointLaw`]'s method, robot and equilibrium with other (blended) gains:
-/// the same algebra as [`JointLaw::evaluate`], used only while a gain blend runs.
-struct BlendedJoint<'a, R, const N: usize, const M: usize> {
-    law: &'a JointLaw<R, N, M>,
-    imp: &'a CartesianImpedance<M>,
-    force: Vector<M>,
-}
-
-impl<'a, R: SerialChain<N, M>, const N: usize, const M: usize> BlendedJoint<'a, R, N, M> {
-    fn new(law: &'a JointLaw<R, N, M>, imp: &'a CartesianImpedance<M>, force: Vector<M>) -> Self {
-        Self { law, imp, force }
-    }
-
-    fn evaluate(&self, q: &Vector<N>, qd: &Vector<N>, kin: &mut KinematicState<N, M>) -> Result<Vector<N>> {
-        let f = &self.force;
-        if f.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { what: "force" });
-        }
-        let robot = self.law.robot();
-        robot.kinematic_state_into(q, qd, f, kin);
-        let measure = robot.singularity_measure(&kin.j);
-        let threshold = self.law.singularity_threshold();
-        if !(measure > threshold) {
-            return Err(Error::Singular { measure, threshold });
-        }
-        let (m, d, k) = (&self.imp.mass, &self.imp.damping, &self.imp.stiffness);
-        let j = &kin.j;
-        let mut w = f - d * (j * qd);
-        let mut extra = Vector::<N>::zeros();
-        let qe = q - self.law.equilibrium();
-        match self.law.method() {
-            Method::Smm => w -= k * (j * qe),
-            Method::Cct => {
-                w -= k * (j * qe);
-                extra = kin.k_g * qe;
-            }
-            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * (kin.x - self.law.equilibrium_task()),
-        }
-        let tau = j.tr_mul(&w) - extra;
-        let m_theta = j.tr_mul(&(m * j));
-        let qdd = m_theta.try_inverse().ok_or(Error::SingularMass)? * tau;
-        if qdd.iter().all(|v| v.is_finite()) {
-            Ok(qdd)
-        } else {
-            Err(Error::NonFinite { what: "acceleration" })
-        }
-    }
-}
-
-impl<R: SerialChain<N, M>, const N: usize, const M: usize> OdeSystem for BlendedJoint<'_, R, N, M> {
-    type State = PhaseState<N>;
-    fn derivative(&self, _t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
-        let mut kin = KinematicState::default();
-        Ok(PhaseState::new(y.vel, self.evaluate(&y.pos, &y.vel, &mut kin)?))
-    }
-}
-
-/// CIC with blended gains: `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)`, as [`CicLaw::acceleration`].
-struct BlendedCic<'a, const M: usize> {
-    blend: &'a Blend<M>,
-    force: Vector<M>,
-}
-
-impl<const M: usize> OdeSystem for BlendedCic<'_, M> {
-    type State = PhaseState<M>;
-    fn derivative(&self, _t: f64, y: &PhaseState<M>) -> Result<PhaseState<M>> {
-        let b = self.blend;
-        let a = b.mass_inv * (self.force - b.imp.damping * y.vel - b.imp.stiffness * y.pos);
-        Ok(PhaseState::new(y.vel, a))
     }
 }
