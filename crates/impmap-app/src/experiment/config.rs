@@ -560,7 +560,7 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
     let period = plant.timing.control_period;
     let end_time = positive(loc, &raw.run.end_time, "run.end_time", "a run duration [s] > 0")?;
     let cycles = (end_time / period).round();
-    if cycles < 1.0 || cycles > 1e8 {
+    if !(1.0..=1e8).contains(&cycles) {
         return Err(loc.err(
             raw.run.end_time.span(),
             "run.end_time",

@@ -27,6 +27,9 @@
 //! per-axis standard deviation `σ` [N], drawn from a ChaCha8 generator seeded explicitly, so a
 //! run is reproducible bit for bit on every platform.
 
+// `!(x > 0)` is deliberate: it is true for NaN, which must count as no contact.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use impmap::Vector;
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;

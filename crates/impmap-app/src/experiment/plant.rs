@@ -72,7 +72,8 @@ impl<L: EndEffectorLoad> OdeSystem for Loaded<'_, L> {
     }
 }
 
-/// Which plant, with what it needs.
+/// Which plant, with what it needs (one per run; boxing the large variant would allocate).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 enum Lane {
     Dynamic {

@@ -31,6 +31,7 @@ use impmap::{Matrix, Vector};
 use std::time::{Duration, Instant};
 
 /// Where the raw sensor reading of each cycle comes from.
+#[allow(clippy::large_enum_variant)]
 pub enum ForceSource<'a> {
     /// The simulated operator, read through the simulated sensor.
     Operator {

@@ -1,0 +1,99 @@
+//! `impmap replay`: a recorded force log through the controller. With the ideal plant, LDMM's
+//! commands reproduce the CIC response to the same processed force; a malformed log names its
+//! line, fails and writes nothing.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+const EXAMPLE: &str = include_str!("../../../scenarios/example-push.csv");
+
+fn replay(dir: &Path, log: &str, extra: &[&str]) -> (std::process::Output, std::path::PathBuf) {
+    let file = dir.join("push.csv");
+    std::fs::write(&file, log).unwrap();
+    let out = dir.join("out");
+    let mut args = vec!["replay", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    (impmap(dir, &args), out)
+}
+
+fn stat(s: &serde_json::Value, key: &str) -> f64 {
+    s["stats"][key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("stats.{key} in {s}"))
+}
+
+#[test]
+fn ldmm_with_the_ideal_plant_matches_its_cic_twin() {
+    let dir = tempfile::tempdir().unwrap();
+    let (o, out) = replay(dir.path(), EXAMPLE, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("LDMM"), "{}", stdout(&o));
+    let s = summary(&out);
+    assert_eq!(s["method"], "LDMM");
+    assert_eq!(s["plant"], "ideal");
+    assert!(stat(&s, "max_error_norm") < 1e-9, "{s}");
+    // The log really moved the arm (about 0.2 m at its peak along −y).
+    assert!(stat(&s, "max_push_displacement") > 0.1, "{s}");
+    // One row per control cycle, from the log's first time to its last.
+    let csv = std::fs::read_to_string(out.join("commands.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("t,Fx_raw,Fy_raw,Fx,Fy,q1_cmd,q2_cmd,qd1_cmd,qd2_cmd,qdd1_cmd,qdd2_cmd"));
+    let rows = csv.lines().count() - 1;
+    let cycles = s["cycles"].as_u64().unwrap() as usize;
+    assert_eq!(rows, cycles + 1);
+    assert!((s["t_start"].as_f64().unwrap() - 0.004).abs() < 1e-12);
+    assert!((s["t_end"].as_f64().unwrap() - 12.0).abs() < 1.5e-3, "{s}");
+}
+
+#[test]
+fn other_methods_and_the_scenario_plant() {
+    let dir = tempfile::tempdir().unwrap();
+    // CIC through exact inverse kinematics is its own twin.
+    let (o, out) = replay(dir.path(), EXAMPLE, &["--method", "cic"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stat(&summary(&out), "max_error_norm") < 1e-9);
+    // SMM drifts off the push axis even on an ideal robot.
+    let (o, out) = replay(dir.path(), EXAMPLE, &["--method", "smm"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let smm = summary(&out);
+    assert!(stat(&smm, "max_error_x") > 1e-2, "{smm}");
+    // On the experiment's dynamic plant, LDMM's command still matches its twin, but the arm
+    // lags it.
+    let (o, out) = replay(dir.path(), EXAMPLE, &["--plant", "scenario"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(&out);
+    assert_eq!(s["plant"], "dynamic");
+    assert!(stat(&s, "max_command_error_norm") < 1e-9, "{s}");
+    assert!(stat(&s, "max_error_norm") > 1e-5, "{s}");
+}
+
+#[test]
+fn a_malformed_log_names_its_line_and_writes_nothing() {
+    let mut lines: Vec<&str> = EXAMPLE.lines().collect();
+    let bad_at = 40; // 0-based index: line 41 of the file
+    lines[bad_at] = "0.175,0.4,oops";
+    let bad = lines.join("\n");
+    let dir = tempfile::tempdir().unwrap();
+    let (o, out) = replay(dir.path(), &bad, &[]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains(&format!("push.csv:{}:", bad_at + 1)), "{err}");
+    assert!(err.contains("Fy = `oops` is not a number"), "{err}");
+    assert!(!out.exists(), "nothing may be written");
+
+    for (text, line) in [
+        ("t,Fx,Fy\n0,0,0\n0.001,0,0\n0.001,1,1\n", 4),
+        ("t,Fx\n0,0\n", 1),
+        ("t,Fx,Fy\n0,0,0\n", 1),
+    ] {
+        let (o, out) = replay(dir.path(), text, &[]);
+        assert!(!o.status.success(), "{text:?}");
+        assert!(
+            stderr(&o).contains(&format!("push.csv:{line}:")),
+            "{text:?}: {}",
+            stderr(&o)
+        );
+        assert!(!out.exists());
+    }
+}
