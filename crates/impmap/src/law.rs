@@ -202,7 +202,8 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
-        if !(measure > self.threshold) {
+        // A NaN measure counts as singular.
+        if measure.is_nan() || measure <= self.threshold {
             return Err(Error::Singular {
                 measure,
                 threshold: self.threshold,

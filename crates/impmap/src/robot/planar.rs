@@ -165,8 +165,8 @@ impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
             head -= qd[k];
         }
         for jj in 0..N {
-            for k in jj..N {
-                let v = -(f[0] * s[k][0] + f[1] * s[k][1]);
+            for (k, sk) in s.iter().enumerate().skip(jj) {
+                let v = -(f[0] * sk[0] + f[1] * sk[1]);
                 out.k_g[(jj, k)] = v;
                 out.k_g[(k, jj)] = v;
             }
