@@ -224,3 +224,89 @@ impl LoadedRobot {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use impmap::plant::{PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming};
+
+    /// A smooth joint command along a circle of small amplitude.
+    fn command(k: usize) -> JointCommand {
+        let t = k as f64 * 1e-3;
+        let w = 2.0;
+        JointCommand {
+            pos: Vector::<2>::new(
+                0.1 * (w * t).sin(),
+                std::f64::consts::FRAC_PI_2 + 0.1 * (w * t).cos() - 0.1,
+            ),
+            vel: Vector::<2>::new(0.1 * w * (w * t).cos(), -0.1 * w * (w * t).sin()),
+            acc: Vector::<2>::new(-0.1 * w * w * (w * t).sin(), -0.1 * w * w * (w * t).cos()),
+        }
+    }
+
+    #[test]
+    fn without_load_it_is_the_core_robot_sim() {
+        let params = PlantParams::fum_scara();
+        let cfg = PositionControllerConfig {
+            law: PositionLaw::PdFeedforward,
+            gains: PositionGains::uniform(40.0, 1.0),
+        };
+        let controller = PositionController::new(params, cfg).unwrap();
+        let q0 = Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
+        let timing = SimTiming::default();
+        let mut core =
+            RobotSim::new(params, controller, timing, PhaseState::new(q0, Vector::zeros())).unwrap();
+        let mut ours =
+            LoadedRobot::dynamic(params, controller, timing.solver, timing.plant_step, 10, q0).unwrap();
+        for k in 0..2000 {
+            let cmd = command(k);
+            let m = core.step(&cmd).unwrap();
+            ours.step(&cmd, &NoLoad).unwrap();
+            assert_eq!(ours.state().pos, m.pos, "period {k}");
+            assert_eq!(ours.state().vel, m.vel, "period {k}");
+        }
+        assert!((ours.time() - 2.0).abs() < 1e-12);
+    }
+
+    /// A constant force on the end-effector.
+    struct Push(Vector<2>);
+    impl EndEffectorLoad for Push {
+        fn force(&self, _t: f64, _xe: &Vector<2>, _xd: &Vector<2>) -> Vector<2> {
+            self.0
+        }
+    }
+
+    #[test]
+    fn a_steady_push_deflects_a_pd_servo_by_k_inverse_j_transpose_f() {
+        // Friction-free plant under inertia-scaled PD holding θ₀: once at rest the motor
+        // torque M(θ) Kp (θ₀ − θ) balances Jᵀ F, so θ − θ₀ = (M(θ) Kp)⁻¹ J(θ)ᵀ F exactly, with
+        // M and J at the deflected pose.
+        let params = PlantParams::fum_scara().without_friction();
+        let gains = PositionGains::uniform(40.0, 1.0);
+        let cfg = PositionControllerConfig {
+            law: PositionLaw::Pd,
+            gains,
+        };
+        let controller = PositionController::new(params, cfg).unwrap();
+        let q0 = Vector::<2>::new(0.0, std::f64::consts::FRAC_PI_2);
+        let mut arm = LoadedRobot::dynamic(params, controller, Solver::Ode4, 1e-4, 10, q0).unwrap();
+        let f = Vector::<2>::new(0.0, -5.0);
+        for _ in 0..3000 {
+            arm.step(&JointCommand::hold(q0), &Push(f)).unwrap();
+        }
+        let q = arm.state().pos;
+        let j = params.arm().unwrap().jacobian(&q);
+        let m = impmap::plant::mass_matrix(&params, &q);
+        let expected = (m * 1600.0).try_inverse().unwrap() * j.tr_mul(&f);
+        let e = q - q0;
+        assert!(
+            (e - expected).norm() < 1e-9 * expected.norm().max(1.0) + 1e-9,
+            "{e} vs {expected}"
+        );
+        assert!(e.norm() > 1e-4, "the push deflects the arm: {e}");
+        // The ideal plant ignores the load.
+        let mut ideal = LoadedRobot::ideal(params.arm().unwrap(), 1e-3, q0);
+        ideal.step(&JointCommand::hold(q0), &Push(f)).unwrap();
+        assert_eq!(ideal.state().pos, q0);
+    }
+}
