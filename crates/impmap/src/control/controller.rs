@@ -7,7 +7,7 @@ use super::ik::{IkError, InverseKinematics};
 use super::sensor::{ForcePipeline, Rejection, SensorConfig};
 use super::status::Status;
 use crate::force::ConstantForce;
-use crate::integrate::{PhaseState, Solver};
+use crate::integrate::{OdeSystem, PhaseState, Solver};
 use crate::law::{CicLaw, JointLaw, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::mapping::Method;
 use crate::robot::{KinematicState, SerialChain};
@@ -658,17 +658,14 @@ where
         let Law::Joint(law) = &self.law else {
             return Err(Status::HELD_NUMERICAL);
         };
-        let h = dt / self.substeps as f64;
-        let force = ConstantForce(*f);
-        let mut y = self.joint;
-        let mut t = t0;
-        for _ in 0..self.substeps {
-            y = self
-                .solver
-                .step(&law.driven_by(&force), t, &y, h)
-                .map_err(|e| held_flag(&e))?;
-            t += h;
-        }
+        let y = integrate_cycle(
+            self.solver,
+            self.substeps,
+            &law.driven_by(&ConstantForce(*f)),
+            self.joint,
+            t0,
+            dt,
+        )?;
         let (q, qd, mut flags) = self.limit(&self.joint, &y.pos, &y.vel, dt);
         let mut kin = self.kin;
         let mut qdd = law.evaluate(&q, &qd, f, &mut kin).map_err(|e| held_flag(&e))?;
@@ -685,17 +682,14 @@ where
         let Law::Cic(law) = &self.law else {
             return Err(Status::HELD_NUMERICAL);
         };
-        let h = dt / self.substeps as f64;
-        let force = ConstantForce(*f);
-        let mut y = self.task;
-        let mut t = t0;
-        for _ in 0..self.substeps {
-            y = self
-                .solver
-                .step(&law.driven_by(&force), t, &y, h)
-                .map_err(|e| held_flag(&e))?;
-            t += h;
-        }
+        let y = integrate_cycle(
+            self.solver,
+            self.substeps,
+            &law.driven_by(&ConstantForce(*f)),
+            self.task,
+            t0,
+            dt,
+        )?;
         let x = self.x0 + y.pos;
         let q_ik = self
             .robot
@@ -745,4 +739,23 @@ where
         }
         j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)
     }
+}
+
+/// Integrates `sys` from `y` at `t0` over one cycle `dt` in `substeps` equal solver steps; a
+/// failing step becomes the matching held flag.
+fn integrate_cycle<S: OdeSystem>(
+    solver: Solver,
+    substeps: usize,
+    sys: &S,
+    mut y: S::State,
+    t0: f64,
+    dt: f64,
+) -> std::result::Result<S::State, Status> {
+    let h = dt / substeps as f64;
+    for i in 0..substeps {
+        y = solver
+            .step(sys, t0 + i as f64 * h, &y, h)
+            .map_err(|e| held_flag(&e))?;
+    }
+    Ok(y)
 }
