@@ -55,3 +55,8 @@ pub use gains::{CartesianGains, CartesianImpedance};
 pub type Vector<const D: usize> = nalgebra::SVector<f64, D>;
 /// `R×C` matrix of `f64`s on the stack.
 pub type Matrix<const R: usize, const C: usize> = nalgebra::SMatrix<f64, R, C>;
+
+/// The README's Rust examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeExamples;
