@@ -1,24 +1,24 @@
 //! The robot under the operator's hand: the FUM SCARA's rigid-body plant, driven by its joint
 //! position controller **and** by the hand's force on the end-effector.
 //!
-//! [`impmap::plant::RobotSim`] simulates the arm under its position controller alone; in the
-//! experiment the operator's push also acts on the arm, as the joint torque `Jᵀ F`, and the
+//! In the experiment the operator's push acts on the arm as the joint torque `Jᵀ F`, and the
 //! position controller has to reject it — part of the tracking error that keeps LDMM's
-//! measured error above zero on hardware. [`LoadedRobot`] is the same loop as `RobotSim`
-//! (the controller's torque computed from the sampled state at every control tick, saturated,
-//! held over `k = control_period / plant_step` solver steps) with the hand's force evaluated
-//! continuously, at every solver stage, from the arm's own state:
+//! measured error above zero on hardware. [`LoadedRobot`] is [`impmap::plant::RobotSim`]
+//! stepped with [`RobotSim::step_with_load`], the load being the hand's force evaluated at
+//! every solver stage from the arm's own state and mapped to the joints:
 //!
 //! ```text
 //! M(θ) θ̈ + C(θ, θ̇) θ̇ + τ_f(θ̇) = sat(τ_motor) + J(θ)ᵀ F_hand(t, X(θ) − X₀, J(θ) θ̇)
 //! ```
 //!
-//! The ideal plant follows the command exactly (`θ = θ_cmd`, `θ̇ = θ̇_cmd` at every tick); the
-//! hand's force then only reaches the sensor.
+//! The wrapper adds only the kinematics the experiment needs around it (the end-effector's
+//! deviation from where it started, for the sensor). The ideal plant follows the command
+//! exactly (`θ = θ_cmd`, `θ̇ = θ̇_cmd` at every tick); the hand's force then only reaches the
+//! sensor.
 
 use super::operator::Hand;
-use impmap::integrate::{OdeSystem, PhaseState, Solver};
-use impmap::plant::{forward_dynamics, saturate_torque, JointCommand, PlantParams, PositionController};
+use impmap::integrate::{PhaseState, Solver};
+use impmap::plant::{JointCommand, PlantParams, PositionController, RobotSim, SimTiming};
 use impmap::robot::{PlanarArm, SerialChain};
 use impmap::{Result, Vector};
 
@@ -47,65 +47,23 @@ impl EndEffectorLoad for NoLoad {
     }
 }
 
-/// The plant ODE with a held motor torque and the load's force.
-struct Loaded<'a, L> {
-    params: &'a PlantParams,
-    arm: &'a PlanarArm<2>,
-    hand: &'a L,
-    x0: Vector<2>,
-    torque: Vector<2>,
-}
-
-impl<L: EndEffectorLoad> OdeSystem for Loaded<'_, L> {
-    type State = PhaseState<2>;
-
-    #[inline]
-    fn derivative(&self, t: f64, y: &PhaseState<2>) -> Result<PhaseState<2>> {
-        let j = self.arm.jacobian(&y.pos);
-        let xe = self.arm.forward_kinematics(&y.pos) - self.x0;
-        let f = self.hand.force(t, &xe, &(j * y.vel));
-        let tau = self.torque + j.tr_mul(&f);
-        Ok(PhaseState::new(
-            y.vel,
-            forward_dynamics(self.params, &y.pos, &y.vel, &tau),
-        ))
-    }
-}
-
-/// Which plant, with what it needs (one per run; boxing the large variant would allocate).
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, Copy)]
-enum Lane {
-    Dynamic {
-        params: PlantParams,
-        controller: PositionController,
-        solver: Solver,
-        plant_step: f64,
-        steps: usize,
-    },
-    Ideal,
-}
-
 /// The simulated arm under the hand; one control period per [`LoadedRobot::step`].
 #[derive(Debug, Clone)]
 pub struct LoadedRobot {
-    lane: Lane,
+    sim: RobotSim,
     arm: PlanarArm<2>,
     x0: Vector<2>,
-    period: f64,
-    state: PhaseState<2>,
-    periods: u64,
-    saturated: [bool; 2],
 }
 
 impl LoadedRobot {
     /// A dynamic arm: plant `params` (its link lengths give the kinematics), position
     /// `controller`, plant `solver` and `plant_step` [s], `steps` plant steps per control
-    /// period, at rest at `q0` [rad]. The caller has validated everything (see
-    /// [`impmap::plant::RobotSim::new`] for the checks).
+    /// period (so the control period is `steps · plant_step`), at rest at `q0` [rad].
     ///
     /// # Errors
-    /// [`impmap::Error::InvalidParameter`] naming `link_lengths` for invalid lengths.
+    /// [`impmap::Error::InvalidParameter`] from [`RobotSim::new`]: invalid parameters, a
+    /// zero `steps` or a non-positive step, gains unstable at this control period, or a
+    /// non-finite `q0`.
     pub fn dynamic(
         params: PlantParams,
         controller: PositionController,
@@ -115,112 +73,67 @@ impl LoadedRobot {
         q0: Vector<2>,
     ) -> Result<Self> {
         let arm = params.arm()?;
-        Ok(Self::with_lane(
-            Lane::Dynamic {
-                params,
-                controller,
-                solver,
-                plant_step,
-                steps,
-            },
-            arm,
-            plant_step * steps as f64,
-            q0,
-        ))
+        let timing = SimTiming {
+            plant_step,
+            control_period: plant_step * steps as f64,
+            solver,
+        };
+        let sim = RobotSim::new(params, controller, timing, PhaseState::new(q0, Vector::zeros()))?;
+        Ok(Self::around(sim, arm))
     }
 
     /// An ideal arm with kinematics `arm`, sampled every `period` [s], at rest at `q0` [rad].
-    #[must_use]
-    pub fn ideal(arm: PlanarArm<2>, period: f64, q0: Vector<2>) -> Self {
-        Self::with_lane(Lane::Ideal, arm, period, q0)
+    ///
+    /// # Errors
+    /// [`impmap::Error::InvalidParameter`] from [`RobotSim::ideal`] for a period that is not
+    /// finite and `> 0` or a non-finite `q0`.
+    pub fn ideal(arm: PlanarArm<2>, period: f64, q0: Vector<2>) -> Result<Self> {
+        Ok(Self::around(RobotSim::ideal(period, q0)?, arm))
     }
 
-    fn with_lane(lane: Lane, arm: PlanarArm<2>, period: f64, q0: Vector<2>) -> Self {
+    fn around(sim: RobotSim, arm: PlanarArm<2>) -> Self {
         Self {
-            lane,
-            x0: arm.forward_kinematics(&q0),
+            x0: arm.forward_kinematics(&sim.state().pos),
+            sim,
             arm,
-            period,
-            state: PhaseState::new(q0, Vector::zeros()),
-            periods: 0,
-            saturated: [false; 2],
         }
     }
 
     /// The arm's state `(θ, θ̇)` [rad, rad/s] at the current tick.
     #[must_use]
     pub fn state(&self) -> &PhaseState<2> {
-        &self.state
-    }
-
-    /// Time of the current tick [s].
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.periods as f64 * self.period
+        self.sim.state()
     }
 
     /// Which joints hit their torque limit in the last period.
     #[must_use]
     pub fn saturated(&self) -> [bool; 2] {
-        self.saturated
+        self.sim.last_measurement().saturated
     }
 
     /// End-effector deviation `X(θ) − X₀` [m] and velocity `J θ̇` [m/s] at the current tick.
     #[must_use]
     pub fn end_effector(&self) -> (Vector<2>, Vector<2>) {
-        let j = self.arm.jacobian(&self.state.pos);
-        (
-            self.arm.forward_kinematics(&self.state.pos) - self.x0,
-            j * self.state.vel,
-        )
+        let q = &self.sim.state().pos;
+        let j = self.arm.jacobian(q);
+        (self.arm.forward_kinematics(q) - self.x0, j * self.sim.state().vel)
     }
 
     /// Advances one control period under `cmd`, with `hand` pushing (the ideal plant ignores
-    /// it). Allocation-free.
+    /// it): [`RobotSim::step_with_load`] with the joint torque `J(θ)ᵀ F_hand` at every solver
+    /// stage. Allocation-free.
     ///
     /// # Errors
     /// [`impmap::Error::NonFinite`] for a non-finite command or torque, or when the plant
     /// state diverges; the arm is then unchanged.
     pub fn step<L: EndEffectorLoad>(&mut self, cmd: &JointCommand, hand: &L) -> Result<()> {
-        if !cmd.is_finite() {
-            return Err(impmap::Error::NonFinite {
-                what: "joint command",
-            });
-        }
-        let t0 = self.time();
-        match &self.lane {
-            Lane::Ideal => {
-                self.state = PhaseState::new(cmd.pos, cmd.vel);
-                self.saturated = [false; 2];
-            }
-            Lane::Dynamic {
-                params,
-                controller,
-                solver,
-                plant_step,
-                steps,
-            } => {
-                let tau_cmd = controller.torque(&self.state.pos, &self.state.vel, cmd);
-                if !tau_cmd.iter().all(|v| v.is_finite()) {
-                    return Err(impmap::Error::NonFinite { what: "torque" });
-                }
-                let (torque, saturated) = saturate_torque(params, &tau_cmd);
-                let sys = Loaded {
-                    params,
-                    arm: &self.arm,
-                    hand,
-                    x0: self.x0,
-                    torque,
-                };
-                let mut y = self.state;
-                for i in 0..*steps {
-                    y = solver.step(&sys, t0 + i as f64 * plant_step, &y, *plant_step)?;
-                }
-                self.state = y;
-                self.saturated = saturated;
-            }
-        }
-        self.periods += 1;
+        let (arm, x0) = (&self.arm, self.x0);
+        let load = |t: f64, q: &Vector<2>, qd: &Vector<2>| {
+            let j = arm.jacobian(q);
+            let f = hand.force(t, &(arm.forward_kinematics(q) - x0), &(j * qd));
+            j.tr_mul(&f)
+        };
+        self.sim.step_with_load(cmd, &load)?;
         Ok(())
     }
 }
@@ -265,7 +178,7 @@ mod tests {
             assert_eq!(ours.state().pos, m.pos, "period {k}");
             assert_eq!(ours.state().vel, m.vel, "period {k}");
         }
-        assert!((ours.time() - 2.0).abs() < 1e-12);
+        assert!((core.time() - 2.0).abs() < 1e-12);
     }
 
     /// A constant force on the end-effector.
@@ -305,7 +218,7 @@ mod tests {
         );
         assert!(e.norm() > 1e-4, "the push deflects the arm: {e}");
         // The ideal plant ignores the load.
-        let mut ideal = LoadedRobot::ideal(params.arm().unwrap(), 1e-3, q0);
+        let mut ideal = LoadedRobot::ideal(params.arm().unwrap(), 1e-3, q0).unwrap();
         ideal.step(&JointCommand::hold(q0), &Push(f)).unwrap();
         assert_eq!(ideal.state().pos, q0);
     }

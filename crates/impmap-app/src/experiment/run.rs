@@ -171,11 +171,7 @@ fn row_major(m: &Matrix<2, 2>) -> [f64; 4] {
 pub fn robot_for(exp: &Experiment) -> impmap::Result<LoadedRobot> {
     let p = &exp.plant;
     match p.kind {
-        PlantKind::Ideal => Ok(LoadedRobot::ideal(
-            exp.robot,
-            p.timing.control_period,
-            exp.equilibrium,
-        )),
+        PlantKind::Ideal => LoadedRobot::ideal(exp.robot, p.timing.control_period, exp.equilibrium),
         PlantKind::Dynamic => LoadedRobot::dynamic(
             p.params,
             exp.position_controller()?,

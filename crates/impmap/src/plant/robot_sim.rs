@@ -29,6 +29,74 @@ impl OdeSystem for HeldTorque<'_> {
     }
 }
 
+/// An external joint torque on the plant besides the motors, evaluated at every solver stage
+/// from the stage's time and state — e.g. a hand or an environment pushing on the
+/// end-effector, mapped to the joints as `J(θ)ᵀ F`.
+///
+/// The torque `τ_ext` [N·m], in joint space (joint `i`'s component is about joint axis `i`,
+/// counter-clockwise about z positive, the same sign as the motor torque), is **added** to the
+/// saturated motor torque:
+///
+/// ```text
+/// M(θ) θ̈ + C(θ, θ̇) θ̇ + τ_f(θ̇) = sat(τ_motor) + τ_ext(t, θ, θ̇)
+/// ```
+///
+/// It is not saturated (it does not pass through the motors). Any
+/// `Fn(f64, &Vector<2>, &Vector<2>) -> Vector<2>` closure is a load. Implementations are
+/// called `stages × k` times per control period and should not allocate.
+pub trait ExternalLoad {
+    /// External joint torque `τ_ext` [N·m] at time `t` [s] on the plant in state `q` = `θ`
+    /// [rad], `qd` = `θ̇` [rad/s]. A non-finite value makes the plant state non-finite and
+    /// the step fail.
+    fn joint_torque(&self, t: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2>;
+}
+
+impl<F> ExternalLoad for F
+where
+    F: Fn(f64, &Vector<2>, &Vector<2>) -> Vector<2>,
+{
+    #[inline]
+    fn joint_torque(&self, t: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
+        self(t, q, qd)
+    }
+}
+
+/// No external load: [`RobotSim::step`] is [`RobotSim::step_with_load`] with this.
+///
+/// It returns `−0` on both joints, the exact additive identity of IEEE arithmetic
+/// (`x + (−0) = x` for every `x`, `−0` included), so the loaded equations reproduce the
+/// held-torque plant ([`HeldTorque`]) bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoLoad;
+
+impl ExternalLoad for NoLoad {
+    #[inline]
+    fn joint_torque(&self, _t: f64, _q: &Vector<2>, _qd: &Vector<2>) -> Vector<2> {
+        Vector::<2>::repeat(-0.0)
+    }
+}
+
+/// The plant's equations of motion with a held motor torque plus an external load evaluated
+/// at the stage's time and state: `d/dt (θ, θ̇) = (θ̇, M⁻¹(τ + τ_ext(t, θ, θ̇) − C θ̇ − τ_f))`.
+struct LoadedPlant<'a, L: ?Sized> {
+    params: &'a PlantParams,
+    torque: Vector<2>,
+    load: &'a L,
+}
+
+impl<L: ExternalLoad + ?Sized> OdeSystem for LoadedPlant<'_, L> {
+    type State = PhaseState<2>;
+
+    #[inline]
+    fn derivative(&self, t: f64, y: &PhaseState<2>) -> Result<PhaseState<2>> {
+        let tau = self.torque + self.load.joint_torque(t, &y.pos, &y.vel);
+        Ok(PhaseState::new(
+            y.vel,
+            forward_dynamics(self.params, &y.pos, &y.vel, &tau),
+        ))
+    }
+}
+
 /// Time steps of the simulated robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -155,7 +223,8 @@ enum Lane {
 }
 
 /// The simulated robot: owns the plant state and the position controller and advances one
-/// control period per [`RobotSim::step`].
+/// control period per [`RobotSim::step`] (or [`RobotSim::step_with_load`], with an external
+/// joint torque such as a hand's `Jᵀ F` acting as well).
 ///
 /// Each step samples the state, computes the controller's torque from it and the command,
 /// saturates it, holds it over `k = control_period / plant_step` solver steps and returns
@@ -273,12 +342,37 @@ impl RobotSim {
     }
 
     /// Advances one control period under the command `cmd` and returns the measurement at its
-    /// end. Allocation-free.
+    /// end. Allocation-free. The same as [`RobotSim::step_with_load`] with [`NoLoad`].
     ///
     /// # Errors
     /// [`Error::NonFinite`] with `what = "joint command"` for a non-finite command, or from
     /// the solver when the plant state diverges; in both cases nothing changes.
     pub fn step(&mut self, cmd: &JointCommand) -> Result<JointMeasurement> {
+        self.step_with_load(cmd, &NoLoad)
+    }
+
+    /// Advances one control period under the command `cmd` with the external joint torque
+    /// `load` acting on the plant (see [`ExternalLoad`] for its sign and frame), and returns
+    /// the measurement at the period's end. Allocation-free.
+    ///
+    /// The position controller's torque is computed once, from the state sampled at the start
+    /// of the period, saturated and held; the load is evaluated at every solver stage, at the
+    /// stage's time `t` [s] (the robot's own clock, [`RobotSim::time`] at the period's start)
+    /// and state, so a state-dependent load (a spring, a damper, a hand) is integrated to the
+    /// solver's order. `torque_commanded` and `torque_applied` in the measurement are the
+    /// motor torques only; the load is not included.
+    ///
+    /// The ideal plant ([`PlantKind::Ideal`]) follows the command exactly whatever acts on
+    /// it: the load is never evaluated and changes nothing.
+    ///
+    /// # Errors
+    /// As [`RobotSim::step`]; a non-finite load torque ends in [`Error::NonFinite`] from the
+    /// solver. Nothing changes on error.
+    pub fn step_with_load<L: ExternalLoad + ?Sized>(
+        &mut self,
+        cmd: &JointCommand,
+        load: &L,
+    ) -> Result<JointMeasurement> {
         if !cmd.is_finite() {
             return Err(Error::NonFinite {
                 what: "joint command",
@@ -305,7 +399,11 @@ impl RobotSim {
                     return Err(Error::NonFinite { what: "torque" });
                 }
                 let (tau, saturated) = saturate_torque(params, &tau_cmd);
-                let sys = HeldTorque { params, torque: tau };
+                let sys = LoadedPlant {
+                    params,
+                    torque: tau,
+                    load,
+                };
                 let t0 = self.periods as f64 * self.control_period;
                 let mut y = self.state;
                 for i in 0..*steps {
