@@ -15,6 +15,7 @@ mod run;
 mod scenario;
 mod summary;
 mod table;
+mod toml_util;
 
 use clap::Parser;
 use cli::{Cli, Command, ReplayMethod, ReplayPlant};

@@ -10,14 +10,17 @@
 //! the canonical scenario embedded in the binary ([`Scenario::canonical`]).
 
 use crate::error::{AppError, AppResult};
+use crate::toml_util::{
+    core_reason, equilibrium, file_name, finite, gains, methods_named, pair, robot, solver_named, Locator,
+    RawEquilibrium, RawGains, RawRobot, SPair,
+};
 use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SampledForce};
 use impmap::integrate::Solver;
 use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
 use impmap::mapping::Method;
-use impmap::robot::{PlanarArm, SerialChain};
-use impmap::{CartesianGains, CartesianImpedance, Matrix, Vector};
+use impmap::robot::PlanarArm;
+use impmap::{CartesianGains, Vector};
 use serde::Deserialize;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
@@ -197,28 +200,6 @@ struct Raw {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawRobot {
-    kind: Spanned<String>,
-    link_lengths: Option<Spanned<Vec<Spanned<f64>>>>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawEquilibrium {
-    unit: Spanned<String>,
-    joints: Spanned<Vec<Spanned<f64>>>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawGains {
-    mass: Spanned<toml::Value>,
-    damping: Spanned<toml::Value>,
-    stiffness: Spanned<toml::Value>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawForce {
     segments: Option<Vec<RawSegment>>,
     csv: Option<Spanned<String>>,
@@ -231,7 +212,7 @@ struct RawSegment {
     start: Spanned<f64>,
     duration: Spanned<f64>,
     amplitude: Spanned<f64>,
-    direction: Spanned<Vec<Spanned<f64>>>,
+    direction: SPair,
     rise: Option<Spanned<f64>>,
 }
 
@@ -247,200 +228,16 @@ struct RawSimulation {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Locations
-
-/// Turns byte spans of the scenario text into file/line/key error messages.
-struct Locator<'a> {
-    src: &'a str,
-    file: &'a str,
-}
-
-impl Locator<'_> {
-    /// 1-based line of byte offset `at`.
-    fn line(&self, at: usize) -> usize {
-        let at = at.min(self.src.len());
-        self.src.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1
-    }
-
-    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> AppError {
-        AppError::Scenario {
-            file: self.file.to_string(),
-            line: self.line(span.start),
-            key: key.to_string(),
-            message: message.into(),
-        }
-    }
-
-    /// An error about a whole table (`[force]`): located at its header, else line 1.
-    fn table_err(&self, table: &str, message: impl Into<String>) -> AppError {
-        let line = self
-            .src
-            .lines()
-            .position(|l| header_of(l).is_some_and(|h| h == table))
-            .map_or(1, |i| i + 1);
-        AppError::Scenario {
-            file: self.file.to_string(),
-            line,
-            key: table.to_string(),
-            message: message.into(),
-        }
-    }
-
-    /// A TOML syntax or shape error (unknown key, wrong type, missing key).
-    fn toml_error(&self, e: &toml::de::Error) -> AppError {
-        let message = e.message().trim().replace('\n', "; ");
-        let (line, mut key) = match e.span() {
-            Some(span) => (self.line(span.start), self.key_at(span.start)),
-            None => (1, String::new()),
-        };
-        // Name the offending key itself for unknown and missing fields.
-        for prefix in ["unknown field `", "missing field `"] {
-            if let Some(rest) = message.strip_prefix(prefix) {
-                if let Some(field) = rest.split('`').next() {
-                    let table = self.table_at(e.span().map_or(0, |s| s.start));
-                    key = if table.is_empty() {
-                        field.to_string()
-                    } else {
-                        format!("{table}.{field}")
-                    };
-                }
-            }
-        }
-        if key.is_empty() {
-            key = "<document>".into();
-        }
-        AppError::Scenario {
-            file: self.file.to_string(),
-            line,
-            key,
-            message,
-        }
-    }
-
-    /// The dotted table path in force at byte offset `at` (`force.segments[1]`), or `""` at
-    /// the top level. When `at` is on a header line, that header's table.
-    fn table_at(&self, at: usize) -> String {
-        let line = self.line(at);
-        let mut table = String::new();
-        let mut counts: Vec<(String, usize)> = Vec::new();
-        for l in self.src.lines().take(line) {
-            if let Some(h) = header_of(l) {
-                if l.trim_start().starts_with("[[") {
-                    let n = match counts.iter_mut().find(|(name, _)| *name == h) {
-                        Some((_, n)) => {
-                            *n += 1;
-                            *n
-                        }
-                        None => {
-                            counts.push((h.clone(), 0));
-                            0
-                        }
-                    };
-                    table = format!("{h}[{n}]");
-                } else {
-                    table = h;
-                }
-            }
-        }
-        table
-    }
-
-    /// The dotted key of the value at byte offset `at`: its table plus the key on the nearest
-    /// `key = ...` line at or above it.
-    fn key_at(&self, at: usize) -> String {
-        let table = self.table_at(at);
-        let line = self.line(at);
-        let lines: Vec<&str> = self.src.lines().take(line).collect();
-        for l in lines.iter().rev() {
-            if header_of(l).is_some() {
-                break;
-            }
-            if let Some(k) = key_of(l) {
-                return if table.is_empty() {
-                    k
-                } else {
-                    format!("{table}.{k}")
-                };
-            }
-        }
-        table
-    }
-}
-
-/// The table name of a header line `[a.b]` or `[[a.b]]`.
-fn header_of(line: &str) -> Option<String> {
-    let t = line.trim();
-    if !t.starts_with('[') {
-        return None;
-    }
-    let inner = t.trim_start_matches('[');
-    let end = inner.find(']')?;
-    Some(inner[..end].trim().replace(' ', ""))
-}
-
-/// The key of a line `key = value` (bare or dotted keys).
-fn key_of(line: &str) -> Option<String> {
-    let t = line.trim_start();
-    let eq = t.find('=')?;
-    let k = t[..eq].trim();
-    let ok = !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
-    ok.then(|| k.replace(['"', '\''], ""))
-}
-
-// ---------------------------------------------------------------------------------------------
 // Validation
 
-fn finite(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
-    let x = *v.get_ref();
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(loc.err(
-            v.span(),
-            key,
-            format!("{x} is not a finite number; expected {what}"),
-        ))
-    }
-}
-
-fn pair(loc: &Locator, v: &Spanned<Vec<Spanned<f64>>>, key: &str, what: &str) -> AppResult<[f64; 2]> {
-    let items = v.get_ref();
-    if items.len() != 2 {
-        return Err(loc.err(
-            v.span(),
-            key,
-            format!("has {} entries; expected 2 ({what})", items.len()),
-        ));
-    }
-    Ok([
-        finite(loc, &items[0], key, what)?,
-        finite(loc, &items[1], key, what)?,
-    ])
-}
-
 fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario> {
-    let name = match &raw.name {
-        Some(n) => {
-            let s = n.get_ref().trim();
-            if s.is_empty() || s == "." || s == ".." || s.contains(['/', '\\']) {
-                return Err(loc.err(
-                    n.span(),
-                    "name",
-                    "must be a non-empty name without path separators, e.g. \"paper-simulation\"",
-                ));
-            }
-            s.to_string()
-        }
-        None => String::new(),
-    };
+    let name = file_name(loc, &raw.name, "paper-simulation")?;
 
     let (robot_kind, robot) = build_robot(loc, &raw.robot)?;
-    let gains = build_gains(loc, &raw.gains)?;
+    let gains = gains(loc, &raw.gains)?;
     let (solver, step, end_time, output_interval, methods, threshold) =
         build_simulation(loc, &raw.simulation)?;
-    let equilibrium = build_equilibrium(loc, &raw.equilibrium, &robot, threshold)?;
+    let equilibrium = equilibrium(loc, &raw.equilibrium, &robot, threshold)?;
     let force = build_force(loc, &raw.force, base_dir)?;
 
     Ok(Scenario {
@@ -463,140 +260,17 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario
 }
 
 fn build_robot(loc: &Locator, r: &RawRobot) -> AppResult<(RobotKind, PlanarArm<2>)> {
-    let kind = match r.kind.get_ref().as_str() {
-        "fum-scara" => RobotKind::FumScara,
-        "planar-2r" => RobotKind::Planar2R,
-        other => {
-            return Err(loc.err(
-                r.kind.span(),
-                "robot.kind",
-                format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (planar 2R, l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
-            ))
-        }
-    };
-    match (kind, &r.link_lengths) {
-        (RobotKind::FumScara, None) => Ok((kind, PlanarArm::fum_scara())),
-        (RobotKind::FumScara, Some(l)) => Err(loc.err(
-            l.span(),
-            "robot.link_lengths",
-            "the fum-scara has fixed link lengths (0.4 m, 0.3 m); remove this key or use kind = \"planar-2r\"",
-        )),
-        (RobotKind::Planar2R, None) => Err(loc.err(
-            r.kind.span(),
-            "robot.link_lengths",
-            "kind \"planar-2r\" needs link_lengths = [l1, l2] in metres, each > 0",
-        )),
-        (RobotKind::Planar2R, Some(l)) => {
-            let what = "two link lengths [m], each > 0";
-            let ls = pair(loc, l, "robot.link_lengths", what)?;
-            let arm = PlanarArm::new(ls).map_err(|e| loc.err(l.span(), "robot.link_lengths", core_reason(&e)))?;
+    match robot(loc, r)? {
+        (RobotKind::FumScara, _) => Ok((RobotKind::FumScara, PlanarArm::fum_scara())),
+        (kind, ls) => {
+            let span = r
+                .link_lengths
+                .as_ref()
+                .map_or_else(|| r.kind.span(), Spanned::span);
+            let arm = PlanarArm::new(ls).map_err(|e| loc.err(span, "robot.link_lengths", core_reason(&e)))?;
             Ok((kind, arm))
         }
     }
-}
-
-fn core_reason(e: &impmap::Error) -> String {
-    match e {
-        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
-        other => other.to_string(),
-    }
-}
-
-fn build_equilibrium(
-    loc: &Locator,
-    e: &RawEquilibrium,
-    robot: &PlanarArm<2>,
-    threshold: f64,
-) -> AppResult<Vector<2>> {
-    let scale = match e.unit.get_ref().as_str() {
-        "deg" => std::f64::consts::PI / 180.0,
-        "rad" => 1.0,
-        other => {
-            return Err(loc.err(
-                e.unit.span(),
-                "equilibrium.unit",
-                format!("unknown unit `{other}`; valid units: \"deg\", \"rad\""),
-            ))
-        }
-    };
-    let q = pair(loc, &e.joints, "equilibrium.joints", "two joint angles")?;
-    let q = Vector::<2>::new(q[0] * scale, q[1] * scale);
-    let measure = robot.singularity_measure(&robot.jacobian(&q));
-    if measure <= threshold {
-        return Err(loc.err(
-            e.joints.span(),
-            "equilibrium.joints",
-            format!(
-                "the pose is singular: its singularity measure |sin θ2| = {measure:.3e} is at or below the threshold {threshold:.3e}; choose θ2 away from 0° and ±180°"
-            ),
-        ));
-    }
-    Ok(q)
-}
-
-/// Reads a gain given as a diagonal `[a, b]` or a full matrix `[[a, b], [c, d]]`.
-fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) -> AppResult<Matrix<2, 2>> {
-    let shape_msg = "expected a diagonal [a, b] or a full 2×2 matrix [[a11, a12], [a21, a22]] of numbers";
-    let num = |x: &toml::Value| -> Option<f64> {
-        match x {
-            toml::Value::Integer(i) => Some(*i as f64),
-            toml::Value::Float(f) => Some(*f),
-            _ => None,
-        }
-    };
-    let toml::Value::Array(items) = v.get_ref() else {
-        return Err(loc.err(v.span(), key, shape_msg));
-    };
-    let m = if items.len() == 2 && items.iter().all(|x| num(x).is_some()) {
-        let d: Vec<f64> = items.iter().filter_map(num).collect();
-        Matrix::<2, 2>::new(d[0], 0.0, 0.0, d[1])
-    } else if items.len() == 2
-        && items
-            .iter()
-            .all(|r| matches!(r, toml::Value::Array(row) if row.len() == 2 && row.iter().all(|x| num(x).is_some())))
-    {
-        let e: Vec<f64> = items
-            .iter()
-            .filter_map(|r| r.as_array())
-            .flat_map(|row| row.iter().filter_map(num))
-            .collect();
-        Matrix::<2, 2>::new(e[0], e[1], e[2], e[3])
-    } else {
-        return Err(loc.err(v.span(), key, shape_msg));
-    };
-    if m.iter().any(|x| !x.is_finite()) {
-        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape_msg}")));
-    }
-    Ok(m)
-}
-
-fn build_gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>> {
-    let imp = CartesianImpedance {
-        mass: gain_matrix(loc, &g.mass, "gains.mass")?,
-        damping: gain_matrix(loc, &g.damping, "gains.damping")?,
-        stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
-    };
-    CartesianGains::new(imp).map_err(|e| match e {
-        impmap::Error::InvalidGain { field, problem } => {
-            let (span, need) = match field {
-                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
-                "damping" => (
-                    g.damping.span(),
-                    "D_x must be symmetric positive semi-definite [N·s/m]",
-                ),
-                _ => (
-                    g.stiffness.span(),
-                    "K_x must be symmetric positive semi-definite [N/m]",
-                ),
-            };
-            loc.err(
-                span,
-                &format!("gains.{field}"),
-                format!("the matrix {problem}; {need}"),
-            )
-        }
-        other => loc.table_err("gains", other.to_string()),
-    })
 }
 
 fn build_force(loc: &Locator, f: &RawForce, base_dir: Option<&Path>) -> AppResult<ScenarioForce> {
@@ -701,22 +375,7 @@ fn build_segment(loc: &Locator, s: &RawSegment, i: usize) -> AppResult<ForceSegm
 type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
 
 fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
-    let solver = match &s.solver {
-        None => Solver::Ode3,
-        Some(name) => Solver::ALL
-            .into_iter()
-            .find(|v| v.name() == name.get_ref())
-            .ok_or_else(|| {
-                loc.err(
-                    name.span(),
-                    "simulation.solver",
-                    format!(
-                        "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
-                        name.get_ref()
-                    ),
-                )
-            })?,
-    };
+    let solver = solver_named(loc, &s.solver, "simulation.solver", Solver::Ode3)?;
     let end_time = finite(loc, &s.end_time, "simulation.end_time", "an end time [s] > 0")?;
     if end_time <= 0.0 {
         return Err(loc.err(
@@ -789,40 +448,12 @@ fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationPar
             dt
         }
     };
-    let methods = match &s.methods {
-        None => Method::ALL.to_vec(),
-        Some(list) => {
-            let mut out: Vec<Method> = Vec::new();
-            for m in list.get_ref() {
-                let method = Method::ALL.into_iter().find(|v| v.name() == m.get_ref()).ok_or_else(|| {
-                    loc.err(
-                        m.span(),
-                        "simulation.methods",
-                        format!(
-                            "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" (CIC always runs as the reference)",
-                            m.get_ref()
-                        ),
-                    )
-                })?;
-                if out.contains(&method) {
-                    return Err(loc.err(
-                        m.span(),
-                        "simulation.methods",
-                        format!("method `{}` is listed twice; list each method once", m.get_ref()),
-                    ));
-                }
-                out.push(method);
-            }
-            if out.is_empty() {
-                return Err(loc.err(
-                    list.span(),
-                    "simulation.methods",
-                    "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
-                ));
-            }
-            out
-        }
-    };
+    let methods = methods_named(
+        loc,
+        &s.methods,
+        "simulation.methods",
+        "CIC always runs as the reference",
+    )?;
     let threshold = match &s.singularity_threshold {
         None => DEFAULT_SINGULARITY_THRESHOLD,
         Some(v) => {
@@ -937,6 +568,7 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use impmap::Matrix;
 
     const MINIMAL: &str = r#"
 name = "unit"

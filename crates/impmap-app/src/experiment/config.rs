@@ -16,6 +16,10 @@
 
 use super::operator::{HandParams, SensorParams};
 use crate::error::{AppError, AppResult};
+use crate::toml_util::{
+    core_reason, equilibrium, file_name, finite, gains, methods_named, non_negative, pair, pair_with,
+    positive, robot, solver_named, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair,
+};
 use impmap::control::{
     Controller, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_SINGULARITY_WARNING,
 };
@@ -26,8 +30,8 @@ use impmap::plant::{
     JointDrive, LinkInertia, PlantKind, PlantParams, PositionController, PositionControllerConfig,
     PositionGains, PositionLaw, SimTiming,
 };
-use impmap::robot::{PlanarArm, SerialChain};
-use impmap::{CartesianGains, CartesianImpedance, Matrix, Vector};
+use impmap::robot::PlanarArm;
+use impmap::{CartesianGains, Vector};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -198,8 +202,6 @@ impl Experiment {
 // ---------------------------------------------------------------------------------------------
 // Raw (spanned) form
 
-type SPair = Spanned<Vec<Spanned<f64>>>;
-
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Raw {
@@ -213,28 +215,6 @@ struct Raw {
     operator: RawOperator,
     sensor: RawSensor,
     run: RawRun,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRobot {
-    kind: Spanned<String>,
-    link_lengths: Option<SPair>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawEquilibrium {
-    unit: Spanned<String>,
-    joints: SPair,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawGains {
-    mass: Spanned<toml::Value>,
-    damping: Spanned<toml::Value>,
-    stiffness: Spanned<toml::Value>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -325,236 +305,19 @@ struct RawRun {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Locations (the scheme of the simulation scenarios: line of a span, dotted key of a line)
-
-struct Locator<'a> {
-    src: &'a str,
-    file: &'a str,
-}
-
-impl Locator<'_> {
-    fn line(&self, at: usize) -> usize {
-        let at = at.min(self.src.len());
-        self.src.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1
-    }
-
-    fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> AppError {
-        AppError::Scenario {
-            file: self.file.to_string(),
-            line: self.line(span.start),
-            key: key.to_string(),
-            message: message.into(),
-        }
-    }
-
-    fn toml_error(&self, e: &toml::de::Error) -> AppError {
-        let message = e.message().trim().replace('\n', "; ");
-        let at = e.span().map_or(0, |s| s.start);
-        let (line, mut key) = match e.span() {
-            Some(_) => (self.line(at), self.key_at(at)),
-            None => (1, String::new()),
-        };
-        for prefix in ["unknown field `", "missing field `"] {
-            if let Some(field) = message.strip_prefix(prefix).and_then(|r| r.split('`').next()) {
-                let table = self.table_at(at);
-                key = if table.is_empty() {
-                    field.to_string()
-                } else {
-                    format!("{table}.{field}")
-                };
-            }
-        }
-        if key.is_empty() {
-            key = "<document>".into();
-        }
-        AppError::Scenario {
-            file: self.file.to_string(),
-            line,
-            key,
-            message,
-        }
-    }
-
-    /// The dotted table in force at byte offset `at`.
-    fn table_at(&self, at: usize) -> String {
-        let line = self.line(at);
-        self.src
-            .lines()
-            .take(line)
-            .filter_map(header_of)
-            .last()
-            .unwrap_or_default()
-    }
-
-    /// The dotted key of the value at byte offset `at`.
-    fn key_at(&self, at: usize) -> String {
-        let table = self.table_at(at);
-        let line = self.line(at);
-        let lines: Vec<&str> = self.src.lines().take(line).collect();
-        for l in lines.iter().rev() {
-            if header_of(l).is_some() {
-                break;
-            }
-            if let Some(k) = key_of(l) {
-                return if table.is_empty() {
-                    k
-                } else {
-                    format!("{table}.{k}")
-                };
-            }
-        }
-        table
-    }
-}
-
-fn header_of(line: &str) -> Option<String> {
-    let t = line.trim();
-    if !t.starts_with('[') {
-        return None;
-    }
-    let inner = t.trim_start_matches('[');
-    let end = inner.find(']')?;
-    Some(inner[..end].trim().replace(' ', ""))
-}
-
-fn key_of(line: &str) -> Option<String> {
-    let t = line.trim_start();
-    let eq = t.find('=')?;
-    let k = t[..eq].trim();
-    let ok = !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
-    ok.then(|| k.replace(['"', '\''], ""))
-}
-
-// ---------------------------------------------------------------------------------------------
-// Checked values
-
-/// A finite number.
-fn finite(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
-    let x = *v.get_ref();
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(loc.err(
-            v.span(),
-            key,
-            format!("{x} is not a finite number; expected {what}"),
-        ))
-    }
-}
-
-/// A finite number `> 0`.
-fn positive(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
-    let x = finite(loc, v, key, what)?;
-    if x > 0.0 {
-        Ok(x)
-    } else {
-        Err(loc.err(v.span(), key, format!("{x} is not > 0; expected {what}")))
-    }
-}
-
-/// A finite number `≥ 0`.
-fn non_negative(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
-    let x = finite(loc, v, key, what)?;
-    if x >= 0.0 {
-        Ok(x)
-    } else {
-        Err(loc.err(v.span(), key, format!("{x} is negative; expected {what}")))
-    }
-}
-
-/// Two finite numbers.
-fn pair(loc: &Locator, v: &SPair, key: &str, what: &str) -> AppResult<[f64; 2]> {
-    let items = v.get_ref();
-    if items.len() != 2 {
-        return Err(loc.err(
-            v.span(),
-            key,
-            format!("has {} entries; expected 2 ({what})", items.len()),
-        ));
-    }
-    Ok([
-        finite(loc, &items[0], key, what)?,
-        finite(loc, &items[1], key, what)?,
-    ])
-}
-
-/// Two numbers, each passing `check` (`> 0` or `≥ 0`).
-fn pair_with(
-    loc: &Locator,
-    v: &SPair,
-    key: &str,
-    what: &str,
-    check: fn(&Locator, &Spanned<f64>, &str, &str) -> AppResult<f64>,
-) -> AppResult<[f64; 2]> {
-    pair(loc, v, key, what)?;
-    let items = v.get_ref();
-    Ok([
-        check(loc, &items[0], key, what)?,
-        check(loc, &items[1], key, what)?,
-    ])
-}
-
-fn vec2(a: [f64; 2]) -> Vector<2> {
-    Vector::<2>::new(a[0], a[1])
-}
-
-fn solver_named(
-    loc: &Locator,
-    name: &Option<Spanned<String>>,
-    key: &str,
-    default: Solver,
-) -> AppResult<Solver> {
-    match name {
-        None => Ok(default),
-        Some(n) => Solver::ALL.into_iter().find(|s| s.name() == n.get_ref()).ok_or_else(|| {
-            loc.err(
-                n.span(),
-                key,
-                format!(
-                    "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
-                    n.get_ref()
-                ),
-            )
-        }),
-    }
-}
-
-fn core_reason(e: &impmap::Error) -> String {
-    match e {
-        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
-        other => other.to_string(),
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
 // Building
 
 fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
-    let name = match &raw.name {
-        Some(n) => {
-            let s = n.get_ref().trim();
-            if s.is_empty() || s == "." || s == ".." || s.contains(['/', '\\']) {
-                return Err(loc.err(
-                    n.span(),
-                    "name",
-                    "must be a non-empty name without path separators, e.g. \"paper-experiment\"",
-                ));
-            }
-            s.to_string()
-        }
-        None => String::new(),
-    };
-    let link_lengths = build_robot(loc, &raw.robot)?;
-    let gains = build_gains(loc, &raw.gains)?;
+    let name = file_name(loc, &raw.name, "paper-experiment")?;
+    let (_, link_lengths) = robot(loc, &raw.robot)?;
+    let gains = gains(loc, &raw.gains)?;
     let plant = build_plant(loc, &raw.plant, link_lengths)?;
     let robot = plant
         .params
         .arm()
         .map_err(|e| loc.err(raw.robot.kind.span(), "robot.link_lengths", core_reason(&e)))?;
     let (methods, controller) = build_controller(loc, &raw.controller)?;
-    let equilibrium = build_equilibrium(loc, &raw.equilibrium, &robot, controller.singularity_threshold)?;
+    let equilibrium = equilibrium(loc, &raw.equilibrium, &robot, controller.singularity_threshold)?;
     let hand = build_operator(loc, &raw.operator)?;
     let sensor = build_sensor(loc, &raw.sensor)?;
     let period = plant.timing.control_period;
@@ -661,153 +424,13 @@ fn controller_error(loc: &Locator, raw: &Raw, e: &impmap::Error) -> AppError {
     loc.err(span, &key, core_reason(e))
 }
 
-fn build_robot(loc: &Locator, r: &RawRobot) -> AppResult<[f64; 2]> {
-    match (r.kind.get_ref().as_str(), &r.link_lengths) {
-        ("fum-scara", None) => Ok([0.4, 0.3]),
-        ("fum-scara", Some(l)) => Err(loc.err(
-            l.span(),
-            "robot.link_lengths",
-            "the fum-scara has fixed link lengths (0.4 m, 0.3 m); remove this key or use kind = \"planar-2r\"",
-        )),
-        ("planar-2r", None) => Err(loc.err(
-            r.kind.span(),
-            "robot.link_lengths",
-            "kind \"planar-2r\" needs link_lengths = [l1, l2] in metres, each > 0",
-        )),
-        ("planar-2r", Some(l)) => pair_with(loc, l, "robot.link_lengths", "two link lengths [m], each > 0", positive),
-        (other, _) => Err(loc.err(
-            r.kind.span(),
-            "robot.kind",
-            format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
-        )),
-    }
-}
-
-fn build_equilibrium(
-    loc: &Locator,
-    e: &RawEquilibrium,
-    robot: &PlanarArm<2>,
-    threshold: f64,
-) -> AppResult<Vector<2>> {
-    let scale = match e.unit.get_ref().as_str() {
-        "deg" => std::f64::consts::PI / 180.0,
-        "rad" => 1.0,
-        other => {
-            return Err(loc.err(
-                e.unit.span(),
-                "equilibrium.unit",
-                format!("unknown unit `{other}`; valid units: \"deg\", \"rad\""),
-            ))
-        }
-    };
-    let q = pair(loc, &e.joints, "equilibrium.joints", "two joint angles")?;
-    let q = Vector::<2>::new(q[0] * scale, q[1] * scale);
-    let measure = robot.singularity_measure(&robot.jacobian(&q));
-    if !(measure > threshold) {
-        return Err(loc.err(
-            e.joints.span(),
-            "equilibrium.joints",
-            format!(
-                "the pose is singular: |sin θ2| = {measure:.3e} is at or below the threshold {threshold:.3e}; choose θ2 away from 0° and ±180°"
-            ),
-        ));
-    }
-    Ok(q)
-}
-
-fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) -> AppResult<Matrix<2, 2>> {
-    let shape = "expected a diagonal [a, b] or a full 2×2 matrix [[a11, a12], [a21, a22]] of numbers";
-    let num = |x: &toml::Value| match x {
-        toml::Value::Integer(i) => Some(*i as f64),
-        toml::Value::Float(f) => Some(*f),
-        _ => None,
-    };
-    let toml::Value::Array(items) = v.get_ref() else {
-        return Err(loc.err(v.span(), key, shape));
-    };
-    let flat: Vec<f64> = items.iter().filter_map(num).collect();
-    let rows: Vec<Vec<f64>> = items
-        .iter()
-        .filter_map(|r| r.as_array())
-        .map(|row| row.iter().filter_map(num).collect())
-        .collect();
-    let m = if items.len() == 2 && flat.len() == 2 {
-        Matrix::<2, 2>::new(flat[0], 0.0, 0.0, flat[1])
-    } else if items.len() == 2 && rows.len() == 2 && rows.iter().all(|r| r.len() == 2) {
-        Matrix::<2, 2>::new(rows[0][0], rows[0][1], rows[1][0], rows[1][1])
-    } else {
-        return Err(loc.err(v.span(), key, shape));
-    };
-    if m.iter().any(|x| !x.is_finite()) {
-        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape}")));
-    }
-    Ok(m)
-}
-
-fn build_gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>> {
-    let imp = CartesianImpedance {
-        mass: gain_matrix(loc, &g.mass, "gains.mass")?,
-        damping: gain_matrix(loc, &g.damping, "gains.damping")?,
-        stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
-    };
-    CartesianGains::new(imp).map_err(|e| match e {
-        impmap::Error::InvalidGain { field, problem } => {
-            let (span, need) = match field {
-                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
-                "damping" => (
-                    g.damping.span(),
-                    "D_x must be symmetric positive semi-definite [N·s/m]",
-                ),
-                _ => (
-                    g.stiffness.span(),
-                    "K_x must be symmetric positive semi-definite [N/m]",
-                ),
-            };
-            loc.err(
-                span,
-                &format!("gains.{field}"),
-                format!("the matrix {problem}; {need}"),
-            )
-        }
-        other => loc.err(g.mass.span(), "gains", other.to_string()),
-    })
-}
-
 fn build_controller(loc: &Locator, c: &RawController) -> AppResult<(Vec<Method>, ControllerSettings)> {
-    let methods = match &c.methods {
-        None => Method::ALL.to_vec(),
-        Some(list) => {
-            let mut out: Vec<Method> = Vec::new();
-            for m in list.get_ref() {
-                let method = Method::ALL.into_iter().find(|v| v.name() == m.get_ref()).ok_or_else(|| {
-                    loc.err(
-                        m.span(),
-                        "controller.methods",
-                        format!(
-                            "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" (each run is compared with its own CIC twin)",
-                            m.get_ref()
-                        ),
-                    )
-                })?;
-                if out.contains(&method) {
-                    return Err(loc.err(
-                        m.span(),
-                        "controller.methods",
-                        format!("method `{}` is listed twice", m.get_ref()),
-                    ));
-                }
-                out.push(method);
-            }
-            if out.is_empty() {
-                return Err(loc.err(
-                    list.span(),
-                    "controller.methods",
-                    "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
-                ));
-            }
-            out
-        }
-    };
+    let methods = methods_named(
+        loc,
+        &c.methods,
+        "controller.methods",
+        "each run is compared with its own CIC twin",
+    )?;
     let solver = solver_named(loc, &c.solver, "controller.solver", Solver::Ode3)?;
     let substeps = match &c.substeps {
         None => 1,
@@ -993,7 +616,7 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
     let set = |v: &Option<SPair>,
                key: &str,
                what: &str,
-               check: fn(&Locator, &Spanned<f64>, &str, &str) -> AppResult<f64>,
+               check: Check,
                apply: &mut dyn FnMut(usize, f64)|
      -> AppResult<()> {
         if let Some(v) = v {

@@ -1,0 +1,489 @@
+//! Reading scenario and experiment files: the spanned `Raw*` tables both formats share, the
+//! [`Locator`] that turns a byte span of the TOML text into a file/line/key error, and the
+//! checked readers of single values (finite or positive numbers, pairs, gain matrices, solver
+//! and method names) that every such error goes through.
+
+// `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::error::{AppError, AppResult};
+use crate::scenario::RobotKind;
+use impmap::integrate::Solver;
+use impmap::mapping::Method;
+use impmap::robot::{PlanarArm, SerialChain};
+use impmap::{CartesianGains, CartesianImpedance, Matrix, Vector};
+use serde::Deserialize;
+use std::ops::Range;
+use toml::Spanned;
+
+/// A spanned list that must hold two numbers (`[a, b]`).
+pub(crate) type SPair = Spanned<Vec<Spanned<f64>>>;
+
+// ---------------------------------------------------------------------------------------------
+// Locations
+
+/// Turns byte spans of a scenario or experiment text into file/line/key error messages.
+pub(crate) struct Locator<'a> {
+    /// The TOML text.
+    pub(crate) src: &'a str,
+    /// The file label used in messages (a path, or `<embedded>/...`).
+    pub(crate) file: &'a str,
+}
+
+impl Locator<'_> {
+    /// 1-based line of byte offset `at`.
+    pub(crate) fn line(&self, at: usize) -> usize {
+        let at = at.min(self.src.len());
+        self.src.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1
+    }
+
+    /// An error about the value at `span`, under the dotted `key`.
+    pub(crate) fn err(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> AppError {
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line: self.line(span.start),
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// An error about a whole table (`[force]`): located at its header, else line 1.
+    pub(crate) fn table_err(&self, table: &str, message: impl Into<String>) -> AppError {
+        let line = self
+            .src
+            .lines()
+            .position(|l| header_of(l).is_some_and(|h| h == table))
+            .map_or(1, |i| i + 1);
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key: table.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// A TOML syntax or shape error (unknown key, wrong type, missing key).
+    pub(crate) fn toml_error(&self, e: &toml::de::Error) -> AppError {
+        let message = e.message().trim().replace('\n', "; ");
+        let (line, mut key) = match e.span() {
+            Some(span) => (self.line(span.start), self.key_at(span.start)),
+            None => (1, String::new()),
+        };
+        // Name the offending key itself for unknown and missing fields.
+        for prefix in ["unknown field `", "missing field `"] {
+            if let Some(rest) = message.strip_prefix(prefix) {
+                if let Some(field) = rest.split('`').next() {
+                    let table = self.table_at(e.span().map_or(0, |s| s.start));
+                    key = if table.is_empty() {
+                        field.to_string()
+                    } else {
+                        format!("{table}.{field}")
+                    };
+                }
+            }
+        }
+        if key.is_empty() {
+            key = "<document>".into();
+        }
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key,
+            message,
+        }
+    }
+
+    /// The dotted table path in force at byte offset `at` (`force.segments[1]`), or `""` at
+    /// the top level. When `at` is on a header line, that header's table.
+    fn table_at(&self, at: usize) -> String {
+        let line = self.line(at);
+        let mut table = String::new();
+        let mut counts: Vec<(String, usize)> = Vec::new();
+        for l in self.src.lines().take(line) {
+            if let Some(h) = header_of(l) {
+                if l.trim_start().starts_with("[[") {
+                    let n = match counts.iter_mut().find(|(name, _)| *name == h) {
+                        Some((_, n)) => {
+                            *n += 1;
+                            *n
+                        }
+                        None => {
+                            counts.push((h.clone(), 0));
+                            0
+                        }
+                    };
+                    table = format!("{h}[{n}]");
+                } else {
+                    table = h;
+                }
+            }
+        }
+        table
+    }
+
+    /// The dotted key of the value at byte offset `at`: its table plus the key on the nearest
+    /// `key = ...` line at or above it.
+    fn key_at(&self, at: usize) -> String {
+        let table = self.table_at(at);
+        let line = self.line(at);
+        let lines: Vec<&str> = self.src.lines().take(line).collect();
+        for l in lines.iter().rev() {
+            if header_of(l).is_some() {
+                break;
+            }
+            if let Some(k) = key_of(l) {
+                return if table.is_empty() {
+                    k
+                } else {
+                    format!("{table}.{k}")
+                };
+            }
+        }
+        table
+    }
+}
+
+/// The table name of a header line `[a.b]` or `[[a.b]]`.
+fn header_of(line: &str) -> Option<String> {
+    let t = line.trim();
+    if !t.starts_with('[') {
+        return None;
+    }
+    let inner = t.trim_start_matches('[');
+    let end = inner.find(']')?;
+    Some(inner[..end].trim().replace(' ', ""))
+}
+
+/// The key of a line `key = value` (bare or dotted keys).
+fn key_of(line: &str) -> Option<String> {
+    let t = line.trim_start();
+    let eq = t.find('=')?;
+    let k = t[..eq].trim();
+    let ok = !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
+    ok.then(|| k.replace(['"', '\''], ""))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checked values
+
+/// A finite number.
+pub(crate) fn finite(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = *v.get_ref();
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(loc.err(
+            v.span(),
+            key,
+            format!("{x} is not a finite number; expected {what}"),
+        ))
+    }
+}
+
+/// A finite number `> 0`.
+pub(crate) fn positive(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = finite(loc, v, key, what)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(loc.err(v.span(), key, format!("{x} is not > 0; expected {what}")))
+    }
+}
+
+/// A finite number `≥ 0`.
+pub(crate) fn non_negative(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str) -> AppResult<f64> {
+    let x = finite(loc, v, key, what)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(loc.err(v.span(), key, format!("{x} is negative; expected {what}")))
+    }
+}
+
+/// Two finite numbers.
+pub(crate) fn pair(loc: &Locator, v: &SPair, key: &str, what: &str) -> AppResult<[f64; 2]> {
+    let items = v.get_ref();
+    if items.len() != 2 {
+        return Err(loc.err(
+            v.span(),
+            key,
+            format!("has {} entries; expected 2 ({what})", items.len()),
+        ));
+    }
+    Ok([
+        finite(loc, &items[0], key, what)?,
+        finite(loc, &items[1], key, what)?,
+    ])
+}
+
+/// A check of one number: [`finite`], [`positive`] or [`non_negative`].
+pub(crate) type Check = fn(&Locator, &Spanned<f64>, &str, &str) -> AppResult<f64>;
+
+/// Two numbers, each passing `check` (`> 0` or `≥ 0`).
+pub(crate) fn pair_with(
+    loc: &Locator,
+    v: &SPair,
+    key: &str,
+    what: &str,
+    check: Check,
+) -> AppResult<[f64; 2]> {
+    pair(loc, v, key, what)?;
+    let items = v.get_ref();
+    Ok([
+        check(loc, &items[0], key, what)?,
+        check(loc, &items[1], key, what)?,
+    ])
+}
+
+/// `[a, b]` as a vector.
+pub(crate) fn vec2(a: [f64; 2]) -> Vector<2> {
+    Vector::<2>::new(a[0], a[1])
+}
+
+/// The reason of a core error, without the field name the caller's key already gives.
+pub(crate) fn core_reason(e: &impmap::Error) -> String {
+    match e {
+        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The solver named at `key`, or `default` when the key is absent.
+pub(crate) fn solver_named(
+    loc: &Locator,
+    name: &Option<Spanned<String>>,
+    key: &str,
+    default: Solver,
+) -> AppResult<Solver> {
+    match name {
+        None => Ok(default),
+        Some(n) => Solver::ALL.into_iter().find(|s| s.name() == n.get_ref()).ok_or_else(|| {
+            loc.err(
+                n.span(),
+                key,
+                format!(
+                    "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
+                    n.get_ref()
+                ),
+            )
+        }),
+    }
+}
+
+/// The joint methods listed at `key`, in file order (all of them when the key is absent);
+/// `reference` says in the message how CIC takes part.
+pub(crate) fn methods_named(
+    loc: &Locator,
+    list: &Option<Spanned<Vec<Spanned<String>>>>,
+    key: &str,
+    reference: &str,
+) -> AppResult<Vec<Method>> {
+    let Some(list) = list else {
+        return Ok(Method::ALL.to_vec());
+    };
+    let mut out: Vec<Method> = Vec::new();
+    for m in list.get_ref() {
+        let method = Method::ALL
+            .into_iter()
+            .find(|v| v.name() == m.get_ref())
+            .ok_or_else(|| {
+                loc.err(
+                    m.span(),
+                    key,
+                    format!(
+                        "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" ({reference})",
+                        m.get_ref()
+                    ),
+                )
+            })?;
+        if out.contains(&method) {
+            return Err(loc.err(
+                m.span(),
+                key,
+                format!("method `{}` is listed twice; list each method once", m.get_ref()),
+            ));
+        }
+        out.push(method);
+    }
+    if out.is_empty() {
+        return Err(loc.err(
+            list.span(),
+            key,
+            "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
+        ));
+    }
+    Ok(out)
+}
+
+/// The top-level `name`: trimmed, non-empty, no path separators (`example` shows one in the
+/// message); `""` when absent.
+pub(crate) fn file_name(loc: &Locator, name: &Option<Spanned<String>>, example: &str) -> AppResult<String> {
+    let Some(n) = name else {
+        return Ok(String::new());
+    };
+    let s = n.get_ref().trim();
+    if s.is_empty() || s == "." || s == ".." || s.contains(['/', '\\']) {
+        return Err(loc.err(
+            n.span(),
+            "name",
+            format!("must be a non-empty name without path separators, e.g. \"{example}\""),
+        ));
+    }
+    Ok(s.to_string())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shared tables: [robot], [equilibrium], [gains]
+
+/// `[robot]`: `kind` and, for `planar-2r`, `link_lengths` [m].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRobot {
+    pub(crate) kind: Spanned<String>,
+    pub(crate) link_lengths: Option<SPair>,
+}
+
+/// The robot kind of `[robot]` and its link lengths `[l₁, l₂]` [m], each `> 0`.
+pub(crate) fn robot(loc: &Locator, r: &RawRobot) -> AppResult<(RobotKind, [f64; 2])> {
+    match (r.kind.get_ref().as_str(), &r.link_lengths) {
+        ("fum-scara", None) => Ok((RobotKind::FumScara, [0.4, 0.3])),
+        ("fum-scara", Some(l)) => Err(loc.err(
+            l.span(),
+            "robot.link_lengths",
+            "the fum-scara has fixed link lengths (0.4 m, 0.3 m); remove this key or use kind = \"planar-2r\"",
+        )),
+        ("planar-2r", None) => Err(loc.err(
+            r.kind.span(),
+            "robot.link_lengths",
+            "kind \"planar-2r\" needs link_lengths = [l1, l2] in metres, each > 0",
+        )),
+        ("planar-2r", Some(l)) => {
+            let ls = pair_with(loc, l, "robot.link_lengths", "two link lengths [m], each > 0", positive)?;
+            Ok((RobotKind::Planar2R, ls))
+        }
+        (other, _) => Err(loc.err(
+            r.kind.span(),
+            "robot.kind",
+            format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (planar 2R, l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
+        )),
+    }
+}
+
+/// `[equilibrium]`: the joint angles `joints` in `unit` (`"deg"` or `"rad"`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawEquilibrium {
+    pub(crate) unit: Spanned<String>,
+    pub(crate) joints: SPair,
+}
+
+/// The equilibrium pose `θ₀` [rad] of `[equilibrium]`; its singularity measure must lie above
+/// `threshold`.
+pub(crate) fn equilibrium(
+    loc: &Locator,
+    e: &RawEquilibrium,
+    robot: &PlanarArm<2>,
+    threshold: f64,
+) -> AppResult<Vector<2>> {
+    let scale = match e.unit.get_ref().as_str() {
+        "deg" => std::f64::consts::PI / 180.0,
+        "rad" => 1.0,
+        other => {
+            return Err(loc.err(
+                e.unit.span(),
+                "equilibrium.unit",
+                format!("unknown unit `{other}`; valid units: \"deg\", \"rad\""),
+            ))
+        }
+    };
+    let q = pair(loc, &e.joints, "equilibrium.joints", "two joint angles")?;
+    let q = Vector::<2>::new(q[0] * scale, q[1] * scale);
+    let measure = robot.singularity_measure(&robot.jacobian(&q));
+    if !(measure > threshold) {
+        return Err(loc.err(
+            e.joints.span(),
+            "equilibrium.joints",
+            format!(
+                "the pose is singular: its singularity measure |sin θ2| = {measure:.3e} is at or below the threshold {threshold:.3e}; choose θ2 away from 0° and ±180°"
+            ),
+        ));
+    }
+    Ok(q)
+}
+
+/// `[gains]`: `M_x`, `D_x`, `K_x`, each a diagonal or a full 2×2 matrix.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawGains {
+    pub(crate) mass: Spanned<toml::Value>,
+    pub(crate) damping: Spanned<toml::Value>,
+    pub(crate) stiffness: Spanned<toml::Value>,
+}
+
+/// Reads a gain given as a diagonal `[a, b]` or a full matrix `[[a, b], [c, d]]`.
+pub(crate) fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) -> AppResult<Matrix<2, 2>> {
+    let shape_msg = "expected a diagonal [a, b] or a full 2×2 matrix [[a11, a12], [a21, a22]] of numbers";
+    let num = |x: &toml::Value| -> Option<f64> {
+        match x {
+            toml::Value::Integer(i) => Some(*i as f64),
+            toml::Value::Float(f) => Some(*f),
+            _ => None,
+        }
+    };
+    let toml::Value::Array(items) = v.get_ref() else {
+        return Err(loc.err(v.span(), key, shape_msg));
+    };
+    let m = if items.len() == 2 && items.iter().all(|x| num(x).is_some()) {
+        let d: Vec<f64> = items.iter().filter_map(num).collect();
+        Matrix::<2, 2>::new(d[0], 0.0, 0.0, d[1])
+    } else if items.len() == 2
+        && items
+            .iter()
+            .all(|r| matches!(r, toml::Value::Array(row) if row.len() == 2 && row.iter().all(|x| num(x).is_some())))
+    {
+        let e: Vec<f64> = items
+            .iter()
+            .filter_map(|r| r.as_array())
+            .flat_map(|row| row.iter().filter_map(num))
+            .collect();
+        Matrix::<2, 2>::new(e[0], e[1], e[2], e[3])
+    } else {
+        return Err(loc.err(v.span(), key, shape_msg));
+    };
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape_msg}")));
+    }
+    Ok(m)
+}
+
+/// The validated Cartesian gains of `[gains]`.
+pub(crate) fn gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>> {
+    let imp = CartesianImpedance {
+        mass: gain_matrix(loc, &g.mass, "gains.mass")?,
+        damping: gain_matrix(loc, &g.damping, "gains.damping")?,
+        stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
+    };
+    CartesianGains::new(imp).map_err(|e| match e {
+        impmap::Error::InvalidGain { field, problem } => {
+            let (span, need) = match field {
+                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
+                "damping" => (
+                    g.damping.span(),
+                    "D_x must be symmetric positive semi-definite [N·s/m]",
+                ),
+                _ => (
+                    g.stiffness.span(),
+                    "K_x must be symmetric positive semi-definite [N/m]",
+                ),
+            };
+            loc.err(
+                span,
+                &format!("gains.{field}"),
+                format!("the matrix {problem}; {need}"),
+            )
+        }
+        other => loc.table_err("gains", other.to_string()),
+    })
+}
