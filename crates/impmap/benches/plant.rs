@@ -1,5 +1,6 @@
 //! Plant benchmarks: one plant step (ode4 and ode5 on the FUM SCARA dynamics) and one 1 kHz
-//! control period (position controller + 10 plant steps of 0.1 ms).
+//! control period (position controller + 10 plant steps of 0.1 ms), also with an external
+//! joint load evaluated at every stage.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use impmap::integrate::{PhaseState, Solver};
@@ -59,6 +60,19 @@ fn control_period(c: &mut Criterion) {
             })
         });
     }
+    // The same period with a joint spring–damper evaluated at every solver stage.
+    let ctrl = PositionController::new(p, PositionControllerConfig::default()).expect("valid controller");
+    let mut sim = RobotSim::new(p, ctrl, SimTiming::default(), start).expect("valid robot");
+    let cmd = JointCommand::hold(start.pos + Vector::<2>::new(0.01, -0.01));
+    let spring = |_t: f64, q: &Vector<2>, qd: &Vector<2>| -(q - start.pos) * 50.0 - qd * 0.5;
+    c.bench_function("plant/control_period_10_steps_ode4_spring_load", |b| {
+        b.iter(|| {
+            if sim.time() > 1.0 {
+                sim.reset(start).expect("finite state");
+            }
+            sim.step_with_load(black_box(&cmd), &spring)
+        })
+    });
     let mut ideal = RobotSim::ideal(1e-3, start.pos).expect("valid robot");
     let cmd = JointCommand::hold(start.pos);
     c.bench_function("plant/control_period_ideal", |b| {

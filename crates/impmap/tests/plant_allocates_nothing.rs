@@ -1,11 +1,11 @@
 //! A warmed-up control period of the simulated robot (controller + saturation + k plant
-//! steps) allocates nothing, for every law and solver, and neither do the bare dynamics or a
-//! rejected command.
+//! steps) allocates nothing, for every law and solver, with or without an external load, and
+//! neither do the bare dynamics or a rejected command.
 
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{
-    forward_dynamics, inverse_dynamics, rnea, HeldTorque, JointCommand, PlantParams, PositionController,
-    PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming,
+    forward_dynamics, inverse_dynamics, rnea, HeldTorque, JointCommand, NoLoad, PlantParams,
+    PositionController, PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming,
 };
 use impmap::Vector;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -77,6 +77,15 @@ fn control_periods_allocate_nothing() {
         sim.step(&command(0.0)).unwrap();
     }
 
+    // A spring–damper toward the start pose with a time-varying push, evaluated per stage.
+    let spring = |t: f64, q: &Vector<2>, qd: &Vector<2>| {
+        -(q - start.pos) * 50.0 - qd * 0.5 + Vector::<2>::new((5.0 * t).sin(), 0.0)
+    };
+    let mut loaded = sims.clone();
+    for sim in &mut loaded {
+        sim.step_with_load(&command(0.0), &spring).unwrap();
+    }
+
     let before = allocations();
     let mut checksum = 0.0;
     for sim in &mut sims {
@@ -85,6 +94,17 @@ fn control_periods_allocate_nothing() {
             checksum += m.pos[0] + m.torque_applied[1];
             if k % 100 == 0 {
                 assert!(sim.step(&bad).is_err());
+            }
+        }
+    }
+    for sim in &mut loaded {
+        for k in 1..2000 {
+            let cmd = command(k as f64 * 1e-3);
+            let m = sim.step_with_load(&cmd, &spring).unwrap();
+            checksum += m.pos[1] + m.torque_applied[0];
+            checksum += sim.step_with_load(&cmd, &NoLoad).unwrap().vel[0];
+            if k % 100 == 0 {
+                assert!(sim.step_with_load(&bad, &spring).is_err());
             }
         }
     }
