@@ -66,34 +66,52 @@ fn model_values(s: &ModelSeries, i: usize, out: &mut Vec<f64>) {
 /// [`AppError::Usage`] if the CSV encoder fails (it writes to memory, so only on a defect).
 pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
     let header = timeseries_header(rec);
-    let width = header.len();
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(rec.t.len() * width * 12));
-    let enc = |e: csv::Error| AppError::Usage(format!("encoding timeseries.csv: {e}"));
-    w.write_record(&header).map_err(enc)?;
-    let mut vals: Vec<f64> = Vec::with_capacity(width);
-    let mut cell = String::with_capacity(32);
-    for i in 0..rec.t.len() {
-        vals.clear();
+    let capacity = rec.t.len() * header.len() * 12;
+    numeric_csv("timeseries.csv", &header, 0..rec.t.len(), capacity, |i, vals| {
         vals.push(rec.t[i]);
         vals.extend_from_slice(&rec.force[i]);
         vals.extend_from_slice(&rec.cic_x[i]);
         for m in &rec.models {
             if i < m.series.len() {
-                model_values(&m.series, i, &mut vals);
+                model_values(&m.series, i, vals);
             } else {
                 vals.extend(std::iter::repeat_n(f64::NAN, MODEL_COLUMNS.len()));
             }
         }
+    })
+}
+
+/// A CSV file of numbers, as bytes: the `header` row, then one row for each index of `rows`
+/// whose cells `fill` pushes (one per header column). Numbers are written in Rust's shortest
+/// round-trip form; a non-finite value is an empty cell. `capacity` presizes the buffer [bytes].
+///
+/// # Errors
+/// [`AppError::Usage`] naming `name` if the CSV encoder fails (it writes to memory, so only on
+/// a defect).
+pub(crate) fn numeric_csv(
+    name: &str,
+    header: &[String],
+    rows: impl Iterator<Item = usize>,
+    capacity: usize,
+    mut fill: impl FnMut(usize, &mut Vec<f64>),
+) -> AppResult<Vec<u8>> {
+    let enc = |e: &dyn std::fmt::Display| AppError::Usage(format!("encoding {name}: {e}"));
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(capacity));
+    w.write_record(header).map_err(|e| enc(&e))?;
+    let mut vals: Vec<f64> = Vec::with_capacity(header.len());
+    let mut cell = String::with_capacity(32);
+    for i in rows {
+        vals.clear();
+        fill(i, &mut vals);
         for v in &vals {
             cell.clear();
             if v.is_finite() {
                 // Writing into a String cannot fail.
                 let _ = write!(cell, "{v}");
             }
-            w.write_field(cell.as_bytes()).map_err(enc)?;
+            w.write_field(cell.as_bytes()).map_err(|e| enc(&e))?;
         }
-        w.write_record(None::<&[u8]>).map_err(enc)?;
+        w.write_record(None::<&[u8]>).map_err(|e| enc(&e))?;
     }
-    w.into_inner()
-        .map_err(|e| AppError::Usage(format!("encoding timeseries.csv: {e}")))
+    w.into_inner().map_err(|e| enc(&e))
 }

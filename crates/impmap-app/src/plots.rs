@@ -19,7 +19,7 @@
 pub(crate) mod draw;
 
 use crate::error::{AppError, AppResult};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, write_atomic_with};
 use crate::record::{ModelRecord, RunRecord};
 use draw::{Body, FigureData, Line, Marker, Panel, Stroke, Workspace};
 use impmap::mapping::Method;
@@ -141,32 +141,13 @@ fn render(fig: &FigureData, dir: &Path) -> AppResult<Figure> {
     let svg = render_svg(fig).map_err(plot_err)?;
     write_atomic(&svg_path, svg.as_bytes())?;
 
-    let io = |source| AppError::Io {
-        path: png_path.clone(),
-        source,
-    };
     // plotters encodes PNGs only to a path (chosen by extension): encode into a temporary
     // `.png` next to the destination, then rename it into place.
-    let tmp = tempfile::Builder::new()
-        .prefix(".impmap-")
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(io)?;
-    // Temporary files are created private (0600); outputs are ordinary files (0644).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(io)?;
-    }
-    {
+    write_atomic_with(&png_path, ".png", |tmp| {
         let root = BitMapBackend::new(tmp.path(), FIGURE_SIZE).into_drawing_area();
         draw::draw_figure(fig, &root).map_err(plot_err)?;
-        root.present().map_err(|e| plot_err(e.to_string()))?;
-    }
-    tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(&png_path).map_err(|e| io(e.error))?;
+        root.present().map_err(|e| plot_err(e.to_string()))
+    })?;
 
     Ok(Figure {
         name: fig.name.clone(),
@@ -245,14 +226,82 @@ pub(crate) fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
 /// Failure markers of the given models.
 pub(crate) fn failure_markers<'a>(models: impl Iterator<Item = &'a ModelRecord>) -> Vec<Marker> {
     models
-        .filter_map(|m| {
-            m.failure.as_ref().map(|f| Marker {
-                at: f.time,
-                color: model_color(m.method),
-                label: format!("{} stops at t = {:.3} s", m.method.label(), f.time),
-            })
-        })
+        .filter_map(|m| m.failure.as_ref().map(|f| failure_marker(m.method, f.time)))
         .collect()
+}
+
+/// The marker of `method` stopping at `time` [s].
+pub(crate) fn failure_marker(method: Method, time: f64) -> Marker {
+    Marker {
+        at: time,
+        color: model_color(method),
+        label: format!("{} stops at t = {time:.3} s", method.label()),
+    }
+}
+
+/// A panel over time: `t_range` [s] on the x axis (`t [s]`), `y_desc` on the y axis.
+pub(crate) fn time_panel(
+    caption: Option<String>,
+    t_range: (f64, f64),
+    y_desc: String,
+    lines: Vec<Line>,
+    markers: Vec<Marker>,
+) -> Panel {
+    Panel {
+        caption,
+        x_range: t_range,
+        x_desc: "t [s]".to_string(),
+        y_desc,
+        lines,
+        markers,
+    }
+}
+
+/// Base, elbow and tip of the 2R arm with `link_lengths` [m] at joint angles `q0` [rad],
+/// base frame [m].
+pub(crate) fn arm_pose([l1, l2]: [f64; 2], [q1, q2]: [f64; 2]) -> [(f64, f64); 3] {
+    let elbow = (l1 * q1.cos(), l1 * q1.sin());
+    let tip = (elbow.0 + l2 * (q1 + q2).cos(), elbow.1 + l2 * (q1 + q2).sin());
+    [(0.0, 0.0), elbow, tip]
+}
+
+/// The figure `<method>_<kind>`: the four elements of one joint matrix over time, `value(i, k)`
+/// being element `k` (row-major) at sample `i` of `t`, for the first `n` samples.
+pub(crate) fn matrix_figure(
+    method: Method,
+    kind: MatrixKind,
+    t: &[f64],
+    n: usize,
+    value: impl Fn(usize, usize) -> f64,
+    t_range: (f64, f64),
+    markers: &[Marker],
+) -> FigureData {
+    let (symbol, unit) = kind.symbol_unit(method);
+    let panels = (0..4)
+        .map(|k| {
+            let element = format!("{symbol}({},{})", k / 2 + 1, k % 2 + 1);
+            let mut line = time_line(t, n, |i| value(i, k), "", model_stroke(method));
+            line.label = None;
+            line.stroke.dashed = false;
+            time_panel(
+                Some(element.clone()),
+                t_range,
+                format!("{element} [{unit}]"),
+                vec![line],
+                markers.to_vec(),
+            )
+        })
+        .collect();
+    FigureData {
+        name: format!("{}_{}", method.name(), kind.name()),
+        title: kind.title(method),
+        legend: Vec::new(),
+        body: Body::Grid {
+            rows: 2,
+            cols: 2,
+            panels,
+        },
+    }
 }
 
 /// Time span of the run [s].
@@ -342,21 +391,16 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
         name: "force".to_string(),
         title: "External force on the end-effector".to_string(),
         legend: vec![("Fx".to_string(), fx_stroke()), ("Fy".to_string(), fy_stroke())],
-        body: Body::Single(Panel {
-            caption: None,
-            x_range: t_range,
-            x_desc: "t [s]".to_string(),
-            y_desc: "F [N]".to_string(),
-            lines: force_lines,
-            markers: Vec::new(),
-        }),
+        body: Body::Single(time_panel(
+            None,
+            t_range,
+            "F [N]".to_string(),
+            force_lines,
+            Vec::new(),
+        )),
     });
 
     // Paths in the workspace (fig. 6).
-    let [l1, l2] = rec.link_lengths;
-    let [q1, q2] = rec.q0;
-    let elbow = (l1 * q1.cos(), l1 * q1.sin());
-    let tip = (elbow.0 + l2 * (q1 + q2).cos(), elbow.1 + l2 * (q1 + q2).sin());
     let mut paths = vec![path_line(&rec.cic_x, "CIC", CIC_STROKE)];
     paths.extend(
         rec.models
@@ -386,7 +430,7 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
         legend,
         body: Body::Workspace(Workspace {
             link_lengths: rec.link_lengths,
-            arm: [(0.0, 0.0), elbow, tip],
+            arm: arm_pose(rec.link_lengths, rec.q0),
             paths,
         }),
     });
@@ -415,14 +459,13 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
             name: coord.to_string(),
             title: format!("End-effector {coord}(t)"),
             legend: model_legend(rec, true),
-            body: Body::Single(Panel {
-                caption: None,
-                x_range: t_range,
-                x_desc: "t [s]".to_string(),
-                y_desc: format!("{coord} [m]"),
+            body: Body::Single(time_panel(
+                None,
+                t_range,
+                format!("{coord} [m]"),
                 lines,
-                markers: markers.clone(),
-            }),
+                markers.clone(),
+            )),
         });
     }
     for (axis, coord) in [(0, "x"), (1, "y")] {
@@ -444,14 +487,13 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
             name: format!("error_{coord}"),
             title: format!("Error against CIC in {coord}"),
             legend: model_legend(rec, false),
-            body: Body::Single(Panel {
-                caption: None,
-                x_range: t_range,
-                x_desc: "t [s]".to_string(),
-                y_desc: format!("e_{coord} = {coord} − {coord}_CIC [m]"),
+            body: Body::Single(time_panel(
+                None,
+                t_range,
+                format!("e_{coord} = {coord} − {coord}_CIC [m]"),
                 lines,
-                markers: markers.clone(),
-            }),
+                markers.clone(),
+            )),
         });
     }
 
@@ -459,34 +501,16 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     for m in &rec.models {
         let own_marker = failure_markers(std::iter::once(m));
         for kind in MatrixKind::ALL {
-            let (symbol, unit) = kind.symbol_unit(m.method);
             let series = kind.series(m);
-            let panels = (0..4)
-                .map(|k| {
-                    let element = format!("{symbol}({},{})", k / 2 + 1, k % 2 + 1);
-                    let mut line = time_line(t, series.len(), |i| series[i][k], "", model_stroke(m.method));
-                    line.label = None;
-                    line.stroke.dashed = false;
-                    Panel {
-                        caption: Some(element.clone()),
-                        x_range: t_range,
-                        x_desc: "t [s]".to_string(),
-                        y_desc: format!("{element} [{unit}]"),
-                        lines: vec![line],
-                        markers: own_marker.clone(),
-                    }
-                })
-                .collect();
-            figs.push(FigureData {
-                name: format!("{}_{}", m.method.name(), kind.name()),
-                title: kind.title(m.method),
-                legend: Vec::new(),
-                body: Body::Grid {
-                    rows: 2,
-                    cols: 2,
-                    panels,
-                },
-            });
+            figs.push(matrix_figure(
+                m.method,
+                kind,
+                t,
+                series.len(),
+                |i, k| series[i][k],
+                t_range,
+                &own_marker,
+            ));
         }
     }
     figs

@@ -33,14 +33,7 @@ pub fn write_report(
     scenario_toml: &str,
     dir: &Path,
 ) -> AppResult<()> {
-    let mut svgs = Vec::with_capacity(figures.len());
-    for f in figures {
-        let svg = std::fs::read_to_string(&f.svg).map_err(|source| AppError::Io {
-            path: f.svg.clone(),
-            source,
-        })?;
-        svgs.push(svg);
-    }
+    let svgs = read_svgs(figures)?;
     let html = render_html(rec, figures, &svgs, summary, scenario_toml);
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
@@ -64,6 +57,85 @@ figcaption { font-weight: bold; margin-bottom: 0.4em; }
 nav a { margin-right: 0.8em; white-space: nowrap; }
 ";
 
+/// Reads back the SVG of every figure, to inline it.
+///
+/// # Errors
+/// [`AppError::Io`] naming the figure that cannot be read.
+pub(crate) fn read_svgs(figures: &[Figure]) -> AppResult<Vec<String>> {
+    figures
+        .iter()
+        .map(|f| {
+            std::fs::read_to_string(&f.svg).map_err(|source| AppError::Io {
+                path: f.svg.clone(),
+                source,
+            })
+        })
+        .collect()
+}
+
+/// Opens a report page: the HTML head with `title` and [`STYLE`], then the `<h1>` `heading`
+/// (both already escaped).
+pub(crate) fn open_page(h: &mut String, title: &str, heading: &str) {
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n"
+    );
+    let _ = writeln!(h, "<h1>{heading}</h1>");
+}
+
+/// The line of links to every figure (nothing when there are none).
+pub(crate) fn figure_nav(h: &mut String, figures: &[Figure]) {
+    if figures.is_empty() {
+        return;
+    }
+    h.push_str("<nav>Figures: ");
+    for f in figures {
+        let _ = write!(
+            h,
+            "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
+            escape(&f.name),
+            escape(&f.title)
+        );
+    }
+    h.push_str("</nav>\n");
+}
+
+/// Closes a report page: the input file `source` (escaped) under `source_heading`, every
+/// figure with its inlined SVG, the `summary.json` value folded away, and the closing tags.
+pub(crate) fn close_page(
+    h: &mut String,
+    source_heading: &str,
+    source: &str,
+    figures: &[Figure],
+    svgs: &[String],
+    summary: &Value,
+) {
+    let _ = write!(h, "<h2>{source_heading}</h2>\n<pre>");
+    h.push_str(&escape(source));
+    h.push_str("</pre>\n");
+
+    if !figures.is_empty() {
+        h.push_str("<h2>Figures</h2>\n");
+    }
+    for (f, svg) in figures.iter().zip(svgs) {
+        let _ = writeln!(
+            h,
+            "<figure id=\"fig-{}\">\n<figcaption>{}</figcaption>",
+            escape(&f.name),
+            escape(&f.title)
+        );
+        h.push_str(strip_xml_prolog(svg));
+        h.push_str("\n</figure>\n");
+    }
+
+    h.push_str("<h2>summary.json</h2>\n<details><summary>Show</summary>\n<pre>");
+    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|_| summary.to_string());
+    h.push_str(&escape(&json));
+    h.push_str("</pre>\n</details>\n</main>\n</body>\n</html>\n");
+}
+
 /// Builds the page.
 fn render_html(
     rec: &RunRecord,
@@ -74,13 +146,11 @@ fn render_html(
 ) -> String {
     let mut h = String::with_capacity(svgs.iter().map(String::len).sum::<usize>() + 16_384);
     let name = escape(&rec.name);
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>impmap report: {name}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n"
+    open_page(
+        &mut h,
+        &format!("impmap report: {name}"),
+        &format!("impmap run: {name}"),
     );
-    let _ = writeln!(h, "<h1>impmap run: {name}</h1>");
     let [l1, l2] = rec.link_lengths;
     let _ = writeln!(
         h,
@@ -96,18 +166,7 @@ fn render_html(
         short(rec.t.first().copied().unwrap_or(0.0)),
         short(rec.t.last().copied().unwrap_or(0.0)),
     );
-    if !figures.is_empty() {
-        h.push_str("<nav>Figures: ");
-        for f in figures {
-            let _ = write!(
-                h,
-                "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
-                escape(&f.name),
-                escape(&f.title)
-            );
-        }
-        h.push_str("</nav>\n");
-    }
+    figure_nav(&mut h, figures);
 
     h.push_str("<h2>Summary</h2>\n");
     summary_table(&mut h, rec, summary);
@@ -137,28 +196,7 @@ fn render_html(
     );
     h.push_str("</table>\n");
 
-    h.push_str("<h2>Scenario</h2>\n<pre>");
-    h.push_str(&escape(scenario));
-    h.push_str("</pre>\n");
-
-    if !figures.is_empty() {
-        h.push_str("<h2>Figures</h2>\n");
-    }
-    for (f, svg) in figures.iter().zip(svgs) {
-        let _ = writeln!(
-            h,
-            "<figure id=\"fig-{}\">\n<figcaption>{}</figcaption>",
-            escape(&f.name),
-            escape(&f.title)
-        );
-        h.push_str(strip_xml_prolog(svg));
-        h.push_str("\n</figure>\n");
-    }
-
-    h.push_str("<h2>summary.json</h2>\n<details><summary>Show</summary>\n<pre>");
-    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|_| summary.to_string());
-    h.push_str(&escape(&json));
-    h.push_str("</pre>\n</details>\n</main>\n</body>\n</html>\n");
+    close_page(&mut h, "Scenario", scenario, figures, svgs, summary);
     h
 }
 

@@ -21,8 +21,8 @@
 //! shortest round-trip form.
 
 use super::run::{mode_name, RunSeries};
-use crate::error::{AppError, AppResult};
-use std::fmt::Write as _;
+use crate::error::AppResult;
+use crate::export::numeric_csv;
 
 /// Per-run column suffixes, in order.
 pub const RUN_COLUMNS: [&str; 29] = [
@@ -50,46 +50,37 @@ pub fn timeseries_csv(runs: &[(&RunSeries, &[[[f64; 4]; 3]])], stride: usize) ->
             header.push(format!("{}_{c}", mode_name(r.mode)));
         }
     }
-    let enc = |e: csv::Error| AppError::Usage(format!("encoding timeseries.csv: {e}"));
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(rows / stride.max(1) * width * 14));
-    w.write_record(&header).map_err(enc)?;
-    let mut vals: Vec<f64> = Vec::with_capacity(width);
-    let mut cell = String::with_capacity(32);
-    for i in (0..rows).step_by(stride.max(1)) {
-        vals.clear();
-        vals.push(t[i]);
-        for (r, imp) in runs {
-            if i < r.len() {
-                vals.extend_from_slice(&r.force_raw[i]);
-                vals.extend_from_slice(&r.force[i]);
-                vals.extend_from_slice(&r.q_cmd[i]);
-                vals.extend_from_slice(&r.q[i]);
-                vals.extend_from_slice(&r.x[i]);
-                vals.extend_from_slice(&r.x_twin[i]);
-                vals.extend_from_slice(&r.error(i));
-                vals.extend_from_slice(&r.command_error(i));
-                match imp.get(i) {
-                    Some(m) => {
-                        for a in m {
-                            vals.extend_from_slice(a);
+    let capacity = rows / stride.max(1) * width * 14;
+    numeric_csv(
+        "timeseries.csv",
+        &header,
+        (0..rows).step_by(stride.max(1)),
+        capacity,
+        |i, vals| {
+            vals.push(t[i]);
+            for (r, imp) in runs {
+                if i < r.len() {
+                    vals.extend_from_slice(&r.force_raw[i]);
+                    vals.extend_from_slice(&r.force[i]);
+                    vals.extend_from_slice(&r.q_cmd[i]);
+                    vals.extend_from_slice(&r.q[i]);
+                    vals.extend_from_slice(&r.x[i]);
+                    vals.extend_from_slice(&r.x_twin[i]);
+                    vals.extend_from_slice(&r.error(i));
+                    vals.extend_from_slice(&r.command_error(i));
+                    match imp.get(i) {
+                        Some(m) => {
+                            for a in m {
+                                vals.extend_from_slice(a);
+                            }
                         }
+                        None => vals.extend(std::iter::repeat_n(f64::NAN, 12)),
                     }
-                    None => vals.extend(std::iter::repeat_n(f64::NAN, 12)),
+                    vals.push(f64::from(r.status[i]));
+                } else {
+                    vals.extend(std::iter::repeat_n(f64::NAN, RUN_COLUMNS.len()));
                 }
-                vals.push(f64::from(r.status[i]));
-            } else {
-                vals.extend(std::iter::repeat_n(f64::NAN, RUN_COLUMNS.len()));
             }
-        }
-        for v in &vals {
-            cell.clear();
-            if v.is_finite() {
-                let _ = write!(cell, "{v}");
-            }
-            w.write_field(cell.as_bytes()).map_err(enc)?;
-        }
-        w.write_record(None::<&[u8]>).map_err(enc)?;
-    }
-    w.into_inner()
-        .map_err(|e| AppError::Usage(format!("encoding timeseries.csv: {e}")))
+        },
+    )
 }

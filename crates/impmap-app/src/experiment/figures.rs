@@ -18,8 +18,11 @@
 
 use super::run::RunSeries;
 use crate::error::AppResult;
-use crate::plots::draw::{Body, FigureData, Line, Marker, Panel, Stroke, Workspace};
-use crate::plots::{model_color, model_stroke, path_line, time_line, write_figure_data, Figure, MatrixKind};
+use crate::plots::draw::{Body, FigureData, Line, Marker, Stroke, Workspace};
+use crate::plots::{
+    arm_pose, failure_marker, matrix_figure, model_color, model_stroke, path_line, time_line, time_panel,
+    write_figure_data, Figure, MatrixKind,
+};
 use impmap::mapping::Method;
 use plotters::prelude::RGBColor;
 use std::path::Path;
@@ -44,11 +47,10 @@ const TWIN_STROKE: Stroke = Stroke {
 fn failure_markers(runs: &[FigureRun<'_>]) -> Vec<Marker> {
     runs.iter()
         .filter_map(|r| {
-            r.series.failure.as_ref().map(|f| Marker {
-                at: f.time,
-                color: model_color(r.method),
-                label: format!("{} stops at t = {:.3} s", r.method.label(), f.time),
-            })
+            r.series
+                .failure
+                .as_ref()
+                .map(|f| failure_marker(r.method, f.time))
         })
         .collect()
 }
@@ -57,23 +59,6 @@ fn legend(runs: &[FigureRun<'_>]) -> Vec<(String, Stroke)> {
     runs.iter()
         .map(|r| (r.method.label().to_string(), model_stroke(r.method)))
         .collect()
-}
-
-fn panel(
-    caption: Option<String>,
-    t_range: (f64, f64),
-    y_desc: String,
-    lines: Vec<Line>,
-    markers: Vec<Marker>,
-) -> Panel {
-    Panel {
-        caption,
-        x_range: t_range,
-        x_desc: "t [s]".to_string(),
-        y_desc,
-        lines,
-        markers,
-    }
 }
 
 /// Describes every figure, in output order.
@@ -123,7 +108,7 @@ pub fn figure_set(
             rows: 2,
             cols: 1,
             panels: vec![
-                panel(
+                time_panel(
                     Some(
                         "along the push: processed force (bias removed, filtered), the controller's input"
                             .into(),
@@ -133,7 +118,7 @@ pub fn figure_set(
                     along,
                     markers.clone(),
                 ),
-                panel(
+                time_panel(
                     Some(
                         "across the push: raw reading (bias, noise, hand), dropped by axis selection".into(),
                     ),
@@ -147,12 +132,6 @@ pub fn figure_set(
     });
 
     // Paths.
-    let [l1, l2] = link_lengths;
-    let elbow = (l1 * q0[0].cos(), l1 * q0[0].sin());
-    let tip = (
-        elbow.0 + l2 * (q0[0] + q0[1]).cos(),
-        elbow.1 + l2 * (q0[0] + q0[1]).sin(),
-    );
     let mut paths = Vec::new();
     for r in runs {
         paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
@@ -177,7 +156,7 @@ pub fn figure_set(
         legend: leg,
         body: Body::Workspace(Workspace {
             link_lengths,
-            arm: [(0.0, 0.0), elbow, tip],
+            arm: arm_pose(link_lengths, q0),
             paths,
         }),
     });
@@ -195,7 +174,7 @@ pub fn figure_set(
             name: format!("error_{coord}"),
             title: format!("Position error against the run's CIC twin in {coord}"),
             legend: legend(runs),
-            body: Body::Single(panel(
+            body: Body::Single(time_panel(
                 None,
                 t_range,
                 format!("e_{coord} = {coord} − {coord}_twin [m]"),
@@ -221,7 +200,7 @@ pub fn figure_set(
         .map(|r| {
             let s = r.series;
             let n = |e: [f64; 2]| e[0].hypot(e[1]);
-            panel(
+            time_panel(
                 Some(format!(
                     "{}: actual |X(θ) − X_twin| and command |X(θ_cmd) − X_twin|",
                     r.method.label()
@@ -271,40 +250,18 @@ pub fn figure_set(
 
     // Matrix elements over time.
     for r in runs {
+        let own_marker = failure_markers(std::slice::from_ref(r));
         for (slot, kind) in MatrixKind::ALL.into_iter().enumerate() {
-            let (symbol, unit) = kind.symbol_unit(r.method);
             let imp = r.impedance;
-            let panels = (0..4)
-                .map(|k| {
-                    let element = format!("{symbol}({},{})", k / 2 + 1, k % 2 + 1);
-                    let mut l = time_line(
-                        &r.series.t,
-                        imp.len(),
-                        |i| imp[i][slot][k],
-                        "",
-                        model_stroke(r.method),
-                    );
-                    l.label = None;
-                    l.stroke.dashed = false;
-                    panel(
-                        Some(element.clone()),
-                        t_range,
-                        format!("{element} [{unit}]"),
-                        vec![l],
-                        failure_markers(std::slice::from_ref(r)),
-                    )
-                })
-                .collect();
-            figs.push(FigureData {
-                name: format!("{}_{}", r.method.name(), kind.name()),
-                title: kind.title(r.method),
-                legend: Vec::new(),
-                body: Body::Grid {
-                    rows: 2,
-                    cols: 2,
-                    panels,
-                },
-            });
+            figs.push(matrix_figure(
+                r.method,
+                kind,
+                &r.series.t,
+                imp.len(),
+                |i, k| imp[i][slot][k],
+                t_range,
+                &own_marker,
+            ));
         }
     }
     figs

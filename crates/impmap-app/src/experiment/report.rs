@@ -5,10 +5,10 @@
 use super::config::Experiment;
 use super::run::RunSeries;
 use super::summary::{law_name, plant_name, RunStats};
-use crate::error::{AppError, AppResult};
+use crate::error::AppResult;
 use crate::output::write_atomic;
 use crate::plots::Figure;
-use crate::report::{escape, num, sci, short, strip_xml_prolog, REPORT_FILE, STYLE};
+use crate::report::{close_page, escape, figure_nav, num, open_page, read_svgs, sci, short, REPORT_FILE};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -24,13 +24,7 @@ pub fn write_report(
     summary: &serde_json::Value,
     dir: &Path,
 ) -> AppResult<()> {
-    let mut svgs = Vec::with_capacity(figures.len());
-    for f in figures {
-        svgs.push(std::fs::read_to_string(&f.svg).map_err(|source| AppError::Io {
-            path: f.svg.clone(),
-            source,
-        })?);
-    }
+    let svgs = read_svgs(figures)?;
     let html = render(exp, runs, stats, figures, &svgs, summary);
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
@@ -45,13 +39,11 @@ fn render(
 ) -> String {
     let mut h = String::with_capacity(svgs.iter().map(String::len).sum::<usize>() + 16_384);
     let name = escape(&exp.name);
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>impmap experiment: {name}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<main>\n"
+    open_page(
+        &mut h,
+        &format!("impmap experiment: {name}"),
+        &format!("impmap experiment: {name}"),
     );
-    let _ = writeln!(h, "<h1>impmap experiment: {name}</h1>");
     if !exp.description.is_empty() {
         let _ = writeln!(h, "<p>{}</p>", escape(&exp.description));
     }
@@ -93,18 +85,7 @@ fn render(
          X(θ) − X_twin is the mapping's error plus the position controller's tracking; the command \
          error X(θ_cmd) − X_twin is the mapping's alone.</p>\n",
     );
-    if !figures.is_empty() {
-        h.push_str("<nav>Figures: ");
-        for f in figures {
-            let _ = write!(
-                h,
-                "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
-                escape(&f.name),
-                escape(&f.title)
-            );
-        }
-        h.push_str("</nav>\n");
-    }
+    figure_nav(&mut h, figures);
     h.push_str(
         "<h2>Against the CIC twin</h2>\n<table>\n<tr><th>method</th><th>max |e| [m]</th>\
          <th>max |e<sub>x</sub>| [m]</th><th>max |e<sub>y</sub>| [m]</th><th>max |e<sub>cmd</sub>| [m]</th>\
@@ -156,25 +137,7 @@ fn render(
         let cell = v.map_or_else(|| "–".to_string(), |v| format!("{} s", num(v)));
         let _ = writeln!(h, "<tr><td>{label}</td><td>{cell}</td></tr>");
     }
-    h.push_str("</table>\n<h2>Experiment</h2>\n<pre>");
-    h.push_str(&escape(&exp.toml));
-    h.push_str("</pre>\n");
-    if !figures.is_empty() {
-        h.push_str("<h2>Figures</h2>\n");
-    }
-    for (f, svg) in figures.iter().zip(svgs) {
-        let _ = writeln!(
-            h,
-            "<figure id=\"fig-{}\">\n<figcaption>{}</figcaption>",
-            escape(&f.name),
-            escape(&f.title)
-        );
-        h.push_str(strip_xml_prolog(svg));
-        h.push_str("\n</figure>\n");
-    }
-    h.push_str("<h2>summary.json</h2>\n<details><summary>Show</summary>\n<pre>");
-    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|_| summary.to_string());
-    h.push_str(&escape(&json));
-    h.push_str("</pre>\n</details>\n</main>\n</body>\n</html>\n");
+    h.push_str("</table>\n");
+    close_page(&mut h, "Experiment", &exp.toml, figures, svgs, summary);
     h
 }
