@@ -121,31 +121,13 @@ pub fn summary_table(
         p.position.gains.natural_frequency,
         p.timing.plant_step,
     );
-    let mut rows = vec![vec![
-        "method".to_string(),
-        "max ‖e‖ [m]".into(),
-        "max |ex| [m]".into(),
-        "max |ey| [m]".into(),
-        "max ‖e_cmd‖ [m]".into(),
-        "off-axis [m]".into(),
-        "peak |f| [N]".into(),
-        "held".into(),
-        "failure".into(),
-    ]];
+    let mut rows = vec![error_header(&["off-axis [m]"], &["failure"])];
     for (r, s) in runs.iter().zip(stats) {
-        rows.push(vec![
-            mode_label(r.mode).to_string(),
-            sci(s.max_error_norm),
-            sci(s.max_error_x),
-            sci(s.max_error_y),
-            sci(s.max_command_error_norm),
-            sci(s.max_off_axis_drift),
-            format!("{:.2}", s.peak_force),
-            s.held_cycles.to_string(),
-            s.failure
-                .as_ref()
-                .map_or_else(|| "—".to_string(), |f| format!("stopped at t = {:.4} s", f.time)),
-        ]);
+        let failure = s
+            .failure
+            .as_ref()
+            .map_or_else(|| "—".to_string(), |f| format!("stopped at t = {:.4} s", f.time));
+        rows.push(error_row(r, s, &[sci(s.max_off_axis_drift)], failure));
     }
     out.push_str(&render(&rows, 1));
     out.push_str(
@@ -156,4 +138,37 @@ pub fn summary_table(
         "wall time: integration {integration:.3} s, total {total:.3} s\n"
     ));
     out
+}
+
+/// Header of a terminal table of runs against their twins: method, the error maxima, the
+/// `middle` columns, peak force, held cycles, then the `last` columns.
+pub(crate) fn error_header(middle: &[&str], last: &[&str]) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "method",
+        "max ‖e‖ [m]",
+        "max |ex| [m]",
+        "max |ey| [m]",
+        "max ‖e_cmd‖ [m]",
+    ]
+    .map(String::from)
+    .to_vec();
+    h.extend(middle.iter().map(|c| c.to_string()));
+    h.extend(["peak |f| [N]".to_string(), "held".into()]);
+    h.extend(last.iter().map(|c| c.to_string()));
+    h
+}
+
+/// One row under [`error_header`]: run `r` with its statistics `s`, the `middle` cells, and
+/// the `last` cell.
+pub(crate) fn error_row(r: &RunSeries, s: &RunStats, middle: &[String], last: String) -> Vec<String> {
+    let mut row = vec![
+        mode_label(r.mode).to_string(),
+        sci(s.max_error_norm),
+        sci(s.max_error_x),
+        sci(s.max_error_y),
+        sci(s.max_command_error_norm),
+    ];
+    row.extend_from_slice(middle);
+    row.extend([format!("{:.2}", s.peak_force), s.held_cycles.to_string(), last]);
+    row
 }

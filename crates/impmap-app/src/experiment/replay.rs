@@ -15,10 +15,11 @@
 use super::config::Experiment;
 use super::run::{mode_label, run_mode, ForceSource, RunSeries};
 use super::summary::{plant_name, stats, RunStats};
+use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::write_atomic;
 use crate::scenario::read_force_csv;
-use crate::table::{render, sci};
+use crate::table::render;
 use impmap::control::{Mode, Status};
 use impmap::force::SampledForce;
 use impmap::Vector;
@@ -193,26 +194,8 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
         plant_name(exp.plant.kind),
     );
     let rows = vec![
-        vec![
-            "method".to_string(),
-            "max ‖e‖ [m]".into(),
-            "max |ex| [m]".into(),
-            "max |ey| [m]".into(),
-            "max ‖e_cmd‖ [m]".into(),
-            "peak |f| [N]".into(),
-            "held".into(),
-            "limited".into(),
-        ],
-        vec![
-            mode_label(r.series.mode).to_string(),
-            sci(s.max_error_norm),
-            sci(s.max_error_x),
-            sci(s.max_error_y),
-            sci(s.max_command_error_norm),
-            format!("{:.2}", s.peak_force),
-            s.held_cycles.to_string(),
-            s.limited_cycles.to_string(),
-        ],
+        error_header(&[], &["limited"]),
+        error_row(&r.series, s, &[], s.limited_cycles.to_string()),
     ];
     out.push_str(&render(&rows, 1));
     let q = r.series.q_cmd[last];
