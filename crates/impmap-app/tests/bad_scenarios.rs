@@ -299,19 +299,14 @@ fn every_bad_input_names_file_line_and_key_and_writes_nothing() {
 
 #[test]
 fn folded_equilibrium_in_radians_is_singular() {
-    let dir = tempfile::tempdir().unwrap();
     let text = replace_line(CANONICAL, "unit =", "unit = \"rad\"");
     let text = replace_line(&text, "joints =", "joints = [0.0, 3.14159]");
-    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
-    let o = impmap(dir.path(), &["check", "s.toml"]);
-    assert!(!o.status.success());
-    let line = line_of(&text, "joints = [0.0, 3.14159]");
-    assert!(
-        stderr(&o).contains(&format!(
-            "error: s.toml:{line}: `equilibrium.joints`: the pose is singular"
-        )),
-        "{}",
-        stderr(&o)
+    fails_at(
+        "s.toml",
+        &text,
+        &["check", "s.toml"],
+        "joints = [0.0, 3.14159]",
+        "`equilibrium.joints`: the pose is singular",
     );
 }
 
@@ -328,16 +323,13 @@ fn missing_key_is_named() {
 
 #[test]
 fn segments_and_csv_together_are_rejected() {
-    let dir = tempfile::tempdir().unwrap();
     let text = replace_line(CANONICAL, "[force]", "[force]\ncsv = \"f.csv\"");
-    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
-    let o = impmap(dir.path(), &["check", "s.toml"]);
-    assert!(!o.status.success());
-    let line = line_of(&text, "csv = \"f.csv\"");
-    assert!(
-        stderr(&o).contains(&format!("s.toml:{line}: `force.csv`: give either")),
-        "{}",
-        stderr(&o)
+    fails_at(
+        "s.toml",
+        &text,
+        &["check", "s.toml"],
+        "csv = \"f.csv\"",
+        "`force.csv`: give either",
     );
 }
 

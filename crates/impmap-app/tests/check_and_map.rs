@@ -161,19 +161,13 @@ fn map_uses_the_gains_of_a_given_scenario() {
 
 #[test]
 fn map_rejects_a_bad_scenario_with_its_location() {
-    let dir = tempfile::tempdir().unwrap();
     let text = replace_line(CANONICAL, "kind =", "kind = \"delta\"");
-    std::fs::write(dir.path().join("b.toml"), &text).unwrap();
-    let o = impmap(
-        dir.path(),
+    fails_at(
+        "b.toml",
+        &text,
         &["map", "--q1", "0", "--q2", "90", "--scenario", "b.toml"],
-    );
-    assert!(!o.status.success());
-    let line = line_of(&text, "kind = \"delta\"");
-    assert!(
-        stderr(&o).contains(&format!("error: b.toml:{line}: `robot.kind`")),
-        "{}",
-        stderr(&o)
+        "kind = \"delta\"",
+        "`robot.kind`",
     );
 }
 

@@ -114,15 +114,11 @@ fn a_malformed_row_names_its_line() {
 
 #[test]
 fn a_missing_log_names_the_key() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = with_log("absent.csv");
-    std::fs::write(dir.path().join("s.toml"), &text).unwrap();
-    let o = impmap(dir.path(), &["check", "s.toml"]);
-    assert!(!o.status.success());
-    let line = line_of(&text, "csv = \"absent.csv\"");
-    assert!(
-        stderr(&o).contains(&format!("error: s.toml:{line}: `force.csv`: cannot read")),
-        "{}",
-        stderr(&o)
+    fails_at(
+        "s.toml",
+        &with_log("absent.csv"),
+        &["check", "s.toml"],
+        "csv = \"absent.csv\"",
+        "`force.csv`: cannot read",
     );
 }

@@ -60,3 +60,15 @@ pub fn summary(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json exists");
     serde_json::from_str(&text).expect("summary.json is JSON")
 }
+
+/// Writes `text` as `file` in a fresh folder, runs `impmap` with `args` there and asserts that
+/// it fails with `error: <file>:<line>: <says>` on stderr, `<line>` being the 1-based number
+/// of the line of `text` equal to `at`.
+pub fn fails_at(file: &str, text: &str, args: &[&str], at: &str, says: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join(file), text).unwrap();
+    let o = impmap(dir.path(), args);
+    assert!(!o.status.success(), "{args:?}: accepted");
+    let want = format!("error: {file}:{}: {says}", line_of(text, at));
+    assert!(stderr(&o).contains(&want), "expected {want:?} in {}", stderr(&o));
+}
