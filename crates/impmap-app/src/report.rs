@@ -54,6 +54,7 @@ pre { background: #f7f7f9; border: 1px solid #e1e1e8; padding: 0.8em; overflow-x
 figure { margin: 1.4em 0; }
 figure svg { width: 100%; height: auto; display: block; border: 1px solid #eee; }
 figcaption { font-weight: bold; margin-bottom: 0.4em; }
+nav { line-height: 1.8; }
 nav a { margin-right: 0.8em; white-space: nowrap; }
 ";
 
@@ -94,7 +95,7 @@ pub(crate) fn figure_nav(h: &mut String, figures: &[Figure]) {
     for f in figures {
         let _ = write!(
             h,
-            "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a>",
+            "<a href=\"#fig-{0}\" title=\"{1}\">{0}</a> ",
             escape(&f.name),
             escape(&f.title)
         );
