@@ -3,6 +3,8 @@
 
 #![allow(dead_code)]
 
+pub mod counting;
+
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;
 use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
