@@ -221,7 +221,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
                 w -= k * (j * qe);
                 extra = kin.k_g * qe;
             }
-            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * (kin.x - self.x0),
+            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * self.robot.task_error(&kin.x, &self.x0),
         }
         let tau = j.tr_mul(&w) - extra;
         let m_theta = j.tr_mul(&(m * j));

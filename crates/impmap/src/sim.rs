@@ -267,7 +267,7 @@ where
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),
             }
         }
-        let x_cic = self.x0 + self.cic_state.pos;
+        let xe_cic = self.cic_state.pos;
         let cic_ok = self.cic_failure.is_none();
         for lane in &mut self.lanes {
             if lane.failure.is_some() {
@@ -295,7 +295,8 @@ where
             lane.measure_next = robot.singularity_measure(&lane.kin_next.j);
             st.min_singularity_measure = st.min_singularity_measure.min(lane.measure_next);
             if cic_ok {
-                let e = lane.kin.x - x_cic;
+                // e = X_model − X_CIC, as deviations from X₀ in the chain's task coordinates.
+                let e = robot.task_error(&lane.kin.x, &self.x0) - xe_cic;
                 let n = e.norm();
                 let a = e.abs();
                 st.max_error_norm = st.max_error_norm.max(n);

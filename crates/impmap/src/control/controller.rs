@@ -714,7 +714,7 @@ where
             y
         } else {
             // A saturated command leaves the model where the command is.
-            PhaseState::new(kin.x - self.x0, kin.j * qd)
+            PhaseState::new(self.robot.task_error(&kin.x, &self.x0), kin.j * qd)
         };
         let xdd = law.acceleration(&task.pos, &task.vel, f);
         let mut qdd = jtj_inv * kin.j.tr_mul(&(xdd - kin.j_dot * qd));

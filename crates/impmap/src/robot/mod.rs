@@ -61,6 +61,16 @@ pub trait SerialChain<const N: usize, const M: usize> {
     /// `sqrt(det(J Jᵀ)) / manipulability_scale()`, dimensionless.
     fn manipulability_scale(&self) -> f64;
 
+    /// Task-space deviation `Xₑ` of the pose `x` from the equilibrium pose `x0`, in the
+    /// coordinates whose rate the Jacobian gives (`Ẋₑ = J θ̇`). The default is `x − x0`, right
+    /// for positions and planar angles; a chain with a 3-D orientation task overrides it with a
+    /// proper SO(3) error (spec §7). LDMM's quasi-stiffness acts on this deviation, and the
+    /// comparison with CIC measures it.
+    #[inline]
+    fn task_error(&self, x: &Vector<M>, x0: &Vector<M>) -> Vector<M> {
+        x - x0
+    }
+
     /// The Jacobian at `q` (allocating-free twin: [`SerialChain::jacobian_into`]).
     #[must_use]
     fn jacobian(&self, q: &Vector<N>) -> Matrix<M, N> {
