@@ -71,7 +71,7 @@ pub enum Error {
     /// The configuration is singular: the normalised singularity measure (see
     /// [`crate::robot::SerialChain::singularity_measure`]) fell below the threshold.
     #[error(
-        "singular configuration: singularity measure {measure:.3e} is below the threshold {threshold:.3e}"
+        "singular configuration: singularity measure {measure:.6e} is at or below the threshold {threshold:.6e}"
     )]
     Singular {
         /// Normalised singularity measure at the offending state, dimensionless.
