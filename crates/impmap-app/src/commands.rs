@@ -2,7 +2,7 @@
 
 use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, Staged};
 use crate::scenario::{Scenario, ScenarioForce};
 use crate::{export, plots, report, run, summary, table};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
@@ -13,23 +13,28 @@ use std::time::Instant;
 
 /// Runs `scn` and writes every output into `out`; prints the summary table.
 ///
-/// Order: the run, `timeseries.csv`, a copy of the scenario as `scenario.toml`, the figures,
-/// `report.html`, then `summary.json` last. Each file is written whole or not at all.
+/// Order: the run, then `timeseries.csv`, a copy of the scenario as `scenario.toml`, the
+/// figures, `report.html` and `summary.json`, all rendered into a staging folder and moved
+/// into `out` together ([`Staged`]): `out` gets the whole set or is left as it was.
 ///
 /// # Errors
 /// Any write or figure error; a model failing is not an error (it is in the summary).
 pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
     let outcome = run::run(scn)?;
+    let staged = Staged::new(out)?;
+    let dir = staged.dir();
     let csv = export::timeseries_csv(&outcome.record)?;
-    write_atomic(&out.join("timeseries.csv"), &csv)?;
-    write_atomic(&out.join("scenario.toml"), scn.toml.as_bytes())?;
-    let figures = plots::write_figures(&outcome.record, out)?;
+    write_atomic(&dir.join("timeseries.csv"), &csv)?;
+    write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
+    let figures = plots::write_figures(&outcome.record, dir)?;
     let summary = summary::build(scn, &outcome, started.elapsed());
     let value = serde_json::to_value(&summary).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
-    report::write_report(&outcome.record, &figures, &value, &scn.toml, out)?;
+    report::write_report(&outcome.record, &figures, &value, &scn.toml, dir)?;
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
-    write_atomic(&out.join("summary.json"), &json)?;
+    write_atomic(&dir.join("summary.json"), &json)?;
+    let has_report = dir.join(report::REPORT_FILE).is_file();
+    staged.commit()?;
 
     print!(
         "{}",
@@ -54,11 +59,7 @@ pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
         } else {
             format!(", {} figures", figures.len())
         },
-        if out.join("report.html").exists() {
-            ", report.html"
-        } else {
-            ""
-        }
+        if has_report { ", report.html" } else { "" }
     );
     Ok(())
 }

@@ -1,10 +1,120 @@
-//! Writing outputs whole or not at all: every file is written to a temporary file in the
-//! destination folder and renamed into place.
+//! Writing outputs whole or not at all.
+//!
+//! - One file: [`write_atomic`] writes a temporary file in the destination folder and renames
+//!   it into place.
+//! - A command's set of files: [`Staged`] renders them all into a fresh staging folder beside
+//!   the output folder, and only once every file is there moves them into the output folder,
+//!   so a failure part-way leaves that folder exactly as it was (not even created if it did
+//!   not exist), and never a mix of new and stale files.
 
 use crate::error::{AppError, AppResult};
+use std::ffi::OsString;
 use std::io::Write;
-use std::path::Path;
-use tempfile::NamedTempFile;
+use std::path::{Path, PathBuf};
+use tempfile::{NamedTempFile, TempDir};
+
+/// Prefix of the staging folders [`Staged`] creates (and removes) beside an output folder.
+pub const STAGING_PREFIX: &str = ".impmap-staging-";
+
+/// File that [`Staged::commit`] moves last: every command writes it, and its presence in an
+/// output folder marks a complete set.
+pub const LAST_FILE: &str = "summary.json";
+
+/// The outputs of one command, staged before they reach their folder.
+///
+/// `Staged::new(target)` creates an empty staging folder `.impmap-staging-*` next to `target`
+/// (on the same file system); the command renders every output into [`Staged::dir`]; then
+/// [`Staged::commit`] creates `target` if needed and renames each staged file into it,
+/// replacing files of the same name and leaving every other entry of `target` alone. Dropping
+/// a `Staged` without committing (any error before the move) removes the staging folder and
+/// leaves `target` untouched.
+#[derive(Debug)]
+pub struct Staged {
+    target: PathBuf,
+    staging: TempDir,
+}
+
+impl Staged {
+    /// Creates the staging folder for the output folder `target` in `target`'s parent
+    /// (created if missing; for an existing `target`, the parent of its resolved path). When
+    /// that parent cannot take it and `target` already exists as a folder, the staging folder
+    /// goes inside `target` and is removed as well.
+    ///
+    /// # Errors
+    /// [`AppError::Io`] naming the parent when neither place can hold the staging folder.
+    pub fn new(target: &Path) -> AppResult<Self> {
+        let existing = std::fs::canonicalize(target).ok().filter(|p| p.is_dir());
+        let parent = match &existing {
+            Some(t) => t.parent().map_or_else(|| t.clone(), Path::to_path_buf),
+            None => match target.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                Some(_) => PathBuf::from("."),
+                None => target.to_path_buf(),
+            },
+        };
+        let make = |dir: &Path| -> std::io::Result<TempDir> {
+            std::fs::create_dir_all(dir)?;
+            tempfile::Builder::new().prefix(STAGING_PREFIX).tempdir_in(dir)
+        };
+        let staging = match (make(&parent), &existing) {
+            (Ok(s), _) => s,
+            (Err(_), Some(t)) => make(t).map_err(|source| AppError::Io {
+                path: t.clone(),
+                source,
+            })?,
+            (Err(source), None) => return Err(AppError::Io { path: parent, source }),
+        };
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+        })
+    }
+
+    /// The staging folder: write every output of the command here.
+    #[must_use]
+    pub fn dir(&self) -> &Path {
+        self.staging.path()
+    }
+
+    /// Moves every staged file into the output folder (created if needed), in name order with
+    /// [`LAST_FILE`] last, then removes the staging folder.
+    ///
+    /// Before anything is created or moved, every destination is checked: an existing folder
+    /// where a staged file should go is an error, and the output folder is left untouched.
+    ///
+    /// # Errors
+    /// [`AppError::Usage`] naming a destination that is a folder; [`AppError::Io`] naming the
+    /// file when listing, creating or renaming fails (a rename failing after earlier ones,
+    /// which the checks above make unlikely, leaves the files moved so far).
+    pub fn commit(self) -> AppResult<()> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| AppError::Io { path, source }
+        };
+        let mut names: Vec<OsString> = std::fs::read_dir(self.dir())
+            .map_err(io(self.dir()))?
+            .map(|e| e.map(|e| e.file_name()))
+            .collect::<std::io::Result<_>>()
+            .map_err(io(self.dir()))?;
+        names.sort_by_key(|n| (n.as_os_str() == LAST_FILE, n.clone()));
+        for name in &names {
+            let dest = self.target.join(name);
+            if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {
+                return Err(AppError::Usage(format!(
+                    "{}: is a folder, so the output file of that name cannot replace it; nothing was written to {}",
+                    dest.display(),
+                    self.target.display()
+                )));
+            }
+        }
+        std::fs::create_dir_all(&self.target).map_err(io(&self.target))?;
+        for name in &names {
+            let dest = self.target.join(name);
+            std::fs::rename(self.dir().join(name), &dest).map_err(io(&dest))?;
+        }
+        Ok(())
+    }
+}
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 ///
@@ -62,6 +172,63 @@ pub fn write_atomic_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn an_uncommitted_set_creates_nothing_and_leaves_no_staging() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("sub").join("out");
+        let staged = Staged::new(&target).unwrap();
+        write_atomic(&staged.dir().join("a.csv"), b"a").unwrap();
+        assert!(staged.dir().starts_with(root.path().join("sub")));
+        drop(staged);
+        assert!(!target.exists());
+        assert!(names(&root.path().join("sub")).is_empty());
+    }
+
+    #[test]
+    fn commit_replaces_its_own_files_and_keeps_the_others() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("notes.txt"), b"mine").unwrap();
+        std::fs::write(target.join("a.csv"), b"old").unwrap();
+        let staged = Staged::new(&target).unwrap();
+        write_atomic(&staged.dir().join("a.csv"), b"new").unwrap();
+        write_atomic(&staged.dir().join(LAST_FILE), b"{}").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(names(&target), ["a.csv", "notes.txt", LAST_FILE]);
+        assert_eq!(std::fs::read(target.join("a.csv")).unwrap(), b"new");
+        assert_eq!(std::fs::read(target.join("notes.txt")).unwrap(), b"mine");
+        assert_eq!(names(root.path()), ["out"]);
+    }
+
+    #[test]
+    fn a_folder_in_the_way_fails_the_commit_before_anything_moves() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        std::fs::create_dir_all(target.join("b.png")).unwrap();
+        let staged = Staged::new(&target).unwrap();
+        for f in ["a.csv", "b.png", "c.svg"] {
+            write_atomic(&staged.dir().join(f), b"x").unwrap();
+        }
+        let e = staged.commit().unwrap_err();
+        assert!(
+            matches!(&e, AppError::Usage(m) if m.contains("b.png") && m.contains("is a folder")),
+            "{e}"
+        );
+        assert_eq!(names(&target), ["b.png"]);
+        assert!(names(&target.join("b.png")).is_empty());
+        assert_eq!(names(root.path()), ["out"]);
+    }
 
     #[test]
     fn a_failing_fill_leaves_the_old_file_and_no_temporary() {

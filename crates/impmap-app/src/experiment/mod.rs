@@ -22,7 +22,7 @@ pub mod run;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, Staged};
 use crate::table::{render, sci};
 use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};
@@ -44,7 +44,8 @@ pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]
 
 /// `impmap experiment`: runs every method of `exp` and writes `timeseries.csv`,
 /// `experiment.toml` (a copy of the input), the figures, `report.html` and `summary.json`
-/// (last) into `out`, each whole or not at all; returns the terminal summary.
+/// into `out`, as one set ([`Staged`]: rendered aside, then moved in together, so `out` gets
+/// all of them or is left as it was); returns the terminal summary.
 ///
 /// # Errors
 /// Any write or figure error; a run that stops early is not an error (it is in the summary).
@@ -59,11 +60,13 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<Stri
     let imps = impedances(exp, &runs);
     let pairs: Vec<(&RunSeries, &[[[f64; 4]; 3]])> =
         runs.iter().zip(&imps).map(|(r, i)| (r, &i[..])).collect();
+    let staged = Staged::new(out)?;
+    let dir = staged.dir();
     write_atomic(
-        &out.join("timeseries.csv"),
+        &dir.join("timeseries.csv"),
         &export::timeseries_csv(&pairs, exp.output_stride())?,
     )?;
-    write_atomic(&out.join("experiment.toml"), exp.toml.as_bytes())?;
+    write_atomic(&dir.join("experiment.toml"), exp.toml.as_bytes())?;
     let fig_runs: Vec<figures::FigureRun<'_>> = runs
         .iter()
         .zip(&imps)
@@ -82,13 +85,14 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<Stri
         [exp.equilibrium[0], exp.equilibrium[1]],
         [u[0], u[1]],
         exp.end_time,
-        out,
+        dir,
     )?;
     let value = summary::summary_json(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());
-    report::write_report(exp, &runs, &stats, &figs, &value, out)?;
+    report::write_report(exp, &runs, &stats, &figs, &value, dir)?;
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
-    write_atomic(&out.join("summary.json"), &json)?;
+    write_atomic(&dir.join("summary.json"), &json)?;
+    staged.commit()?;
     let mut text = summary_table(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());
     text.push_str(&format!(
         "wrote {} (timeseries.csv, summary.json, experiment.toml, {} figures, report.html)\n",

@@ -17,7 +17,7 @@ use super::run::{mode_label, run_mode, ForceSource, RunSeries};
 use super::summary::{plant_name, stats, RunStats};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, Staged};
 use crate::scenario::read_force_csv;
 use crate::table::render;
 use impmap::control::{Mode, Status};
@@ -223,8 +223,8 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
     out
 }
 
-/// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`,
-/// return the terminal summary.
+/// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`
+/// as one set ([`Staged`]), return the terminal summary.
 ///
 /// # Errors
 /// Any read, validation or write error; nothing is written unless the inputs are valid.
@@ -238,10 +238,12 @@ pub fn command(
     let file = log_path.display().to_string();
     let (log, t0) = read_log(log_path)?;
     let r = replay(exp, mode, &log, t0, &file)?;
-    write_atomic(&out.join("commands.csv"), &commands_csv(&r))?;
+    let staged = Staged::new(out)?;
+    write_atomic(&staged.dir().join("commands.csv"), &commands_csv(&r))?;
     let value = summary_json(exp, &r, &file, started.elapsed().as_secs_f64());
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
-    write_atomic(&out.join("summary.json"), &json)?;
+    write_atomic(&staged.dir().join("summary.json"), &json)?;
+    staged.commit()?;
     Ok(summary_table(exp, &r, &file) + &format!("wrote {} (commands.csv, summary.json)\n", out.display()))
 }

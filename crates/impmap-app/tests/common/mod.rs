@@ -72,3 +72,22 @@ pub fn fails_at(file: &str, text: &str, args: &[&str], at: &str, says: &str) {
     let want = format!("error: {file}:{}: {says}", line_of(text, at));
     assert!(stderr(&o).contains(&want), "expected {want:?} in {}", stderr(&o));
 }
+
+/// Sorted names of the entries of `dir`.
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Asserts that no `.impmap-staging-*` folder is left in `dir`.
+pub fn no_staging_left(dir: &Path) {
+    let left: Vec<String> = listing(dir)
+        .into_iter()
+        .filter(|n| n.starts_with(".impmap-staging-"))
+        .collect();
+    assert!(left.is_empty(), "staging left in {}: {left:?}", dir.display());
+}

@@ -1,0 +1,89 @@
+//! An output folder gets a command's whole set of files or is left as it was: a file that
+//! cannot be moved in (a folder of the same name is in the way) fails the command before any
+//! file reaches the folder, a successful run replaces its own files and keeps every other
+//! entry, and no staging folder is left behind either way.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// Each command with the arguments before `--out`, and one of its output files.
+const COMMANDS: [(&[&str], &str); 4] = [
+    (&["paper"], "x.png"),
+    (&["simulate", "p.toml"], "report.html"),
+    (&["experiment"], "paths.png"),
+    (&["replay", "push.csv"], "summary.json"),
+];
+
+fn setup() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.toml"), CANONICAL).unwrap();
+    std::fs::write(
+        dir.path().join("push.csv"),
+        include_str!("../../../scenarios/example-push.csv"),
+    )
+    .unwrap();
+    dir
+}
+
+fn run_into(dir: &Path, args: &[&str], out: &str) -> std::process::Output {
+    let mut a = args.to_vec();
+    a.extend(["--out", out]);
+    impmap(dir, &a)
+}
+
+#[test]
+fn a_folder_in_the_way_leaves_the_target_unchanged() {
+    for (args, blocked) in COMMANDS {
+        let dir = setup();
+        let out = dir.path().join("res");
+        std::fs::create_dir_all(out.join(blocked)).unwrap();
+        std::fs::write(out.join("notes.txt"), "keep me").unwrap();
+        let o = run_into(dir.path(), args, "res");
+        assert!(!o.status.success(), "{args:?}: accepted");
+        assert!(
+            stderr(&o).contains(blocked) && stderr(&o).contains("is a folder"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+        let mut want = vec!["notes.txt".to_string(), blocked.to_string()];
+        want.sort();
+        assert_eq!(listing(&out), want, "{args:?}");
+        assert!(listing(&out.join(blocked)).is_empty(), "{args:?}");
+        assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+        no_staging_left(dir.path());
+        no_staging_left(&out);
+    }
+}
+
+#[test]
+fn a_run_into_a_used_folder_replaces_its_files_and_keeps_the_others() {
+    for (args, _) in COMMANDS {
+        let dir = setup();
+        let out = dir.path().join("res");
+        std::fs::create_dir_all(&out).unwrap();
+        std::fs::write(out.join("notes.txt"), "keep me").unwrap();
+        std::fs::write(out.join("summary.json"), "stale").unwrap();
+        let o = run_into(dir.path(), args, "res");
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(stdout(&o).contains("wrote res ("), "{args:?}: {}", stdout(&o));
+        assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+        // Replaced by the run's own summary.
+        assert!(summary(&out).is_object(), "{args:?}");
+        assert!(listing(&out).len() > 2, "{args:?}: {:?}", listing(&out));
+        no_staging_left(dir.path());
+        no_staging_left(&out);
+    }
+}
+
+#[test]
+fn a_fresh_nested_target_is_created_with_no_staging_left() {
+    let dir = setup();
+    let o = run_into(dir.path(), &["replay", "push.csv"], "a/b/res");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        listing(&dir.path().join("a/b/res")),
+        ["commands.csv", "summary.json"]
+    );
+    assert_eq!(listing(&dir.path().join("a/b")), ["res"]);
+}
