@@ -284,6 +284,10 @@ where
             match self.solver.step(&sys, t, &lane.state, self.h) {
                 Ok(s) => lane.state = s,
                 Err(error) => {
+                    if let Error::Singular { measure, .. } = error {
+                        // The stage that hit the threshold counts toward the minimum too.
+                        lane.stats.min_singularity_measure = lane.stats.min_singularity_measure.min(measure);
+                    }
                     lane.failure = Some(Failure { time: t, error });
                     continue;
                 }

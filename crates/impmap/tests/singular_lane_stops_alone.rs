@@ -43,9 +43,9 @@ fn check_only_failure(sim: &Comparison<PlanarArm<2>, ForceProfile<2>, 2, 2>, fai
                 panic!("{method}: {:?}", f.error)
             };
             assert!(measure <= threshold && threshold == DEFAULT_SINGULARITY_THRESHOLD);
-            // Statistics stop at the last completed step, which was still regular.
-            assert!(lane.stats().min_singularity_measure > DEFAULT_SINGULARITY_THRESHOLD);
-            assert!(lane.stats().min_singularity_measure < 0.05);
+            // The minimum includes the stage that hit the threshold, so the summary agrees with
+            // the failure's reason.
+            assert_eq!(lane.stats().min_singularity_measure, measure);
         } else {
             assert!(lane.failure().is_none(), "{method}: {:?}", lane.failure());
         }
