@@ -73,11 +73,17 @@ impl Locator<'_> {
         for prefix in ["unknown field `", "missing field `"] {
             if let Some(rest) = message.strip_prefix(prefix) {
                 if let Some(field) = rest.split('`').next() {
-                    let table = self.table_at(e.span().map_or(0, |s| s.start));
-                    key = if table.is_empty() {
-                        field.to_string()
-                    } else {
-                        format!("{table}.{field}")
+                    let at = e.span().map_or(0, |s| s.start);
+                    key = match self.unknown_header(at, field, prefix) {
+                        Some(header) => header,
+                        None => {
+                            let table = self.table_at(at);
+                            if table.is_empty() {
+                                field.to_string()
+                            } else {
+                                format!("{table}.{field}")
+                            }
+                        }
                     };
                 }
             }
@@ -91,6 +97,19 @@ impl Locator<'_> {
             key,
             message,
         }
+    }
+
+    /// For an unknown `field` reported on a table header (`[bogus]`, `[gains.extra]`,
+    /// `[[bogus]]`): the header's dotted name up to and including that field (`bogus`,
+    /// `gains.extra`), which already is the full key. `None` for other errors.
+    fn unknown_header(&self, at: usize, field: &str, prefix: &str) -> Option<String> {
+        if prefix != "unknown field `" {
+            return None;
+        }
+        let header = header_of(self.src.lines().nth(self.line(at) - 1)?)?;
+        let parts: Vec<&str> = header.split('.').map(|p| p.trim_matches(['"', '\''])).collect();
+        let n = parts.iter().rposition(|p| *p == field)?;
+        Some(parts[..=n].join("."))
     }
 
     /// The dotted table path in force at byte offset `at` (`force.segments[1]`), or `""` at
