@@ -12,7 +12,7 @@
 use crate::error::{AppError, AppResult};
 use crate::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_named, pair, robot, solver_named, Locator,
-    RawEquilibrium, RawGains, RawRobot, SPair,
+    RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SampledForce};
 use impmap::integrate::Solver;
@@ -399,12 +399,12 @@ fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationPar
             format!("h = {step} s is larger than end_time = {end_time} s; expected 0 < h <= end_time"),
         ));
     }
-    if end_time / step > 1e9 {
+    if end_time / step > MAX_STEPS {
         return Err(loc.err(
             s.step.span(),
             "simulation.step",
             format!(
-                "end_time / h = {:.3e} steps is too many; at most 1e9 steps",
+                "end_time / h = {:.3e} steps is too many; at most {MAX_STEPS:.0e} steps",
                 end_time / step
             ),
         ));
@@ -448,6 +448,21 @@ fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationPar
             dt
         }
     };
+    let rows = ((end_time / step).round() / (output_interval / step).round().max(1.0)).floor() + 1.0;
+    if rows > MAX_OUTPUT_ROWS {
+        let span = s
+            .output_interval
+            .as_ref()
+            .map_or_else(|| s.end_time.span(), Spanned::span);
+        return Err(loc.err(
+            span,
+            "simulation.output_interval",
+            format!(
+                "an output every {output_interval} s over {end_time} s is {rows:.3e} rows of timeseries.csv; at most {MAX_OUTPUT_ROWS:.0e}: choose output_interval >= {} s",
+                end_time / (MAX_OUTPUT_ROWS - 1.0)
+            ),
+        ));
+    }
     let methods = methods_named(
         loc,
         &s.methods,

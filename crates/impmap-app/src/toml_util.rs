@@ -16,6 +16,16 @@ use serde::Deserialize;
 use std::ops::Range;
 use toml::Spanned;
 
+/// Most integration steps a file may ask for: the solver steps of a simulation
+/// (`end_time / step`), the plant steps of one experiment run (cycles × plant steps per
+/// control period). Beyond this a run takes hours; files asking for more are rejected.
+pub(crate) const MAX_STEPS: f64 = 1e9;
+
+/// Most rows (output samples) of a `timeseries.csv`. Every row is held in memory, as numbers
+/// and as CSV text (about 1.5 kB per row), before the file is written: 1e6 rows are about
+/// 2 GB, so files asking for more are rejected with a pointer to `output_interval`.
+pub(crate) const MAX_OUTPUT_ROWS: f64 = 1e6;
+
 /// A spanned list that must hold two numbers (`[a, b]`).
 pub(crate) type SPair = Spanned<Vec<Spanned<f64>>>;
 

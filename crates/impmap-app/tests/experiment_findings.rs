@@ -8,9 +8,6 @@ use common::*;
 use serde_json::Value;
 use std::path::Path;
 
-/// The embedded experiment, as shipped.
-const EXPERIMENT: &str = include_str!("../../../scenarios/paper-experiment.toml");
-
 fn run(dir: &Path, toml: &str) -> Value {
     let file = dir.join("exp.toml");
     std::fs::write(&file, toml).unwrap();

@@ -4,8 +4,6 @@
 mod common;
 use common::*;
 
-const EXPERIMENT: &str = include_str!("../../../scenarios/paper-experiment.toml");
-
 #[test]
 fn an_unknown_top_level_table_is_named_once() {
     let text = format!("{CANONICAL}\n[bogus]\nx = 1\n");

@@ -19,6 +19,7 @@ use crate::error::{AppError, AppResult};
 use crate::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_named, non_negative, pair, pair_with,
     positive, robot, solver_named, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair,
+    MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::control::{
     Controller, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_SINGULARITY_WARNING,
@@ -42,6 +43,11 @@ pub const PAPER_TOML: &str = include_str!("../../../../scenarios/paper-experimen
 
 /// File label used in messages about the embedded experiment.
 pub const PAPER_FILE: &str = "<embedded>/paper-experiment.toml";
+
+/// Most control cycles of one run. Every cycle of every run is kept at full rate (about
+/// 270 B per cycle and run, with the impedance history) for the statistics and figures, so
+/// 1e7 cycles of three runs already take about 8 GB.
+pub const MAX_CYCLES: f64 = 1e7;
 
 /// The admittance controller's settings shared by every run (everything of a
 /// [`ControllerConfig`] but the mode).
@@ -323,11 +329,27 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
     let period = plant.timing.control_period;
     let end_time = positive(loc, &raw.run.end_time, "run.end_time", "a run duration [s] > 0")?;
     let cycles = (end_time / period).round();
-    if !(1.0..=1e8).contains(&cycles) {
+    if !(1.0..=MAX_CYCLES).contains(&cycles) {
         return Err(loc.err(
             raw.run.end_time.span(),
             "run.end_time",
-            format!("{end_time} s is {cycles} control periods of {period} s; expected 1 to 1e8 periods"),
+            format!(
+                "{end_time} s is {cycles} control periods of {period} s; expected 1 to {MAX_CYCLES:.0e} periods"
+            ),
+        ));
+    }
+    let plant_steps = match plant.kind {
+        PlantKind::Dynamic => cycles * plant.steps_per_period as f64,
+        PlantKind::Ideal => cycles,
+    };
+    if plant_steps > MAX_STEPS {
+        return Err(loc.err(
+            raw.plant.plant_step.span(),
+            "plant.plant_step",
+            format!(
+                "run.end_time / plant_step = {plant_steps:.3e} plant steps per run is too many; at most {MAX_STEPS:.0e}: choose plant_step >= {} s or a shorter run.end_time",
+                cycles * period / MAX_STEPS
+            ),
         ));
     }
     let output_interval = match &raw.run.output_interval {
@@ -353,6 +375,23 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
             dt
         }
     };
+    let rows = (cycles / (output_interval / period).round().max(1.0)).floor() + 1.0;
+    if rows > MAX_OUTPUT_ROWS {
+        let span = raw
+            .run
+            .output_interval
+            .as_ref()
+            .map_or_else(|| raw.run.end_time.span(), Spanned::span);
+        return Err(loc.err(
+            span,
+            "run.output_interval",
+            format!(
+                "an output every {output_interval} s over {} s is {rows:.3e} rows of timeseries.csv; at most {MAX_OUTPUT_ROWS:.0e}: choose output_interval >= {} s",
+                cycles * period,
+                cycles * period / (MAX_OUTPUT_ROWS - 1.0)
+            ),
+        ));
+    }
     let exp = Experiment {
         name,
         description: raw.description.clone().unwrap_or_default(),

@@ -91,3 +91,33 @@ pub fn no_staging_left(dir: &Path) {
         .collect();
     assert!(left.is_empty(), "staging left in {}: {left:?}", dir.display());
 }
+
+/// The shipped experiment file.
+pub const EXPERIMENT: &str = include_str!("../../../../scenarios/paper-experiment.toml");
+
+/// Runs `impmap experiment` on the shipped file with the line starting with `from` replaced by
+/// `to`; asserts failure, an error at `key` on the last line of `to` (the line the edit
+/// produced) with `reason` in the text, and an untouched output folder.
+pub fn rejects(from: &str, to: &str, key: &str, reason: &str) {
+    let toml = replace_line(EXPERIMENT, from, to);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bad.toml");
+    std::fs::write(&file, &toml).unwrap();
+    let out = dir.path().join("out");
+    let o = impmap(
+        dir.path(),
+        &[
+            "experiment",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(!o.status.success(), "{key}: accepted");
+    let err = stderr(&o);
+    let line = line_of(&toml, to.lines().last().unwrap_or(to));
+    let want = format!("bad.toml:{line}: `{key}`:");
+    assert!(err.contains(&want), "{key}: expected {want:?} in {err:?}");
+    assert!(err.contains(reason), "{key}: expected {reason:?} in {err:?}");
+    assert!(!out.exists(), "{key}: nothing may be written");
+}
