@@ -42,12 +42,16 @@ pub enum Mode {
 }
 
 /// Joint command limits; each is off when `None`.
+///
+/// Both also shape a held cycle (see [`Controller::update`]): with `max_acceleration` set, a
+/// hold brings a moving command to rest at that deceleration instead of within one cycle;
+/// without it, a hold stops the command at once, whatever its speed.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Limits<const N: usize> {
     /// Per joint `|θ̇_cmd| ≤ max_velocity` [rad/s], each `> 0`.
     pub max_velocity: Option<Vector<N>>,
     /// Per joint `|θ̇_cmd(k) − θ̇_cmd(k−1)| / dt ≤ max_acceleration` and
-    /// `|θ̈_cmd| ≤ max_acceleration` [rad/s²], each `> 0`.
+    /// `|θ̈_cmd| ≤ max_acceleration` [rad/s²], each `> 0`, on good and on held cycles alike.
     pub max_acceleration: Option<Vector<N>>,
 }
 
@@ -75,7 +79,8 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     /// Joint command limits (default: none).
     pub limits: Limits<N>,
     /// Stop threshold of the singularity measure (dimensionless, `≥ 0`; default
-    /// [`DEFAULT_SINGULARITY_THRESHOLD`]): a step that would reach it is held.
+    /// [`DEFAULT_SINGULARITY_THRESHOLD`]): a step that would end at or below it, and not
+    /// farther from the singularity than the current command, is held.
     pub singularity_threshold: f64,
     /// Warning threshold of the singularity measure (dimensionless, `>` the stop threshold;
     /// default [`DEFAULT_SINGULARITY_WARNING`]).
@@ -141,10 +146,12 @@ impl<const N: usize, const M: usize> Input<N, M> {
 pub struct Output<const N: usize, const M: usize> {
     /// Joint position command `θ = θ₀ + θₑ` [rad] (absolute).
     pub q_cmd: Vector<N>,
-    /// Joint velocity command `θ̇` [rad/s] (feedforward); zero on a held cycle.
+    /// Joint velocity command `θ̇` [rad/s] (feedforward). On a held cycle: zero without
+    /// [`Limits::max_acceleration`], else the velocity of the command decelerating to rest.
     pub qd_cmd: Vector<N>,
     /// Joint acceleration command `θ̈` [rad/s²] (feedforward): the admittance model's
-    /// acceleration at the commanded state; zero on a held cycle.
+    /// acceleration at the commanded state. On a held cycle: zero without
+    /// [`Limits::max_acceleration`], else the deceleration `(θ̇(k) − θ̇(k−1)) / dt`.
     pub qdd_cmd: Vector<N>,
     /// The cycle's flags (the same value `update` returns).
     pub status: Status,
@@ -200,6 +207,9 @@ pub struct Controller<R, const N: usize, const M: usize> {
     warn: f64,
     gain_tau: f64,
     max_dt: f64,
+    /// The last accepted cycle time [s]; a held cycle with an invalid `dt` decelerates over it.
+    /// Starts at `max_dt`, which is never used: the command only moves after a good cycle.
+    last_dt: f64,
     sensor: ForcePipeline<M>,
     q0: Vector<N>,
     x0: Vector<M>,
@@ -321,8 +331,11 @@ where
         }
         let x0 = kin.x;
         let law = match mode {
+            // The law itself refuses only the exact singularity; the controller applies the
+            // stop threshold to each step (see `leaves_safe_region`), so that a command at
+            // rest beyond it may still move back out.
             Mode::Joint(method) => {
-                Law::Joint(JointLaw::with_threshold(method, robot.clone(), gains, q0, stop)?)
+                Law::Joint(JointLaw::with_threshold(method, robot.clone(), gains, q0, 0.0)?)
             }
             Mode::Cic => {
                 let q = robot.inverse_kinematics(&x0, &q0).map_err(|e| match e {
@@ -358,6 +371,7 @@ where
             warn,
             gain_tau,
             max_dt,
+            last_dt: max_dt,
             sensor,
             q0,
             x0,
@@ -498,9 +512,29 @@ where
     ///
     /// Never fails: on bad data (non-finite or out-of-range wrench, non-finite `q_measured`,
     /// invalid `dt`), at the singularity stop threshold, on an unreachable CIC target or a
-    /// numerical failure, it holds the last safe command (zero velocity and acceleration; the
-    /// model is put at rest there) and sets the matching `HELD_*` flag. The next cycle with
-    /// good data continues from the held command.
+    /// numerical failure, it holds the last safe command and sets the matching `HELD_*` flag:
+    ///
+    /// - without [`Limits::max_acceleration`] the command stops at once: `q_cmd` stays, `qd_cmd`
+    ///   and `qdd_cmd` are zero, whatever the speed before (an unbounded deceleration);
+    /// - with it, a moving command comes to rest at no more than that deceleration: per joint
+    ///   `v' = v − sign(v)·min(|v|, a_max·dt)`, `q' = q + ½(v + v')·dt` (trapezoid rule),
+    ///   `qdd_cmd = (v' − v)/dt`, and [`Status::ACCELERATION_LIMITED`] is set while some joint
+    ///   is still moving at the end of the cycle. `dt` is the cycle's own, or the last accepted
+    ///   one when it is the `dt` that is invalid (then [`Controller::time`] does not advance).
+    ///   The velocity only shrinks, so `max_velocity` stays respected. Once at rest, the
+    ///   command stays still.
+    ///
+    /// The model is put where the command is, with the command's velocity, so the next cycle
+    /// with good data continues from there: from rest at the held command, or from the
+    /// decelerating state, without a jump.
+    ///
+    /// At the singularity stop (and at an unreachable CIC target) the decelerating command
+    /// travels its stopping distance, `v²/(2 a_max)` per joint, past the pose where the hold
+    /// began, so it usually ends below the stop threshold. That travel is what the acceleration
+    /// limit physically implies; set the stop threshold with that margin above the pose that
+    /// must not be reached (the warning threshold reports the approach). From there, steps
+    /// that move further toward the singularity are held, and steps that move away from it
+    /// (a released push) are taken, so the command recovers.
     pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M>) -> Status {
         let mut status = Status::OK;
         output.tracking_error = None;
@@ -515,6 +549,7 @@ where
         if !(dt.is_finite() && dt > 0.0 && dt <= self.max_dt) {
             return self.hold(status | Status::HELD_DT_INVALID, None, output);
         }
+        self.last_dt = dt;
         self.advance_blend(dt);
         if self.blending {
             status |= Status::BLENDING_GAINS;
@@ -563,21 +598,68 @@ where
         }
     }
 
+    /// A held cycle (see [`Controller::update`]): stops the command at once, or, with an
+    /// acceleration limit, decelerates it toward rest over the last accepted cycle time.
     fn hold(&mut self, mut status: Status, force: Option<Vector<M>>, output: &mut Output<N, M>) -> Status {
-        self.joint.vel = Vector::zeros();
-        self.qdd = Vector::zeros();
-        self.task.vel = Vector::zeros();
+        let moving = self.joint.vel.iter().any(|v| *v != 0.0);
+        match self.limits.max_acceleration {
+            Some(amax) if moving => status |= self.decelerate(&amax, &force.unwrap_or_else(Vector::zeros)),
+            _ => {
+                self.joint.vel = Vector::zeros();
+                self.qdd = Vector::zeros();
+                self.task.vel = Vector::zeros();
+            }
+        }
         if self.measure < self.warn {
             status |= Status::SINGULARITY_WARNING;
         }
         output.q_cmd = self.joint.pos;
-        output.qd_cmd = Vector::zeros();
-        output.qdd_cmd = Vector::zeros();
+        output.qd_cmd = self.joint.vel;
+        output.qdd_cmd = self.qdd;
         output.status = status;
         output.force = force.unwrap_or_else(Vector::zeros);
         output.x_cmd = self.x_cmd;
         output.singularity_measure = self.measure;
         status
+    }
+
+    /// One held cycle of braking at `amax` [rad/s²] over `last_dt`, with the model following
+    /// the command; returns [`Status::ACCELERATION_LIMITED`] while some joint still moves.
+    /// `f` is the cycle's processed force (base frame [N], zero if rejected), used only for
+    /// the kinematic state's `K_g`.
+    fn decelerate(&mut self, amax: &Vector<N>, f: &Vector<M>) -> Status {
+        let h = self.last_dt;
+        let v = self.joint.vel;
+        let mut v_new = v;
+        for i in 0..N {
+            let dv = amax[i] * h;
+            v_new[i] = if v[i].abs() > dv {
+                v[i] - dv.copysign(v[i])
+            } else {
+                0.0
+            };
+        }
+        let q_new = self.joint.pos + (v + v_new) * (0.5 * h);
+        if !q_new.iter().all(|x| x.is_finite()) {
+            // Cannot happen with a finite state; stop at once rather than send a NaN.
+            self.joint.vel = Vector::zeros();
+            self.qdd = Vector::zeros();
+            self.task.vel = Vector::zeros();
+            return Status::OK;
+        }
+        self.qdd = (v_new - v) / h;
+        self.joint = PhaseState::new(q_new, v_new);
+        self.robot.kinematic_state_into(&q_new, &v_new, f, &mut self.kin);
+        self.measure = self.robot.singularity_measure(&self.kin.j);
+        self.x_cmd = self.kin.x;
+        if self.mode == Mode::Cic {
+            self.task = PhaseState::new(self.robot.task_error(&self.kin.x, &self.x0), self.kin.j * v_new);
+        }
+        if v_new.iter().any(|x| *x != 0.0) {
+            Status::ACCELERATION_LIMITED
+        } else {
+            Status::OK
+        }
     }
 
     fn advance_blend(&mut self, dt: f64) {
@@ -669,9 +751,13 @@ where
         let (q, qd, mut flags) = self.limit(&self.joint, &y.pos, &y.vel, dt);
         let mut kin = self.kin;
         let mut qdd = law.evaluate(&q, &qd, f, &mut kin).map_err(|e| held_flag(&e))?;
+        let measure = self.robot.singularity_measure(&kin.j);
+        if self.leaves_safe_region(measure) {
+            return Err(Status::HELD_SINGULAR);
+        }
         self.clamp_acceleration(&mut qdd, &mut flags);
         self.kin = kin;
-        self.measure = self.robot.singularity_measure(&kin.j);
+        self.measure = measure;
         self.joint = PhaseState::new(q, qd);
         self.qdd = qdd;
         self.x_cmd = kin.x;
@@ -731,10 +817,18 @@ where
         Ok(flags)
     }
 
-    /// `(JᵀJ)⁻¹` at a pose above the stop threshold, else the held flag.
+    /// `true` when a step ending at singularity measure `measure` must be held: at or below
+    /// the stop threshold and not above the current command's measure (NaN counts as both).
+    /// A step that raises the measure is let through even below the threshold, which only a
+    /// command braked to rest past it ([`Limits::max_acceleration`]) can be at.
+    fn leaves_safe_region(&self, measure: f64) -> bool {
+        !(measure > self.stop) && !(measure > self.measure)
+    }
+
+    /// `(JᵀJ)⁻¹` at a pose the step may reach (see `leaves_safe_region`), else the held flag.
     fn invert_at(&self, j: &Matrix<M, N>) -> std::result::Result<Matrix<N, N>, Status> {
         let measure = self.robot.singularity_measure(j);
-        if !(measure > self.stop) {
+        if self.leaves_safe_region(measure) || !(measure > 0.0) {
             return Err(Status::HELD_SINGULAR);
         }
         j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)

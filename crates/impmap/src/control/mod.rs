@@ -9,8 +9,9 @@
 //!
 //! # One cycle
 //!
-//! 1. Check the [`Input`]: a finite `dt` in `(0, max_dt]` and, if given, a finite
-//!    `q_measured` (used only for [`Output::tracking_error`]).
+//! 1. Check the [`Input`]: a finite `dt` in `(0, max_dt]` (remembered as the last accepted
+//!    cycle time) and, if given, a finite `q_measured` (used only for
+//!    [`Output::tracking_error`]).
 //! 2. Advance a running gain blend (see [`Controller::set_gains`]).
 //! 3. Process the raw wrench through the [`sensor`] pipeline: bias (tare) → range check →
 //!    rotation to the base frame → low-pass → dead-band → axis selection.
@@ -27,9 +28,21 @@
 //!
 //! Whatever goes wrong inside a cycle — a NaN or out-of-range wrench, a NaN measurement,
 //! a bad `dt`, a step that would reach the singularity stop threshold, an unreachable CIC
-//! target — the cycle *holds* the last safe command (zero velocity and acceleration) and
-//! reports a `HELD_*` flag; the next good cycle continues from there. Before the stop
-//! threshold, [`Status::SINGULARITY_WARNING`] reports the approach.
+//! target — the cycle *holds* the last safe command and reports a `HELD_*` flag:
+//!
+//! - without [`Limits::max_acceleration`], the command stops at once (zero velocity and
+//!   acceleration from one cycle to the next, whatever the speed before);
+//! - with it, a moving command brakes at that limit, `v ← v − sign(v)·min(|v|, a_max·dt)` per
+//!   joint with the position advanced by the trapezoid rule, over the cycle's `dt` or the last
+//!   accepted one when `dt` itself is bad; [`Status::ACCELERATION_LIMITED`] is set until it is
+//!   at rest, and then it stays still.
+//!
+//! The admittance model follows the held command (position and velocity), so the next good
+//! cycle continues from there without a jump. At the singularity stop a braking command still
+//! travels its stopping distance `v²/(2 a_max)`, so it ends past the stop threshold's pose:
+//! choose the stop threshold with that margin. From below the threshold only steps that move
+//! away from the singularity are taken, so releasing the push lets the command recover. Before the stop threshold,
+//! [`Status::SINGULARITY_WARNING`] reports the approach.
 //!
 //! # Real-time use
 //!

@@ -5,8 +5,10 @@ use std::ops::{BitOr, BitOrAssign};
 
 /// Flags reported by every [`Controller::update`](super::Controller::update).
 ///
-/// `HELD_*` flags mean the cycle's command is the last safe command, held (zero velocity and
-/// acceleration); the other flags are warnings about a command that was sent. An empty status
+/// `HELD_*` flags mean the cycle's command is the last safe command, held: stopped at once, or,
+/// with [`Limits::max_acceleration`](super::Limits::max_acceleration) set, decelerating to rest
+/// at that limit (see [`Controller::update`](super::Controller::update)); the other flags are
+/// warnings about a command that was sent. An empty status
 /// ([`Status::OK`]) is a nominal cycle. Combine and test with `|` and [`Status::contains`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Status(u16);
@@ -34,7 +36,8 @@ impl Status {
     /// Warning: at least one joint velocity command was saturated at `max_velocity`.
     pub const VELOCITY_LIMITED: Status = Status(1 << 8);
     /// Warning: at least one joint acceleration (velocity change per cycle, or the commanded
-    /// acceleration) was saturated at `max_acceleration`.
+    /// acceleration) was saturated at `max_acceleration`. On a held cycle: the command is
+    /// still braking at `max_acceleration` and not yet at rest.
     pub const ACCELERATION_LIMITED: Status = Status(1 << 9);
     /// Information: the gains are still being blended toward the last `set_gains` target.
     pub const BLENDING_GAINS: Status = Status(1 << 10);
