@@ -2,7 +2,7 @@
 
 use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::output::{check_target, write_atomic, Staged};
 use crate::scenario::{Scenario, ScenarioForce};
 use crate::{export, plots, report, run, summary, table};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
@@ -20,6 +20,7 @@ use std::time::Instant;
 /// # Errors
 /// Any write or figure error; a model failing is not an error (it is in the summary).
 pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
+    check_target(out)?;
     let outcome = run::run(scn)?;
     let staged = Staged::new(out)?;
     let dir = staged.dir();

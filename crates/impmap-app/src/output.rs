@@ -34,6 +34,20 @@ pub struct Staged {
     staging: TempDir,
 }
 
+/// Checks that `target` can be an output folder: absent, or an existing folder.
+///
+/// # Errors
+/// [`AppError::Usage`] naming `target` when it exists and is not a folder.
+pub fn check_target(target: &Path) -> AppResult<()> {
+    match std::fs::metadata(target) {
+        Ok(m) if !m.is_dir() => Err(AppError::Usage(format!(
+            "{}: is a file, not a folder; give --out a folder for the outputs",
+            target.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 impl Staged {
     /// Creates the staging folder for the output folder `target` in `target`'s parent
     /// (created if missing; for an existing `target`, the parent of its resolved path). When
@@ -41,8 +55,10 @@ impl Staged {
     /// goes inside `target` and is removed as well.
     ///
     /// # Errors
-    /// [`AppError::Io`] naming the parent when neither place can hold the staging folder.
+    /// As [`check_target`]; [`AppError::Io`] naming the parent when neither place can hold the
+    /// staging folder.
     pub fn new(target: &Path) -> AppResult<Self> {
+        check_target(target)?;
         let existing = std::fs::canonicalize(target).ok().filter(|p| p.is_dir());
         let parent = match &existing {
             Some(t) => t.parent().map_or_else(|| t.clone(), Path::to_path_buf),
@@ -83,7 +99,8 @@ impl Staged {
     /// where a staged file should go is an error, and the output folder is left untouched.
     ///
     /// # Errors
-    /// [`AppError::Usage`] naming a destination that is a folder; [`AppError::Io`] naming the
+    /// [`AppError::Usage`] naming a destination that is a folder, or the output folder when it
+    /// has become a file ([`check_target`]); [`AppError::Io`] naming the
     /// file when listing, creating or renaming fails (a rename failing after earlier ones,
     /// which the checks above make unlikely, leaves the files moved so far).
     pub fn commit(self) -> AppResult<()> {
@@ -97,6 +114,7 @@ impl Staged {
             .collect::<std::io::Result<_>>()
             .map_err(io(self.dir()))?;
         names.sort_by_key(|n| (n.as_os_str() == LAST_FILE, n.clone()));
+        check_target(&self.target)?;
         for name in &names {
             let dest = self.target.join(name);
             if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {

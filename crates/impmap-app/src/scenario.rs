@@ -493,6 +493,15 @@ fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationPar
 /// # Errors
 /// [`AppError::Csv`] naming `file` and the 1-based line of the first malformed row.
 pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
+    read_force_rows(text, file).map(|(samples, _)| samples)
+}
+
+/// [`read_force_csv`], also returning the 1-based line of the last data row (where an error
+/// about the log as a whole, e.g. that it is too short, points).
+///
+/// # Errors
+/// As [`read_force_csv`].
+pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, usize)> {
     let csv_err = |line: u64, message: String| AppError::Csv {
         file: file.to_string(),
         line: line as usize,
@@ -520,17 +529,23 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
     }
     let mut t = Vec::new();
     let mut f = Vec::new();
+    let mut last_line = 1;
+    // Newlines in `text[..counted]`, counted as the reader moves on.
+    let (mut newlines, mut counted) = (0_u64, 0_usize);
     let mut record = csv::StringRecord::new();
     loop {
-        let line_before = rdr.position().line();
-        match rdr.read_record(&mut record) {
+        // The reader counts lines without the `#` comment lines it skips, and a record's own
+        // position is where the reader stood before those comments; the line of a row is that
+        // of the last byte the reader consumed for it.
+        let result = rdr.read_record(&mut record);
+        let end = (rdr.position().byte() as usize).min(text.len()).saturating_sub(1);
+        newlines += bytecount_newlines(&text.as_bytes()[counted.min(end)..end]);
+        counted = counted.max(end);
+        let line = newlines + 1;
+        match result {
             Ok(false) => break,
             Ok(true) => {}
             Err(e) => {
-                let line = match e.kind() {
-                    csv::ErrorKind::UnequalLengths { pos: Some(p), .. } => p.line(),
-                    _ => e.position().map_or(line_before, csv::Position::line),
-                };
                 let message = match e.kind() {
                     csv::ErrorKind::UnequalLengths { len, .. } => {
                         format!("row has {len} fields; expected 3 (t,Fx,Fy)")
@@ -540,7 +555,6 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
                 return Err(csv_err(line, message));
             }
         }
-        let line = record.position().map_or(line_before, csv::Position::line);
         let mut vals = [0.0; 3];
         for (k, (v, col)) in vals.iter_mut().zip(["t", "Fx", "Fy"]).enumerate() {
             let cell = record.get(k).unwrap_or("");
@@ -573,11 +587,18 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
         }
         t.push(vals[0]);
         f.push(Vector::<2>::new(vals[1], vals[2]));
+        last_line = line;
     }
     if t.is_empty() {
         return Err(csv_err(1, "the log has no rows; expected rows of t,Fx,Fy".into()));
     }
-    SampledForce::new(t, f).map_err(|e| csv_err(1, core_reason(&e)))
+    let samples = SampledForce::new(t, f).map_err(|e| csv_err(last_line, core_reason(&e)))?;
+    Ok((samples, last_line as usize))
+}
+
+/// Number of `\n` bytes in `bytes`.
+fn bytecount_newlines(bytes: &[u8]) -> u64 {
+    bytes.iter().filter(|&&b| b == b'\n').count() as u64
 }
 
 #[cfg(test)]

@@ -101,6 +101,10 @@ impl Locator<'_> {
         if key.is_empty() {
             key = "<document>".into();
         }
+        let message = match (message.starts_with("missing field `"), key.as_str()) {
+            (true, "equilibrium.unit") => format!("{message}; expected \"deg\" or \"rad\""),
+            _ => message,
+        };
         AppError::Scenario {
             file: self.file.to_string(),
             line,

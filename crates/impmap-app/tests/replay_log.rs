@@ -85,7 +85,8 @@ fn a_malformed_log_names_its_line_and_writes_nothing() {
     for (text, line) in [
         ("t,Fx,Fy\n0,0,0\n0.001,0,0\n0.001,1,1\n", 4),
         ("t,Fx\n0,0\n", 1),
-        ("t,Fx,Fy\n0,0,0\n", 1),
+        // One data row: too short to replay, located at that row.
+        ("t,Fx,Fy\n0,0,0\n", 2),
     ] {
         let (o, out) = replay(dir.path(), text, &[]);
         assert!(!o.status.success(), "{text:?}");

@@ -22,7 +22,7 @@ pub mod run;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::output::{check_target, write_atomic, Staged};
 use crate::table::{render, sci};
 use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};
@@ -50,6 +50,7 @@ pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]
 /// # Errors
 /// Any write or figure error; a run that stops early is not an error (it is in the summary).
 pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<String> {
+    check_target(out)?;
     let runs = run::run_experiment(exp)?;
     let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
     let x0 = runs.first().map_or([0.0; 2], |r| r.x_twin[0]);

@@ -17,8 +17,8 @@ use super::run::{mode_label, run_mode, ForceSource, RunSeries};
 use super::summary::{plant_name, stats, RunStats};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
-use crate::scenario::read_force_csv;
+use crate::output::{check_target, write_atomic, Staged};
+use crate::scenario::read_force_rows;
 use crate::table::render;
 use impmap::control::{Mode, Status};
 use impmap::force::SampledForce;
@@ -45,48 +45,69 @@ pub struct Replay {
     pub stats: RunStats,
 }
 
-/// Reads the log at `path` and shifts it to start at `t = 0`; returns it with its first time.
+/// A force log read for replay.
+#[derive(Debug)]
+pub struct Log {
+    /// The samples, shifted to start at `t = 0` [s, N].
+    pub force: SampledForce<2>,
+    /// Time of the first sample in the file [s].
+    pub t0: f64,
+    /// The file, as named in messages.
+    pub file: String,
+    /// 1-based line of the last data row.
+    pub last_line: usize,
+}
+
+/// Reads the log at `path` and shifts it to start at `t = 0`.
 ///
 /// # Errors
 /// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
-pub fn read_log(path: &Path) -> AppResult<(SampledForce<2>, f64)> {
+pub fn read_log(path: &Path) -> AppResult<Log> {
     let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
         path: path.to_path_buf(),
         source,
     })?;
     let file = path.display().to_string();
-    let log = read_force_csv(&text, &file)?;
+    let (log, last_line) = read_force_rows(&text, &file)?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
-    let shifted = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
+    let force = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
         file: file.clone(),
-        line: 1,
+        line: last_line,
         message: e.to_string(),
     })?;
-    Ok((shifted, t0))
+    Ok(Log {
+        force,
+        t0,
+        file,
+        last_line,
+    })
 }
 
-/// Replays `log` (starting at `t = 0`, first recorded time `t0`) through `exp`'s controller
-/// in `mode` and `exp`'s robot.
+/// Replays `log` through `exp`'s controller in `mode` and `exp`'s robot.
 ///
 /// # Errors
-/// [`AppError::Usage`] when the log is shorter than one control period; core errors only for
-/// an experiment that bypassed validation.
-pub fn replay(exp: &Experiment, mode: Mode, log: &SampledForce<2>, t0: f64, file: &str) -> AppResult<Replay> {
-    let span = log.times().last().copied().unwrap_or(0.0);
+/// [`AppError::Csv`] at the log's last row when it spans less than one control period; core
+/// errors only for an experiment that bypassed validation.
+pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
+    let span = log.force.times().last().copied().unwrap_or(0.0);
     let period = exp.control_period();
     let cycles = (span / period * (1.0 + 1e-12)).floor() as usize;
     if cycles == 0 {
         return Err(AppError::Csv {
-            file: file.to_string(),
-            line: 1,
+            file: log.file.clone(),
+            line: log.last_line,
             message: format!("the log spans {span} s, less than one control period ({period} s); record at least two samples"),
         });
     }
-    let series = run_mode(exp, mode, ForceSource::Log(log), cycles)?;
+    let series = run_mode(exp, mode, ForceSource::Log(&log.force), cycles)?;
     let x0 = series.x_twin[0];
     let stats = stats(&series, &exp.hand.direction, x0);
-    Ok(Replay { t0, series, stats })
+    Ok(Replay {
+        t0: log.t0,
+        series,
+        stats,
+    })
 }
 
 /// `commands.csv` of a replay: one row per control cycle (see [`COMMAND_COLUMNS`]; `t` is the
@@ -235,15 +256,18 @@ pub fn command(
     out: &Path,
     started: Instant,
 ) -> AppResult<String> {
-    let file = log_path.display().to_string();
-    let (log, t0) = read_log(log_path)?;
-    let r = replay(exp, mode, &log, t0, &file)?;
+    check_target(out)?;
+    let log = read_log(log_path)?;
+    let r = replay(exp, mode, &log)?;
     let staged = Staged::new(out)?;
     write_atomic(&staged.dir().join("commands.csv"), &commands_csv(&r))?;
-    let value = summary_json(exp, &r, &file, started.elapsed().as_secs_f64());
+    let value = summary_json(exp, &r, &log.file, started.elapsed().as_secs_f64());
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
     write_atomic(&staged.dir().join("summary.json"), &json)?;
     staged.commit()?;
-    Ok(summary_table(exp, &r, &file) + &format!("wrote {} (commands.csv, summary.json)\n", out.display()))
+    Ok(
+        summary_table(exp, &r, &log.file)
+            + &format!("wrote {} (commands.csv, summary.json)\n", out.display()),
+    )
 }
