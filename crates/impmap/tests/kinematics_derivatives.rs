@@ -124,12 +124,23 @@ fn check_state<const N: usize>(arm: PlanarArm<N>, q: Vector<N>, qd: Vector<N>, f
             "∂J/∂θ{k}: finite difference {fd}, exact {hk}"
         );
     }
-    // The singularity measure of both paths is sqrt(det(J Jᵀ)) / scale.
-    let jjt = special.j * special.j.transpose();
-    let det = jjt[(0, 0)] * jjt[(1, 1)] - jjt[(0, 1)] * jjt[(1, 0)];
-    let expected = det.max(0.0).sqrt() / arm.manipulability_scale();
-    assert!((arm.singularity_measure(&special.j) - expected).abs() < 1e-12);
-    assert!((default_path.singularity_measure(&generic.j) - expected).abs() < 1e-12);
+    // The singularity measure of both paths is sqrt(det(J Jᵀ)) / scale. The reference uses
+    // Cauchy–Binet, det(J Jᵀ) = Σ (2×2 minors of J)², which stays accurate near a singularity;
+    // forming J Jᵀ first loses about half the digits there (an absolute error of order
+    // sqrt(ε)·‖J‖²), which the tolerance allows for.
+    let j = &special.j;
+    let mut minors = 0.0;
+    for a in 0..N {
+        for b in a + 1..N {
+            let m = j[(0, a)] * j[(1, b)] - j[(0, b)] * j[(1, a)];
+            minors += m * m;
+        }
+    }
+    let scale_m = arm.manipulability_scale();
+    let expected = minors.sqrt() / scale_m;
+    let tol = 1e-12 + 1e-7 * j.norm_squared() / scale_m;
+    assert!((arm.singularity_measure(&special.j) - expected).abs() < tol);
+    assert!((default_path.singularity_measure(&generic.j) - expected).abs() < tol);
 }
 
 fn angle() -> impl Strategy<Value = f64> {
@@ -194,4 +205,17 @@ fn equilibrium_pose_of_the_paper() {
     assert!((arm.singularity_measure(&arm.jacobian(&q0)) - 1.0).abs() < 1e-15);
     assert!(arm.singularity_measure(&arm.jacobian(&Vector::<2>::new(0.3, 0.0))) < 1e-15);
     assert!(arm.singularity_measure(&arm.jacobian(&Vector::<2>::new(-1.0, std::f64::consts::PI))) < 1e-15);
+}
+
+/// A case the random search once found next to the θ₂ = π singularity, where forming `J Jᵀ`
+/// loses digits; the measure check must allow for that without hiding a real error.
+#[test]
+fn near_singular_pose_regression() {
+    let arm = PlanarArm::new([0.05, 1.4698944347394556]).unwrap();
+    check_state(
+        arm,
+        Vector::<2>::new(0.5645927375343281, 3.134595480278121),
+        Vector::zeros(),
+        Vector::zeros(),
+    );
 }
