@@ -238,7 +238,7 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario
     let (solver, step, end_time, output_interval, methods, threshold) =
         build_simulation(loc, &raw.simulation)?;
     let equilibrium = equilibrium(loc, &raw.equilibrium, &robot, threshold)?;
-    let force = build_force(loc, &raw.force, base_dir)?;
+    let force = build_force(loc, &raw.force, base_dir, end_time)?;
 
     Ok(Scenario {
         name,
@@ -273,7 +273,13 @@ fn build_robot(loc: &Locator, r: &RawRobot) -> AppResult<(RobotKind, PlanarArm<2
     }
 }
 
-fn build_force(loc: &Locator, f: &RawForce, base_dir: Option<&Path>) -> AppResult<ScenarioForce> {
+/// The force of `[force]`; every pulse's window must overlap the run `[0, end_time]` [s].
+fn build_force(
+    loc: &Locator,
+    f: &RawForce,
+    base_dir: Option<&Path>,
+    end_time: f64,
+) -> AppResult<ScenarioForce> {
     match (&f.segments, &f.csv) {
         (Some(_), Some(c)) => Err(loc.err(
             c.span(),
@@ -287,7 +293,19 @@ fn build_force(loc: &Locator, f: &RawForce, base_dir: Option<&Path>) -> AppResul
         (Some(segs), None) => {
             let mut out = Vec::with_capacity(segs.len());
             for (i, s) in segs.iter().enumerate() {
-                out.push(build_segment(loc, s, i)?);
+                let seg = build_segment(loc, s, i)?;
+                if !(seg.end() > 0.0 && seg.start() < end_time) {
+                    return Err(loc.err(
+                        s.start.span(),
+                        &format!("force.segments[{i}].start"),
+                        format!(
+                            "the window [{}, {}] s lies outside the run [0, {end_time}] s, so this pulse never acts; move it into the run or remove it",
+                            seg.start(),
+                            seg.end()
+                        ),
+                    ));
+                }
+                out.push(seg);
             }
             Ok(ScenarioForce::Segments(ForceProfile::new(out)))
         }
@@ -442,6 +460,15 @@ fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationPar
                     format!(
                         "{dt} s is not a whole multiple of the step h = {step} s; try {}",
                         k.max(1.0) * step
+                    ),
+                ));
+            }
+            if dt > end_time * (1.0 + 1e-9) {
+                return Err(loc.err(
+                    v.span(),
+                    "simulation.output_interval",
+                    format!(
+                        "{dt} s is longer than the run (end_time = {end_time} s), so only t = 0 would be written; expected an interval <= end_time"
                     ),
                 ));
             }

@@ -47,8 +47,8 @@ fn with_log(csv: &str) -> String {
 }
 
 fn segments_only_first() -> String {
-    // The canonical scenario cut at 6 s: only the first pulse acts.
-    replace_line(CANONICAL, "end_time =", "end_time = 6.0")
+    // The canonical scenario cut at 6 s, without the second pulse (10–15 s, outside the run).
+    replace_line(&first_pulse_only(CANONICAL), "end_time =", "end_time = 6.0")
 }
 
 #[test]

@@ -177,7 +177,7 @@ fn simulate_on_the_shipped_file_matches_paper() {
 fn simulate_defaults_to_out_slash_name() {
     let dir = tempfile::tempdir().unwrap();
     let text = replace_line(CANONICAL, "name =", "name = \"short\"");
-    let text = replace_line(&text, "end_time =", "end_time = 0.5");
+    let text = replace_line(&first_pulse_only(&text), "end_time =", "end_time = 0.5");
     std::fs::write(dir.path().join("s.toml"), text).unwrap();
     let o = impmap(dir.path(), &["simulate", "s.toml"]);
     assert!(o.status.success(), "{}", stderr(&o));

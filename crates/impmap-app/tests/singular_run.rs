@@ -12,7 +12,7 @@ fn scenario() -> String {
     let t = replace_line(&t, "joints =", "joints = [0.0, 40.0]");
     let t = replace_line(&t, "amplitude =", "amplitude = 12.0");
     let t = replace_line(&t, "direction =", "direction = [0.0, 1.0]");
-    replace_line(&t, "end_time =", "end_time = 6.0")
+    replace_line(&first_pulse_only(&t), "end_time =", "end_time = 6.0")
 }
 
 #[test]

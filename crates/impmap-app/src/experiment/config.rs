@@ -322,7 +322,7 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
         .params
         .arm()
         .map_err(|e| loc.err(raw.robot.kind.span(), "robot.link_lengths", core_reason(&e)))?;
-    let (methods, controller) = build_controller(loc, &raw.controller)?;
+    let (methods, controller) = build_controller(loc, &raw.controller, plant.timing.control_period)?;
     let equilibrium = equilibrium(loc, &raw.equilibrium, &robot, controller.singularity_threshold)?;
     let hand = build_operator(loc, &raw.operator)?;
     let sensor = build_sensor(loc, &raw.sensor)?;
@@ -369,6 +369,16 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
                     format!(
                         "{dt} s is not a whole number of control periods of {period} s; try {}",
                         k.max(1.0) * period
+                    ),
+                ));
+            }
+            if dt > cycles * period * (1.0 + 1e-9) {
+                return Err(loc.err(
+                    v.span(),
+                    "run.output_interval",
+                    format!(
+                        "{dt} s is longer than the run (end_time = {} s), so only t = 0 would be written; expected an interval <= end_time",
+                        cycles * period
                     ),
                 ));
             }
@@ -463,7 +473,13 @@ fn controller_error(loc: &Locator, raw: &Raw, e: &impmap::Error) -> AppError {
     loc.err(span, &key, core_reason(e))
 }
 
-fn build_controller(loc: &Locator, c: &RawController) -> AppResult<(Vec<Method>, ControllerSettings)> {
+/// The controller settings of `[controller]`, for a control period `period` [s] (a sensor
+/// cut-off must lie below its Nyquist frequency `1 / (2 period)`).
+fn build_controller(
+    loc: &Locator,
+    c: &RawController,
+    period: f64,
+) -> AppResult<(Vec<Method>, ControllerSettings)> {
     let methods = methods_named(
         loc,
         &c.methods,
@@ -529,12 +545,23 @@ fn build_controller(loc: &Locator, c: &RawController) -> AppResult<(Vec<Method>,
             )?));
         }
         if let Some(f) = &s.cutoff_hz {
-            sensor.cutoff_hz = Some(positive(
+            let hz = positive(
                 loc,
                 f,
                 "controller.sensor.cutoff_hz",
                 "a cut-off frequency [Hz] > 0",
-            )?);
+            )?;
+            let nyquist = 0.5 / period;
+            if !(hz < nyquist) {
+                return Err(loc.err(
+                    f.span(),
+                    "controller.sensor.cutoff_hz",
+                    format!(
+                        "{hz} Hz is at or above the Nyquist frequency 1/(2·control_period) = {nyquist} Hz of the control rate; choose a cut-off below it"
+                    ),
+                ));
+            }
+            sensor.cutoff_hz = Some(hz);
         }
         if let Some(d) = &s.dead_band {
             sensor.dead_band = Some(vec2(pair_with(

@@ -47,6 +47,21 @@ pub fn replace_line(text: &str, from: &str, to: &str) -> String {
     out
 }
 
+/// A scenario `text` without its last `[[force.segments]]` table (the canonical scenario's
+/// second pulse, 10–15 s), for runs cut short before it: a pulse wholly outside the run is an
+/// error.
+pub fn first_pulse_only(text: &str) -> String {
+    let second = text.rfind("\n[[force.segments]]").expect("a segment table") + 1;
+    let next = second + 1 + text[second + 1..].find("\n[").expect("a table after it");
+    let out = format!("{}{}", &text[..second], &text[next + 1..]);
+    let headers = out
+        .lines()
+        .filter(|l| l.starts_with("[[force.segments]]"))
+        .count();
+    assert_eq!(headers, 1, "expected one segment left");
+    out
+}
+
 /// 1-based number of the first line equal to `line` (trimmed).
 pub fn line_of(text: &str, line: &str) -> usize {
     text.lines()
