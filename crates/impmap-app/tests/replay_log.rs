@@ -98,3 +98,44 @@ fn a_malformed_log_names_its_line_and_writes_nothing() {
         assert!(!out.exists());
     }
 }
+
+/// `controller.sensor.rotation_deg` turns sensor-frame readings into base-frame forces: a log
+/// of pure sensor-x force from a sensor mounted at 90° pushes the arm along base −y, and the
+/// y-only axis selection keeps it.
+#[test]
+fn a_rotated_sensor_frame_is_turned_into_the_base_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = include_str!("../../../scenarios/paper-experiment.toml");
+    let rotated = replace_line(
+        shipped,
+        "cutoff_hz = 20.0",
+        "rotation_deg = 90.0\ncutoff_hz = 20.0",
+    );
+    let scenario = dir.path().join("rotated.toml");
+    std::fs::write(&scenario, rotated).unwrap();
+    let mut log = String::from("t,Fx,Fy\n");
+    for k in 0..=400 {
+        log.push_str(&format!("{},-10.0,0.0\n", k as f64 * 0.005));
+    }
+    let (o, out) = replay(dir.path(), &log, &["--scenario", scenario.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("commands.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .take(header.len() - 2)
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    // Bias (0.35, −0.6) comes off in the sensor frame, then R(90°) (−10.35, 0.6) = (−0.6, −10.35).
+    assert!((last[col("Fy")] + 10.35).abs() < 1e-3, "Fy = {}", last[col("Fy")]);
+    assert_eq!(last[col("Fx")], 0.0);
+    assert!(
+        last[col("y_cmd")] < 0.3 - 0.05,
+        "moved along −y: {}",
+        last[col("y_cmd")]
+    );
+}

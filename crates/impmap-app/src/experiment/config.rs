@@ -32,7 +32,7 @@ use impmap::plant::{
     PositionGains, PositionLaw, SimTiming,
 };
 use impmap::robot::PlanarArm;
-use impmap::{CartesianGains, Vector};
+use impmap::{CartesianGains, Matrix, Vector};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -239,6 +239,7 @@ struct RawController {
 #[serde(deny_unknown_fields)]
 struct RawProcessing {
     bias: Option<SPair>,
+    rotation_deg: Option<Spanned<f64>>,
     cutoff_hz: Option<Spanned<f64>>,
     dead_band: Option<SPair>,
     keep_axes: Option<Spanned<Vec<Spanned<bool>>>>,
@@ -453,6 +454,7 @@ fn controller_error(loc: &Locator, raw: &Raw, e: &impmap::Error) -> AppError {
         f if f.starts_with("sensor.") => {
             let s = sensor.and_then(|s| match f {
                 "sensor.bias" => s.bias.as_ref().map(Spanned::span),
+                "sensor.rotation" => s.rotation_deg.as_ref().map(Spanned::span),
                 "sensor.cutoff_hz" => s.cutoff_hz.as_ref().map(Spanned::span),
                 "sensor.dead_band" => s.dead_band.as_ref().map(Spanned::span),
                 "sensor.keep_axes" => s.keep_axes.as_ref().map(Spanned::span),
@@ -543,6 +545,12 @@ fn build_controller(
                 "controller.sensor.bias",
                 "the sensor bias [bx, by] in N",
             )?));
+        }
+        if let Some(r) = &s.rotation_deg {
+            let deg = finite(loc, r, "controller.sensor.rotation_deg", "an angle [deg]")?;
+            // Base frame from sensor frame: the sensor's axes turned by `deg` about z.
+            let (sn, cs) = deg.to_radians().sin_cos();
+            sensor.rotation = Some(Matrix::<2, 2>::new(cs, -sn, sn, cs));
         }
         if let Some(f) = &s.cutoff_hz {
             let hz = positive(
