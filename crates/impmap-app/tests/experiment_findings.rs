@@ -173,4 +173,15 @@ fn ldmm_error_shrinks_with_the_position_gains_and_vanishes_with_an_ideal_plant()
     assert!(stat(&s, "LDMM", "max_error_norm") < 1e-9, "{s}");
     assert_eq!(stat(&s, "LDMM", "max_tracking_error"), 0.0);
     assert_eq!(s["plant"]["kind"], "ideal");
+    // With the arm on its twin, the twin's peak displacement is the arm's push (the push is
+    // along the axis, so the off-axis part adds nothing beyond roundoff), the final error is
+    // bounded by the maximum, and the arm stays far from the θ₂ = 0 singularity.
+    let twin = stat(&s, "LDMM", "twin_peak_displacement");
+    assert!(
+        (twin - stat(&s, "LDMM", "max_push_displacement")).abs() < 1e-9,
+        "{s}"
+    );
+    assert!(stat(&s, "LDMM", "final_error_norm") <= stat(&s, "LDMM", "max_error_norm"));
+    let sing = stat(&s, "LDMM", "min_singularity_measure");
+    assert!(sing > 0.5 && sing < 1.0, "{s}");
 }

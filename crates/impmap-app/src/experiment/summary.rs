@@ -54,6 +54,12 @@ pub struct RunStats {
     pub max_error_x: f64,
     /// `max |y − y_twin|` [m].
     pub max_error_y: f64,
+    /// `‖X(θ) − X_twin‖` at the last sample [m].
+    pub final_error_norm: f64,
+    /// `max ‖X_twin − X₀‖`: how far the run's CIC twin moved [m].
+    pub twin_peak_displacement: f64,
+    /// Smallest singularity measure `|sin θ₂|` of the measured joints.
+    pub min_singularity_measure: f64,
     /// `max ‖X(θ_cmd) − X_twin‖` [m]: the mapping's error alone.
     pub max_command_error_norm: f64,
     /// `max |x_cmd − x_twin|` [m].
@@ -96,6 +102,9 @@ pub fn stats(run: &RunSeries, u: &Vector<2>, x0: [f64; 2]) -> RunStats {
         max_error_norm: 0.0,
         max_error_x: 0.0,
         max_error_y: 0.0,
+        final_error_norm: 0.0,
+        twin_peak_displacement: 0.0,
+        min_singularity_measure: f64::INFINITY,
         max_command_error_norm: 0.0,
         max_command_error_x: 0.0,
         max_command_error_y: 0.0,
@@ -137,6 +146,14 @@ pub fn stats(run: &RunSeries, u: &Vector<2>, x0: [f64; 2]) -> RunStats {
         for j in 0..2 {
             up(&mut s.max_tracking_error, (run.q_cmd[i][j] - run.q[i][j]).abs());
         }
+        let w = [run.x_twin[i][0] - x0[0], run.x_twin[i][1] - x0[1]];
+        up(&mut s.twin_peak_displacement, norm(w));
+        // |det J| / (l₁ l₂) of the planar 2R arm.
+        let sing = run.q[i][1].sin().abs();
+        if sing.is_nan() || sing < s.min_singularity_measure {
+            s.min_singularity_measure = sing;
+        }
+        s.final_error_norm = norm(e);
     }
     s
 }
