@@ -240,8 +240,10 @@ fn good_data_after_a_hold_continues_from_the_braking_state() {
 }
 
 #[test]
-fn a_singular_stop_brakes_within_the_limit_and_recovers() {
-    // Stop threshold 0.1 with margin: braking from the approach speed stays clear of 0.
+fn a_singular_stop_takes_precedence_over_the_acceleration_limit_and_recovers() {
+    // Braking would carry the command into the stop band, so the singularity takes precedence
+    // over the acceleration limit: the command stops at once, above the threshold and on the
+    // equilibrium's elbow branch, and every other cycle stays within the limit.
     let mut cfg = ControllerConfig::new(PlanarArm::fum_scara(), Mode::Joint(Method::Ldmm), gains(), q0());
     cfg.limits = braking_limits();
     cfg.singularity_threshold = 0.1;
@@ -249,37 +251,35 @@ fn a_singular_stop_brakes_within_the_limit_and_recovers() {
     let mut ctrl = Controller::new(cfg).unwrap();
     let outward = Vector::<2>::new(0.4, 0.3).normalize() * 40.0;
     let mut out = ctrl.rest_output();
-    let (mut first_held, mut held_speed) = (None, 0.0);
+    let (mut first_held, mut held_speed, mut hard_stops) = (None, 0.0, 0);
     for k in 0..8000 {
         let prev = out;
         let s = ctrl.update(&Input::new(outward, DT), &mut out);
-        for i in 0..2 {
-            assert!(
-                (out.qd_cmd[i] - prev.qd_cmd[i]).abs() <= A_MAX[i] * DT * (1.0 + 1e-9),
-                "cycle {k} joint {i}: {} -> {} ({s})",
-                prev.qd_cmd[i],
-                out.qd_cmd[i]
-            );
+        let within = (0..2).all(|i| (out.qd_cmd[i] - prev.qd_cmd[i]).abs() <= A_MAX[i] * DT * (1.0 + 1e-9));
+        if !within {
+            // Only a stop at the threshold may exceed the limit, and it ends at rest.
+            assert!(s.contains(Status::HELD_SINGULAR), "cycle {k}: {s}");
+            assert_eq!(out.qd_cmd, Vector::<2>::zeros(), "cycle {k}");
+            hard_stops += 1;
         }
+        assert!(
+            out.singularity_measure > 0.1,
+            "cycle {k}: {}",
+            out.singularity_measure
+        );
+        assert!(out.q_cmd[1] > 0.0, "cycle {k}: the elbow stays on its branch");
         if s.contains(Status::HELD_SINGULAR) && first_held.is_none() {
             first_held = Some(k);
             held_speed = out.qd_cmd.amax();
         }
     }
     assert!(first_held.is_some());
-    assert!(
-        held_speed > 0.0,
-        "the first singular hold brakes rather than stopping"
-    );
+    // The step that would have ended inside the stop band is refused, and braking from there
+    // would enter it too: the command stops at once (and again each time the push creeps it
+    // back to the band).
+    assert_eq!(held_speed, 0.0);
+    assert!(hard_stops >= 1);
     assert_eq!(out.qd_cmd, Vector::<2>::zeros(), "at rest in the end");
-    assert!(out.status.contains(Status::HELD_SINGULAR));
-    // The stopping distance carried the command past the stop threshold (which is why the
-    // threshold needs a margin), short of the singularity itself.
-    assert!(
-        out.singularity_measure < 0.1 && out.singularity_measure > 0.0,
-        "{}",
-        out.singularity_measure
-    );
     // Releasing the push lets the arm return.
     let rest = out.q_cmd;
     let mut resumed = false;
@@ -289,4 +289,37 @@ fn a_singular_stop_brakes_within_the_limit_and_recovers() {
             .is_held();
     }
     assert!(resumed && (out.q_cmd - rest).amax() > 1e-3);
+}
+
+/// With the default stop threshold (0.01) the stopping distance from the approach speed is far
+/// larger than the margin; braking must not carry the command through θ₂ = 0 onto the other
+/// elbow branch (where it would settle at the mirrored pose for good).
+#[test]
+fn braking_never_crosses_the_singularity() {
+    for mode in [Mode::Joint(Method::Ldmm), Mode::Joint(Method::Smm), Mode::Cic] {
+        let mut cfg = ControllerConfig::new(PlanarArm::fum_scara(), mode, gains(), q0());
+        cfg.limits = Limits {
+            max_velocity: Some(Vector::<2>::repeat(5.0)),
+            max_acceleration: Some(Vector::<2>::repeat(9.0)),
+        };
+        let mut ctrl = Controller::new(cfg).unwrap();
+        let outward = Vector::<2>::new(0.4, 0.3).normalize() * 40.0;
+        let mut out = ctrl.rest_output();
+        let mut held = false;
+        for k in 0..6000 {
+            let s = ctrl.update(&Input::new(outward, DT), &mut out);
+            held |= s.contains(Status::HELD_SINGULAR);
+            assert!(out.q_cmd[1] > 0.0, "{mode:?} cycle {k}: θ₂ = {}", out.q_cmd[1]);
+        }
+        assert!(held, "{mode:?} reached the stop threshold");
+        // Released, it returns to the equilibrium, not to a mirrored pose.
+        for _ in 0..20_000 {
+            ctrl.update(&Input::new(Vector::<2>::zeros(), DT), &mut out);
+        }
+        assert!(
+            (out.q_cmd - q0()).amax() < 1e-3,
+            "{mode:?} settled at {:?}",
+            out.q_cmd
+        );
+    }
 }

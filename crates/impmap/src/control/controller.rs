@@ -218,6 +218,9 @@ pub struct Controller<R, const N: usize, const M: usize> {
     task: PhaseState<M>,
     x_cmd: Vector<M>,
     measure: f64,
+    /// Sign of `det J` at the equilibrium for a square 2×2 Jacobian (the elbow branch), else 0
+    /// (not checked). A step whose `det J` has another sign has crossed the singularity.
+    branch: f64,
     time: f64,
     kin: KinematicState<N, M>,
     beta_cache: (f64, f64),
@@ -380,6 +383,7 @@ where
             task: PhaseState::new(Vector::zeros(), Vector::zeros()),
             x_cmd: x0,
             measure,
+            branch: det_2x2(&kin.j).map_or(0.0, f64::signum),
             time: 0.0,
             kin,
             beta_cache: (f64::NAN, 0.0),
@@ -528,13 +532,13 @@ where
     /// with good data continues from there: from rest at the held command, or from the
     /// decelerating state, without a jump.
     ///
-    /// At the singularity stop (and at an unreachable CIC target) the decelerating command
-    /// travels its stopping distance, `v²/(2 a_max)` per joint, past the pose where the hold
-    /// began, so it usually ends below the stop threshold. That travel is what the acceleration
-    /// limit physically implies; set the stop threshold with that margin above the pose that
-    /// must not be reached (the warning threshold reports the approach). From there, steps
-    /// that move further toward the singularity are held, and steps that move away from it
-    /// (a released push) are taken, so the command recovers.
+    /// The singularity takes precedence over the acceleration limit: where a braking cycle
+    /// would end at or below the stop threshold, or with `det J` of the other sign (a jump
+    /// across the singularity onto the other elbow branch), the command stops at once at its
+    /// current pose and the cycle reports [`Status::HELD_SINGULAR`]. A command therefore never
+    /// enters the stop band nor crosses the singularity; set the warning threshold high enough
+    /// that the approach is reported in time to slow down. Steps that move away from the
+    /// singularity (a released push) are taken, so the command recovers.
     pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M>) -> Status {
         let mut status = Status::OK;
         output.tracking_error = None;
@@ -647,10 +651,21 @@ where
             self.task.vel = Vector::zeros();
             return Status::OK;
         }
+        let mut kin = self.kin;
+        self.robot.kinematic_state_into(&q_new, &v_new, f, &mut kin);
+        let measure = self.robot.singularity_measure(&kin.j);
+        if !(measure > self.stop) || self.crosses_branch(&kin.j) {
+            // Braking would reach the stop threshold (or jump past the singularity): the
+            // singularity takes precedence over the acceleration limit, so stop here at once.
+            self.joint.vel = Vector::zeros();
+            self.qdd = -v / h;
+            self.task.vel = Vector::zeros();
+            return Status::HELD_SINGULAR;
+        }
         self.qdd = (v_new - v) / h;
         self.joint = PhaseState::new(q_new, v_new);
-        self.robot.kinematic_state_into(&q_new, &v_new, f, &mut self.kin);
-        self.measure = self.robot.singularity_measure(&self.kin.j);
+        self.kin = kin;
+        self.measure = measure;
         self.x_cmd = self.kin.x;
         if self.mode == Mode::Cic {
             self.task = PhaseState::new(self.robot.task_error(&self.kin.x, &self.x0), self.kin.j * v_new);
@@ -752,7 +767,7 @@ where
         let mut kin = self.kin;
         let mut qdd = law.evaluate(&q, &qd, f, &mut kin).map_err(|e| held_flag(&e))?;
         let measure = self.robot.singularity_measure(&kin.j);
-        if self.leaves_safe_region(measure) {
+        if self.leaves_safe_region(measure) || self.crosses_branch(&kin.j) {
             return Err(Status::HELD_SINGULAR);
         }
         self.clamp_acceleration(&mut qdd, &mut flags);
@@ -825,10 +840,16 @@ where
         !(measure > self.stop) && !(measure > self.measure)
     }
 
+    /// `true` when `det J` has left the equilibrium's sign: the step jumped across the
+    /// singularity onto the other elbow branch (checked for square 2×2 Jacobians).
+    fn crosses_branch(&self, j: &Matrix<M, N>) -> bool {
+        self.branch != 0.0 && det_2x2(j).is_some_and(|d| !(d * self.branch > 0.0))
+    }
+
     /// `(JᵀJ)⁻¹` at a pose the step may reach (see `leaves_safe_region`), else the held flag.
     fn invert_at(&self, j: &Matrix<M, N>) -> std::result::Result<Matrix<N, N>, Status> {
         let measure = self.robot.singularity_measure(j);
-        if self.leaves_safe_region(measure) || !(measure > 0.0) {
+        if self.leaves_safe_region(measure) || !(measure > 0.0) || self.crosses_branch(j) {
             return Err(Status::HELD_SINGULAR);
         }
         j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)
@@ -852,4 +873,9 @@ fn integrate_cycle<S: OdeSystem>(
             .map_err(|e| held_flag(&e))?;
     }
     Ok(y)
+}
+
+/// `det J` of a square 2×2 Jacobian, `None` for other shapes.
+fn det_2x2<const M: usize, const N: usize>(j: &Matrix<M, N>) -> Option<f64> {
+    (M == 2 && N == 2).then(|| j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)])
 }

@@ -38,11 +38,11 @@
 //!   at rest, and then it stays still.
 //!
 //! The admittance model follows the held command (position and velocity), so the next good
-//! cycle continues from there without a jump. At the singularity stop a braking command still
-//! travels its stopping distance `v²/(2 a_max)`, so it ends past the stop threshold's pose:
-//! choose the stop threshold with that margin. From below the threshold only steps that move
-//! away from the singularity are taken, so releasing the push lets the command recover. Before the stop threshold,
-//! [`Status::SINGULARITY_WARNING`] reports the approach.
+//! cycle continues from there without a jump. The singularity takes precedence over the
+//! acceleration limit: where braking would enter the stop band or cross the singularity onto
+//! the other elbow branch, the command stops at once, so it never does either; releasing the
+//! push lets it recover. Before the stop threshold, [`Status::SINGULARITY_WARNING`] reports
+//! the approach.
 //!
 //! # Real-time use
 //!
