@@ -2,10 +2,10 @@
 //!
 //! - One file: [`write_atomic`] writes a temporary file in the destination folder and renames
 //!   it into place.
-//! - A command's set of files: [`Staged`] renders them all into a fresh staging folder beside
-//!   the output folder, and only once every file is there moves them into the output folder,
-//!   so a failure part-way leaves that folder exactly as it was (not even created if it did
-//!   not exist), and never a mix of new and stale files.
+//! - A command's set of files: [`Staged`] renders them all into a fresh staging folder, and
+//!   only once every file is there moves them into the output folder, so a failure part-way
+//!   leaves that folder's contents exactly as they were. Files of the folder that the command
+//!   does not write (other runs' outputs, the user's own files) are kept.
 
 use crate::error::{AppError, AppResult};
 use std::ffi::OsString;
@@ -22,8 +22,8 @@ pub const LAST_FILE: &str = "summary.json";
 
 /// The outputs of one command, staged before they reach their folder.
 ///
-/// `Staged::new(target)` creates an empty staging folder `.impmap-staging-*` next to `target`
-/// (on the same file system); the command renders every output into [`Staged::dir`]; then
+/// `Staged::new(target)` creates an empty staging folder `.impmap-staging-*` inside `target`
+/// when it exists, else beside it (so always on `target`'s file system); the command renders every output into [`Staged::dir`]; then
 /// [`Staged::commit`] creates `target` if needed and renames each staged file into it,
 /// replacing files of the same name and leaving every other entry of `target` alone. Dropping
 /// a `Staged` without committing (any error before the move) removes the staging folder and
@@ -49,37 +49,27 @@ pub fn check_target(target: &Path) -> AppResult<()> {
 }
 
 impl Staged {
-    /// Creates the staging folder for the output folder `target` in `target`'s parent
-    /// (created if missing; for an existing `target`, the parent of its resolved path). When
-    /// that parent cannot take it and `target` already exists as a folder, the staging folder
-    /// goes inside `target` and is removed as well.
+    /// Creates the staging folder for the output folder `target`: inside `target` when it
+    /// already exists (so the final renames never cross a file system, even when `target` is a
+    /// mount point), else in `target`'s parent (created if missing), where the new `target`
+    /// will be created too. The staging folder is removed when `self` is dropped.
     ///
     /// # Errors
-    /// As [`check_target`]; [`AppError::Io`] naming the parent when neither place can hold the
-    /// staging folder.
+    /// As [`check_target`]; [`AppError::Io`] naming the folder that cannot hold the staging
+    /// folder.
     pub fn new(target: &Path) -> AppResult<Self> {
         check_target(target)?;
-        let existing = std::fs::canonicalize(target).ok().filter(|p| p.is_dir());
-        let parent = match &existing {
-            Some(t) => t.parent().map_or_else(|| t.clone(), Path::to_path_buf),
-            None => match target.parent() {
+        let home = if target.is_dir() {
+            target.to_path_buf()
+        } else {
+            match target.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-                Some(_) => PathBuf::from("."),
-                None => target.to_path_buf(),
-            },
+                _ => PathBuf::from("."),
+            }
         };
-        let make = |dir: &Path| -> std::io::Result<TempDir> {
-            std::fs::create_dir_all(dir)?;
-            tempfile::Builder::new().prefix(STAGING_PREFIX).tempdir_in(dir)
-        };
-        let staging = match (make(&parent), &existing) {
-            (Ok(s), _) => s,
-            (Err(_), Some(t)) => make(t).map_err(|source| AppError::Io {
-                path: t.clone(),
-                source,
-            })?,
-            (Err(source), None) => return Err(AppError::Io { path: parent, source }),
-        };
+        let staging = std::fs::create_dir_all(&home)
+            .and_then(|()| tempfile::Builder::new().prefix(STAGING_PREFIX).tempdir_in(&home))
+            .map_err(|source| AppError::Io { path: home, source })?;
         Ok(Self {
             target: target.to_path_buf(),
             staging,
@@ -198,6 +188,26 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    /// An existing output folder holds its own staging folder, so the final renames stay on
+    /// its file system (it may be a mount point); a new one is staged beside it.
+    #[test]
+    fn staging_lives_on_the_targets_file_system() {
+        let root = tempfile::tempdir().unwrap();
+        let existing = root.path().join("existing");
+        std::fs::create_dir(&existing).unwrap();
+        let staged = Staged::new(&existing).unwrap();
+        assert_eq!(staged.dir().parent(), Some(existing.as_path()));
+        std::fs::write(staged.dir().join(LAST_FILE), "{}").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(names(&existing), vec![LAST_FILE.to_string()]);
+
+        let fresh = root.path().join("fresh");
+        let staged = Staged::new(&fresh).unwrap();
+        assert_eq!(staged.dir().parent(), Some(root.path()));
+        drop(staged);
+        assert_eq!(names(root.path()), vec!["existing".to_string()]);
     }
 
     #[test]
