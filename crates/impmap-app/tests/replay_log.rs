@@ -87,6 +87,8 @@ fn a_malformed_log_names_its_line_and_writes_nothing() {
         ("t,Fx\n0,0\n", 1),
         // One data row: too short to replay, located at that row.
         ("t,Fx,Fy\n0,0,0\n", 2),
+        // A span of 1e9 s would be 1e12 control cycles: refused at its last row, not run.
+        ("t,Fx,Fy\n0,0,0\n1e9,0,0\n", 3),
     ] {
         let (o, out) = replay(dir.path(), text, &[]);
         assert!(!o.status.success(), "{text:?}");

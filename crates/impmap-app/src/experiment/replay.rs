@@ -13,6 +13,7 @@
 //! the terminal. Nothing is written unless the log and the experiment file are valid.
 
 use super::config::Experiment;
+use super::config::MAX_CYCLES;
 use super::run::{mode_label, run_mode, ForceSource, RunSeries};
 use super::summary::{plant_name, stats, RunStats};
 use super::{error_header, error_row};
@@ -92,7 +93,17 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
 pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
     let span = log.force.times().last().copied().unwrap_or(0.0);
     let period = exp.control_period();
-    let cycles = (span / period * (1.0 + 1e-12)).floor() as usize;
+    let periods = (span / period * (1.0 + 1e-12)).floor();
+    if !(periods <= MAX_CYCLES) {
+        return Err(AppError::Csv {
+            file: log.file.clone(),
+            line: log.last_line,
+            message: format!(
+                "the log spans {span} s, {periods:.3e} control periods of {period} s; at most {MAX_CYCLES:.0e} periods can be replayed (split the log)"
+            ),
+        });
+    }
+    let cycles = periods as usize;
     if cycles == 0 {
         return Err(AppError::Csv {
             file: log.file.clone(),
