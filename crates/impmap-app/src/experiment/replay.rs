@@ -94,7 +94,7 @@ pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
     let span = log.force.times().last().copied().unwrap_or(0.0);
     let period = exp.control_period();
     let periods = (span / period * (1.0 + 1e-12)).floor();
-    if !(periods <= MAX_CYCLES) {
+    if periods.is_nan() || periods > MAX_CYCLES {
         return Err(AppError::Csv {
             file: log.file.clone(),
             line: log.last_line,
