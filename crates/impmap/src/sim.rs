@@ -227,7 +227,8 @@ where
     pub fn cic_state(&self) -> &PhaseState<M> {
         &self.cic_state
     }
-    /// CIC end-effector position `X₀ + Xₑ` [m].
+    /// CIC end-effector position `X₀ + Xₑ` [m] (plain addition: for a chain that overrides
+    /// [`SerialChain::task_compose`], compose `X₀` and [`Comparison::cic_state`] with it).
     #[must_use]
     pub fn cic_position(&self) -> Vector<M> {
         self.x0 + self.cic_state.pos

@@ -302,7 +302,7 @@ pub fn run_mode(
         rec.q.push(pair(&q));
         rec.x.push(pair(&exp.robot.forward_kinematics(&q)));
         rec.x_cmd.push(pair(&out.x_cmd));
-        rec.x_twin.push(pair(&(x0 + twin.pos)));
+        rec.x_twin.push(pair(&exp.robot.task_compose(&x0, &twin.pos)));
         rec.status.push(status.bits());
     }
     rec.integration = started.elapsed();

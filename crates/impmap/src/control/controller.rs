@@ -791,7 +791,7 @@ where
             t0,
             dt,
         )?;
-        let x = self.x0 + y.pos;
+        let x = self.robot.task_compose(&self.x0, &y.pos);
         let q_ik = self
             .robot
             .inverse_kinematics(&x, &self.joint.pos)

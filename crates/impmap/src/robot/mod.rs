@@ -71,6 +71,15 @@ pub trait SerialChain<const N: usize, const M: usize> {
         x - x0
     }
 
+    /// The pose at deviation `xe` from `x0`, the inverse of [`SerialChain::task_error`]
+    /// (`task_error(task_compose(x0, xe), x0) = xe`): how a task-space model's state (CIC) is
+    /// turned back into a pose, e.g. for inverse kinematics. Default `x0 + xe`; override it
+    /// together with `task_error`.
+    #[inline]
+    fn task_compose(&self, x0: &Vector<M>, xe: &Vector<M>) -> Vector<M> {
+        x0 + xe
+    }
+
     /// The Jacobian at `q` (allocating-free twin: [`SerialChain::jacobian_into`]).
     #[must_use]
     fn jacobian(&self, q: &Vector<N>) -> Matrix<M, N> {
