@@ -80,7 +80,9 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     pub limits: Limits<N>,
     /// Stop threshold of the singularity measure (dimensionless, `≥ 0`; default
     /// [`DEFAULT_SINGULARITY_THRESHOLD`]): a step that would end at or below it, and not
-    /// farther from the singularity than the current command, is held.
+    /// farther from the singularity than the current command, is held. It is checked at the
+    /// end of each cycle; the solver's intermediate stages may evaluate the law closer to the
+    /// singularity (only the exact singularity is refused there).
     pub singularity_threshold: f64,
     /// Warning threshold of the singularity measure (dimensionless, `>` the stop threshold;
     /// default [`DEFAULT_SINGULARITY_WARNING`]).
