@@ -4,6 +4,8 @@
 //! state-dependent load is integrated to the solver's order; no load is `step` bit for bit; the
 //! ideal plant never evaluates the load.
 
+mod common;
+
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{
     mass_matrix, saturate_torque, HeldTorque, JointCommand, NoLoad, PlantParams, PositionController,
@@ -21,17 +23,8 @@ fn q0() -> Vector<2> {
     v(0.0, FRAC_PI_2)
 }
 
-/// Smooth reference around `θ₀` with exact derivatives.
 fn reference(t: f64) -> JointCommand {
-    let (a, f) = ([0.3, -0.4], [0.5, 0.7]);
-    let mut cmd = JointCommand::hold(q0());
-    for i in 0..2 {
-        let w = 2.0 * PI * f[i];
-        cmd.pos[i] += a[i] * (w * t).sin();
-        cmd.vel[i] = a[i] * w * (w * t).cos();
-        cmd.acc[i] = -a[i] * w * w * (w * t).sin();
-    }
-    cmd
+    common::sine_reference(q0(), t)
 }
 
 fn controller(p: PlantParams, law: PositionLaw, omega: f64) -> PositionController {

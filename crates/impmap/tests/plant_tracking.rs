@@ -2,13 +2,15 @@
 //! shrinks as the gains rise (the source of LDMM's residual hardware error), vanishes for the
 //! ideal plant, and the sampled-loop stability bound matches the simulation.
 
+mod common;
+
 use impmap::integrate::PhaseState;
 use impmap::plant::{
     JointCommand, PlantKind, PlantParams, PositionController, PositionControllerConfig, PositionGains,
     PositionLaw, RobotSim, RobotSimConfig, SimTiming,
 };
 use impmap::Vector;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
 fn v(a: f64, b: f64) -> Vector<2> {
     Vector::<2>::new(a, b)
@@ -16,17 +18,8 @@ fn v(a: f64, b: f64) -> Vector<2> {
 
 const Q0: [f64; 2] = [0.0, FRAC_PI_2];
 
-/// Smooth reference: `θᵢ(t) = θ₀ᵢ + Aᵢ sin(2π fᵢ t)` with exact derivatives.
 fn reference(t: f64) -> JointCommand {
-    let (a, f) = ([0.3, -0.4], [0.5, 0.7]);
-    let mut cmd = JointCommand::hold(v(Q0[0], Q0[1]));
-    for i in 0..2 {
-        let w = 2.0 * PI * f[i];
-        cmd.pos[i] += a[i] * (w * t).sin();
-        cmd.vel[i] = a[i] * w * (w * t).cos();
-        cmd.acc[i] = -a[i] * w * w * (w * t).sin();
-    }
-    cmd
+    common::sine_reference(v(Q0[0], Q0[1]), t)
 }
 
 /// Max |θ_cmd − θ| over 4 s, sampled at every control tick, starting on the reference.

@@ -56,3 +56,17 @@ pub fn run_paper<F: impmap::force::ForceInput<2>>(
     assert_eq!(sim.steps_done(), 200_000);
     sim
 }
+
+/// A smooth joint reference around `center` [rad] with exact derivatives: joint `i` moves by
+/// `aᵢ sin(2π fᵢ t)` with `a = (0.3, −0.4)` rad and `f = (0.5, 0.7)` Hz.
+pub fn sine_reference(center: Vector<2>, t: f64) -> impmap::plant::JointCommand {
+    let (a, f) = ([0.3, -0.4], [0.5, 0.7]);
+    let mut cmd = impmap::plant::JointCommand::hold(center);
+    for i in 0..2 {
+        let w = 2.0 * std::f64::consts::PI * f[i];
+        cmd.pos[i] += a[i] * (w * t).sin();
+        cmd.vel[i] = a[i] * w * (w * t).cos();
+        cmd.acc[i] = -a[i] * w * w * (w * t).sin();
+    }
+    cmd
+}
