@@ -4,9 +4,12 @@
 //! nothing reads the run record directly, so the same description renders identically to
 //! both backends.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::{Circle, DashedPathElement, EmptyElement, PathElement, Text};
-use plotters::prelude::{ChartBuilder, DrawingArea, DrawingBackend, IntoFont, RGBColor};
+use plotters::prelude::{
+    Cartesian2d, ChartBuilder, ChartContext, DrawingArea, DrawingBackend, IntoFont, RGBColor,
+};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, ShapeStyle, TextStyle, BLACK, WHITE};
 
@@ -308,24 +311,13 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
         builder.caption(caption, (FONT, DESC_SIZE).into_font());
     }
     let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(de)?;
-    let fx = tick_formatter(x0, x1, X_LABELS);
-    let fy = tick_formatter(y0, y1, Y_LABELS);
-    chart
-        .configure_mesh()
-        .x_labels(X_LABELS)
-        .y_labels(Y_LABELS)
-        .max_light_lines(4)
-        .bold_line_style(GRID_BOLD)
-        .light_line_style(GRID_LIGHT)
-        .axis_style(BLACK)
-        .x_desc(panel.x_desc.as_str())
-        .y_desc(panel.y_desc.as_str())
-        .axis_desc_style((FONT, DESC_SIZE).into_font())
-        .label_style((FONT, TICK_SIZE).into_font())
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .draw()
-        .map_err(de)?;
+    draw_mesh(
+        &mut chart,
+        ((x0, x1), X_LABELS),
+        ((y0, y1), Y_LABELS),
+        &panel.x_desc,
+        &panel.y_desc,
+    )?;
     for line in &panel.lines {
         for run in finite_runs(&line.points) {
             let style = ShapeStyle::from(&line.stroke.color).stroke_width(line.stroke.width);
@@ -532,6 +524,35 @@ fn aspect_window<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, want: Window
 }
 
 /// Chart layout of the workspace views; `top` leaves room for the view's caption [px].
+/// The grid, axes, tick labels and axis descriptions of a chart over `x = ((x0, x1), ticks)`
+/// and `y` likewise, in the figures' common style.
+fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: ((f64, f64), usize),
+    y: ((f64, f64), usize),
+    x_desc: &str,
+    y_desc: &str,
+) -> DrawResult {
+    let fx = tick_formatter(x.0 .0, x.0 .1, x.1);
+    let fy = tick_formatter(y.0 .0, y.0 .1, y.1);
+    chart
+        .configure_mesh()
+        .x_labels(x.1)
+        .y_labels(y.1)
+        .max_light_lines(4)
+        .bold_line_style(GRID_BOLD)
+        .light_line_style(GRID_LIGHT)
+        .axis_style(BLACK)
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FONT, DESC_SIZE).into_font())
+        .label_style((FONT, TICK_SIZE).into_font())
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .draw()
+        .map_err(de)
+}
+
 fn chart_builder<'a, 'b, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     top: u32,
@@ -579,24 +600,13 @@ fn draw_view<DB: DrawingBackend>(
     let mut chart = chart_builder(area, VIEW_TOP)
         .build_cartesian_2d(win.x.0..win.x.1, win.y.0..win.y.1)
         .map_err(de)?;
-    let fx = tick_formatter(win.x.0, win.x.1, VIEW_LABELS);
-    let fy = tick_formatter(win.y.0, win.y.1, VIEW_LABELS);
-    chart
-        .configure_mesh()
-        .x_labels(VIEW_LABELS)
-        .y_labels(VIEW_LABELS)
-        .max_light_lines(4)
-        .bold_line_style(GRID_BOLD)
-        .light_line_style(GRID_LIGHT)
-        .axis_style(BLACK)
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .axis_desc_style((FONT, DESC_SIZE).into_font())
-        .label_style((FONT, TICK_SIZE).into_font())
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .draw()
-        .map_err(de)?;
+    draw_mesh(
+        &mut chart,
+        (win.x, VIEW_LABELS),
+        (win.y, VIEW_LABELS),
+        "x [m]",
+        "y [m]",
+    )?;
     // Caption centred above the plotting area.
     let plot = chart.plotting_area();
     let (pw, _) = plot.dim_in_pixel();
