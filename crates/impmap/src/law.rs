@@ -64,12 +64,12 @@ impl<const M: usize> CicLaw<M> {
 /// `M`-dimensional task. The state is absolute joint position `θ` [rad] and velocity `θ̇`
 /// [rad/s]; the equilibrium is `θ₀` with `X₀ = X(θ₀)`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct JointLaw<R, const N: usize, const M: usize> {
+pub struct JointLaw<R: SerialChain<N, M>, const N: usize, const M: usize> {
     method: Method,
     robot: R,
     gains: CartesianGains<M>,
     q0: Vector<N>,
-    x0: Vector<M>,
+    x0: R::Pose,
     threshold: f64,
 }
 
@@ -156,9 +156,9 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     pub fn equilibrium(&self) -> &Vector<N> {
         &self.q0
     }
-    /// Equilibrium task position `X₀ = X(θ₀)` [m].
+    /// Equilibrium task pose `X₀ = X(θ₀)` (base frame [m], rotation for 6-D tasks).
     #[must_use]
-    pub fn equilibrium_task(&self) -> &Vector<M> {
+    pub fn equilibrium_task(&self) -> &R::Pose {
         &self.x0
     }
     /// Singularity threshold (dimensionless).
@@ -179,7 +179,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         q: &Vector<N>,
         qd: &Vector<N>,
         f: &Vector<M>,
-        kin: &mut KinematicState<N, M>,
+        kin: &mut KinematicState<N, M, R::Pose>,
     ) -> Result<Vector<N>> {
         self.robot.kinematic_state_into(q, qd, f, kin);
         let measure = self.robot.singularity_measure(&kin.j);
@@ -196,7 +196,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         q: &Vector<N>,
         qd: &Vector<N>,
         f: &Vector<M>,
-        kin: &KinematicState<N, M>,
+        kin: &KinematicState<N, M, R::Pose>,
         measure: f64,
     ) -> Result<Vector<N>> {
         if f.iter().any(|v| !v.is_finite()) {
@@ -250,7 +250,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         q: &Vector<N>,
         qd: &Vector<N>,
         f: &Vector<M>,
-        kin: &mut KinematicState<N, M>,
+        kin: &mut KinematicState<N, M, R::Pose>,
     ) -> JointImpedance<N, M> {
         self.robot.kinematic_state_into(q, qd, f, kin);
         map_to_joint(self.method, kin, self.gains.impedance())

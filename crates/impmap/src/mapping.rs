@@ -90,9 +90,9 @@ pub struct JointImpedance<const N: usize, const M: usize> {
 /// `kin` (`J`, `J̇` and `K_g` are read from it; `K_g` must have been computed for the force
 /// acting at that instant).
 #[must_use]
-pub fn map_to_joint<const N: usize, const M: usize>(
+pub fn map_to_joint<const N: usize, const M: usize, P>(
     method: Method,
-    kin: &KinematicState<N, M>,
+    kin: &KinematicState<N, M, P>,
     cart: &CartesianImpedance<M>,
 ) -> JointImpedance<N, M> {
     let j = &kin.j;
@@ -120,9 +120,9 @@ pub fn map_to_joint<const N: usize, const M: usize>(
 /// # Errors
 /// [`Error::SingularJacobian`] when `J` cannot be inverted; [`Error::StiffnessKind`] when
 /// `joint.stiffness` is not the variant `method` produces.
-pub fn map_to_cartesian<const D: usize>(
+pub fn map_to_cartesian<const D: usize, P>(
     method: Method,
-    kin: &KinematicState<D, D>,
+    kin: &KinematicState<D, D, P>,
     joint: &JointImpedance<D, D>,
 ) -> Result<CartesianImpedance<D>> {
     let j_inv = kin.j.try_inverse().ok_or(Error::SingularJacobian)?;

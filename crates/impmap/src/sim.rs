@@ -10,7 +10,7 @@ use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState, Solver, MAX_STAGES};
 use crate::law::{CicLaw, JointLaw};
 use crate::mapping::{JointImpedance, Method};
-use crate::robot::{KinematicState, SerialChain};
+use crate::robot::{KinematicState, SerialChain, TaskPose};
 use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
 /// Why and when a model stopped.
@@ -51,17 +51,17 @@ impl<const M: usize> ErrorStats<M> {
 
 /// One joint-space model of a [`Comparison`].
 #[derive(Debug, Clone)]
-pub struct JointLane<R, const N: usize, const M: usize> {
+pub struct JointLane<R: SerialChain<N, M>, const N: usize, const M: usize> {
     law: JointLaw<R, N, M>,
     state: PhaseState<N>,
     failure: Option<Failure>,
     stats: ErrorStats<M>,
     /// Kinematics at the current state with `K_g` for zero force (what [`JointLane::kinematics`]
     /// shows).
-    kin: KinematicState<N, M>,
+    kin: KinematicState<N, M, R::Pose>,
     /// Kinematics at the current state with `K_g` for the force at the current time: exactly
     /// what the first stage of the next step evaluates, so that stage reuses it.
-    kin_next: KinematicState<N, M>,
+    kin_next: KinematicState<N, M, R::Pose>,
     /// Singularity measure of `kin_next.j`.
     measure_next: f64,
 }
@@ -89,24 +89,24 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
     }
     /// Kinematics at the current state (force = 0 for `K_g`): `X`, `J`, `J̇`.
     #[must_use]
-    pub fn kinematics(&self) -> &KinematicState<N, M> {
+    pub fn kinematics(&self) -> &KinematicState<N, M, R::Pose> {
         &self.kin
     }
     /// The joint impedance of this lane's method at its current state, under force `f` [N]
     /// (for recording; `kin` receives the kinematics with `K_g(θ, f)`).
-    pub fn impedance(&self, f: &Vector<M>, kin: &mut KinematicState<N, M>) -> JointImpedance<N, M> {
+    pub fn impedance(&self, f: &Vector<M>, kin: &mut KinematicState<N, M, R::Pose>) -> JointImpedance<N, M> {
         self.law.impedance(&self.state.pos, &self.state.vel, f, kin)
     }
 }
 
 /// The CIC reference and several joint models, driven by one force `F` and advanced in lockstep.
 #[derive(Debug, Clone)]
-pub struct Comparison<R, F, const N: usize, const M: usize> {
+pub struct Comparison<R: SerialChain<N, M>, F, const N: usize, const M: usize> {
     cic: CicLaw<M>,
     cic_state: PhaseState<M>,
     cic_failure: Option<Failure>,
     cic_peak: f64,
-    x0: Vector<M>,
+    x0: R::Pose,
     lanes: Vec<JointLane<R, N, M>>,
     force: F,
     solver: Solver,
@@ -212,9 +212,9 @@ where
     pub fn steps_done(&self) -> u64 {
         self.steps_done
     }
-    /// Equilibrium task position `X₀` [m].
+    /// Equilibrium task pose `X₀` (base frame).
     #[must_use]
-    pub fn equilibrium_task(&self) -> &Vector<M> {
+    pub fn equilibrium_task(&self) -> &R::Pose {
         &self.x0
     }
     /// The force input.
@@ -227,11 +227,11 @@ where
     pub fn cic_state(&self) -> &PhaseState<M> {
         &self.cic_state
     }
-    /// CIC end-effector position `X₀ + Xₑ` [m] (plain addition: for a chain that overrides
-    /// [`SerialChain::task_compose`], compose `X₀` and [`Comparison::cic_state`] with it).
+    /// CIC end-effector pose `X₀ ⊕ Xₑ` ([`TaskPose::displaced`]; for vector tasks `X₀ + Xₑ`
+    /// [m]).
     #[must_use]
-    pub fn cic_position(&self) -> Vector<M> {
-        self.x0 + self.cic_state.pos
+    pub fn cic_position(&self) -> R::Pose {
+        self.x0.displaced(&self.cic_state.pos)
     }
     /// `Some` once CIC has stopped (a non-finite state: the step is too large for the gains).
     #[must_use]
@@ -329,7 +329,9 @@ where
 
 /// The kinematics `kin` with `K_g` for zero force (`K_g` is linear in `F`, so it is zero).
 #[inline]
-fn zero_force_view<const N: usize, const M: usize>(kin: &KinematicState<N, M>) -> KinematicState<N, M> {
+fn zero_force_view<const N: usize, const M: usize, P: Copy>(
+    kin: &KinematicState<N, M, P>,
+) -> KinematicState<N, M, P> {
     KinematicState {
         k_g: Matrix::zeros(),
         ..*kin
@@ -386,12 +388,12 @@ impl<F: ForceInput<M>, const M: usize> ForceInput<M> for StageForces<'_, F, M> {
 /// `measure0` computed at the end of the previous step (same `θ`, `θ̇` and force, hence the
 /// same values); other stages evaluate
 /// their own.
-struct LaneSystem<'a, R, F, const N: usize, const M: usize> {
+struct LaneSystem<'a, R: SerialChain<N, M>, F, const N: usize, const M: usize> {
     law: &'a JointLaw<R, N, M>,
     force: &'a F,
     t0: f64,
     y0: PhaseState<N>,
-    kin0: &'a KinematicState<N, M>,
+    kin0: &'a KinematicState<N, M, R::Pose>,
     measure0: f64,
 }
 

@@ -21,7 +21,7 @@ fn base(mode: Mode) -> Cfg {
 
 fn field_of<R>(cfg: ControllerConfig<R, 2, 2>) -> &'static str
 where
-    R: SerialChain<2, 2> + InverseKinematics<2, 2> + Clone,
+    R: SerialChain<2, 2, Pose = Vector<2>> + InverseKinematics<2, 2> + Clone,
 {
     match Controller::new(cfg) {
         Err(Error::InvalidParameter { field, .. }) => field,
@@ -116,6 +116,8 @@ struct Wrapped {
 }
 
 impl SerialChain<2, 2> for Wrapped {
+    type Pose = Vector<2>;
+
     fn forward_kinematics(&self, q: &Vector<2>) -> Vector<2> {
         self.arm.forward_kinematics(q)
     }

@@ -36,6 +36,8 @@ impl Planar3rPose {
 }
 
 impl SerialChain<3, 3> for Planar3rPose {
+    type Pose = Vector<3>;
+
     fn forward_kinematics(&self, q: &Vector<3>) -> Vector<3> {
         let s = self.suffix(q);
         Vector::<3>::new(s[0][0], s[0][1], q.sum())

@@ -19,6 +19,8 @@ const FD_TOL: f64 = 1e-8;
 struct DefaultPath<const N: usize>(PlanarArm<N>);
 
 impl<const N: usize> SerialChain<N, 2> for DefaultPath<N> {
+    type Pose = Vector<2>;
+
     fn forward_kinematics(&self, q: &Vector<N>) -> Vector<2> {
         self.0.forward_kinematics(q)
     }
@@ -39,7 +41,11 @@ fn unit<const N: usize>(k: usize) -> Vector<N> {
     e
 }
 
-fn check_jacobian<const N: usize>(chain: &impl SerialChain<N, 2>, q: &Vector<N>, j: &Matrix<2, N>) {
+fn check_jacobian<const N: usize>(
+    chain: &impl SerialChain<N, 2, Pose = Vector<2>>,
+    q: &Vector<N>,
+    j: &Matrix<2, N>,
+) {
     for k in 0..N {
         let e = unit::<N>(k) * EPS;
         let fd = (chain.forward_kinematics(&(q + e)) - chain.forward_kinematics(&(q - e))) / (2.0 * EPS);
@@ -53,7 +59,7 @@ fn check_jacobian<const N: usize>(chain: &impl SerialChain<N, 2>, q: &Vector<N>,
 }
 
 fn check_jacobian_dot<const N: usize>(
-    chain: &impl SerialChain<N, 2>,
+    chain: &impl SerialChain<N, 2, Pose = Vector<2>>,
     q: &Vector<N>,
     qd: &Vector<N>,
     jd: &Matrix<2, N>,
@@ -67,7 +73,7 @@ fn check_jacobian_dot<const N: usize>(
 }
 
 fn check_geometric_stiffness<const N: usize>(
-    chain: &impl SerialChain<N, 2>,
+    chain: &impl SerialChain<N, 2, Pose = Vector<2>>,
     q: &Vector<N>,
     f: &Vector<2>,
     kg: &Matrix<N, N>,

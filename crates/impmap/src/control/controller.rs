@@ -184,7 +184,7 @@ impl<const N: usize, const M: usize> Default for Output<N, M> {
 }
 
 #[derive(Debug, Clone, PartialEq)]
-enum Law<R, const N: usize, const M: usize> {
+enum Law<R: SerialChain<N, M>, const N: usize, const M: usize> {
     Joint(JointLaw<R, N, M>),
     Cic(CicLaw<M>),
 }
@@ -195,7 +195,7 @@ enum Law<R, const N: usize, const M: usize> {
 /// [`Controller::set_gains`] and [`Controller::tare`] allocate nothing, take no lock and do not
 /// panic (as long as the robot's kinematics and `R::clone` do not).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Controller<R, const N: usize, const M: usize> {
+pub struct Controller<R: SerialChain<N, M>, const N: usize, const M: usize> {
     robot: R,
     mode: Mode,
     law: Law<R, N, M>,
@@ -257,7 +257,7 @@ fn held_flag(e: &Error) -> Status {
 
 impl<R, const N: usize, const M: usize> Controller<R, N, M>
 where
-    R: SerialChain<N, M> + InverseKinematics<N, M> + Clone,
+    R: SerialChain<N, M, Pose = Vector<M>> + InverseKinematics<N, M> + Clone,
 {
     /// Validates `config` and builds the controller, at rest at the equilibrium.
     ///

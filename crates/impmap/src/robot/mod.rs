@@ -6,10 +6,19 @@
 //! derivatives are exact (closed form or exact recursion over the manipulator Hessian
 //! `∂J/∂θₖ`); finite differences appear only in tests, as the check.
 
+mod chain;
 mod ik;
 mod planar;
+mod pose;
+pub mod so3;
+#[cfg(feature = "urdf")]
+mod urdf;
 
+pub use chain::{sigma_min, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
 pub use planar::PlanarArm;
+pub use pose::{Pose, TaskPose};
+#[cfg(feature = "urdf")]
+pub use urdf::{chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError};
 
 use crate::{Matrix, Vector};
 
@@ -17,23 +26,28 @@ use crate::{Matrix, Vector};
 ///
 /// Filled by [`SerialChain::kinematic_state_into`]; all quantities are in the robot's base
 /// frame, in the task coordinates of the chain (for [`PlanarArm`]: end-effector position
-/// `(x, y)` in metres).
+/// `(x, y)` in metres). `P` is the chain's pose type ([`SerialChain::Pose`]): the `M`-vector
+/// itself for position and planar tasks, a [`Pose`] for 6-D tasks.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KinematicState<const N: usize, const M: usize> {
-    /// End-effector task coordinates `X(θ)`, `M`-vector [m].
-    pub x: Vector<M>,
+pub struct KinematicState<const N: usize, const M: usize, P = Vector<M>> {
+    /// End-effector pose `X(θ)` (for vector tasks an `M`-vector [m]; for 6-D tasks position
+    /// and rotation, base frame).
+    pub x: P,
     /// Jacobian `J = ∂X/∂θ`, `M×N` [m/rad].
     pub j: Matrix<M, N>,
     /// `J̇ = Σₖ (∂J/∂θₖ) θ̇ₖ`, `M×N` [m/(rad·s)].
     pub j_dot: Matrix<M, N>,
-    /// Geometric stiffness `K_g = ∂(Jᵀ F)/∂θ` with `F` held fixed, `N×N`, symmetric [N·m/rad].
+    /// Geometric stiffness `K_g = ∂(Jᵀ F)/∂θ` with `F` held fixed, `N×N` [N·m/rad]; row `i`
+    /// is the torque component, column `k` the joint: `K_g[(i, k)] = ∂(Jᵀ F)ᵢ/∂θₖ`. Symmetric
+    /// for a pure force on a position task (the Hessian of `F·X(θ)`); not when moments act
+    /// (spec §7).
     pub k_g: Matrix<N, N>,
 }
 
-impl<const N: usize, const M: usize> Default for KinematicState<N, M> {
+impl<const N: usize, const M: usize, P: TaskPose<M>> Default for KinematicState<N, M, P> {
     fn default() -> Self {
         Self {
-            x: Vector::zeros(),
+            x: P::origin(),
             j: Matrix::zeros(),
             j_dot: Matrix::zeros(),
             k_g: Matrix::zeros(),
@@ -48,8 +62,13 @@ impl<const N: usize, const M: usize> Default for KinematicState<N, M> {
 /// exactly, and an implementor may override [`SerialChain::kinematic_state_into`] with a faster
 /// specialised pass (as [`PlanarArm`] does).
 pub trait SerialChain<const N: usize, const M: usize> {
+    /// What forward kinematics returns: `Vector<M>` for position and planar tasks, [`Pose`]
+    /// for 6-D tasks. All pose arithmetic goes through [`SerialChain::task_error`] and
+    /// [`SerialChain::task_compose`].
+    type Pose: TaskPose<M>;
+
     /// Forward kinematics `X(θ)` for joint positions `q` (N-vector, [rad] or [m] per joint).
-    fn forward_kinematics(&self, q: &Vector<N>) -> Vector<M>;
+    fn forward_kinematics(&self, q: &Vector<N>) -> Self::Pose;
 
     /// Fills `j` with the Jacobian `∂X/∂θ` at `q` (`M×N`).
     fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<M, N>);
@@ -62,22 +81,21 @@ pub trait SerialChain<const N: usize, const M: usize> {
     fn manipulability_scale(&self) -> f64;
 
     /// Task-space deviation `Xₑ` of the pose `x` from the equilibrium pose `x0`, in the
-    /// coordinates whose rate the Jacobian gives (`Ẋₑ = J θ̇`). The default is `x − x0`, right
-    /// for positions and planar angles; a chain with a 3-D orientation task overrides it with a
-    /// proper SO(3) error (spec §7). LDMM's quasi-stiffness acts on this deviation, and the
-    /// comparison with CIC measures it.
+    /// coordinates whose rate the Jacobian gives (`Ẋₑ = J θ̇`): [`TaskPose::deviation_from`],
+    /// `x − x0` for vector poses and `[p − p₀; log(R R₀ᵀ)^∨]` for a [`Pose`] (spec §8). LDMM's
+    /// quasi-stiffness acts on this deviation, and the comparison with CIC measures it.
     #[inline]
-    fn task_error(&self, x: &Vector<M>, x0: &Vector<M>) -> Vector<M> {
-        x - x0
+    fn task_error(&self, x: &Self::Pose, x0: &Self::Pose) -> Vector<M> {
+        x.deviation_from(x0)
     }
 
     /// The pose at deviation `xe` from `x0`, the inverse of [`SerialChain::task_error`]
     /// (`task_error(task_compose(x0, xe), x0) = xe`): how a task-space model's state (CIC) is
-    /// turned back into a pose, e.g. for inverse kinematics. Default `x0 + xe`; override it
-    /// together with `task_error`.
+    /// turned back into a pose, e.g. for inverse kinematics. Default
+    /// [`TaskPose::displaced`]; override it together with `task_error`.
     #[inline]
-    fn task_compose(&self, x0: &Vector<M>, xe: &Vector<M>) -> Vector<M> {
-        x0 + xe
+    fn task_compose(&self, x0: &Self::Pose, xe: &Vector<M>) -> Self::Pose {
+        x0.displaced(xe)
     }
 
     /// The Jacobian at `q` (allocating-free twin: [`SerialChain::jacobian_into`]).
@@ -95,7 +113,7 @@ pub trait SerialChain<const N: usize, const M: usize> {
         q: &Vector<N>,
         qd: &Vector<N>,
         f: &Vector<M>,
-        out: &mut KinematicState<N, M>,
+        out: &mut KinematicState<N, M, Self::Pose>,
     ) {
         let mut h = [Matrix::<M, N>::zeros(); N];
         self.hessian_into(q, &mut h);
@@ -108,7 +126,12 @@ pub trait SerialChain<const N: usize, const M: usize> {
     /// The kinematic state at `(q, qd, f)` (allocating-free twin:
     /// [`SerialChain::kinematic_state_into`]).
     #[must_use]
-    fn kinematic_state(&self, q: &Vector<N>, qd: &Vector<N>, f: &Vector<M>) -> KinematicState<N, M> {
+    fn kinematic_state(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+    ) -> KinematicState<N, M, Self::Pose> {
         let mut s = KinematicState::default();
         self.kinematic_state_into(q, qd, f, &mut s);
         s
@@ -149,19 +172,18 @@ pub fn jacobian_dot_from_hessian<const N: usize, const M: usize>(
     jd
 }
 
-/// `K_g[(j, k)] = Σᵣ Fᵣ ∂J[(r, k)]/∂θⱼ`, i.e. row `j` of `K_g` is `(∂J/∂θⱼ)ᵀ F`, from the
-/// manipulator Hessian `h` and the force `f` (M-vector [N]); `N×N`, symmetric [N·m/rad].
+/// `K_g[(i, k)] = ∂(Jᵀ F)ᵢ/∂θₖ = Σᵣ Fᵣ ∂J[(r, i)]/∂θₖ`, i.e. column `k` of `K_g` is
+/// `(∂J/∂θₖ)ᵀ F` (row = torque component, column = joint), from the manipulator Hessian `h`
+/// and the force `f` (M-vector in task coordinates, [N] or [N, N·m]); `N×N` [N·m/rad].
+/// Symmetric for a pure force on a position task; not when moments act on a 6-D task.
 #[must_use]
 pub fn geometric_stiffness_from_hessian<const N: usize, const M: usize>(
     h: &[Matrix<M, N>; N],
     f: &Vector<M>,
 ) -> Matrix<N, N> {
     let mut kg = Matrix::<N, N>::zeros();
-    for (row, hj) in h.iter().enumerate() {
-        let r = hj.tr_mul(f);
-        for col in 0..N {
-            kg[(row, col)] = r[col];
-        }
+    for (k, hk) in h.iter().enumerate() {
+        kg.set_column(k, &hk.tr_mul(f));
     }
     kg
 }

@@ -105,6 +105,8 @@ impl<const N: usize> PlanarArm<N> {
 }
 
 impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
+    type Pose = Vector<2>;
+
     fn forward_kinematics(&self, q: &Vector<N>) -> Vector<2> {
         let s = self.suffix_sums(q);
         Vector::<2>::new(s[0][0], s[0][1])

@@ -1,0 +1,769 @@
+//! General serial chains of revolute and prismatic joints with exact `X`, `J`, `J̇`, the
+//! manipulator Hessian and `K_g`, in Pinocchio's LOCAL_WORLD_ALIGNED convention (spec §7–§8).
+//!
+//! A [`ChainSpec`] is the run-time description (joint count chosen at run time, names,
+//! limits); [`Chain<N>`] is the same chain compiled for `N` joints, immutable and allocation-
+//! free in every kinematic call; [`AnyChain`] holds one of `Chain<1>` … `Chain<7>` for code
+//! that learns the joint count at run time (the CLI, bindings).
+//!
+//! # Conventions
+//! - The pose is `(p, R)`: the tip origin in base coordinates [m] and `base_R_tip`.
+//! - `J` is `6×N`: rows 0–2 the linear velocity of the tip origin, rows 3–5 the angular
+//!   velocity, both in base axes: `[ṗ; ω] = J θ̇`. For a revolute joint with unit axis `zᵢ`
+//!   through `oᵢ` (base frame) the column is `[zᵢ × (p − oᵢ); zᵢ]`; for a prismatic joint
+//!   `[zᵢ; 0]`.
+//! - `J̇` is the classical `dJ/dt = Σₖ (∂J/∂θₖ) θ̇ₖ`, so `[p̈; ω̇] = J θ̈ + J̇ θ̇`.
+//! - `K_g = ∂(Jᵀ w)/∂θ` for a wrench `w = [f; m]` at the tip origin, fixed in base axes;
+//!   `K_g[(i, k)] = ∂(Jᵀw)ᵢ/∂θₖ` (row = torque component, column = joint). Symmetric in its
+//!   force part only.
+//! - A position task (`M = 3`) is the top three rows; a pose task (`M = 6`) all six, with the
+//!   deviation `[p − p₀; log(R R₀ᵀ)^∨]`.
+//!
+//! # The exact derivatives
+//! With `Jᵢ` the column of joint `i`, `J_{k,v}` the linear part of column `k`:
+//! - `k < i`, `k` revolute: `∂Jᵢ/∂θₖ = zₖ × Jᵢ` (both halves: joint `k` rotates everything
+//!   downstream rigidly);
+//! - `k < i`, `k` prismatic: `0` (it translates everything downstream rigidly);
+//! - `k ≥ i`, `i` revolute: `∂Jᵢ/∂θₖ = [zᵢ × J_{k,v}; 0]` (only the tip moves relative to
+//!   joint `i`);
+//! - `k ≥ i`, `i` prismatic: `0`.
+//!
+//! Hence, with `Ωᵢ = Σ_{k<i, revolute} θ̇ₖ zₖ` and `Vᵢ = Σ_{k≥i} θ̇ₖ J_{k,v}`,
+//! `J̇ᵢ = Ωᵢ × Jᵢ + [zᵢ × Vᵢ; 0]` (the second term for revolute `i` only), and
+//! `K_g[(i, k)] = zₖ · (J_{i,v} × f + J_{i,ω} × m)` for `k < i` revolute,
+//! `K_g[(i, k)] = zᵢ · (J_{k,v} × f)` for `k ≥ i` with `i` revolute, else 0. Everything is
+//! `O(N²)` dot products after one forward pass; no finite differences.
+
+use super::pose::Pose;
+use super::{so3, KinematicState, SerialChain};
+use crate::{Error, Matrix, Result, Vector};
+use std::sync::Arc;
+
+/// The largest number of moving joints a chain may have (the monomorphs of [`AnyChain`]).
+pub const MAX_JOINTS: usize = 7;
+
+/// How a moving joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
+pub enum JointKind {
+    /// Rotation about the axis by `θ` [rad] (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis by `θ` [m] (URDF `prismatic`).
+    Prismatic,
+}
+
+/// Limits of one joint as the description states them; kept for controllers and plants.
+/// Units: [rad] or [m] for positions, [rad/s] or [m/s], [N·m] or [N].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit (−∞ for a continuous joint).
+    pub lower: f64,
+    /// Upper position limit (+∞ for a continuous joint).
+    pub upper: f64,
+    /// Velocity limit (+∞ when not given).
+    pub velocity: f64,
+    /// Effort limit (+∞ when not given).
+    pub effort: f64,
+}
+
+impl JointLimits {
+    /// No limits at all.
+    pub const NONE: JointLimits = JointLimits {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: f64::INFINITY,
+        effort: f64::INFINITY,
+    };
+}
+
+/// One moving joint of a [`ChainSpec`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpec {
+    /// The joint's name (from the description).
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Placement of the joint frame in the frame of the previous moving joint's child link
+    /// (for the first joint: in the base frame), with every fixed joint and locked joint in
+    /// between folded in.
+    pub placement: Pose,
+    /// Unit axis in the joint frame.
+    pub axis: Vector<3>,
+    /// The joint's limits.
+    pub limits: JointLimits,
+}
+
+/// A serial chain with its joint count known at run time: what a URDF (or a hand-written
+/// description) turns into before it is compiled to a [`Chain<N>`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainSpec {
+    /// Name of the base link (the frame `p`, `R`, `J` are expressed in).
+    pub base: String,
+    /// Name of the tip link (the frame whose origin and orientation are the pose).
+    pub tip: String,
+    /// The moving joints from base to tip.
+    pub joints: Vec<JointSpec>,
+    /// Placement of the tip frame in the last moving joint's child frame (fixed and locked
+    /// joints folded in); for a chain without joints, in the base frame.
+    pub tip_placement: Pose,
+    /// Joints held at fixed values, with those values (folded into the placements).
+    pub locked: Vec<(String, f64)>,
+}
+
+impl ChainSpec {
+    /// Checks every number and axis: finite placements, unit axes, ordered limits, and at most
+    /// [`MAX_JOINTS`] joints.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `joints` (with the joint's name in the reason).
+    pub fn validate(&self) -> Result<()> {
+        let bad = |reason: String| {
+            Err(Error::InvalidParameter {
+                field: "joints",
+                reason,
+            })
+        };
+        if self.joints.len() > MAX_JOINTS {
+            return bad(format!(
+                "the chain from `{}` to `{}` has {} moving joints; at most {MAX_JOINTS} are supported (lock the others)",
+                self.base,
+                self.tip,
+                self.joints.len()
+            ));
+        }
+        for j in &self.joints {
+            if !pose_is_finite(&j.placement) {
+                return bad(format!("joint `{}`: its origin is not finite", j.name));
+            }
+            let n = j.axis.norm();
+            if !(j.axis.iter().all(|v| v.is_finite()) && (n - 1.0).abs() < 1e-9) {
+                return bad(format!(
+                    "joint `{}`: its axis {:?} is not a unit vector",
+                    j.name,
+                    j.axis.as_slice()
+                ));
+            }
+            let l = &j.limits;
+            if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
+                return bad(format!(
+                    "joint `{}`: its position limits [{}, {}] are not ordered",
+                    j.name, l.lower, l.upper
+                ));
+            }
+            if l.velocity.is_nan() || l.velocity < 0.0 || l.effort.is_nan() || l.effort < 0.0 {
+                return bad(format!(
+                    "joint `{}`: its velocity or effort limit is negative or NaN",
+                    j.name
+                ));
+            }
+        }
+        if !pose_is_finite(&self.tip_placement) {
+            return bad(format!("the placement of the tip `{}` is not finite", self.tip));
+        }
+        Ok(())
+    }
+
+    /// The number of moving joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The chain's length scale `L` [m]: the sum of the distances between consecutive joint
+    /// origins and from the last joint to the tip, i.e. the reach of the chain stretched out
+    /// (prismatic travel excluded); 1 m for a chain with no length at all (a lone wrist). Used
+    /// to make the singularity measure unit-invariant.
+    #[must_use]
+    pub fn length_scale(&self) -> f64 {
+        let links: f64 = self
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.placement.position.norm())
+            .sum();
+        let l = links + self.tip_placement.position.norm();
+        if l > 0.0 && l.is_finite() {
+            l
+        } else {
+            1.0
+        }
+    }
+}
+
+fn pose_is_finite(p: &Pose) -> bool {
+    p.position.iter().chain(p.rotation.iter()).all(|v| v.is_finite())
+}
+
+/// Names and descriptive data of a chain, shared between clones without allocating.
+#[derive(Debug, PartialEq)]
+struct ChainInfo {
+    base: String,
+    tip: String,
+    names: Vec<String>,
+    locked: Vec<(String, f64)>,
+}
+
+/// A serial chain of `N` moving joints, compiled for the hot path: every kinematic call is
+/// allocation-free, lock-free and panic-free. Immutable once built; clones share the names
+/// (an `Arc`), so cloning allocates nothing either.
+///
+/// It implements [`SerialChain<N, 6>`] (pose task, [`Pose`]) and [`SerialChain<N, 3>`]
+/// (position task, `Vector<3>`); the inherent methods give the full 6-row quantities
+/// without naming the task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain<const N: usize> {
+    kinds: [JointKind; N],
+    placements: [Pose; N],
+    axes: [Vector<3>; N],
+    tip: Pose,
+    limits: [JointLimits; N],
+    length_scale: f64,
+    /// `σ_min` of the scaled 6×N and 3×N Jacobians at the reference pose.
+    sigma_ref: [f64; 2],
+    reference: Vector<N>,
+    info: Arc<ChainInfo>,
+}
+
+/// Per-joint quantities of one forward pass, in base axes.
+#[derive(Debug, Clone, Copy)]
+struct Frames<const N: usize> {
+    /// Axis `zᵢ`.
+    z: [Vector<3>; N],
+    /// Joint origin `oᵢ` [m].
+    o: [Vector<3>; N],
+}
+
+impl<const N: usize> Chain<N> {
+    /// Compiles `spec` for `N` joints. The singularity measure is normalised at the reference
+    /// pose `θ = 0`; use [`Chain::with_reference`] to normalise it at the equilibrium.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `joints` when the spec has another number of joints
+    /// or fails [`ChainSpec::validate`].
+    pub fn new(spec: &ChainSpec) -> Result<Self> {
+        spec.validate()?;
+        if spec.dof() != N {
+            return Err(Error::InvalidParameter {
+                field: "joints",
+                reason: format!("the chain has {} moving joints, not {N}", spec.dof()),
+            });
+        }
+        let mut kinds = [JointKind::Revolute; N];
+        let mut placements = [Pose::identity(); N];
+        let mut axes = [Vector::<3>::zeros(); N];
+        let mut limits = [JointLimits::NONE; N];
+        for (i, j) in spec.joints.iter().enumerate() {
+            kinds[i] = j.kind;
+            placements[i] = j.placement;
+            axes[i] = j.axis;
+            limits[i] = j.limits;
+        }
+        let length_scale = spec.length_scale();
+        let mut chain = Self {
+            kinds,
+            placements,
+            axes,
+            tip: spec.tip_placement,
+            limits,
+            length_scale,
+            sigma_ref: [1.0, 1.0],
+            reference: Vector::zeros(),
+            info: Arc::new(ChainInfo {
+                base: spec.base.clone(),
+                tip: spec.tip.clone(),
+                names: spec.joints.iter().map(|j| j.name.clone()).collect(),
+                locked: spec.locked.clone(),
+            }),
+        };
+        let q0 = Vector::<N>::zeros();
+        chain.sigma_ref = chain.raw_sigmas(&q0);
+        // A singular θ = 0 (a stretched arm) leaves the measure unnormalised there.
+        for s in &mut chain.sigma_ref {
+            if s.is_nan() || *s <= 1e-9 {
+                *s = 1.0;
+            }
+        }
+        Ok(chain)
+    }
+
+    /// The same chain with its singularity measure normalised at `q0` (so it is 1 there).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `equilibrium` for a non-finite `q0`;
+    /// [`Error::Singular`] when the chain is singular at `q0` (either task).
+    pub fn with_reference(mut self, q0: &Vector<N>) -> Result<Self> {
+        if q0.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidParameter {
+                field: "equilibrium",
+                reason: "joint positions must be finite".into(),
+            });
+        }
+        let s = self.raw_sigmas(q0);
+        for &v in &s {
+            if v.is_nan() || v <= 1e-12 {
+                return Err(Error::Singular {
+                    measure: v,
+                    threshold: 1e-12,
+                });
+            }
+        }
+        self.sigma_ref = s;
+        self.reference = *q0;
+        Ok(self)
+    }
+
+    /// The pose at which the singularity measure is 1 (`θ = 0` unless set by
+    /// [`Chain::with_reference`]; at a singular `θ = 0` the measure is not normalised).
+    #[must_use]
+    pub fn reference(&self) -> &Vector<N> {
+        &self.reference
+    }
+    /// The base link's name.
+    #[must_use]
+    pub fn base_name(&self) -> &str {
+        &self.info.base
+    }
+    /// The tip link's name.
+    #[must_use]
+    pub fn tip_name(&self) -> &str {
+        &self.info.tip
+    }
+    /// The moving joints' names, base to tip.
+    #[must_use]
+    pub fn joint_names(&self) -> &[String] {
+        &self.info.names
+    }
+    /// The locked joints and their values.
+    #[must_use]
+    pub fn locked_joints(&self) -> &[(String, f64)] {
+        &self.info.locked
+    }
+    /// Each joint's kind.
+    #[must_use]
+    pub fn joint_kinds(&self) -> &[JointKind; N] {
+        &self.kinds
+    }
+    /// Each joint's limits.
+    #[must_use]
+    pub fn joint_limits(&self) -> &[JointLimits; N] {
+        &self.limits
+    }
+    /// The length scale `L` [m] of the singularity measure ([`ChainSpec::length_scale`]).
+    #[must_use]
+    pub fn length_scale(&self) -> f64 {
+        self.length_scale
+    }
+
+    /// One forward pass: the joint axes and origins in base axes and the tip pose.
+    #[inline(always)]
+    fn frames(&self, q: &Vector<N>) -> (Frames<N>, Pose) {
+        let mut fr = Frames {
+            z: [Vector::<3>::zeros(); N],
+            o: [Vector::<3>::zeros(); N],
+        };
+        let mut t = Pose::identity();
+        for i in 0..N {
+            t = t.compose(&self.placements[i]);
+            let z = t.rotation * self.axes[i];
+            fr.z[i] = z;
+            fr.o[i] = t.position;
+            match self.kinds[i] {
+                JointKind::Revolute => {
+                    t.rotation = so3::exp(&(z * q[i])) * t.rotation;
+                }
+                JointKind::Prismatic => t.position += z * q[i],
+            }
+        }
+        (fr, t.compose(&self.tip))
+    }
+
+    /// The tip pose `(p, base_R_tip)` at `q`.
+    #[must_use]
+    pub fn pose(&self, q: &Vector<N>) -> Pose {
+        self.frames(q).1
+    }
+
+    /// The 6×N geometric Jacobian from a forward pass.
+    #[inline(always)]
+    fn jacobian_from(&self, fr: &Frames<N>, p: &Vector<3>, j: &mut Matrix<6, N>) {
+        for i in 0..N {
+            let z = fr.z[i];
+            let (lin, ang) = match self.kinds[i] {
+                JointKind::Revolute => (z.cross(&(p - fr.o[i])), z),
+                JointKind::Prismatic => (z, Vector::<3>::zeros()),
+            };
+            for r in 0..3 {
+                j[(r, i)] = lin[r];
+                j[(r + 3, i)] = ang[r];
+            }
+        }
+    }
+
+    /// The 6×N geometric Jacobian at `q` (LOCAL_WORLD_ALIGNED: `[ṗ; ω] = J θ̇`).
+    #[must_use]
+    pub fn jacobian6(&self, q: &Vector<N>) -> Matrix<6, N> {
+        let (fr, x) = self.frames(q);
+        let mut j = Matrix::<6, N>::zeros();
+        self.jacobian_from(&fr, &x.position, &mut j);
+        j
+    }
+
+    /// Fills `out` with the full pose-task state at `(q, qd, w)`: pose, 6×N `J`, classical
+    /// `J̇` and `K_g` for the wrench `w = [f; m]` ([N], [N·m], base axes, at the tip origin).
+    /// Allocation-free; `O(N²)`.
+    #[inline]
+    pub fn kinematics_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        w: &Vector<6>,
+        out: &mut KinematicState<N, 6, Pose>,
+    ) {
+        let (fr, x) = self.frames(q);
+        out.x = x;
+        self.jacobian_from(&fr, &x.position, &mut out.j);
+        let j = &out.j;
+        let col = |i: usize| -> (Vector<3>, Vector<3>) {
+            (
+                Vector::<3>::new(j[(0, i)], j[(1, i)], j[(2, i)]),
+                Vector::<3>::new(j[(3, i)], j[(4, i)], j[(5, i)]),
+            )
+        };
+        let f = Vector::<3>::new(w[0], w[1], w[2]);
+        let m = Vector::<3>::new(w[3], w[4], w[5]);
+        // V_i = Σ_{k ≥ i} θ̇ₖ J_{k,v}, accumulated from the tip; Ω_i = Σ_{k<i, rev} θ̇ₖ zₖ.
+        let mut v_tail = [Vector::<3>::zeros(); N];
+        let mut acc = Vector::<3>::zeros();
+        for i in (0..N).rev() {
+            acc += col(i).0 * qd[i];
+            v_tail[i] = acc;
+        }
+        let mut omega = Vector::<3>::zeros();
+        // b_k = J_{k,v} × f.
+        let mut b = [Vector::<3>::zeros(); N];
+        for (k, bk) in b.iter_mut().enumerate() {
+            *bk = col(k).0.cross(&f);
+        }
+        for i in 0..N {
+            let (jv, jw) = col(i);
+            let (mut dv, dw) = (omega.cross(&jv), omega.cross(&jw));
+            let revolute = self.kinds[i] == JointKind::Revolute;
+            if revolute {
+                dv += fr.z[i].cross(&v_tail[i]);
+            }
+            for r in 0..3 {
+                out.j_dot[(r, i)] = dv[r];
+                out.j_dot[(r + 3, i)] = dw[r];
+            }
+            // Row i of K_g.
+            let a = jv.cross(&f) + jw.cross(&m);
+            for (k, bk) in b.iter().enumerate() {
+                out.k_g[(i, k)] = if k < i {
+                    if self.kinds[k] == JointKind::Revolute {
+                        fr.z[k].dot(&a)
+                    } else {
+                        0.0
+                    }
+                } else if revolute {
+                    fr.z[i].dot(bk)
+                } else {
+                    0.0
+                };
+            }
+            if revolute {
+                omega += fr.z[i] * qd[i];
+            }
+        }
+    }
+
+    /// The manipulator Hessian of the 6-row Jacobian: `h[k] = ∂J/∂θₖ` (6×N each).
+    pub fn hessian6_into(&self, q: &Vector<N>, h: &mut [Matrix<6, N>; N]) {
+        let (fr, x) = self.frames(q);
+        let mut j = Matrix::<6, N>::zeros();
+        self.jacobian_from(&fr, &x.position, &mut j);
+        for (k, hk) in h.iter_mut().enumerate() {
+            for i in 0..N {
+                let jv = Vector::<3>::new(j[(0, i)], j[(1, i)], j[(2, i)]);
+                let jw = Vector::<3>::new(j[(3, i)], j[(4, i)], j[(5, i)]);
+                let (dv, dw) = if k < i {
+                    if self.kinds[k] == JointKind::Revolute {
+                        (fr.z[k].cross(&jv), fr.z[k].cross(&jw))
+                    } else {
+                        (Vector::zeros(), Vector::zeros())
+                    }
+                } else if self.kinds[i] == JointKind::Revolute {
+                    let jkv = Vector::<3>::new(j[(0, k)], j[(1, k)], j[(2, k)]);
+                    (fr.z[i].cross(&jkv), Vector::zeros())
+                } else {
+                    (Vector::zeros(), Vector::zeros())
+                };
+                for r in 0..3 {
+                    hk[(r, i)] = dv[r];
+                    hk[(r + 3, i)] = dw[r];
+                }
+            }
+        }
+    }
+
+    /// `σ_min` of the scaled Jacobian `diag(I/L, I) J` (6-row) and of `J_v / L` (3-row), without
+    /// normalisation.
+    fn raw_sigmas(&self, q: &Vector<N>) -> [f64; 2] {
+        let j = self.jacobian6(q);
+        [
+            self.scaled_sigma_min(&j),
+            self.scaled_sigma_min(&j.fixed_rows::<3>(0).into_owned()),
+        ]
+    }
+
+    /// `σ_min` of `J` with its linear rows (the first three) divided by `L`.
+    #[inline]
+    fn scaled_sigma_min<const M: usize>(&self, j: &Matrix<M, N>) -> f64 {
+        let mut s = *j;
+        for r in 0..3.min(M) {
+            for c in 0..N {
+                s[(r, c)] /= self.length_scale;
+            }
+        }
+        sigma_min(&s)
+    }
+}
+
+/// The smallest singular value of `a` (the smallest of its `min(M, N)` values), from the
+/// eigenvalues of the smaller Gram matrix. Allocation-free.
+#[must_use]
+pub fn sigma_min<const M: usize, const N: usize>(a: &Matrix<M, N>) -> f64 {
+    let lambda = if M <= N {
+        min_eigenvalue(a * a.transpose())
+    } else {
+        min_eigenvalue(a.transpose() * a)
+    };
+    if lambda.is_nan() {
+        return f64::NAN;
+    }
+    lambda.max(0.0).sqrt()
+}
+
+/// Smallest eigenvalue of the symmetric matrix `g` by cyclic Jacobi rotations (quadratic
+/// convergence; at most 30 sweeps, ~6 for the sizes used here).
+fn min_eigenvalue<const K: usize>(mut g: Matrix<K, K>) -> f64 {
+    if g.iter().any(|v| !v.is_finite()) {
+        return f64::NAN;
+    }
+    let scale = g.amax();
+    if scale == 0.0 {
+        return 0.0;
+    }
+    for _ in 0..30 {
+        let mut off = 0.0;
+        for p in 0..K {
+            for q in p + 1..K {
+                off += g[(p, q)] * g[(p, q)];
+            }
+        }
+        if off.sqrt() <= 1e-17 * scale {
+            break;
+        }
+        for p in 0..K {
+            for q in p + 1..K {
+                let apq = g[(p, q)];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (g[(q, q)] - g[(p, p)]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..K {
+                    let (gkp, gkq) = (g[(k, p)], g[(k, q)]);
+                    g[(k, p)] = c * gkp - s * gkq;
+                    g[(k, q)] = s * gkp + c * gkq;
+                }
+                for k in 0..K {
+                    let (gpk, gqk) = (g[(p, k)], g[(q, k)]);
+                    g[(p, k)] = c * gpk - s * gqk;
+                    g[(q, k)] = s * gpk + c * gqk;
+                }
+            }
+        }
+    }
+    (0..K).map(|i| g[(i, i)]).fold(f64::INFINITY, f64::min)
+}
+
+impl<const N: usize> SerialChain<N, 6> for Chain<N> {
+    type Pose = Pose;
+
+    fn forward_kinematics(&self, q: &Vector<N>) -> Pose {
+        self.pose(q)
+    }
+    fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<6, N>) {
+        let (fr, x) = self.frames(q);
+        self.jacobian_from(&fr, &x.position, j);
+    }
+    fn hessian_into(&self, q: &Vector<N>, h: &mut [Matrix<6, N>; N]) {
+        self.hessian6_into(q, h);
+    }
+    /// `σ_min` of the scaled Jacobian at the reference pose.
+    fn manipulability_scale(&self) -> f64 {
+        self.sigma_ref[0]
+    }
+    #[inline]
+    fn kinematic_state_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<6>,
+        out: &mut KinematicState<N, 6, Pose>,
+    ) {
+        self.kinematics_into(q, qd, f, out);
+    }
+    /// `σ_min(diag(I/L, I) J) / σ_ref` (spec §8): dimensionless, invariant to the unit of
+    /// length, 1 at the reference pose and 0 at a singularity.
+    fn singularity_measure(&self, j: &Matrix<6, N>) -> f64 {
+        self.scaled_sigma_min(j) / self.sigma_ref[0]
+    }
+}
+
+impl<const N: usize> SerialChain<N, 3> for Chain<N> {
+    type Pose = Vector<3>;
+
+    fn forward_kinematics(&self, q: &Vector<N>) -> Vector<3> {
+        self.pose(q).position
+    }
+    fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<3, N>) {
+        j.copy_from(&self.jacobian6(q).fixed_rows::<3>(0));
+    }
+    fn hessian_into(&self, q: &Vector<N>, h: &mut [Matrix<3, N>; N]) {
+        let mut h6 = [Matrix::<6, N>::zeros(); N];
+        self.hessian6_into(q, &mut h6);
+        for (d, s) in h.iter_mut().zip(h6.iter()) {
+            d.copy_from(&s.fixed_rows::<3>(0));
+        }
+    }
+    /// `σ_min` of the scaled position Jacobian at the reference pose.
+    fn manipulability_scale(&self) -> f64 {
+        self.sigma_ref[1]
+    }
+    #[inline]
+    fn kinematic_state_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<3>,
+        out: &mut KinematicState<N, 3>,
+    ) {
+        let mut full = KinematicState::<N, 6, Pose>::default();
+        let w = Vector::<6>::new(f[0], f[1], f[2], 0.0, 0.0, 0.0);
+        self.kinematics_into(q, qd, &w, &mut full);
+        out.x = full.x.position;
+        out.j.copy_from(&full.j.fixed_rows::<3>(0));
+        out.j_dot.copy_from(&full.j_dot.fixed_rows::<3>(0));
+        out.k_g = full.k_g;
+    }
+    /// `σ_min(J_v / L) / σ_ref` for the position rows (spec §8).
+    fn singularity_measure(&self, j: &Matrix<3, N>) -> f64 {
+        self.scaled_sigma_min(j) / self.sigma_ref[1]
+    }
+}
+
+/// A [`Chain`] whose joint count is known only at run time: one of `Chain<1>` … `Chain<7>`.
+/// Use [`with_chain!`](crate::with_chain) to run const-generic code on it.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(missing_docs)]
+pub enum AnyChain {
+    J1(Chain<1>),
+    J2(Chain<2>),
+    J3(Chain<3>),
+    J4(Chain<4>),
+    J5(Chain<5>),
+    J6(Chain<6>),
+    J7(Chain<7>),
+}
+
+/// Runs `$body` with `$c` bound to the `&Chain<N>` inside an [`AnyChain`] and the constant
+/// `N` in scope as `$n`: `with_chain!(any, c, N => c.joint_names().len() == N)`.
+#[macro_export]
+macro_rules! with_chain {
+    ($any:expr, $c:ident, $n:ident => $body:expr) => {
+        match $any {
+            $crate::robot::AnyChain::J1($c) => {
+                const $n: usize = 1;
+                $body
+            }
+            $crate::robot::AnyChain::J2($c) => {
+                const $n: usize = 2;
+                $body
+            }
+            $crate::robot::AnyChain::J3($c) => {
+                const $n: usize = 3;
+                $body
+            }
+            $crate::robot::AnyChain::J4($c) => {
+                const $n: usize = 4;
+                $body
+            }
+            $crate::robot::AnyChain::J5($c) => {
+                const $n: usize = 5;
+                $body
+            }
+            $crate::robot::AnyChain::J6($c) => {
+                const $n: usize = 6;
+                $body
+            }
+            $crate::robot::AnyChain::J7($c) => {
+                const $n: usize = 7;
+                $body
+            }
+        }
+    };
+}
+
+impl AnyChain {
+    /// Compiles `spec` for its own number of joints.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `joints` for a chain with no moving joint, more than
+    /// [`MAX_JOINTS`], or one that fails [`ChainSpec::validate`].
+    pub fn new(spec: &ChainSpec) -> Result<Self> {
+        spec.validate()?;
+        Ok(match spec.dof() {
+            1 => AnyChain::J1(Chain::new(spec)?),
+            2 => AnyChain::J2(Chain::new(spec)?),
+            3 => AnyChain::J3(Chain::new(spec)?),
+            4 => AnyChain::J4(Chain::new(spec)?),
+            5 => AnyChain::J5(Chain::new(spec)?),
+            6 => AnyChain::J6(Chain::new(spec)?),
+            7 => AnyChain::J7(Chain::new(spec)?),
+            n => {
+                return Err(Error::InvalidParameter {
+                    field: "joints",
+                    reason: format!(
+                        "the chain from `{}` to `{}` has {n} moving joints; 1 to {MAX_JOINTS} are supported",
+                        spec.base, spec.tip
+                    ),
+                })
+            }
+        })
+    }
+
+    /// The number of moving joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        with_chain!(self, _c, N => N)
+    }
+
+    /// The moving joints' names, base to tip.
+    #[must_use]
+    pub fn joint_names(&self) -> &[String] {
+        with_chain!(self, c, _N => c.joint_names())
+    }
+}
+
+/// `Rot(axis, angle)` applied to `v`, used by the URDF reader for locked joints.
+pub(crate) fn joint_motion(kind: JointKind, axis: &Vector<3>, value: f64) -> Pose {
+    match kind {
+        JointKind::Revolute => Pose::new(Vector::zeros(), so3::exp(&(axis * value))),
+        JointKind::Prismatic => Pose::new(axis * value, Matrix::identity()),
+    }
+}

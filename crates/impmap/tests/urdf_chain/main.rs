@@ -1,0 +1,11 @@
+//! URDF chains: kinematics against Pinocchio's golden data, random chains against finite
+//! differences, the FUM SCARA's URDF against `PlanarArm`, and the catalogue of refused files.
+//! Each module is one behaviour.
+
+mod bad_urdf;
+mod common;
+mod golden_pinocchio;
+mod planar_urdf_matches_planar_arm;
+mod random_chains;
+mod singularity_measure;
+mod so3_exp_log;

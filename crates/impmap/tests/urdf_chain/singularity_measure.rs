@@ -1,0 +1,91 @@
+//! The 6-D and 3-D singularity measure (spec §8): σ_min of the Jacobian with its linear rows
+//! scaled by 1/L, normalised at the reference pose. It is 1 there, 0 at a known singularity
+//! (the UR5 with its wrist aligned), and does not change when every length is rescaled.
+
+use super::common::repo;
+use impmap::robot::{
+    chain_from_urdf_file, chain_from_urdf_str, sigma_min, Chain, ChainSelection, SerialChain,
+};
+use impmap::{Matrix, Vector};
+
+fn ur5() -> Chain<6> {
+    let spec = chain_from_urdf_file(
+        &repo().join("robots/ur5/ur5.urdf"),
+        &ChainSelection::to_tip("tool0"),
+    )
+    .unwrap();
+    Chain::<6>::new(&spec).unwrap()
+}
+
+fn q0() -> Vector<6> {
+    Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
+}
+
+#[test]
+fn one_at_the_reference_and_zero_with_the_wrist_aligned() {
+    let c = ur5().with_reference(&q0()).unwrap();
+    let m6 = SerialChain::<6, 6>::singularity_measure(&c, &c.jacobian6(&q0()));
+    assert!((m6 - 1.0).abs() < 1e-12, "{m6}");
+    let j3 = SerialChain::<6, 3>::jacobian(&c, &q0());
+    let m3 = SerialChain::<6, 3>::singularity_measure(&c, &j3);
+    assert!((m3 - 1.0).abs() < 1e-12, "{m3}");
+    // Wrist 2 at 0 aligns the axes of wrist 1 and wrist 3: a wrist singularity.
+    let mut q = q0();
+    q[4] = 0.0;
+    let m = SerialChain::<6, 6>::singularity_measure(&c, &c.jacobian6(&q));
+    assert!(m < 1e-12, "wrist-aligned measure {m:e}");
+    // And it grows continuously away from it.
+    q[4] = 1e-3;
+    let m_near = SerialChain::<6, 6>::singularity_measure(&c, &c.jacobian6(&q));
+    assert!(m_near > 1e-5 && m_near < 1e-2, "{m_near:e}");
+}
+
+#[test]
+fn invariant_to_the_unit_of_length() {
+    // The same 3-joint arm in metres and in millimetres.
+    let arm = |s: f64| {
+        format!(
+            "<robot name=\"a\"><link name=\"b\"/><link name=\"l1\"/><link name=\"l2\"/><link name=\"l3\"/><link name=\"t\"/>\
+             <joint name=\"j1\" type=\"revolute\"><parent link=\"b\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/><limit effort=\"1\" velocity=\"1\" lower=\"-3\" upper=\"3\"/></joint>\
+             <joint name=\"j2\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><origin xyz=\"0 0 {a}\"/><axis xyz=\"0 1 0\"/><limit effort=\"1\" velocity=\"1\" lower=\"-3\" upper=\"3\"/></joint>\
+             <joint name=\"j3\" type=\"revolute\"><parent link=\"l2\"/><child link=\"l3\"/><origin xyz=\"{b} 0 0\"/><axis xyz=\"0 1 0\"/><limit effort=\"1\" velocity=\"1\" lower=\"-3\" upper=\"3\"/></joint>\
+             <joint name=\"jt\" type=\"fixed\"><parent link=\"l3\"/><child link=\"t\"/><origin xyz=\"{c} 0 0\"/></joint></robot>",
+            a = 0.3 * s,
+            b = 0.4 * s,
+            c = 0.25 * s
+        )
+    };
+    let q = Vector::<3>::new(0.2, -0.4, 1.1);
+    let qr = Vector::<3>::new(0.0, -0.6, 0.9);
+    let mut measures = Vec::new();
+    for s in [1.0, 1000.0] {
+        let spec = chain_from_urdf_str(&arm(s), "a.urdf", &ChainSelection::to_tip("t")).unwrap();
+        let c = Chain::<3>::new(&spec).unwrap().with_reference(&qr).unwrap();
+        let j = SerialChain::<3, 3>::jacobian(&c, &q);
+        measures.push(SerialChain::<3, 3>::singularity_measure(&c, &j));
+        let j6 = c.jacobian6(&q);
+        measures.push(SerialChain::<3, 6>::singularity_measure(&c, &j6));
+    }
+    assert!((measures[0] - measures[2]).abs() < 1e-12, "{measures:?}");
+    assert!((measures[1] - measures[3]).abs() < 1e-12, "{measures:?}");
+    assert!(
+        measures[0] > 0.01 && (measures[0] - 1.0).abs() > 1e-3,
+        "{measures:?}"
+    );
+}
+
+#[test]
+fn sigma_min_matches_a_known_matrix() {
+    // diag(3, 2, 0.5) rotated: singular values 3, 2, 0.5.
+    let r = impmap::robot::so3::exp(&Vector::<3>::new(0.3, -0.8, 0.5));
+    let s = impmap::robot::so3::exp(&Vector::<3>::new(-1.1, 0.2, 0.7));
+    let a: Matrix<3, 3> = r * Matrix::<3, 3>::from_diagonal(&Vector::<3>::new(3.0, 2.0, 0.5)) * s;
+    assert!((sigma_min(&a) - 0.5).abs() < 1e-14);
+    // A 6×4 with orthonormal columns scaled: σ_min is the smallest scale.
+    let mut b = Matrix::<6, 4>::zeros();
+    for (i, v) in [1.5, 0.25, 4.0, 0.9].iter().enumerate() {
+        b[(i, i)] = *v;
+    }
+    assert!((sigma_min(&b) - 0.25).abs() < 1e-15);
+    assert!((sigma_min(&b.transpose()) - 0.25).abs() < 1e-15);
+}
