@@ -11,7 +11,7 @@ use std::path::PathBuf;
     name = "impmap",
     version,
     propagate_version = true,
-    after_help = "Examples:\n  impmap paper                          reproduce the paper's simulation into out/paper-simulation\n  impmap simulate my.toml --out res     run a scenario file\n  impmap check my.toml                  validate a scenario file\n  impmap map --q1 0 --q2 90 --fy -20    joint impedance of each method at one state\n  impmap experiment                     the paper's hardware experiment, in software, into out/paper-experiment\n  impmap replay push.csv --method ldmm  a recorded force log through the controller"
+    after_help = "Examples:\n  impmap paper                          reproduce the paper's simulation into out/paper-simulation\n  impmap simulate my.toml --out res     run a scenario file\n  impmap check my.toml                  validate a scenario file\n  impmap map --q1 0 --q2 90 --fy -20    joint impedance of each method at one state\n  impmap kinematics --urdf robots/ur5/ur5.urdf --tip tool0 --q 0,-1.2,1.5,-1.9,-1.5,0.4 --json\n  impmap experiment                     the paper's hardware experiment, in software, into out/paper-experiment\n  impmap replay push.csv --method ldmm  a recorded force log through the controller"
 )]
 pub struct Cli {
     /// The command to run.
@@ -47,8 +47,13 @@ pub enum Command {
         file: PathBuf,
     },
     /// Print the joint-space impedance (M_θ, D_θ, K_θ; LDMM: K'_θ) of every method at one
-    /// state (θ, θ̇, F), using the gains and robot of a scenario.
+    /// state (θ, θ̇, F): of the planar arm of a scenario (--q1, --q2), or of a URDF chain
+    /// (--urdf, --tip, --q and the Cartesian gains).
     Map(MapArgs),
+    /// Print the exact kinematics of a URDF chain at one state: the tip pose (p, R), the 6×N
+    /// Jacobian J, its time derivative J̇ and the geometric stiffness K_g = ∂(Jᵀw)/∂θ, in
+    /// Pinocchio's LOCAL_WORLD_ALIGNED convention, and the singularity measure.
+    Kinematics(KinematicsArgs),
     /// The paper's experiment on the real robot, in software (spec §5): a simulated operator
     /// pushes the end-effector along −y; SMM, CCT and LDMM run one after another through the
     /// admittance controller, the joint position controller and the rigid-body arm, each
@@ -112,21 +117,128 @@ pub struct ReplayArgs {
     pub plant: ReplayPlant,
 }
 
+/// The unit of joint angles on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AngleUnit {
+    /// Radians (and rad/s for velocities).
+    Rad,
+    /// Degrees (and deg/s for velocities).
+    Deg,
+}
+
+impl AngleUnit {
+    /// Factor from this unit to radians.
+    #[must_use]
+    pub fn to_rad(self) -> f64 {
+        match self {
+            AngleUnit::Rad => 1.0,
+            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+        }
+    }
+}
+
+/// Which URDF chain to use: file, tip, base and locked joints (shared by `kinematics` and
+/// `map`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ChainArgs {
+    /// The URDF file.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// The tip link: the frame whose origin and orientation are the pose.
+    #[arg(long, value_name = "LINK")]
+    pub tip: Option<String>,
+    /// The base link, whose frame p, R and J are expressed in [default: the root link].
+    #[arg(long, value_name = "LINK")]
+    pub base: Option<String>,
+    /// Hold a joint at a value [rad or m, whatever --unit says], e.g.
+    /// --lock panda_finger_joint1=0. Repeatable.
+    #[arg(long, value_name = "JOINT=VALUE", allow_hyphen_values = true)]
+    pub lock: Vec<String>,
+    /// Joint positions, one per moving joint in chain order, comma-separated [--unit for
+    /// revolute joints; m for prismatic joints].
+    #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+    pub q: Option<String>,
+    /// Joint velocities [--unit per second; m/s for prismatic joints] [default: zero].
+    #[arg(long, value_name = "V1,V2,...", allow_hyphen_values = true)]
+    pub qd: Option<String>,
+    /// The wrench w = [f; m] at the tip origin in base axes [N, N·m] [default: zero]. `map`
+    /// with a position task takes the force (3 values) alone.
+    #[arg(long, value_name = "FX,FY,FZ,MX,MY,MZ", allow_hyphen_values = true)]
+    pub wrench: Option<String>,
+    /// The unit of revolute joint positions and velocities in --q, --qd and --lock.
+    #[arg(long, value_enum, default_value_t = AngleUnit::Rad)]
+    pub unit: AngleUnit,
+    /// Where the singularity measure is 1 (same units as --q) [default: θ = 0 when it is not
+    /// singular there, else the measure is σ_min itself, not normalised].
+    #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+    pub q0: Option<String>,
+}
+
+/// Arguments of `impmap kinematics`.
+#[derive(Debug, clap::Args)]
+pub struct KinematicsArgs {
+    /// The chain and the state.
+    #[command(flatten)]
+    pub chain: ChainArgs,
+    /// Print one JSON object (joint_names, p, R, J, J_dot, K_g, singularity_measure, …)
+    /// instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The task of a URDF chain in `impmap map`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TaskKind {
+    /// Position and orientation of the tip (6-D; gains 6×6).
+    Pose,
+    /// Position of the tip origin (3-D; gains 3×3).
+    Position,
+}
+
 /// Arguments of `impmap map`.
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
-    /// Joint position θ1 [deg].
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    pub q1: f64,
-    /// Joint position θ2 [deg].
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    pub q2: f64,
+    /// Joint position θ1 of the planar arm [deg].
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        required_unless_present = "urdf",
+        conflicts_with = "urdf"
+    )]
+    pub q1: Option<f64>,
+    /// Joint position θ2 of the planar arm [deg].
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        required_unless_present = "urdf",
+        conflicts_with = "urdf"
+    )]
+    pub q2: Option<f64>,
+    /// A URDF chain instead of the planar arm (with --tip, --q, the gains, …).
+    #[command(flatten)]
+    pub chain: ChainArgs,
+    /// URDF chains: the task the gains are for.
+    #[arg(long, value_enum, default_value_t = TaskKind::Pose)]
+    pub task: TaskKind,
+    /// URDF chains: the Cartesian mass M_x, the diagonal (3 or 6 values) or the whole matrix
+    /// row by row (9 or 36), comma-separated [kg; kg·m² for the rotation block].
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub mass: Option<String>,
+    /// URDF chains: the Cartesian damping D_x, as --mass [N·s/m; N·m·s/rad].
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub damping: Option<String>,
+    /// URDF chains: the Cartesian stiffness K_x, as --mass [N/m; N·m/rad].
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub stiffness: Option<String>,
     /// Joint velocity θ̇1 [rad/s] (enters LDMM's damping through J̇).
     #[arg(
         long,
         value_name = "RAD/S",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        conflicts_with = "urdf"
     )]
     pub qd1: f64,
     /// Joint velocity θ̇2 [rad/s].
@@ -134,18 +246,31 @@ pub struct MapArgs {
         long,
         value_name = "RAD/S",
         default_value_t = 0.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        conflicts_with = "urdf"
     )]
     pub qd2: f64,
     /// External force along x, base frame [N] (enters CCT's stiffness through K_g).
-    #[arg(long, value_name = "N", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        conflicts_with = "urdf"
+    )]
     pub fx: f64,
     /// External force along y, base frame [N].
-    #[arg(long, value_name = "N", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        conflicts_with = "urdf"
+    )]
     pub fy: f64,
     /// Scenario whose robot and Cartesian gains to use [default: the embedded canonical
     /// scenario: FUM SCARA, M_x = diag(10, 10), D_x = diag(100, 100), K_x = diag(100, 100)].
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "urdf")]
     pub scenario: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]

@@ -106,9 +106,14 @@ fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {
 /// # Errors
 /// [`AppError::Usage`] for a non-finite flag value; scenario errors of `--scenario`.
 pub fn map(args: &MapArgs) -> AppResult<String> {
+    let (Some(q1), Some(q2)) = (args.q1, args.q2) else {
+        return Err(AppError::Usage(
+            "--q1 and --q2 are required (or --urdf with --q)".into(),
+        ));
+    };
     for (name, v) in [
-        ("--q1", args.q1),
-        ("--q2", args.q2),
+        ("--q1", q1),
+        ("--q2", q2),
         ("--qd1", args.qd1),
         ("--qd2", args.qd2),
         ("--fx", args.fx),
@@ -122,7 +127,7 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
         Some(p) => Scenario::load(p)?,
         None => Scenario::canonical()?,
     };
-    let q = Vector::<2>::new(args.q1.to_radians(), args.q2.to_radians());
+    let q = Vector::<2>::new(q1.to_radians(), q2.to_radians());
     let qd = Vector::<2>::new(args.qd1, args.qd2);
     let f = Vector::<2>::new(args.fx, args.fy);
     let kin = scn.robot.kinematic_state(&q, &qd, &f);
@@ -152,7 +157,7 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
         let v = serde_json::json!({
             "robot": scn.robot_kind.name(),
             "link_lengths": scn.robot.link_lengths(),
-            "q_deg": [args.q1, args.q2],
+            "q_deg": [q1, q2],
             "q_rad": [q[0], q[1]],
             "qd": [qd[0], qd[1]],
             "force": [f[0], f[1]],
@@ -169,8 +174,8 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
     let mut out = format!(
         "{} at θ = ({}°, {}°), θ̇ = ({}, {}) rad/s, F = ({}, {}) N: X = ({:.6}, {:.6}) m, |sin θ2| = {:.4}{}\n\n",
         scn.robot_kind.name(),
-        args.q1,
-        args.q2,
+        q1,
+        q2,
         args.qd1,
         args.qd2,
         args.fx,

@@ -43,12 +43,27 @@ pub enum AppError {
         /// The cause.
         message: String,
     },
+    /// A URDF file is unreadable, malformed, or its chain is refused (file, line, element).
+    #[error(transparent)]
+    Urdf(impmap::robot::UrdfError),
     /// An error of the core library.
     #[error(transparent)]
     Core(#[from] impmap::Error),
     /// Invalid command-line usage.
     #[error("{0}")]
     Usage(String),
+}
+
+impl AppError {
+    /// The process exit code: 2 for usage errors (a wrong flag value, an unknown link or
+    /// joint, a URDF that cannot be used), 1 for everything else.
+    #[must_use]
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            AppError::Usage(_) | AppError::Urdf(_) => 2,
+            _ => 1,
+        }
+    }
 }
 
 /// Result alias of the application.

@@ -7,6 +7,7 @@ mod commands;
 mod error;
 mod experiment;
 mod export;
+mod kinematics;
 mod output;
 mod plots;
 mod record;
@@ -44,7 +45,15 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             Ok(())
         }
         Command::Map(args) => {
-            print!("{}", commands::map(&args)?);
+            if args.chain.urdf.is_some() {
+                print!("{}", kinematics::map(&args)?);
+            } else {
+                print!("{}", commands::map(&args)?);
+            }
+            Ok(())
+        }
+        Command::Kinematics(args) => {
+            print!("{}", kinematics::kinematics(&args)?);
             Ok(())
         }
         Command::Experiment { file, out } => {
@@ -94,7 +103,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(e.exit_code())
         }
     }
 }
