@@ -19,30 +19,51 @@ fn bench_chain<const N: usize>(c: &mut Criterion, name: &str, chain: &Chain<N>, 
     g.bench_function(format!("{name}/full_state"), |b| {
         b.iter(|| chain.kinematics_into(black_box(&q), black_box(&qd), black_box(&w), &mut kin))
     });
-    g.bench_function(format!("{name}/jacobian"), |b| b.iter(|| black_box(chain.jacobian6(black_box(&q)))));
-    g.bench_function(format!("{name}/pose"), |b| b.iter(|| black_box(chain.pose(black_box(&q)))));
+    g.bench_function(format!("{name}/jacobian"), |b| {
+        b.iter(|| black_box(chain.jacobian6(black_box(&q))))
+    });
+    g.bench_function(format!("{name}/pose"), |b| {
+        b.iter(|| black_box(chain.pose(black_box(&q))))
+    });
     let mut h = [Matrix::<6, N>::zeros(); N];
-    g.bench_function(format!("{name}/hessian"), |b| b.iter(|| chain.hessian6_into(black_box(&q), &mut h)));
+    g.bench_function(format!("{name}/hessian"), |b| {
+        b.iter(|| chain.hessian6_into(black_box(&q), &mut h))
+    });
     g.finish();
 }
 
 fn bench_all(c: &mut Criterion) {
     let ur5 = chain_from_urdf_file(&repo("robots/ur5/ur5.urdf"), &ChainSelection::to_tip("tool0")).unwrap();
     let ur5 = Chain::<6>::new(&ur5).unwrap();
-    bench_chain(c, "ur5", &ur5, Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4]));
+    bench_chain(
+        c,
+        "ur5",
+        &ur5,
+        Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4]),
+    );
     let sel = ChainSelection {
         base: None,
         tip: "panda_hand_tcp".into(),
-        lock: vec![("panda_finger_joint1".into(), 0.0), ("panda_finger_joint2".into(), 0.0)],
+        lock: vec![
+            ("panda_finger_joint1".into(), 0.0),
+            ("panda_finger_joint2".into(), 0.0),
+        ],
     };
     let panda_path = repo("robots/panda/panda.urdf");
     let panda = Chain::<7>::new(&chain_from_urdf_file(&panda_path, &sel).unwrap()).unwrap();
-    bench_chain(c, "panda", &panda, Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]));
+    bench_chain(
+        c,
+        "panda",
+        &panda,
+        Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]),
+    );
 
     let text = std::fs::read_to_string(&panda_path).unwrap();
     let mut g = c.benchmark_group("chain_build");
     g.bench_function("panda/parse_and_build", |b| {
-        b.iter(|| Chain::<7>::new(&chain_from_urdf_str(black_box(&text), "panda.urdf", &sel).unwrap()).unwrap())
+        b.iter(|| {
+            Chain::<7>::new(&chain_from_urdf_str(black_box(&text), "panda.urdf", &sel).unwrap()).unwrap()
+        })
     });
     g.finish();
 }

@@ -15,7 +15,7 @@ pub mod so3;
 mod urdf;
 
 pub use chain::{sigma_min, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
-pub use planar::PlanarArm;
+pub use planar::{PlanarArm, PlanarPoseArm};
 pub use pose::{Pose, TaskPose};
 #[cfg(feature = "urdf")]
 pub use urdf::{chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError};

@@ -175,3 +175,68 @@ impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
         }
     }
 }
+
+/// A planar arm with the planar pose task `(x, y, φ)`: the tip position [m] and the
+/// orientation of the last link `φ = θ₁ + … + θ_N` [rad], base frame. For `N = 3` the task is
+/// square. `φ` is an exact SO(2) coordinate, so the analytic and geometric Jacobians coincide
+/// (the third row is all ones) and its deviation is the plain difference; a wrench is
+/// `(Fx, Fy, τz)` [N, N, N·m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarPoseArm<const N: usize> {
+    arm: PlanarArm<N>,
+}
+
+impl<const N: usize> PlanarPoseArm<N> {
+    /// The pose task of `arm`.
+    #[must_use]
+    pub const fn new(arm: PlanarArm<N>) -> Self {
+        Self { arm }
+    }
+    /// The underlying arm (its position task).
+    #[must_use]
+    pub fn arm(&self) -> &PlanarArm<N> {
+        &self.arm
+    }
+}
+
+impl<const N: usize> SerialChain<N, 3> for PlanarPoseArm<N> {
+    type Pose = Vector<3>;
+
+    fn forward_kinematics(&self, q: &Vector<N>) -> Vector<3> {
+        let s = self.arm.suffix_sums(q);
+        Vector::<3>::new(s[0][0], s[0][1], q.sum())
+    }
+
+    fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<3, N>) {
+        let s = self.arm.suffix_sums(q);
+        for k in 0..N {
+            j[(0, k)] = -s[k][1];
+            j[(1, k)] = s[k][0];
+            j[(2, k)] = 1.0;
+        }
+    }
+
+    fn hessian_into(&self, q: &Vector<N>, h: &mut [Matrix<3, N>; N]) {
+        let s = self.arm.suffix_sums(q);
+        for (jj, hj) in h.iter_mut().enumerate() {
+            for k in 0..N {
+                let m = jj.max(k);
+                hj[(0, k)] = -s[m][0];
+                hj[(1, k)] = -s[m][1];
+                hj[(2, k)] = 0.0;
+            }
+        }
+    }
+
+    /// `l₁ l₂` for three links (`det J = l₁ l₂ sin θ₂`, as for the 2R position task);
+    /// otherwise `(Σ lᵢ)² / 4`.
+    fn manipulability_scale(&self) -> f64 {
+        let l = self.arm.link_lengths();
+        if N == 3 {
+            l[0] * l[1]
+        } else {
+            let r = self.arm.reach();
+            r * r / 4.0
+        }
+    }
+}

@@ -5,6 +5,7 @@
 mod bad_urdf;
 mod common;
 mod golden_pinocchio;
+mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod random_chains;
 mod singularity_measure;
