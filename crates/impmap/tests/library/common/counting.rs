@@ -1,9 +1,9 @@
-//! A counting global allocator for the zero-allocation tests. The count is per thread, so the
-//! test harness's own threads (output capture, timers) cannot disturb a measurement.
+//! A counting global allocator for the zero-allocation tests. The count is per thread, so
+//! neither the test harness's own threads (output capture, timers) nor the other tests running
+//! in parallel in the same binary can disturb a measurement.
 //!
-//! A test file installs it with
-//! `#[global_allocator] static GLOBAL: common::counting::Counting = common::counting::Counting;`
-//! and measures with [`allocations_in`].
+//! The test binary's `main.rs` installs it as the global allocator of all the tests; a test
+//! measures with [`allocations_in`] (or [`allocations`] before and after).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

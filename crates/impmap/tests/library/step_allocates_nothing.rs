@@ -9,12 +9,9 @@ use impmap::robot::PlanarArm;
 use impmap::sim::{Comparison, ComparisonConfig};
 use impmap::{CartesianGains, Vector};
 
-mod common;
+use crate::common;
 
-use common::counting::{allocations_in, Counting};
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use common::counting::allocations_in;
 
 fn gains() -> CartesianGains<2> {
     CartesianGains::diagonal([10.0; 2], [100.0; 2], [100.0; 2]).unwrap()

@@ -3,7 +3,7 @@
 //! sensor cut-off at or above the control rate's Nyquist frequency 1/(2·control_period).
 //! The nearest valid values are accepted.
 
-mod common;
+use crate::common;
 use common::*;
 
 fn check_accepts(text: &str) {

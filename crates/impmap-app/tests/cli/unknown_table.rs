@@ -1,7 +1,7 @@
 //! An unknown table is named once, by its own header: `[bogus]` as `bogus`, `[gains.extra]` as
 //! `gains.extra`, and an experiment file given to `check` at its first experiment-only table.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

@@ -7,12 +7,9 @@ use impmap::mapping::Method;
 use impmap::robot::PlanarArm;
 use impmap::{CartesianGains, Matrix, Vector};
 
-mod common;
+use crate::common;
 
-use common::counting::{allocations, Counting};
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use common::counting::allocations;
 
 #[test]
 fn update_allocates_nothing_whatever_the_data() {

@@ -2,7 +2,7 @@
 //! LDMM) stays well inside the workspace: both failures are recorded with their time and
 //! reason, the run still succeeds, and every other result is written.
 
-mod common;
+use crate::common;
 use common::*;
 
 /// θ0 = (0°, 40°), a 12 N sin² push along +y: the Cartesian reference moves about 0.1 m and

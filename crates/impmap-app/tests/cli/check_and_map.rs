@@ -1,6 +1,6 @@
 //! `impmap check`, `impmap map` and the `--help` of every command.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

@@ -9,12 +9,9 @@ use impmap::plant::{
 };
 use impmap::Vector;
 
-mod common;
+use crate::common;
 
-use common::counting::{allocations, Counting};
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use common::counting::allocations;
 
 fn command(t: f64) -> JointCommand {
     let w = 3.0;

@@ -1,7 +1,7 @@
 //! Invalid experiment files: every error names the file, the line and the dotted key, the
 //! command fails, and nothing is written.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

@@ -4,7 +4,7 @@
 //! state-dependent load is integrated to the solver's order; no load is `step` bit for bit; the
 //! ideal plant never evaluates the load.
 
-mod common;
+use crate::common;
 
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{

@@ -3,7 +3,7 @@
 //! located at its data row, not at the header; rows after `#` comment lines are located at
 //! their own line.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]
@@ -31,7 +31,7 @@ fn an_out_that_is_a_file_is_named_and_left_alone() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("push.csv"),
-        include_str!("../../../scenarios/example-push.csv"),
+        include_str!("../../../../scenarios/example-push.csv"),
     )
     .unwrap();
     std::fs::write(dir.path().join("p.toml"), CANONICAL).unwrap();

@@ -2,7 +2,7 @@
 //! they stay exactly at equilibrium, and for small forces their error against CIC grows as the
 //! square of the force amplitude, so error / displacement vanishes as the amplitude does.
 
-mod common;
+use crate::common;
 
 use impmap::force::ConstantForce;
 use impmap::mapping::Method;

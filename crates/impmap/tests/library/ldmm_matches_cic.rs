@@ -2,7 +2,7 @@
 //! end-effector of the LDMM joint law stays on the CIC trajectory to integration roundoff,
 //! while SMM and CCT visibly leave it.
 
-mod common;
+use crate::common;
 
 use impmap::force::ForceProfile;
 use impmap::mapping::Method;

@@ -1,7 +1,7 @@
 //! `impmap paper`: the embedded canonical scenario writes every output file, with the
 //! documented CSV header and summary fields, and LDMM reproduces CIC while SMM and CCT do not.
 
-mod common;
+use crate::common;
 use common::*;
 
 const MODEL_COLUMNS: [&str; 21] = [

@@ -3,7 +3,7 @@
 //! control cycles per run (`run.end_time`), and at most 1e6 rows of `timeseries.csv`
 //! (`simulation.output_interval`, `run.output_interval`); just inside the limits is accepted.
 
-mod common;
+use crate::common;
 use common::*;
 
 #[test]

@@ -1,7 +1,7 @@
 //! Scenarios driven by a recorded force log (CSV): the path is relative to the scenario file,
 //! the log is interpolated linearly, and a malformed row is reported with its line.
 
-mod common;
+use crate::common;
 use common::*;
 use std::fmt::Write as _;
 

@@ -2,11 +2,11 @@
 //! commands reproduce the CIC response to the same processed force; a malformed log names its
 //! line, fails and writes nothing.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 
-const EXAMPLE: &str = include_str!("../../../scenarios/example-push.csv");
+const EXAMPLE: &str = include_str!("../../../../scenarios/example-push.csv");
 
 fn replay(dir: &Path, log: &str, extra: &[&str]) -> (std::process::Output, std::path::PathBuf) {
     let file = dir.join("push.csv");
@@ -107,7 +107,7 @@ fn a_malformed_log_names_its_line_and_writes_nothing() {
 #[test]
 fn a_rotated_sensor_frame_is_turned_into_the_base_frame() {
     let dir = tempfile::tempdir().unwrap();
-    let shipped = include_str!("../../../scenarios/paper-experiment.toml");
+    let shipped = include_str!("../../../../scenarios/paper-experiment.toml");
     let rotated = replace_line(
         shipped,
         "cutoff_hz = 20.0",

@@ -3,7 +3,7 @@
 //! file reaches the folder, a successful run replaces its own files and keeps every other
 //! entry, and no staging folder is left behind either way.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 
@@ -20,7 +20,7 @@ fn setup() -> tempfile::TempDir {
     std::fs::write(dir.path().join("p.toml"), CANONICAL).unwrap();
     std::fs::write(
         dir.path().join("push.csv"),
-        include_str!("../../../scenarios/example-push.csv"),
+        include_str!("../../../../scenarios/example-push.csv"),
     )
     .unwrap();
     dir

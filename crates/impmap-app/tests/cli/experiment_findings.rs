@@ -3,7 +3,7 @@
 //! SMM and CCT drift off the axis; LDMM's remaining error is the position controller's and
 //! shrinks as its gains rise, vanishing with an ideal plant; every run has its own force.
 
-mod common;
+use crate::common;
 use common::*;
 use serde_json::Value;
 use std::path::Path;

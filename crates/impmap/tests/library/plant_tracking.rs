@@ -2,7 +2,7 @@
 //! shrinks as the gains rise (the source of LDMM's residual hardware error), vanishes for the
 //! ideal plant, and the sampled-loop stability bound matches the simulation.
 
-mod common;
+use crate::common;
 
 use impmap::integrate::PhaseState;
 use impmap::plant::{

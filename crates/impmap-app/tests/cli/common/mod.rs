@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 /// The canonical scenario's text, as shipped.
-pub const CANONICAL: &str = include_str!("../../../../scenarios/paper-simulation.toml");
+pub const CANONICAL: &str = include_str!("../../../../../scenarios/paper-simulation.toml");
 
 /// Runs `impmap` with `args` in `cwd`.
 pub fn impmap(cwd: &Path, args: &[&str]) -> Output {
@@ -108,7 +108,7 @@ pub fn no_staging_left(dir: &Path) {
 }
 
 /// The shipped experiment file.
-pub const EXPERIMENT: &str = include_str!("../../../../scenarios/paper-experiment.toml");
+pub const EXPERIMENT: &str = include_str!("../../../../../scenarios/paper-experiment.toml");
 
 /// Runs `impmap experiment` on the shipped file with the line starting with `from` replaced by
 /// `to`; asserts failure, an error at `key` on the last line of `to` (the line the edit

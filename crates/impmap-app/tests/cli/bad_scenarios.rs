@@ -1,7 +1,7 @@
 //! Malformed scenarios: each is rejected with a message naming the file, the 1-based line and
 //! the dotted key, exits non-zero, and writes nothing.
 
-mod common;
+use crate::common;
 use common::*;
 
 /// One bad-input case: replace the line starting with `from` by `to`, expect an error at the

@@ -1,0 +1,22 @@
+//! The `impmap` command-line tool's integration tests, built as one test binary (one binary
+//! links much faster than one per file). Each module is one behaviour, named after it;
+//! `common` holds the helpers that run the built `impmap` binary and edit the shipped scenarios.
+//!
+//! Every test runs `impmap` as a child process in a temporary folder of its own, so the tests
+//! share no working directory or environment variable.
+
+mod common;
+
+mod bad_scenarios;
+mod check_and_map;
+mod experiment_bad_config;
+mod experiment_findings;
+mod force_log;
+mod output_folder;
+mod paper_outputs;
+mod replay_log;
+mod singular_run;
+mod size_caps;
+mod small_messages;
+mod suspicious_inputs;
+mod unknown_table;
