@@ -22,7 +22,7 @@ fn command(t: f64) -> JointCommand {
     }
 }
 
-// One test function only, so no other test thread allocates while we count.
+// The count is this thread's own: the other tests of the binary may allocate meanwhile.
 #[test]
 fn control_periods_allocate_nothing() {
     let p = PlantParams::fum_scara();

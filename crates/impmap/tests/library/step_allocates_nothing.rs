@@ -23,6 +23,31 @@ fn the_counter_sees_allocations() {
 }
 
 #[test]
+fn the_counter_ignores_other_threads() {
+    // All the tests share one binary and its allocator: another thread's allocations, made
+    // while this one measures, must not count here.
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    let stop = AtomicBool::new(false);
+    let made = AtomicU64::new(0);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            while !stop.load(Ordering::Relaxed) {
+                drop(std::hint::black_box(vec![1u8; 64]));
+                made.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        let start = made.load(Ordering::Relaxed);
+        let n = allocations_in(|| {
+            while made.load(Ordering::Relaxed) < start + 10_000 {
+                std::hint::spin_loop();
+            }
+        });
+        stop.store(true, Ordering::Relaxed);
+        assert_eq!(n, 0, "{n} allocations of another thread counted here");
+    });
+}
+
+#[test]
 fn comparison_step_allocates_nothing() {
     for solver in Solver::ALL {
         let cfg = ComparisonConfig {
