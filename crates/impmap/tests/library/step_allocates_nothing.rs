@@ -9,12 +9,9 @@ use impmap::robot::PlanarArm;
 use impmap::sim::{Comparison, ComparisonConfig};
 use impmap::{CartesianGains, Vector};
 
-mod common;
+use crate::common;
 
-use common::counting::{allocations_in, Counting};
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+use common::counting::allocations_in;
 
 fn gains() -> CartesianGains<2> {
     CartesianGains::diagonal([10.0; 2], [100.0; 2], [100.0; 2]).unwrap()
@@ -23,6 +20,31 @@ fn gains() -> CartesianGains<2> {
 #[test]
 fn the_counter_sees_allocations() {
     assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+}
+
+#[test]
+fn the_counter_ignores_other_threads() {
+    // All the tests share one binary and its allocator: another thread's allocations, made
+    // while this one measures, must not count here.
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    let stop = AtomicBool::new(false);
+    let made = AtomicU64::new(0);
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            while !stop.load(Ordering::Relaxed) {
+                drop(std::hint::black_box(vec![1u8; 64]));
+                made.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        let start = made.load(Ordering::Relaxed);
+        let n = allocations_in(|| {
+            while made.load(Ordering::Relaxed) < start + 10_000 {
+                std::hint::spin_loop();
+            }
+        });
+        stop.store(true, Ordering::Relaxed);
+        assert_eq!(n, 0, "{n} allocations of another thread counted here");
+    });
 }
 
 #[test]
