@@ -20,3 +20,4 @@ mod size_caps;
 mod small_messages;
 mod suspicious_inputs;
 mod unknown_table;
+mod urdf_kinematics_and_map;

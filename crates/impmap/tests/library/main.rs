@@ -39,3 +39,4 @@ mod singular_lane_stops_alone;
 mod smm_cct_second_order_error;
 mod solver_convergence;
 mod step_allocates_nothing;
+mod urdf;

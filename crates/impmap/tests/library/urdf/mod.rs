@@ -1,10 +1,11 @@
-//! URDF chains: kinematics against Pinocchio's golden data, random chains against finite
+//! URDF chains (one module of the library test binary): kinematics against Pinocchio's golden data, random chains against finite
 //! differences, the FUM SCARA's URDF against `PlanarArm`, and the catalogue of refused files.
 //! Each module is one behaviour.
 
 mod bad_urdf;
-mod common;
+pub mod common;
 mod golden_pinocchio;
+mod kinematics_allocates_nothing;
 mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod random_chains;
