@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Compares the outputs of two revisions of impmap: every CSV byte for byte, and every number
+# of every summary.json (keys present in both; renamed keys are listed, not compared).
+#
+#   tools/compare-outputs.sh BASE [HEAD]      # revisions; HEAD defaults to the working tree
+#
+# It builds each revision in a temporary worktree (release profile, shared target folder),
+# runs `paper`, `experiment` and `replay scenarios/example-push.csv` (ldmm and cic, ideal and
+# scenario plant) into a folder per revision, and diffs them. Timing keys
+# (`*seconds*`) and provenance keys are skipped. Exit code 0 when identical.
+set -euo pipefail
+top=$(git rev-parse --show-toplevel)
+base=${1:?usage: tools/compare-outputs.sh BASE [HEAD]}
+head=${2:-}
+work=$(mktemp -d)
+trap 'git -C "$top" worktree remove --force "$work/base-src" >/dev/null 2>&1 || true; [ -z "$head" ] || git -C "$top" worktree remove --force "$work/head-src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$top/target/compare}"
+
+build_and_run() { # src out
+  local src=$1 out=$2
+  (cd "$src" && cargo build --release -q -p impmap-app)
+  local bin="$CARGO_TARGET_DIR/release/impmap"
+  mkdir -p "$out"
+  (cd "$src" &&
+    "$bin" paper --out "$out/paper" >/dev/null &&
+    "$bin" experiment --out "$out/experiment" >/dev/null &&
+    "$bin" replay scenarios/example-push.csv --out "$out/replay-ldmm" >/dev/null &&
+    "$bin" replay scenarios/example-push.csv --method cic --out "$out/replay-cic" >/dev/null &&
+    "$bin" replay scenarios/example-push.csv --plant scenario --out "$out/replay-plant" >/dev/null)
+}
+
+git -C "$top" worktree add --detach "$work/base-src" "$base" >/dev/null
+build_and_run "$work/base-src" "$work/base"
+if [ -n "$head" ]; then
+  git -C "$top" worktree add --detach "$work/head-src" "$head" >/dev/null
+  build_and_run "$work/head-src" "$work/head"
+else
+  build_and_run "$top" "$work/head"
+fi
+
+status=0
+while IFS= read -r f; do
+  rel=${f#"$work/base/"}
+  if ! cmp -s "$f" "$work/head/$rel"; then
+    echo "CSV differs: $rel"
+    status=1
+  fi
+done < <(find "$work/base" -name '*.csv' | sort)
+
+python3 - "$work/base" "$work/head" <<'PY' || status=1
+import json, pathlib, sys
+base, head = map(pathlib.Path, sys.argv[1:3])
+bad = 0
+def walk(a, b, path):
+    global bad
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in a:
+            if "seconds" in k or k in ("provenance", "impmap_version", "git_commit", "date"):
+                continue
+            if k in b:
+                walk(a[k], b[k], f"{path}.{k}")
+            else:
+                print(f"key only in BASE (renamed or removed): {path}.{k}")
+    elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            walk(x, y, f"{path}[{i}]")
+    elif a != b:
+        print(f"differs: {path}: {a!r} != {b!r}")
+        bad += 1
+for f in sorted(base.rglob("summary.json")):
+    rel = f.relative_to(base)
+    walk(json.loads(f.read_text()), json.loads((head / rel).read_text()), str(rel))
+sys.exit(1 if bad else 0)
+PY
+[ $status = 0 ] && echo "outputs identical (CSV bytes, summary numbers)"
+exit $status
