@@ -2,7 +2,10 @@
 //! `ode1` (Euler), `ode2` (Heun), `ode3` (Bogacki–Shampine), `ode4` (classical RK4) and `ode5`
 //! (Dormand–Prince, fixed step). Each stage evaluates the system at its own time
 //! `t + cᵢ h`, so a time-varying force is sampled where the method expects it. A step works
-//! on `Copy` states on the stack and allocates nothing.
+//! on `Copy` states on the stack and allocates nothing. [`so3`] runs the same solvers on
+//! `Rᴰ × SO(3)` (Runge–Kutta–Munthe-Kaas), for rotations.
+
+pub mod so3;
 
 use crate::{Error, Result, Vector};
 use std::fmt;
@@ -67,6 +70,17 @@ impl<const D: usize> OdeState for PhaseState<D> {
     #[inline]
     fn is_finite(&self) -> bool {
         self.pos.iter().all(|v| v.is_finite()) && self.vel.iter().all(|v| v.is_finite())
+    }
+}
+
+impl<const D: usize> OdeState for Vector<D> {
+    #[inline]
+    fn zero() -> Self {
+        Vector::zeros()
+    }
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.iter().all(|v| v.is_finite())
     }
 }
 
