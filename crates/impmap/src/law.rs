@@ -8,8 +8,13 @@
 //! - CCT:  `(Jᵀ M_x J) θ̈ = Jᵀ F − Jᵀ D_x J θ̇ − (Jᵀ K_x J + K_g) θₑ`
 //! - LDMM: `(Jᵀ M_x J) θ̈ = Jᵀ F − (Jᵀ D_x J + Jᵀ M_x J̇) θ̇ − Jᵀ K_x (X(θ) − X₀)`
 //!
+//! [`se3::CicPoseLaw`] is CIC on SE(3), the reference of 6-D pose tasks (spec §8), whose
+//! rotation is integrated on the group.
+//!
 //! The right-hand sides are evaluated in the factored form `Jᵀ(F − D_x J θ̇ − …)`, which is
 //! the same algebra with fewer operations.
+
+pub mod se3;
 
 use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState};

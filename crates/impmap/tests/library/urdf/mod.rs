@@ -6,6 +6,7 @@ mod bad_urdf;
 pub mod common;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
+mod ldmm_matches_cic_on_se3;
 mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod random_chains;
