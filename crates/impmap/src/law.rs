@@ -14,6 +14,7 @@
 //! The right-hand sides are evaluated in the factored form `Jᵀ(F − D_x J θ̇ − …)`, which is
 //! the same algebra with fewer operations.
 
+pub mod nullspace;
 pub mod se3;
 
 use crate::force::ForceInput;

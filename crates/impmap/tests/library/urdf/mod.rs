@@ -7,6 +7,7 @@ pub mod common;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
 mod ldmm_matches_cic_on_se3;
+mod nullspace_projector;
 mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod random_chains;
