@@ -216,6 +216,11 @@ pub struct Chain<const N: usize> {
     kinds: [JointKind; N],
     placements: [Pose; N],
     axes: [Vector<3>; N],
+    /// `Some((k, ±1))` when the axis is `±e_k` in its joint frame (most URDF axes): the joint's
+    /// rotation then turns two columns of the frame instead of a full exponential.
+    aligned: [Option<(usize, f64)>; N],
+    /// `true` when the placement's rotation is the identity (a pure offset).
+    offset_only: [bool; N],
     tip: Pose,
     limits: [JointLimits; N],
     length_scale: f64,
@@ -253,17 +258,26 @@ impl<const N: usize> Chain<N> {
         let mut placements = [Pose::identity(); N];
         let mut axes = [Vector::<3>::zeros(); N];
         let mut limits = [JointLimits::NONE; N];
+        let mut aligned = [None; N];
+        let mut offset_only = [false; N];
         for (i, j) in spec.joints.iter().enumerate() {
             kinds[i] = j.kind;
             placements[i] = j.placement;
             axes[i] = j.axis;
             limits[i] = j.limits;
+            aligned[i] = (0..3).find_map(|k| {
+                let others_zero = (0..3).all(|r| r == k || j.axis[r] == 0.0);
+                (others_zero && j.axis[k].abs() == 1.0).then_some((k, j.axis[k]))
+            });
+            offset_only[i] = j.placement.rotation == Matrix::<3, 3>::identity();
         }
         let length_scale = spec.length_scale();
         let mut chain = Self {
             kinds,
             placements,
             axes,
+            aligned,
+            offset_only,
             tip: spec.tip_placement,
             limits,
             length_scale,
@@ -364,15 +378,36 @@ impl<const N: usize> Chain<N> {
         };
         let mut t = Pose::identity();
         for i in 0..N {
-            t = t.compose(&self.placements[i]);
-            let z = t.rotation * self.axes[i];
+            let pl = &self.placements[i];
+            if self.offset_only[i] {
+                t.position += t.rotation * pl.position;
+            } else {
+                t = t.compose(pl);
+            }
+            let z = match self.aligned[i] {
+                Some((k, sign)) => t.rotation.column(k) * sign,
+                None => t.rotation * self.axes[i],
+            };
             fr.z[i] = z;
             fr.o[i] = t.position;
-            match self.kinds[i] {
-                JointKind::Revolute => {
+            match (self.kinds[i], self.aligned[i]) {
+                (JointKind::Revolute, Some((k, sign))) => {
+                    // R ← R Rₖ(±θ): only the two columns orthogonal to e_k turn.
+                    let (sn, cs) = (sign * q[i]).sin_cos();
+                    let (a, b) = match k {
+                        0 => (1, 2),
+                        1 => (2, 0),
+                        _ => (0, 1),
+                    };
+                    let ca = t.rotation.column(a).into_owned();
+                    let cb = t.rotation.column(b).into_owned();
+                    t.rotation.set_column(a, &(ca * cs + cb * sn));
+                    t.rotation.set_column(b, &(cb * cs - ca * sn));
+                }
+                (JointKind::Revolute, None) => {
                     t.rotation = so3::exp(&(z * q[i])) * t.rotation;
                 }
-                JointKind::Prismatic => t.position += z * q[i],
+                (JointKind::Prismatic, _) => t.position += z * q[i],
             }
         }
         (fr, t.compose(&self.tip))
