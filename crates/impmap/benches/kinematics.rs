@@ -58,6 +58,42 @@ fn bench_all(c: &mut Criterion) {
         Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]),
     );
 
+    // One joint-law right-hand side on a 6-D pose task: kinematics, singularity measure,
+    // mapping and the 6×6 solve.
+    let law = impmap::law::JointLaw::new(
+        impmap::mapping::Method::Ldmm,
+        ur5.clone()
+            .with_reference(&Vector::<6>::from_column_slice(&[
+                0.3, -1.2, 1.5, -1.9, -1.5, 0.4,
+            ]))
+            .unwrap(),
+        impmap::CartesianGains::diagonal(
+            [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
+            [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
+            [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
+        )
+        .unwrap(),
+        Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4]),
+    )
+    .unwrap();
+    let q = Vector::<6>::from_column_slice(&[0.35, -1.1, 1.45, -1.95, -1.4, 0.45]);
+    let qd = Vector::<6>::from_element(0.2);
+    let w = Vector::<6>::new(3.0, -12.0, 5.0, 0.4, -1.1, 0.7);
+    let mut g = c.benchmark_group("joint_law_rhs");
+    g.bench_function("ur5_pose/ldmm", |b| {
+        b.iter(|| black_box(law.acceleration(black_box(&q), &qd, &w).unwrap()))
+    });
+    let j = ur5.jacobian6(&q);
+    g.bench_function("ur5_pose/singularity_measure", |b| {
+        b.iter(|| {
+            black_box(impmap::robot::SerialChain::<6, 6>::singularity_measure(
+                &ur5,
+                black_box(&j),
+            ))
+        })
+    });
+    g.finish();
+
     let text = std::fs::read_to_string(&panda_path).unwrap();
     let mut g = c.benchmark_group("chain_build");
     g.bench_function("panda/parse_and_build", |b| {

@@ -579,51 +579,113 @@ pub fn sigma_min<const M: usize, const N: usize>(a: &Matrix<M, N>) -> f64 {
     lambda.max(0.0).sqrt()
 }
 
-/// Smallest eigenvalue of the symmetric matrix `g` by cyclic Jacobi rotations (quadratic
-/// convergence; at most 30 sweeps, ~6 for the sizes used here).
-fn min_eigenvalue<const K: usize>(mut g: Matrix<K, K>) -> f64 {
-    if g.iter().any(|v| !v.is_finite()) {
+/// Smallest eigenvalue of the symmetric matrix `a`: Householder reduction to tridiagonal form,
+/// then the implicit QL iteration, to about `1e-16` of the largest eigenvalue — the Gram
+/// matrix's own accuracy (so `σ_min = √λ_min` is good to about `1e-8 σ_max` at a singularity).
+/// Allocation-free; `O(K³)`.
+fn min_eigenvalue<const K: usize>(mut a: Matrix<K, K>) -> f64 {
+    if a.iter().any(|v| !v.is_finite()) {
         return f64::NAN;
     }
-    let scale = g.amax();
-    if scale == 0.0 {
-        return 0.0;
-    }
-    for _ in 0..30 {
-        let mut off = 0.0;
-        for p in 0..K {
-            for q in p + 1..K {
-                off += g[(p, q)] * g[(p, q)];
+    // Householder: for each column k, reflect rows/columns k+1.. so that a[(i, k)] = 0, i > k+1.
+    let mut d = [0.0; K];
+    let mut e = [0.0; K]; // e[i] couples i and i+1
+    for k in 0..K.saturating_sub(2) {
+        let mut alpha2 = 0.0;
+        for i in k + 1..K {
+            alpha2 += a[(i, k)] * a[(i, k)];
+        }
+        let x0 = a[(k + 1, k)];
+        let alpha = if x0 > 0.0 { -alpha2.sqrt() } else { alpha2.sqrt() };
+        let mut v = [0.0; K];
+        v[k + 1] = x0 - alpha;
+        for i in k + 2..K {
+            v[i] = a[(i, k)];
+        }
+        let vnorm2: f64 = v.iter().map(|x| x * x).sum();
+        if vnorm2 == 0.0 {
+            continue;
+        }
+        // A ← H A H with H = I − 2 v vᵀ / (vᵀv):  p = A v · 2/(vᵀv), w = p − (vᵀp / vᵀv) v.
+        let beta = 2.0 / vnorm2;
+        let mut pv = [0.0; K];
+        for i in 0..K {
+            let mut acc = 0.0;
+            for j in k + 1..K {
+                acc += a[(i, j)] * v[j];
+            }
+            pv[i] = acc * beta;
+        }
+        let vp: f64 = (k + 1..K).map(|i| v[i] * pv[i]).sum();
+        let c = 0.5 * beta * vp;
+        let mut w = [0.0; K];
+        for i in 0..K {
+            w[i] = pv[i] - c * v[i];
+        }
+        for i in 0..K {
+            for j in 0..K {
+                a[(i, j)] -= v[i] * w[j] + w[i] * v[j];
             }
         }
-        if off.sqrt() <= 1e-17 * scale {
-            break;
-        }
-        for p in 0..K {
-            for q in p + 1..K {
-                let apq = g[(p, q)];
-                if apq == 0.0 {
-                    continue;
-                }
-                let theta = (g[(q, q)] - g[(p, p)]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..K {
-                    let (gkp, gkq) = (g[(k, p)], g[(k, q)]);
-                    g[(k, p)] = c * gkp - s * gkq;
-                    g[(k, q)] = s * gkp + c * gkq;
-                }
-                for k in 0..K {
-                    let (gpk, gqk) = (g[(p, k)], g[(q, k)]);
-                    g[(p, k)] = c * gpk - s * gqk;
-                    g[(q, k)] = s * gpk + c * gqk;
-                }
-            }
+    }
+    for i in 0..K {
+        d[i] = a[(i, i)];
+        if i + 1 < K {
+            e[i] = a[(i + 1, i)];
         }
     }
-    (0..K).map(|i| g[(i, i)]).fold(f64::INFINITY, f64::min)
+    // Implicit QL with Wilkinson-like shifts on the tridiagonal (eigenvalues only).
+    let mut iterations = 0;
+    for l in 0..K {
+        loop {
+            let mut m = l;
+            while m + 1 < K {
+                let dd = d[m].abs() + d[m + 1].abs();
+                if e[m].abs() <= f64::EPSILON * dd {
+                    break;
+                }
+                m += 1;
+            }
+            if m == l {
+                break;
+            }
+            iterations += 1;
+            if iterations > 30 * K {
+                return f64::NAN;
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = (g * g + 1.0).sqrt();
+            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
+            let mut deflated = false;
+            for i in (l..m).rev() {
+                let f = s * e[i];
+                let b = c * e[i];
+                r = (f * f + g * g).sqrt();
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[m] = 0.0;
+                    deflated = true;
+                    break;
+                }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+            }
+            if deflated {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[m] = 0.0;
+        }
+    }
+    d.iter().cloned().fold(f64::INFINITY, f64::min)
 }
 
 impl<const N: usize> SerialChain<N, 6> for Chain<N> {
