@@ -94,6 +94,31 @@ fn bench_all(c: &mut Criterion) {
     });
     g.finish();
 
+    // Dynamics of the Panda (issue targets: RNEA ≤ 1 µs, CRBA ≤ 1.5 µs).
+    let qp = Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]);
+    let qdp = Vector::<7>::from_element(0.4);
+    let qddp = Vector::<7>::from_element(-0.3);
+    let mut g = c.benchmark_group("chain_dynamics");
+    g.bench_function("panda/rnea", |b| {
+        b.iter(|| black_box(panda.inverse_dynamics(black_box(&qp), &qdp, &qddp, &impmap::robot::GRAVITY)))
+    });
+    g.bench_function("panda/crba", |b| {
+        b.iter(|| black_box(panda.mass_matrix(black_box(&qp))))
+    });
+    g.bench_function("panda/gravity", |b| {
+        b.iter(|| black_box(panda.gravity_torque(black_box(&qp), &impmap::robot::GRAVITY)))
+    });
+    g.bench_function("panda/forward_dynamics", |b| {
+        b.iter(|| {
+            black_box(
+                panda
+                    .forward_dynamics(black_box(&qp), &qdp, &qddp, &impmap::robot::GRAVITY)
+                    .unwrap(),
+            )
+        })
+    });
+    g.finish();
+
     let text = std::fs::read_to_string(&panda_path).unwrap();
     let mut g = c.benchmark_group("chain_build");
     g.bench_function("panda/parse_and_build", |b| {

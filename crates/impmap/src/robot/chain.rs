@@ -34,6 +34,7 @@
 //! `K_g[(i, k)] = zᵢ · (J_{k,v} × f)` for `k ≥ i` with `i` revolute, else 0. Everything is
 //! `O(N²)` dot products after one forward pass; no finite differences.
 
+use super::dynamics::BodyInertia;
 use super::pose::Pose;
 use super::{so3, KinematicState, SerialChain};
 use crate::{Error, Matrix, Result, Vector};
@@ -109,6 +110,13 @@ pub struct ChainSpec {
     pub tip_placement: Pose,
     /// Joints held at fixed values, with those values (folded into the placements).
     pub locked: Vec<(String, f64)>,
+    /// The inertia of each moving body: every link rigidly attached to joint `i`'s child frame
+    /// (through fixed or locked joints, on the chain or off it), combined and expressed in
+    /// that frame. Empty for a description without inertials (then all zero).
+    pub bodies: Vec<BodyInertia>,
+    /// Moving joints off the chain that are not locked and carry links (e.g. unlocked gripper
+    /// fingers): the kinematics do not need them, the dynamics leave their links out.
+    pub unmodelled: Vec<String>,
 }
 
 impl ChainSpec {
@@ -202,6 +210,7 @@ struct ChainInfo {
     tip: String,
     names: Vec<String>,
     locked: Vec<(String, f64)>,
+    unmodelled: Vec<String>,
 }
 
 /// A serial chain of `N` moving joints, compiled for the hot path: every kinematic call is
@@ -223,6 +232,7 @@ pub struct Chain<const N: usize> {
     offset_only: [bool; N],
     tip: Pose,
     limits: [JointLimits; N],
+    inertias: [BodyInertia; N],
     length_scale: f64,
     /// `σ_min` of the scaled 6×N and 3×N Jacobians at the reference pose.
     sigma_ref: [f64; 2],
@@ -232,11 +242,11 @@ pub struct Chain<const N: usize> {
 
 /// Per-joint quantities of one forward pass, in base axes.
 #[derive(Debug, Clone, Copy)]
-struct Frames<const N: usize> {
+pub(crate) struct Frames<const N: usize> {
     /// Axis `zᵢ`.
-    z: [Vector<3>; N],
+    pub(crate) z: [Vector<3>; N],
     /// Joint origin `oᵢ` [m].
-    o: [Vector<3>; N],
+    pub(crate) o: [Vector<3>; N],
 }
 
 impl<const N: usize> Chain<N> {
@@ -259,6 +269,10 @@ impl<const N: usize> Chain<N> {
         let mut axes = [Vector::<3>::zeros(); N];
         let mut limits = [JointLimits::NONE; N];
         let mut aligned = [None; N];
+        let mut inertias = [BodyInertia::ZERO; N];
+        for (i, b) in spec.bodies.iter().enumerate().take(N) {
+            inertias[i] = *b;
+        }
         let mut offset_only = [false; N];
         for (i, j) in spec.joints.iter().enumerate() {
             kinds[i] = j.kind;
@@ -280,6 +294,7 @@ impl<const N: usize> Chain<N> {
             offset_only,
             tip: spec.tip_placement,
             limits,
+            inertias,
             length_scale,
             sigma_ref: [1.0, 1.0],
             reference: Vector::zeros(),
@@ -288,6 +303,7 @@ impl<const N: usize> Chain<N> {
                 tip: spec.tip.clone(),
                 names: spec.joints.iter().map(|j| j.name.clone()).collect(),
                 locked: spec.locked.clone(),
+                unmodelled: spec.unmodelled.clone(),
             }),
         };
         let q0 = Vector::<N>::zeros();
@@ -363,6 +379,17 @@ impl<const N: usize> Chain<N> {
     pub fn joint_limits(&self) -> &[JointLimits; N] {
         &self.limits
     }
+    /// Each moving body's inertia, in its joint's child frame (see [`ChainSpec::bodies`]).
+    #[must_use]
+    pub fn inertias(&self) -> &[BodyInertia; N] {
+        &self.inertias
+    }
+    /// Moving joints off the chain that carry links and are not locked: their links are not
+    /// in [`Chain::inertias`], so the dynamics leave them out (see [`ChainSpec::unmodelled`]).
+    #[must_use]
+    pub fn unmodelled_joints(&self) -> &[String] {
+        &self.info.unmodelled
+    }
     /// The length scale `L` [m] of the singularity measure ([`ChainSpec::length_scale`]).
     #[must_use]
     pub fn length_scale(&self) -> f64 {
@@ -372,6 +399,24 @@ impl<const N: usize> Chain<N> {
     /// One forward pass: the joint axes and origins in base axes and the tip pose.
     #[inline(always)]
     fn frames(&self, q: &Vector<N>) -> (Frames<N>, Pose) {
+        self.frames_with(q, |_, _| {})
+    }
+
+    /// The forward pass with every body's child frame (after its joint's motion) in base
+    /// axes: the axes and joint origins, the rotations and the frame origins.
+    pub(crate) fn frames_full(&self, q: &Vector<N>) -> (Frames<N>, [Matrix<3, 3>; N], [Vector<3>; N]) {
+        let mut rots = [Matrix::<3, 3>::identity(); N];
+        let mut origins = [Vector::<3>::zeros(); N];
+        let (fr, _) = self.frames_with(q, |i, t| {
+            rots[i] = t.rotation;
+            origins[i] = t.position;
+        });
+        (fr, rots, origins)
+    }
+
+    /// The forward pass, calling `child(i, frame)` with each body's child frame.
+    #[inline(always)]
+    fn frames_with(&self, q: &Vector<N>, mut child: impl FnMut(usize, &Pose)) -> (Frames<N>, Pose) {
         let mut fr = Frames {
             z: [Vector::<3>::zeros(); N],
             o: [Vector::<3>::zeros(); N],
@@ -409,6 +454,7 @@ impl<const N: usize> Chain<N> {
                 }
                 (JointKind::Prismatic, _) => t.position += z * q[i],
             }
+            child(i, &t);
         }
         (fr, t.compose(&self.tip))
     }

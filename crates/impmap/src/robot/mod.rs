@@ -7,6 +7,7 @@
 //! `∂J/∂θₖ`); finite differences appear only in tests, as the check.
 
 mod chain;
+mod dynamics;
 mod ik;
 mod planar;
 mod pose;
@@ -15,6 +16,7 @@ pub mod so3;
 mod urdf;
 
 pub use chain::{sigma_min, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
+pub use dynamics::{BodyInertia, GRAVITY};
 pub use planar::{PlanarArm, PlanarPoseArm};
 pub use pose::{Pose, TaskPose};
 #[cfg(feature = "urdf")]

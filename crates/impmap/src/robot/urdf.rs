@@ -13,9 +13,10 @@
 //! limits.
 
 use super::chain::{joint_motion, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
+use super::dynamics::BodyInertia;
 use super::pose::Pose;
 use super::so3;
-use crate::Vector;
+use crate::{Matrix, Vector};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::Path;
@@ -227,6 +228,10 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
 
     let mut joints = Vec::new();
     let mut acc = Pose::identity();
+    // Which moving body each link on the path belongs to (None: the base side) and its
+    // placement in that body's frame.
+    let mut owner: HashMap<&str, (Option<usize>, Pose)> = HashMap::new();
+    owner.insert(base.as_str(), (None, Pose::identity()));
     for &i in &path {
         let j = &robot.joints[i];
         let element = Some(format!("joint `{}`", j.name));
@@ -244,6 +249,7 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => {
                 acc = placement;
+                owner.insert(j.child.link.as_str(), (joints.len().checked_sub(1), acc));
                 continue;
             }
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
@@ -274,6 +280,7 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         let axis = a / norm;
         if let Some(&v) = locks.get(j.name.as_str()) {
             acc = placement.compose(&joint_motion(kind, &axis, v));
+            owner.insert(j.child.link.as_str(), (joints.len().checked_sub(1), acc));
             continue;
         }
         if let Some(m) = &j.mimic {
@@ -320,6 +327,7 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
             limits,
         });
         acc = Pose::identity();
+        owner.insert(j.child.link.as_str(), (Some(joints.len() - 1), acc));
     }
     if joints.is_empty() {
         return Err(err(
@@ -339,6 +347,7 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
             ),
         ));
     }
+    let (bodies, unmodelled) = bodies_of(&robot, text, file, &owner, &parent_joint, &locks, joints.len())?;
     let mut locked: Vec<(String, f64)> = sel.lock.clone();
     locked.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(ChainSpec {
@@ -347,7 +356,138 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         joints,
         tip_placement: acc,
         locked,
+        bodies,
+        unmodelled,
     })
+}
+
+/// Every link's inertial, attached to the moving body it rides on rigidly (through fixed and
+/// locked joints, on the chain or off it) and combined per body in that body's frame; and the
+/// off-chain moving joints that are not locked (their links are left out).
+fn bodies_of<'a>(
+    robot: &'a urdf_rs::Robot,
+    text: &str,
+    file: &str,
+    owner: &HashMap<&'a str, (Option<usize>, Pose)>,
+    parent_joint: &HashMap<&'a str, usize>,
+    locks: &HashMap<&str, f64>,
+    dof: usize,
+) -> Result<(Vec<BodyInertia>, Vec<String>), UrdfError> {
+    // Resolve each link: walk up to a link of the path, then compose back down.
+    let mut placed: HashMap<&str, Option<(Option<usize>, Pose)>> = HashMap::new();
+    let mut unmodelled = Vec::new();
+    for l in &robot.links {
+        let mut chain_up = Vec::new();
+        let mut cur = l.name.as_str();
+        let resolved = loop {
+            if let Some(o) = owner.get(cur) {
+                break Some(*o);
+            }
+            if let Some(p) = placed.get(cur) {
+                break *p;
+            }
+            match parent_joint.get(cur) {
+                Some(&ji) => {
+                    chain_up.push(ji);
+                    cur = robot.joints[ji].parent.link.as_str();
+                }
+                None => break None, // above the base, or another tree
+            }
+        };
+        let mut state = resolved;
+        for &ji in chain_up.iter().rev() {
+            let j = &robot.joints[ji];
+            state = match state {
+                None => None,
+                Some((body, t)) => {
+                    let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
+                    let origin = Pose::new(Vector::<3>::from(xyz), so3::from_rpy(rpy[0], rpy[1], rpy[2]));
+                    let a = Vector::<3>::from(j.axis.xyz.0);
+                    let unit = if a.norm() > 1e-12 { a / a.norm() } else { a };
+                    let moving = match j.joint_type {
+                        urdf_rs::JointType::Fixed => Some(Pose::identity()),
+                        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => locks
+                            .get(j.name.as_str())
+                            .map(|&v| joint_motion(JointKind::Revolute, &unit, v)),
+                        urdf_rs::JointType::Prismatic => locks
+                            .get(j.name.as_str())
+                            .map(|&v| joint_motion(JointKind::Prismatic, &unit, v)),
+                        _ => None,
+                    };
+                    match moving {
+                        Some(m) if body.is_some() => Some((body, t.compose(&origin).compose(&m))),
+                        Some(_) => None, // rides on the base: not part of the dynamics
+                        None => {
+                            if body.is_some() && !unmodelled.contains(&j.name) {
+                                unmodelled.push(j.name.clone());
+                            }
+                            None
+                        }
+                    }
+                }
+            };
+            placed.insert(robot.joints[ji].child.link.as_str(), state);
+        }
+    }
+    let mut bodies = vec![BodyInertia::ZERO; dof];
+    for l in &robot.links {
+        let Some((Some(b), t)) = owner
+            .get(l.name.as_str())
+            .copied()
+            .or_else(|| placed.get(l.name.as_str()).copied().flatten())
+        else {
+            continue;
+        };
+        let inertial = &l.inertial;
+        let m = inertial.mass.value;
+        let i = &inertial.inertia;
+        let tensor = Matrix::<3, 3>::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+        let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
+        let bad = |reason: String| UrdfError {
+            file: file.to_owned(),
+            line: line_of(text, "link", &l.name),
+            element: Some(format!("link `{}`", l.name)),
+            reason,
+        };
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(bad(format!("its mass {m} must be finite and >= 0 [kg]")));
+        }
+        if tensor
+            .iter()
+            .chain(xyz.iter())
+            .chain(rpy.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(bad("its inertial has a non-finite number".into()));
+        }
+        if !positive_semidefinite(&tensor) {
+            return Err(bad(format!(
+                "its inertia tensor (ixx {} iyy {} izz {} ixy {} ixz {} iyz {}) is not positive semi-definite",
+                i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz
+            )));
+        }
+        let frame = Pose::new(Vector::<3>::from(xyz), so3::from_rpy(rpy[0], rpy[1], rpy[2]));
+        let link_body = BodyInertia {
+            mass: m,
+            com: Vector::zeros(),
+            inertia: tensor,
+        };
+        let at = t.compose(&frame);
+        bodies[b] = bodies[b].combined(&link_body, &at.position, &at.rotation);
+    }
+    unmodelled.sort();
+    Ok((bodies, unmodelled))
+}
+
+/// All principal minors of the symmetric 3×3 `a` are ≥ 0 (to round-off).
+fn positive_semidefinite(a: &crate::Matrix<3, 3>) -> bool {
+    let tol = 1e-12 * a.amax().max(f64::MIN_POSITIVE);
+    let m2 = |i: usize, j: usize| a[(i, i)] * a[(j, j)] - a[(i, j)] * a[(j, i)];
+    (0..3).all(|k| a[(k, k)] >= -tol)
+        && m2(0, 1) >= -tol * a.amax()
+        && m2(0, 2) >= -tol * a.amax()
+        && m2(1, 2) >= -tol * a.amax()
+        && a.determinant() >= -tol * a.amax() * a.amax()
 }
 
 /// 1-based line of the `<tag … name="name"` element in `text`, if it can be found.

@@ -192,3 +192,52 @@ fn a_file_that_does_not_exist() {
     let e = refuse("no_such_file.urdf", &tool());
     assert!(e.to_string().contains("cannot read the URDF file"), "{e}");
 }
+
+fn two_link(inertial: &str) -> String {
+    format!(
+        r#"<robot name="r">
+  <link name="base"/>
+  <link name="arm">
+    {inertial}
+  </link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="jt" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="0.5 0 0"/></joint>
+</robot>"#
+    )
+}
+
+#[test]
+fn negative_masses_and_indefinite_inertia_tensors_are_refused_at_their_link() {
+    use impmap::robot::chain_from_urdf_str;
+    let sel = ChainSelection::to_tip("tip");
+    let neg = two_link(
+        r#"<inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>"#,
+    );
+    let e = chain_from_urdf_str(&neg, "neg.urdf", &sel).unwrap_err();
+    expect(
+        &e,
+        "neg.urdf",
+        Some(3),
+        Some("link `arm`"),
+        &["mass -1 must be finite and >= 0"],
+    );
+    let indefinite = two_link(
+        r#"<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"/></inertial>"#,
+    );
+    let e = chain_from_urdf_str(&indefinite, "ind.urdf", &sel).unwrap_err();
+    expect(
+        &e,
+        "ind.urdf",
+        Some(3),
+        Some("link `arm`"),
+        &["inertia tensor", "not positive semi-definite"],
+    );
+    let ok = two_link(
+        r#"<inertial><origin xyz="0.25 0 0"/><mass value="2"/><inertia ixx="0.01" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial>"#,
+    );
+    let spec = chain_from_urdf_str(&ok, "ok.urdf", &sel).unwrap();
+    assert_eq!(spec.bodies.len(), 1);
+    assert_eq!(spec.bodies[0].mass, 2.0);
+    assert!((spec.bodies[0].com - impmap::Vector::<3>::new(0.25, 0.0, 0.0)).norm() < 1e-15);
+}

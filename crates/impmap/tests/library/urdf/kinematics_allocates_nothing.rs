@@ -1,5 +1,6 @@
 //! The hot path of a URDF chain allocates nothing: the full pose-task state, the position-task
-//! state, the Jacobian, the Hessian and the singularity measure, for the 7-joint Panda; and a
+//! state, the Jacobian, the Hessian, the singularity measure and the dynamics (RNEA, CRBA,
+//! forward dynamics), for the 7-joint Panda; and a
 //! clone of the chain (shared names) allocates nothing either. Also the degenerate chain of
 //! one joint whose tip sits on its axis (a lone wrist): it is accepted, with the unit length.
 
@@ -46,6 +47,11 @@ fn panda_kinematics_allocate_nothing() {
             sum += SerialChain::<7, 3>::singularity_measure(&panda, &k3.j);
             let copy = panda.clone();
             sum += copy.jacobian6(&qi)[(0, 0)];
+            sum += panda.inverse_dynamics(&qi, &qd, &qd, &impmap::robot::GRAVITY)[0];
+            sum += panda.mass_matrix(&qi)[(0, 0)];
+            sum += panda
+                .forward_dynamics(&qi, &qd, &qd, &impmap::robot::GRAVITY)
+                .unwrap()[3];
         }
     });
     assert_eq!(n, 0, "the kinematics allocated {n} times");

@@ -4,6 +4,7 @@
 
 mod bad_urdf;
 pub mod common;
+mod dynamics_pinocchio;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
 mod ldmm_matches_cic_on_se3;
