@@ -812,8 +812,11 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
 
 /// A [`Chain`] whose joint count is known only at run time: one of `Chain<1>` … `Chain<7>`.
 /// Use [`with_chain!`](crate::with_chain) to run const-generic code on it.
+///
+/// The variants differ in size (a 7-joint chain is about 2 kB on the stack); an `AnyChain` is
+/// built once at the boundary and borrowed from then on, so it is not boxed.
 #[derive(Debug, Clone, PartialEq)]
-#[allow(missing_docs)]
+#[allow(missing_docs, clippy::large_enum_variant)]
 pub enum AnyChain {
     J1(Chain<1>),
     J2(Chain<2>),
