@@ -64,15 +64,22 @@ impl BodyInertia {
             };
         }
         let c = (self.com * self.mass + oc * other.mass) / m;
-        let shift = |mass: f64, d: Vector<3>| {
-            (Matrix::<3, 3>::identity() * d.norm_squared() - d * d.transpose()) * mass
-        };
         BodyInertia {
             mass: m,
             com: c,
-            inertia: self.inertia + shift(self.mass, self.com - c) + oi + shift(other.mass, oc - c),
+            inertia: self.inertia
+                + parallel_axis(self.mass, &(self.com - c))
+                + oi
+                + parallel_axis(other.mass, &(oc - c)),
         }
     }
+}
+
+/// The parallel-axis term `m (|d|² I − d dᵀ)`: what a point mass `m` at offset `d` [m] adds to
+/// an inertia [kg·m²].
+#[inline]
+fn parallel_axis(mass: f64, d: &Vector<3>) -> Matrix<3, 3> {
+    (Matrix::<3, 3>::identity() * d.norm_squared() - d * d.transpose()) * mass
 }
 
 /// Per-body quantities of one pass, base axes.
@@ -196,10 +203,7 @@ impl<const N: usize> Chain<N> {
             } else {
                 b.c[i]
             };
-            let shift = |mass: f64, d: Vector<3>| {
-                (Matrix::<3, 3>::identity() * d.norm_squared() - d * d.transpose()) * mass
-            };
-            ic = ic + shift(mc, cc - c_new) + b.i[i] + shift(mi, b.c[i] - c_new);
+            ic = ic + parallel_axis(mc, &(cc - c_new)) + b.i[i] + parallel_axis(mi, &(b.c[i] - c_new));
             (mc, cc) = (total, c_new);
             let z = b.z[i];
             let (f, n_c) = match self.joint_kinds()[i] {

@@ -1,6 +1,6 @@
 //! Shared helpers: repository paths, fixture reading, building chains from the shipped robots.
 
-use impmap::robot::{chain_from_urdf_file, AnyChain, ChainSelection, ChainSpec};
+use impmap::robot::{chain_from_urdf_file, AnyChain, Chain, ChainSelection, ChainSpec};
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -50,4 +50,17 @@ pub fn vec_of(v: &Value) -> Vec<f64> {
 /// A JSON array of rows.
 pub fn rows_of(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(vec_of).collect()
+}
+
+/// The shipped Panda to `panda_hand_tcp`, fingers locked at 0 m.
+pub fn panda() -> Chain<7> {
+    let sel = ChainSelection {
+        base: None,
+        tip: "panda_hand_tcp".into(),
+        lock: vec![
+            ("panda_finger_joint1".into(), 0.0),
+            ("panda_finger_joint2".into(), 0.0),
+        ],
+    };
+    Chain::<7>::new(&chain_from_urdf_file(&repo().join("robots/panda/panda.urdf"), &sel).unwrap()).unwrap()
 }

@@ -4,26 +4,14 @@
 //! clone of the chain (shared names) allocates nothing either. Also the degenerate chain of
 //! one joint whose tip sits on its axis (a lone wrist): it is accepted, with the unit length.
 
-use super::common::repo;
+use super::common::panda;
 use crate::common::counting::allocations_in;
-use impmap::robot::{
-    chain_from_urdf_file, chain_from_urdf_str, Chain, ChainSelection, KinematicState, Pose, SerialChain,
-};
+use impmap::robot::{chain_from_urdf_str, Chain, ChainSelection, KinematicState, Pose, SerialChain};
 use impmap::{Matrix, Vector};
 
 #[test]
 fn panda_kinematics_allocate_nothing() {
-    let sel = ChainSelection {
-        base: None,
-        tip: "panda_hand_tcp".into(),
-        lock: vec![
-            ("panda_finger_joint1".into(), 0.0),
-            ("panda_finger_joint2".into(), 0.0),
-        ],
-    };
-    let panda =
-        Chain::<7>::new(&chain_from_urdf_file(&repo().join("robots/panda/panda.urdf"), &sel).unwrap())
-            .unwrap();
+    let panda = panda();
     let q = Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]);
     let qd = Vector::<7>::from_element(0.3);
     let w = Vector::<6>::new(1.0, 2.0, 3.0, 0.1, 0.2, 0.3);

@@ -3,22 +3,12 @@
 //! the damping is zero outside its band and shrinks `J P` only to `O(λ²)` inside; and the
 //! gains are validated like the Cartesian ones, naming the field.
 
-use super::common::repo;
+use super::common::panda;
 use impmap::law::nullspace::{damping_for, projector, NullSpaceGains};
-use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection};
 use impmap::{Error, Matrix, Vector};
 
 fn panda_j() -> Matrix<6, 7> {
-    let sel = ChainSelection {
-        base: None,
-        tip: "panda_hand_tcp".into(),
-        lock: vec![
-            ("panda_finger_joint1".into(), 0.0),
-            ("panda_finger_joint2".into(), 0.0),
-        ],
-    };
-    let c = Chain::<7>::new(&chain_from_urdf_file(&repo().join("robots/panda/panda.urdf"), &sel).unwrap())
-        .unwrap();
+    let c = panda();
     c.jacobian6(&Vector::<7>::from_column_slice(&[
         0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8,
     ]))
