@@ -83,6 +83,7 @@ pub mod design;
 pub mod ik;
 pub mod sensor;
 mod status;
+pub mod wrench;
 
 pub use controller::{
     Controller, ControllerConfig, Input, Limits, Mode, Output, BLEND_SNAP_TOL, DEFAULT_GAIN_TIME_CONSTANT,

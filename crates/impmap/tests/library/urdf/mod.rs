@@ -14,3 +14,4 @@ mod planar_urdf_matches_planar_arm;
 mod random_chains;
 mod singularity_measure;
 mod so3_exp_log;
+mod tool_gravity_compensation;
