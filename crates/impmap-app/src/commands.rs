@@ -17,9 +17,11 @@ use std::time::Instant;
 /// figures, `report.html` and `summary.json`, all rendered into a staging folder and moved
 /// into `out` together ([`Staged`]): `out` gets the whole set or is left as it was.
 ///
+/// `command` (`paper` or `simulate`) is recorded in the summary's provenance.
+///
 /// # Errors
 /// Any write or figure error; a model failing is not an error (it is in the summary).
-pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
+pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
     check_target(out)?;
     let outcome = run::run(scn)?;
     let staged = Staged::new(out)?;
@@ -28,11 +30,18 @@ pub fn simulate(scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
     write_atomic(&dir.join("timeseries.csv"), &csv)?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
     let figures = plots::write_figures(&outcome.record, dir)?;
-    let summary = summary::build(scn, &outcome, started.elapsed());
+    let summary = summary::build(command, scn, &outcome, started.elapsed());
     let value = serde_json::to_value(&summary).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
-    report::write_report(&outcome.record, &figures, &value, &scn.toml, dir)?;
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
+    report::write_report(
+        &outcome.record,
+        &figures,
+        &summary,
+        &String::from_utf8_lossy(&json),
+        &scn.toml,
+        dir,
+    )?;
     write_atomic(&dir.join("summary.json"), &json)?;
     let has_report = dir.join(report::REPORT_FILE).is_file();
     staged.commit()?;
@@ -164,6 +173,8 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
             "x": [kin.x[0], kin.x[1]],
             "jacobian": rows(&kin.j),
             "singularity_measure": measure,
+            "models": methods.clone(),
+            // Deprecated alias of `models`, kept for one release.
             "methods": methods,
         });
         let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;

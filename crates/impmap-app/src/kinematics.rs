@@ -332,6 +332,8 @@ where
             "wrench": w.as_slice(),
             "jacobian": rows(&kin.j),
             "singularity_measure": measure,
+            "models": methods.clone(),
+            // Deprecated alias of `models`, kept for one release.
             "methods": methods,
         });
         let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;

@@ -10,6 +10,7 @@ mod export;
 mod kinematics;
 mod output;
 mod plots;
+mod provenance;
 mod record;
 mod report;
 mod run;
@@ -32,12 +33,12 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
     match cli.command {
         Command::Paper { out } => {
             let scn = Scenario::canonical()?;
-            commands::simulate(&scn, &out, started)
+            commands::simulate("paper", &scn, &out, started)
         }
         Command::Simulate { file, out } => {
             let scn = Scenario::load(&file)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
-            commands::simulate(&scn, &out, started)
+            commands::simulate("simulate", &scn, &out, started)
         }
         Command::Check { file } => {
             let scn = Scenario::load(&file)?;

@@ -5,8 +5,9 @@
 use crate::error::{AppError, AppResult};
 use crate::output::write_atomic;
 use crate::plots::Figure;
-use crate::record::RunRecord;
-use serde_json::Value;
+use crate::provenance::Provenance;
+use crate::record::{FailureRecord, RunRecord};
+use crate::summary::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -18,10 +19,9 @@ pub const REPORT_FILE: &str = "report.html";
 /// - `rec`: the run (name, robot, equilibrium pose, models in order);
 /// - `figures`: the figures written by [`crate::plots::write_figures`]; each SVG is read back and
 ///   inlined under its title;
-/// - `summary`: the `summary.json` value; `models.<SMM|CCT|LDMM>.{max_error_norm, max_error_x,
-///   max_error_y, final_error_norm, min_singularity_measure, failure}`, `cic.peak_displacement`
-///   and `timing.{integration_seconds, total_seconds}` are tabulated when present (a missing
-///   field shows as "–"), and the whole value is included verbatim at the end;
+/// - `summary`: the run's summary; its provenance, setup, per-model errors and windows, the CIC
+///   peak displacement and the timing are tabulated;
+/// - `summary_json`: the text of `summary.json`, included verbatim at the end;
 /// - `scenario_toml`: the scenario's source text, shown escaped.
 ///
 /// # Errors
@@ -29,12 +29,13 @@ pub const REPORT_FILE: &str = "report.html";
 pub fn write_report(
     rec: &RunRecord,
     figures: &[Figure],
-    summary: &Value,
+    summary: &Summary,
+    summary_json: &str,
     scenario_toml: &str,
     dir: &Path,
 ) -> AppResult<()> {
     let svgs = read_svgs(figures)?;
-    let html = render_html(rec, figures, &svgs, summary, scenario_toml);
+    let html = render_html(rec, figures, &svgs, summary, summary_json, scenario_toml);
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
 
@@ -50,7 +51,7 @@ th { background: #eef0f3; }
 td:first-child, th:first-child { text-align: left; font-weight: bold; }
 td.fail { color: #b00020; text-align: left; }
 td.ok { color: #2a7a2a; text-align: left; }
-pre { background: #f7f7f9; border: 1px solid #e1e1e8; padding: 0.8em; overflow-x: auto; font-size: 0.88em; }
+pre { background: #f7f7f9; border: 1px solid #e1e1e8; padding: 0.8em; overflow-x: auto; font-size: 0.88em; white-space: pre-wrap; overflow-wrap: anywhere; }
 figure { margin: 1.4em 0; }
 figure svg { width: 100%; height: auto; display: block; border: 1px solid #eee; }
 figcaption { font-weight: bold; margin-bottom: 0.4em; }
@@ -103,15 +104,20 @@ pub(crate) fn figure_nav(h: &mut String, figures: &[Figure]) {
     h.push_str("</nav>\n");
 }
 
+/// The provenance paragraph of a report: version, commit, date and input.
+pub(crate) fn provenance_line(h: &mut String, p: &Provenance) {
+    let _ = writeln!(h, "<p class=\"sub\">{}.</p>", escape(&p.line()));
+}
+
 /// Closes a report page: the input file `source` (escaped) under `source_heading`, every
-/// figure with its inlined SVG, the `summary.json` value folded away, and the closing tags.
+/// figure with its inlined SVG, the text of `summary.json` folded away, and the closing tags.
 pub(crate) fn close_page(
     h: &mut String,
     source_heading: &str,
     source: &str,
     figures: &[Figure],
     svgs: &[String],
-    summary: &Value,
+    summary_json: &str,
 ) {
     let _ = write!(h, "<h2>{source_heading}</h2>\n<pre>");
     h.push_str(&escape(source));
@@ -132,8 +138,7 @@ pub(crate) fn close_page(
     }
 
     h.push_str("<h2>summary.json</h2>\n<details><summary>Show</summary>\n<pre>");
-    let json = serde_json::to_string_pretty(summary).unwrap_or_else(|_| summary.to_string());
-    h.push_str(&escape(&json));
+    h.push_str(&escape(summary_json.trim_end()));
     h.push_str("</pre>\n</details>\n</main>\n</body>\n</html>\n");
 }
 
@@ -142,7 +147,8 @@ fn render_html(
     rec: &RunRecord,
     figures: &[Figure],
     svgs: &[String],
-    summary: &Value,
+    summary: &Summary,
+    summary_json: &str,
     scenario: &str,
 ) -> String {
     let mut h = String::with_capacity(svgs.iter().map(String::len).sum::<usize>() + 16_384);
@@ -153,141 +159,143 @@ fn render_html(
         &format!("impmap run: {name}"),
     );
     let [l1, l2] = rec.link_lengths;
+    let g = &summary.gains;
     let _ = writeln!(
         h,
         "<p class=\"sub\">Planar 2R arm, l₁ = {} m, l₂ = {} m; equilibrium θ₀ = ({}°, {}°), \
-         X₀ = ({} m, {} m); {} output samples over t ∈ [{} s, {} s].</p>",
+         X₀ = ({} m, {} m); M_x = {} kg, D_x = {} N·s/m, K_x = {} N/m; {} with h = {} s, \
+         {} steps; {} output samples over t ∈ [{} s, {} s].</p>",
         short(l1),
         short(l2),
         short(rec.q0[0].to_degrees()),
         short(rec.q0[1].to_degrees()),
         short(rec.x0[0]),
         short(rec.x0[1]),
+        matrix_text(&g.mass),
+        matrix_text(&g.damping),
+        matrix_text(&g.stiffness),
+        escape(&summary.solver),
+        short(summary.step),
+        summary.steps,
         rec.t.len(),
         short(rec.t.first().copied().unwrap_or(0.0)),
         short(rec.t.last().copied().unwrap_or(0.0)),
     );
+    provenance_line(&mut h, &summary.provenance);
     figure_nav(&mut h, figures);
 
     h.push_str("<h2>Summary</h2>\n");
     summary_table(&mut h, rec, summary);
     windows_table(&mut h, rec, summary);
     h.push_str("<table>\n");
-    let row = |h: &mut String, label: &str, v: Option<f64>, unit: &str| {
-        let cell = v.map_or_else(|| "–".to_string(), |v| format!("{} {unit}", num(v)));
-        let _ = writeln!(h, "<tr><td>{label}</td><td>{cell}</td></tr>");
-    };
-    row(
-        &mut h,
-        "CIC peak displacement max |X − X₀|",
-        get_f64(summary, &["cic", "peak_displacement"]),
-        "m",
-    );
-    row(
-        &mut h,
-        "Integration time",
-        get_f64(summary, &["timing", "integration_seconds"]),
-        "s",
-    );
-    row(
-        &mut h,
-        "Total time",
-        get_f64(summary, &["timing", "total_seconds"]),
-        "s",
-    );
+    for (label, v, unit) in [
+        (
+            "CIC peak displacement max |X − X₀|",
+            summary.cic.peak_displacement,
+            "m",
+        ),
+        ("Integration time", summary.timing.integration_seconds, "s"),
+        ("Total time", summary.timing.total_seconds, "s"),
+    ] {
+        let _ = writeln!(h, "<tr><td>{label}</td><td>{} {unit}</td></tr>", num(v));
+    }
+    if let Some(f) = &summary.cic.failure {
+        let _ = writeln!(
+            h,
+            "<tr><td>CIC reference</td><td class=\"fail\">{}</td></tr>",
+            failure_text(f)
+        );
+    }
     h.push_str("</table>\n");
 
-    close_page(&mut h, "Scenario", scenario, figures, svgs, summary);
+    close_page(&mut h, "Scenario", scenario, figures, svgs, summary_json);
     h
 }
 
-/// The table of methods × error maxima, final error, minimum singularity measure and failure.
-fn summary_table(h: &mut String, rec: &RunRecord, summary: &Value) {
-    let models = summary.get("models").and_then(Value::as_object);
-    // Methods in the run's order, then any other entry of the summary.
+/// `diag(a, b)` for a diagonal 2×2 matrix, `[[a, b], [c, d]]` otherwise.
+fn matrix_text(m: &[[f64; 2]; 2]) -> String {
+    if m[0][1] == 0.0 && m[1][0] == 0.0 {
+        format!("diag({}, {})", short(m[0][0]), short(m[1][1]))
+    } else {
+        format!(
+            "[[{}, {}], [{}, {}]]",
+            short(m[0][0]),
+            short(m[0][1]),
+            short(m[1][0]),
+            short(m[1][1])
+        )
+    }
+}
+
+/// The labels of the run's models in its order, then any other entry of the summary.
+fn labels(rec: &RunRecord, summary: &Summary) -> Vec<String> {
     let mut labels: Vec<String> = rec.models.iter().map(|m| m.method.label().to_string()).collect();
-    if let Some(map) = models {
-        for k in map.keys() {
-            if !labels.iter().any(|l| l == k) {
-                labels.push(k.clone());
-            }
+    for k in summary.models.keys() {
+        if !labels.contains(k) {
+            labels.push(k.clone());
         }
     }
+    labels
+}
+
+/// The table of methods × error maxima, final error, minimum singularity measure and failure.
+fn summary_table(h: &mut String, rec: &RunRecord, summary: &Summary) {
     h.push_str(
         "<table>\n<tr><th>method</th><th>max |e| [m]</th><th>max |e<sub>x</sub>| [m]</th>\
          <th>max |e<sub>y</sub>| [m]</th><th>final |e| [m]</th><th>min singularity</th>\
          <th>failure</th></tr>\n",
     );
-    for label in &labels {
-        let entry = models.and_then(|m| m.get(label));
-        let field = |key: &str| entry.and_then(|e| e.get(key)).and_then(Value::as_f64);
-        let _ = write!(h, "<tr><td>{}</td>", escape(label));
-        for key in [
-            "max_error_norm",
-            "max_error_x",
-            "max_error_y",
-            "final_error_norm",
-            "min_singularity_measure",
+    for label in labels(rec, summary) {
+        let _ = write!(h, "<tr><td>{}</td>", escape(&label));
+        let Some(m) = summary.models.get(&label) else {
+            h.push_str(&"<td>–</td>".repeat(6));
+            h.push_str("</tr>\n");
+            continue;
+        };
+        for v in [
+            m.max_error_norm,
+            m.max_error_x,
+            m.max_error_y,
+            m.final_error_norm,
+            m.min_singularity_measure,
         ] {
-            let _ = write!(h, "<td>{}</td>", field(key).map_or_else(|| "–".to_string(), sci));
+            let _ = write!(h, "<td>{}</td>", sci(v));
         }
-        match entry.and_then(|e| e.get("failure")) {
-            Some(Value::Null) => h.push_str("<td class=\"ok\">none</td>"),
+        match &m.failure {
+            None => h.push_str("<td class=\"ok\">none</td>"),
             Some(f) => {
                 let _ = write!(h, "<td class=\"fail\">{}</td>", failure_text(f));
             }
-            None => h.push_str("<td>–</td>"),
         }
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
 }
 
-/// The maxima of `‖e‖` per force window (`models.<label>.windows[k].{start, end,
-/// max_error_norm}`), one column per window of the first model that has them; nothing when no
-/// model has windows.
-fn windows_table(h: &mut String, rec: &RunRecord, summary: &Value) {
-    let Some(models) = summary.get("models").and_then(Value::as_object) else {
-        return;
-    };
-    let windows_of = |label: &str| {
-        models
-            .get(label)
-            .and_then(|m| m.get("windows"))
-            .and_then(Value::as_array)
-    };
-    let mut labels: Vec<String> = rec.models.iter().map(|m| m.method.label().to_string()).collect();
-    labels.extend(
-        models
-            .keys()
-            .filter(|k| !labels.contains(k))
-            .cloned()
-            .collect::<Vec<_>>(),
-    );
+/// The maxima of `‖e‖` per force window, one column per window of the first model that has
+/// them; nothing when no model has windows.
+fn windows_table(h: &mut String, rec: &RunRecord, summary: &Summary) {
+    let labels = labels(rec, summary);
     let Some(header) = labels
         .iter()
-        .find_map(|l| windows_of(l).filter(|w| !w.is_empty()))
+        .filter_map(|l| summary.models.get(l))
+        .map(|m| &m.windows)
+        .find(|w| !w.is_empty())
     else {
         return;
     };
     h.push_str("<table>\n<tr><th>max |e| per force window [m]</th>");
     for w in header {
-        let bound = |k: &str| {
-            w.get(k)
-                .and_then(Value::as_f64)
-                .map_or_else(|| "?".to_string(), short)
-        };
-        let _ = write!(h, "<th>t ∈ [{}, {}] s</th>", bound("start"), bound("end"));
+        let _ = write!(h, "<th>t ∈ [{}, {}] s</th>", short(w.start), short(w.end));
     }
     h.push_str("</tr>\n");
     for label in &labels {
-        let Some(ws) = windows_of(label) else { continue };
+        let Some(m) = summary.models.get(label) else {
+            continue;
+        };
         let _ = write!(h, "<tr><td>{}</td>", escape(label));
         for k in 0..header.len() {
-            let v = ws
-                .get(k)
-                .and_then(|w| w.get("max_error_norm"))
-                .and_then(Value::as_f64);
+            let v = m.windows.get(k).map(|w| w.max_error_norm);
             let _ = write!(h, "<td>{}</td>", v.map_or_else(|| "–".to_string(), sci));
         }
         h.push_str("</tr>\n");
@@ -295,22 +303,9 @@ fn windows_table(h: &mut String, rec: &RunRecord, summary: &Value) {
     h.push_str("</table>\n");
 }
 
-/// `at t = … s: reason` of a failure object `{time, reason}`, escaped.
-fn failure_text(f: &Value) -> String {
-    let time = f.get("time").and_then(Value::as_f64);
-    let reason = f.get("reason").and_then(Value::as_str).unwrap_or("");
-    let when = time.map_or_else(String::new, |t| format!("at t = {} s", num(t)));
-    let sep = if when.is_empty() || reason.is_empty() {
-        ""
-    } else {
-        ": "
-    };
-    format!("{when}{sep}{}", escape(reason))
-}
-
-/// `summary[path[0]][path[1]]…` as a number.
-fn get_f64(v: &Value, path: &[&str]) -> Option<f64> {
-    path.iter().try_fold(v, |v, k| v.get(*k))?.as_f64()
+/// `at t = … s: reason` of a failure, escaped.
+fn failure_text(f: &FailureRecord) -> String {
+    format!("at t = {} s: {}", num(f.time), escape(&f.reason))
 }
 
 /// Scientific notation with four significant digits (`1.234e-3`), `0` for zero.
@@ -386,23 +381,109 @@ mod tests {
     use super::*;
     use crate::plots::tests::synthetic_record;
     use crate::plots::write_figures;
-    use serde_json::json;
+    use crate::provenance::InputRecord;
+    use crate::summary::{CicSummary, GainsSummary, ModelSummary, TimingSummary, WindowSummary};
+    use std::collections::BTreeMap;
 
-    fn summary() -> Value {
-        json!({
-            "models": {
-                "SMM": {"max_error_norm": 0.001234, "max_error_x": 0.0009876, "max_error_y": 0.0005,
-                        "final_error_norm": 2.5e-7, "min_singularity_measure": 0.8125, "failure": null,
-                        "windows": [{"start": 0.0, "end": 10.0, "max_error_norm": 0.001234},
-                                    {"start": 10.0, "end": 20.0, "max_error_norm": 0.000321}]},
-                "CCT": {"max_error_norm": 0.0421, "max_error_x": 0.03, "max_error_y": 0.02,
-                        "final_error_norm": 0.0421, "min_singularity_measure": 0.000731,
-                        "failure": {"time": 4.0, "reason": "singularity <measure> below 1e-3"}},
-                "LDMM": {"max_error_norm": 3.1e-14, "failure": null}
+    fn model(
+        norm: f64,
+        x: f64,
+        y: f64,
+        fin: f64,
+        sing: f64,
+        failure: Option<FailureRecord>,
+        windows: Vec<WindowSummary>,
+    ) -> ModelSummary {
+        ModelSummary {
+            max_error_norm: norm,
+            max_error_x: x,
+            max_error_y: y,
+            windows,
+            final_error_norm: fin,
+            min_singularity_measure: sing,
+            failure,
+        }
+    }
+
+    fn window(start: f64, end: f64, n: f64) -> WindowSummary {
+        WindowSummary {
+            start,
+            end,
+            max_error_norm: n,
+            max_error_x: n,
+            max_error_y: n,
+        }
+    }
+
+    /// A summary with no models.
+    fn empty_summary() -> Summary {
+        let diag = |a: f64| [[a, 0.0], [0.0, a]];
+        Summary {
+            provenance: Provenance::now(
+                "simulate",
+                InputRecord {
+                    kind: "scenario".into(),
+                    file: "a.toml".into(),
+                    text: String::new(),
+                    log: None,
+                },
+            ),
+            scenario: "synthetic".into(),
+            robot: "fum-scara".into(),
+            link_lengths: [0.4, 0.3],
+            gains: GainsSummary {
+                mass: diag(25.0),
+                damping: diag(125.0),
+                stiffness: diag(50.0),
             },
-            "cic": {"peak_displacement": 0.19996},
-            "timing": {"integration_seconds": 0.0625, "total_seconds": 0.75}
-        })
+            solver: "ode3".into(),
+            step: 1e-4,
+            steps: 200_000,
+            end_time: 20.0,
+            output_interval: 0.01,
+            samples: 2001,
+            cic: CicSummary {
+                peak_displacement: 0.19996,
+                failure: None,
+            },
+            models: BTreeMap::new(),
+            timing: TimingSummary {
+                integration_seconds: 0.0625,
+                total_seconds: 0.75,
+            },
+        }
+    }
+
+    fn summary() -> Summary {
+        let mut s = empty_summary();
+        s.models.insert(
+            "SMM".into(),
+            model(
+                0.001234,
+                0.0009876,
+                0.0005,
+                2.5e-7,
+                0.8125,
+                None,
+                vec![window(0.0, 10.0, 0.001234), window(10.0, 20.0, 0.000321)],
+            ),
+        );
+        s.models.insert(
+            "CCT".into(),
+            model(
+                0.0421,
+                0.03,
+                0.02,
+                0.0421,
+                0.000731,
+                Some(FailureRecord {
+                    time: 4.0,
+                    reason: "singularity <measure> below 1e-3".into(),
+                }),
+                Vec::new(),
+            ),
+        );
+        s
     }
 
     #[test]
@@ -411,7 +492,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let figures = write_figures(&rec, dir.path()).expect("figures");
         let toml = "name = \"a & b\"\n[force]\nkind = \"<sin2>\"\n";
-        write_report(&rec, &figures, &summary(), toml, dir.path()).expect("report");
+        write_report(&rec, &figures, &summary(), "{\"models\": {}}", toml, dir.path()).expect("report");
         let html = std::fs::read_to_string(dir.path().join(REPORT_FILE)).expect("html");
 
         assert!(html.starts_with("<!DOCTYPE html>"));
@@ -451,10 +532,15 @@ mod tests {
             "robot line"
         );
         assert!(html.contains("0.06250 s") && html.contains("0.7500 s"), "timing");
-        // LDMM has only some fields: the rest show as missing.
+        // LDMM is in the run but not in the summary: its cells show as missing.
         let ldmm_row = html.split("<tr><td>LDMM</td>").nth(1).expect("LDMM row");
         let ldmm_row = ldmm_row.split("</tr>").next().expect("row end");
-        assert!(ldmm_row.starts_with("<td>3.100e-14</td><td>–</td>"), "{ldmm_row}");
+        assert!(ldmm_row.starts_with("<td>–</td><td>–</td>"), "{ldmm_row}");
+        // Setup and provenance in the header; summary.json verbatim.
+        assert!(html.contains("M_x = diag(25, 25) kg, D_x = diag(125, 125) N·s/m, K_x = diag(50, 50) N/m; ode3 with h = 0.0001 s"));
+        assert!(html.contains(&format!("impmap {}", crate::provenance::VERSION)));
+        assert!(html.contains("{&quot;models&quot;: {}}"));
+        assert!(html.contains("white-space: pre-wrap"));
         // Self-contained: no external references.
         assert!(!html.contains("src=\"") && !html.contains("<link"));
         // Only the figures and the report in the folder (written atomically, no leftovers).
@@ -466,7 +552,7 @@ mod tests {
     fn tolerates_an_empty_summary() {
         let rec = synthetic_record();
         let dir = tempfile::tempdir().expect("tempdir");
-        write_report(&rec, &[], &json!({}), "", dir.path()).expect("report");
+        write_report(&rec, &[], &empty_summary(), "{}", "", dir.path()).expect("report");
         let html = std::fs::read_to_string(dir.path().join(REPORT_FILE)).expect("html");
         for m in ["SMM", "CCT", "LDMM"] {
             assert!(html.contains(&format!("<tr><td>{m}</td><td>–</td>")), "{m}");

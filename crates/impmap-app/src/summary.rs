@@ -1,31 +1,15 @@
-//! The run summary, `summary.json`.
+//! The run summary, `summary.json`, of `impmap paper` and `impmap simulate`.
 //!
-//! ```text
-//! {
-//!   "scenario": "paper-simulation",      name of the scenario
-//!   "robot": "fum-scara", "link_lengths": [0.4, 0.3],      [m]
-//!   "solver": "ode3", "step": 1e-4,       fixed-step solver and h [s]
-//!   "steps": 200000, "end_time": 20.0,    integration steps, end time [s]
-//!   "output_interval": 0.01, "samples": 2001,
-//!   "cic": { "peak_displacement": …,      max ‖X_CIC − X₀‖ over every step [m]
-//!            "failure": null },           or {time, reason} if CIC itself diverged
-//!   "models": { "SMM": {
-//!       "max_error_norm": …,              max ‖X − X_CIC‖ over every step [m]
-//!       "max_error_x": …, "max_error_y": …,   per-axis max |X − X_CIC| [m]
-//!       "windows": [ { "start": 0, "end": 5, "max_error_norm": …,
-//!                      "max_error_x": …, "max_error_y": … }, … ],  one per force segment
-//!       "final_error_norm": …,            ‖X − X_CIC‖ at the last completed step [m]
-//!       "min_singularity_measure": …,     smallest |sin θ₂| seen
-//!       "failure": null | { "time": …, "reason": "…" }
-//!     }, "CCT": …, "LDMM": … },
-//!   "timing": { "integration_seconds": …,  the integration loop alone [s]
-//!               "total_seconds": … }        parse, run, CSV and figures [s]
-//! }
-//! ```
+//! Every command's summary follows one schema, documented in `docs/results.md`: the run's
+//! `provenance`, its setup (`gains`, `solver`, `step`, …), the per-method block `models`
+//! keyed `SMM`, `CCT`, `LDMM` (and `CIC` in a replay) with the same error keys, and `timing`.
+//! This module holds the simulation's summary and the pieces every summary shares.
 
+use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::run::RunOutcome;
 use crate::scenario::Scenario;
+use impmap::{CartesianImpedance, Matrix};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -73,7 +57,36 @@ pub struct CicSummary {
     pub failure: Option<FailureRecord>,
 }
 
-/// The `timing` entry.
+/// The `gains` entry: the Cartesian impedance `M_x`, `D_x`, `K_x`, each as rows.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct GainsSummary {
+    /// `M_x` [kg].
+    pub mass: [[f64; 2]; 2],
+    /// `D_x` [N·s/m].
+    pub damping: [[f64; 2]; 2],
+    /// `K_x` [N/m].
+    pub stiffness: [[f64; 2]; 2],
+}
+
+/// The rows of a 2×2 matrix.
+#[must_use]
+pub fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {
+    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+}
+
+impl GainsSummary {
+    /// The entry of `g`.
+    #[must_use]
+    pub fn of(g: &CartesianImpedance<2>) -> Self {
+        Self {
+            mass: rows(&g.mass),
+            damping: rows(&g.damping),
+            stiffness: rows(&g.stiffness),
+        }
+    }
+}
+
+/// The `timing` entry, the same in every summary.
 #[derive(Debug, Clone, Serialize)]
 pub struct TimingSummary {
     /// Wall time of the integration loop alone [s].
@@ -85,12 +98,16 @@ pub struct TimingSummary {
 /// The whole `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// Who produced it, when, from what.
+    pub provenance: Provenance,
     /// Scenario name.
     pub scenario: String,
     /// Robot kind.
     pub robot: String,
     /// Link lengths [m].
     pub link_lengths: [f64; 2],
+    /// Cartesian impedance gains.
+    pub gains: GainsSummary,
     /// Solver name (`ode1` … `ode5`).
     pub solver: String,
     /// Step size h [s].
@@ -111,9 +128,10 @@ pub struct Summary {
     pub timing: TimingSummary,
 }
 
-/// Builds the summary of `out`, a run of `scn`; `total` is the wall time so far.
+/// Builds the summary of `out`, a run of `scn` by `command` (`paper` or `simulate`); `total`
+/// is the wall time so far.
 #[must_use]
-pub fn build(scn: &Scenario, out: &RunOutcome, total: Duration) -> Summary {
+pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -> Summary {
     let models = out
         .models
         .iter()
@@ -144,9 +162,19 @@ pub fn build(scn: &Scenario, out: &RunOutcome, total: Duration) -> Summary {
         })
         .collect();
     Summary {
+        provenance: Provenance::now(
+            command,
+            InputRecord {
+                kind: "scenario".to_string(),
+                file: scn.file.clone(),
+                text: scn.toml.clone(),
+                log: None,
+            },
+        ),
         scenario: scn.name.clone(),
         robot: scn.robot_kind.name().to_string(),
         link_lengths: *scn.robot.link_lengths(),
+        gains: GainsSummary::of(scn.gains.impedance()),
         solver: scn.solver.name().to_string(),
         step: scn.step,
         steps: out.steps,

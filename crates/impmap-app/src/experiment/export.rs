@@ -12,9 +12,9 @@
 //! | `x_twin`, `y_twin` | the run's CIC twin | m |
 //! | `ex`, `ey` | actual error X(θ) − X_twin | m |
 //! | `ex_cmd`, `ey_cmd` | command-level error X(θ_cmd) − X_twin | m |
-//! | `K11` … `K22` | K_θ (SMM, CCT) [N·m/rad]; LDMM: K'_θ = Jᵀ K_x [N], row-major | |
-//! | `D11` … `D22` | D_θ, row-major | N·m·s/rad |
 //! | `M11` … `M22` | M_θ = Jᵀ M_x J, row-major | kg·m² |
+//! | `D11` … `D22` | D_θ, row-major | N·m·s/rad |
+//! | `K11` … `K22` | K_θ (SMM, CCT) [N·m/rad]; LDMM: K'_θ = Jᵀ K_x [N], row-major | |
 //! | `status` | the controller's status bits of the cycle | – |
 //!
 //! A run that stopped early has empty cells from then on. Numbers are written in Rust's
@@ -27,11 +27,11 @@ use crate::export::numeric_csv;
 /// Per-run column suffixes, in order.
 pub const RUN_COLUMNS: [&str; 29] = [
     "Fx_raw", "Fy_raw", "Fx", "Fy", "q1_cmd", "q2_cmd", "q1", "q2", "x", "y", "x_twin", "y_twin", "ex", "ey",
-    "ex_cmd", "ey_cmd", "K11", "K12", "K21", "K22", "D11", "D12", "D21", "D22", "M11", "M12", "M21", "M22",
+    "ex_cmd", "ey_cmd", "M11", "M12", "M21", "M22", "D11", "D12", "D21", "D22", "K11", "K12", "K21", "K22",
     "status",
 ];
 
-/// `timeseries.csv` of `runs` (each with its `[K, D, M]` per sample), every `stride` samples.
+/// `timeseries.csv` of `runs` (each with its `[M, D, K]` per sample), every `stride` samples.
 ///
 /// # Errors
 /// [`AppError::Usage`] only on an encoder defect (it writes to memory).

@@ -33,7 +33,7 @@ pub struct FigureRun<'a> {
     pub method: Method,
     /// The run.
     pub series: &'a RunSeries,
-    /// `[K, D, M]` row-major at every sample.
+    /// `[M, D, K]` row-major at every sample.
     pub impedance: &'a [[[f64; 4]; 3]],
 }
 
@@ -251,7 +251,12 @@ pub fn figure_set(
     // Matrix elements over time.
     for r in runs {
         let own_marker = failure_markers(std::slice::from_ref(r));
-        for (slot, kind) in MatrixKind::ALL.into_iter().enumerate() {
+        for kind in MatrixKind::ALL {
+            let slot = match kind {
+                MatrixKind::Mass => 0,
+                MatrixKind::Damping => 1,
+                MatrixKind::Stiffness => 2,
+            };
             let imp = r.impedance;
             figs.push(matrix_figure(
                 r.method,

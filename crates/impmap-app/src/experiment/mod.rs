@@ -30,13 +30,15 @@ use std::path::Path;
 use std::time::Instant;
 use summary::{law_name, plant_name, RunStats};
 
-/// Every run's `[K, D, M]` (row-major) at every sample; empty for a CIC-mode run.
+/// Every run's `[M, D, K]` (row-major; the order of every output) at every sample; empty for
+/// a CIC-mode run.
 #[must_use]
 pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]>> {
     runs.iter()
         .map(|r| {
             (0..r.len())
                 .map_while(|i| r.impedance(i, &exp.robot, exp.gains.impedance()))
+                .map(|[k, d, m]| [m, d, k])
                 .collect()
         })
         .collect()
@@ -88,10 +90,18 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<Stri
         exp.end_time,
         dir,
     )?;
-    let value = summary::summary_json(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());
-    report::write_report(exp, &runs, &stats, &figs, &value, dir)?;
-    let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
+    let summary = summary::build(
+        "experiment",
+        exp,
+        &runs,
+        &stats,
+        integration,
+        started.elapsed().as_secs_f64(),
+    );
+    let mut json = serde_json::to_vec_pretty(&summary.to_json())
+        .map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
+    report::write_report(exp, &runs, &summary, &figs, &String::from_utf8_lossy(&json), dir)?;
     write_atomic(&dir.join("summary.json"), &json)?;
     staged.commit()?;
     let mut text = summary_table(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());

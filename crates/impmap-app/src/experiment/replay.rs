@@ -15,15 +15,19 @@
 use super::config::Experiment;
 use super::config::MAX_CYCLES;
 use super::run::{mode_label, run_mode, ForceSource, RunSeries};
-use super::summary::{plant_name, stats, RunStats};
+use super::summary::{experiment_input, model_step, plant_name, stats, RunStats};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::{check_target, write_atomic, Staged};
+use crate::provenance::{LogRecord, Provenance};
 use crate::scenario::read_force_rows;
+use crate::summary::TimingSummary;
 use crate::table::render;
 use impmap::control::{Mode, Status};
 use impmap::force::SampledForce;
 use impmap::Vector;
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -57,6 +61,8 @@ pub struct Log {
     pub file: String,
     /// 1-based line of the last data row.
     pub last_line: usize,
+    /// Its size, line count and SHA-256.
+    pub record: LogRecord,
 }
 
 /// Reads the log at `path` and shifts it to start at `t = 0`.
@@ -64,11 +70,20 @@ pub struct Log {
 /// # Errors
 /// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
 pub fn read_log(path: &Path) -> AppResult<Log> {
-    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+    let bytes = std::fs::read(path).map_err(|source| AppError::Io {
         path: path.to_path_buf(),
         source,
     })?;
     let file = path.display().to_string();
+    let record = LogRecord::of(&file, &bytes);
+    // The message of `std::fs::read_to_string` for the same failure.
+    let text = String::from_utf8(bytes).map_err(|_| AppError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        ),
+    })?;
     let (log, last_line) = read_force_rows(&text, &file)?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
@@ -82,6 +97,7 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
         t0,
         file,
         last_line,
+        record,
     })
 }
 
@@ -191,25 +207,83 @@ fn status_of(bits: u16) -> Status {
     s
 }
 
-/// `summary.json` of a replay.
+/// The whole `summary.json` of a replay (the schema every command shares, see
+/// `docs/results.md`): `models` holds one entry, the replayed method's; `stats` is its
+/// deprecated alias, kept for one release.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplaySummary {
+    /// Who produced it, when, from what (the experiment file and the log).
+    pub provenance: Provenance,
+    /// The log, as named on the command line.
+    pub log: String,
+    /// Experiment name (its controller and robot).
+    pub experiment: String,
+    /// The replayed method's label.
+    pub method: String,
+    /// `ideal` or `dynamic`.
+    pub plant: String,
+    /// Solver of the impedance models (controller and twin).
+    pub solver: String,
+    /// Its step [s].
+    pub step: f64,
+    /// Control period [s].
+    pub control_period: f64,
+    /// Control cycles replayed.
+    pub cycles: usize,
+    /// Log time of the first cycle [s].
+    pub t_start: f64,
+    /// Log time of the last [s].
+    pub t_end: f64,
+    /// The last joint command [rad].
+    pub final_q_cmd: [f64; 2],
+    /// `‖X(θ) − X_twin‖` at the end [m].
+    pub final_error_norm: f64,
+    /// The replayed method's statistics, keyed by its label.
+    pub models: BTreeMap<String, RunStats>,
+    /// Wall times.
+    pub timing: TimingSummary,
+}
+
+impl ReplaySummary {
+    /// The `summary.json` value: the summary plus the deprecated alias `stats`.
+    #[must_use]
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let (Some(obj), Some(s)) = (v.as_object_mut(), self.models.values().next()) {
+            obj.insert("stats".to_string(), serde_json::to_value(s).unwrap_or_default());
+        }
+        v
+    }
+}
+
+/// The summary of replay `r` of `log` through `exp`; `total` is the wall time so far [s].
 #[must_use]
-pub fn summary_json(exp: &Experiment, r: &Replay, log_file: &str, total: f64) -> serde_json::Value {
+pub fn build_summary(exp: &Experiment, r: &Replay, log: &Log, total: f64) -> ReplaySummary {
     let last = r.series.len().saturating_sub(1);
     let v = |a: [f64; 2]| Vector::<2>::new(a[0], a[1]);
-    serde_json::json!({
-        "log": log_file,
-        "experiment": exp.name,
-        "method": mode_label(r.series.mode),
-        "plant": plant_name(exp.plant.kind),
-        "control_period": exp.control_period(),
-        "cycles": last,
-        "t_start": r.t0,
-        "t_end": r.t0 + r.series.t[last],
-        "final_q_cmd": r.series.q_cmd[last],
-        "final_error_norm": v(r.series.error(last)).norm(),
-        "stats": r.stats,
-        "timing": { "integration_seconds": r.series.integration.as_secs_f64(), "total_seconds": total },
-    })
+    let label = mode_label(r.series.mode).to_string();
+    let mut input = experiment_input(exp);
+    input.log = Some(log.record.clone());
+    ReplaySummary {
+        provenance: Provenance::now("replay", input),
+        log: log.file.clone(),
+        experiment: exp.name.clone(),
+        method: label.clone(),
+        plant: plant_name(exp.plant.kind).to_string(),
+        solver: exp.controller.solver.name().to_string(),
+        step: model_step(exp),
+        control_period: exp.control_period(),
+        cycles: last,
+        t_start: r.t0,
+        t_end: r.t0 + r.series.t[last],
+        final_q_cmd: r.series.q_cmd[last],
+        final_error_norm: v(r.series.error(last)).norm(),
+        models: BTreeMap::from([(label, r.stats.clone())]),
+        timing: TimingSummary {
+            integration_seconds: r.series.integration.as_secs_f64(),
+            total_seconds: total,
+        },
+    }
 }
 
 /// The terminal summary of a replay.
@@ -272,7 +346,7 @@ pub fn command(
     let r = replay(exp, mode, &log)?;
     let staged = Staged::new(out)?;
     write_atomic(&staged.dir().join("commands.csv"), &commands_csv(&r))?;
-    let value = summary_json(exp, &r, &log.file, started.elapsed().as_secs_f64());
+    let value = build_summary(exp, &r, &log, started.elapsed().as_secs_f64()).to_json();
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
     write_atomic(&staged.dir().join("summary.json"), &json)?;

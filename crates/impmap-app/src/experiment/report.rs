@@ -4,38 +4,41 @@
 
 use super::config::Experiment;
 use super::run::RunSeries;
-use super::summary::{law_name, plant_name, RunStats};
+use super::summary::{law_name, plant_name, ExperimentSummary};
 use crate::error::AppResult;
 use crate::output::write_atomic;
 use crate::plots::Figure;
-use crate::report::{close_page, escape, figure_nav, num, open_page, read_svgs, sci, short, REPORT_FILE};
+use crate::report::{
+    close_page, escape, figure_nav, num, open_page, provenance_line, read_svgs, sci, short, REPORT_FILE,
+};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Writes `report.html` into `dir`, atomically; `summary` is the `summary.json` value.
+/// Writes `report.html` into `dir`, atomically: the tables from the typed `summary`, and
+/// `summary_json` (the text of `summary.json`) verbatim at the end.
 ///
 /// # Errors
 /// [`AppError::Io`] when a figure cannot be read or the report cannot be written.
 pub fn write_report(
     exp: &Experiment,
     runs: &[RunSeries],
-    stats: &[RunStats],
+    summary: &ExperimentSummary,
     figures: &[Figure],
-    summary: &serde_json::Value,
+    summary_json: &str,
     dir: &Path,
 ) -> AppResult<()> {
     let svgs = read_svgs(figures)?;
-    let html = render(exp, runs, stats, figures, &svgs, summary);
+    let html = render(exp, runs, summary, figures, &svgs, summary_json);
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
 
 fn render(
     exp: &Experiment,
     runs: &[RunSeries],
-    stats: &[RunStats],
+    summary: &ExperimentSummary,
     figures: &[Figure],
     svgs: &[String],
-    summary: &serde_json::Value,
+    summary_json: &str,
 ) -> String {
     let mut h = String::with_capacity(svgs.iter().map(String::len).sum::<usize>() + 16_384);
     let name = escape(&exp.name);
@@ -56,7 +59,7 @@ fn render(
         "<p class=\"sub\">Planar 2R arm, l₁ = {} m, l₂ = {} m, θ₀ = ({}°, {}°); M_x = diag({}, {}) kg, \
          D_x = diag({}, {}) N·s/m, K_x = diag({}, {}) N/m; push along u = ({}, {}); {} plant, \
          position controller {} with ω_n = ({}, {}) rad/s, ζ = ({}, {}); control every {} s, plant step {} s; \
-         {} s per run.</p>",
+         impedance models by {} with h = {} s; {} s per run.</p>",
         short(l1),
         short(l2),
         short(exp.equilibrium[0].to_degrees()),
@@ -77,8 +80,11 @@ fn render(
         short(p.position.gains.damping_ratio[1]),
         short(p.timing.control_period),
         short(p.timing.plant_step),
+        escape(&summary.solver),
+        short(summary.step),
         short(exp.end_time),
     );
+    provenance_line(&mut h, &summary.provenance);
     h.push_str(
         "<p>Each method runs separately, so each run has its own force history; each is compared \
          with the CIC response to its own processed force (its <em>CIC twin</em>). The actual error \
@@ -92,8 +98,12 @@ fn render(
          <th>max off-axis drift [m]</th><th>peak |f| [N]</th><th>max |θ_cmd − θ| [rad]</th>\
          <th>held cycles</th><th>failure</th></tr>\n",
     );
-    for (r, s) in runs.iter().zip(stats) {
-        let _ = write!(h, "<tr><td>{}</td>", super::run::mode_label(r.mode));
+    for r in runs {
+        let label = super::run::mode_label(r.mode);
+        let Some(s) = summary.models.get(label) else {
+            continue;
+        };
+        let _ = write!(h, "<tr><td>{label}</td>");
         for v in [
             s.max_error_norm,
             s.max_error_x,
@@ -124,20 +134,13 @@ fn render(
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n<table>\n");
-    let timing = |k: &str| {
-        summary
-            .get("timing")
-            .and_then(|t| t.get(k))
-            .and_then(serde_json::Value::as_f64)
-    };
     for (label, v) in [
-        ("Integration time (all runs)", timing("integration_seconds")),
-        ("Total time", timing("total_seconds")),
+        ("Integration time (all runs)", summary.timing.integration_seconds),
+        ("Total time", summary.timing.total_seconds),
     ] {
-        let cell = v.map_or_else(|| "–".to_string(), |v| format!("{} s", num(v)));
-        let _ = writeln!(h, "<tr><td>{label}</td><td>{cell}</td></tr>");
+        let _ = writeln!(h, "<tr><td>{label}</td><td>{} s</td></tr>", num(v));
     }
     h.push_str("</table>\n");
-    close_page(&mut h, "Experiment", &exp.toml, figures, svgs, summary);
+    close_page(&mut h, "Experiment", &exp.toml, figures, svgs, summary_json);
     h
 }

@@ -1,36 +1,18 @@
 //! Statistics of the runs and `summary.json` of `impmap experiment`.
 //!
-//! ```text
-//! {
-//!   "experiment": "paper-experiment",
-//!   "robot": …, "link_lengths": [0.4, 0.3], "equilibrium_deg": [0, 90],
-//!   "gains": { "mass": [[…]], "damping": [[…]], "stiffness": [[…]] },
-//!   "plant": { "kind": "dynamic", "position_law": "pd_feedforward",
-//!              "natural_frequency": [40, 40], "damping_ratio": [1, 1],
-//!              "plant_step": 1e-4, "control_period": 1e-3 },
-//!   "push_direction": [0, -1], "cycles": 20000, "end_time": 20,
-//!   "methods": { "LDMM": {
-//!       "max_error_norm", "max_error_x", "max_error_y":      X(θ) − X_twin       [m]
-//!       "max_command_error_norm", "…_x", "…_y":             X(θ_cmd) − X_twin   [m]
-//!       "max_off_axis_drift":   max |n·(X(θ) − X₀)|, n ⟂ push                    [m]
-//!       "max_push_displacement": max u·(X(θ) − X₀)                               [m]
-//!       "peak_force":      max ‖f‖ of the processed force                        [N]
-//!       "peak_raw_force":  max ‖w‖ of the raw sensor reading                     [N]
-//!       "max_tracking_error": max |θ_cmd − θ| over both joints                   [rad]
-//!       "held_cycles", "limited_cycles", "torque_saturated_periods",
-//!       "first_hold": null | { "time", "flags": [...] },
-//!       "failure": null | { "time", "reason" },
-//!       "integration_seconds"
-//!     }, … },
-//!   "timing": { "integration_seconds": …, "total_seconds": … }
-//! }
-//! ```
+//! The summary follows the schema every command shares (`docs/results.md`): `provenance`,
+//! the setup (`gains`, `plant`, `solver`, `step`, `control_period`, …), the per-method block
+//! `models.<SMM|CCT|LDMM>` ([`RunStats`]: the errors against each run's CIC twin, the command
+//! error, drift, force, holds, failure) and `timing`. `methods` (the same block) and
+//! `controller_solver` (= `solver`) are deprecated aliases, kept for one release.
 //!
 //! Every maximum is taken over every control cycle, not only over the rows of the CSV.
 
 use super::config::Experiment;
 use super::run::{mode_label, RunSeries};
+use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
+use crate::summary::{GainsSummary, TimingSummary};
 use impmap::plant::{PlantKind, PositionLaw};
 use impmap::Vector;
 use serde::Serialize;
@@ -177,54 +159,136 @@ pub fn plant_name(kind: PlantKind) -> &'static str {
     }
 }
 
-fn rows(m: &impmap::Matrix<2, 2>) -> [[f64; 2]; 2] {
-    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+/// The `plant` entry of an experiment's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantSummary {
+    /// `dynamic` or `ideal`.
+    pub kind: String,
+    /// The joint position law.
+    pub position_law: String,
+    /// Position controller natural frequency per joint [rad/s].
+    pub natural_frequency: [f64; 2],
+    /// Position controller damping ratio per joint.
+    pub damping_ratio: [f64; 2],
+    /// Plant integration step [s].
+    pub plant_step: f64,
+    /// Control period [s].
+    pub control_period: f64,
+    /// Plant solver.
+    pub plant_solver: String,
 }
 
-/// The `summary.json` value of an experiment and its runs' statistics, with the wall times
+/// The whole `summary.json` of an experiment (see the module docs).
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentSummary {
+    /// Who produced it, when, from what.
+    pub provenance: Provenance,
+    /// Experiment name.
+    pub experiment: String,
+    /// Link lengths [m].
+    pub link_lengths: [f64; 2],
+    /// Equilibrium θ₀ [deg].
+    pub equilibrium_deg: [f64; 2],
+    /// Cartesian impedance gains.
+    pub gains: GainsSummary,
+    /// The robot under its position controller.
+    pub plant: PlantSummary,
+    /// Solver of the impedance models (the controller's admittance model and the twin).
+    pub solver: String,
+    /// Its step, control period / substeps [s].
+    pub step: f64,
+    /// Control period [s].
+    pub control_period: f64,
+    /// Push direction u (unit).
+    pub push_direction: [f64; 2],
+    /// Control cycles per run.
+    pub cycles: usize,
+    /// End time [s].
+    pub end_time: f64,
+    /// Output interval of `timeseries.csv` [s].
+    pub output_interval: f64,
+    /// Each run's statistics by method label.
+    pub models: BTreeMap<String, RunStats>,
+    /// Wall times.
+    pub timing: TimingSummary,
+}
+
+impl ExperimentSummary {
+    /// The `summary.json` value: the summary plus its deprecated aliases `methods` (=
+    /// `models`) and `controller_solver` (= `solver`).
+    #[must_use]
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let Some(obj) = v.as_object_mut() {
+            let models = obj.get("models").cloned().unwrap_or_default();
+            obj.insert("methods".to_string(), models);
+            obj.insert("controller_solver".to_string(), self.solver.clone().into());
+        }
+        v
+    }
+}
+
+/// The summary of an experiment by `command` and its runs' statistics, with the wall times
 /// `integration` (the loops) and `total` [s].
 #[must_use]
-pub fn summary_json(
+pub fn build(
+    command: &str,
     exp: &Experiment,
     runs: &[RunSeries],
     stats: &[RunStats],
     integration: f64,
     total: f64,
-) -> serde_json::Value {
-    let methods: BTreeMap<&str, &RunStats> = runs
+) -> ExperimentSummary {
+    let models: BTreeMap<String, RunStats> = runs
         .iter()
         .zip(stats)
-        .map(|(r, s)| (mode_label(r.mode), s))
+        .map(|(r, s)| (mode_label(r.mode).to_string(), s.clone()))
         .collect();
     let p = &exp.plant;
     let u = exp.hand.direction;
-    serde_json::json!({
-        "experiment": exp.name,
-        "link_lengths": exp.robot.link_lengths(),
-        "equilibrium_deg": [exp.equilibrium[0].to_degrees(), exp.equilibrium[1].to_degrees()],
-        "gains": {
-            "mass": rows(exp.gains.mass()),
-            "damping": rows(exp.gains.damping()),
-            "stiffness": rows(exp.gains.stiffness()),
+    ExperimentSummary {
+        provenance: Provenance::now(command, experiment_input(exp)),
+        experiment: exp.name.clone(),
+        link_lengths: *exp.robot.link_lengths(),
+        equilibrium_deg: [exp.equilibrium[0].to_degrees(), exp.equilibrium[1].to_degrees()],
+        gains: GainsSummary::of(exp.gains.impedance()),
+        plant: PlantSummary {
+            kind: plant_name(p.kind).to_string(),
+            position_law: law_name(p.position.law).to_string(),
+            natural_frequency: p.position.gains.natural_frequency,
+            damping_ratio: p.position.gains.damping_ratio,
+            plant_step: p.timing.plant_step,
+            control_period: p.timing.control_period,
+            plant_solver: p.timing.solver.name().to_string(),
         },
-        "plant": {
-            "kind": plant_name(p.kind),
-            "position_law": law_name(p.position.law),
-            "natural_frequency": p.position.gains.natural_frequency,
-            "damping_ratio": p.position.gains.damping_ratio,
-            "plant_step": p.timing.plant_step,
-            "control_period": p.timing.control_period,
-            "plant_solver": p.timing.solver.name(),
+        solver: exp.controller.solver.name().to_string(),
+        step: model_step(exp),
+        control_period: exp.control_period(),
+        push_direction: [u[0], u[1]],
+        cycles: exp.cycles(),
+        end_time: exp.end_time,
+        output_interval: exp.output_interval,
+        models,
+        timing: TimingSummary {
+            integration_seconds: integration,
+            total_seconds: total,
         },
-        "controller_solver": exp.controller.solver.name(),
-        "push_direction": [u[0], u[1]],
-        "cycles": exp.cycles(),
-        "end_time": exp.end_time,
-        "output_interval": exp.output_interval,
-        "methods": methods,
-        "timing": {
-            "integration_seconds": integration,
-            "total_seconds": total,
-        },
-    })
+    }
+}
+
+/// Step of the controller's admittance model and of the twin, `control period / substeps` [s].
+#[must_use]
+pub fn model_step(exp: &Experiment) -> f64 {
+    exp.control_period() / exp.controller.substeps as f64
+}
+
+/// The `provenance.input` of an experiment file.
+#[must_use]
+pub fn experiment_input(exp: &Experiment) -> InputRecord {
+    InputRecord {
+        kind: "experiment".to_string(),
+        file: exp.file.clone(),
+        text: exp.toml.clone(),
+        log: None,
+    }
 }

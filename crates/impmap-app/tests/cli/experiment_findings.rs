@@ -26,9 +26,9 @@ fn run(dir: &Path, toml: &str) -> Value {
 }
 
 fn stat(s: &Value, method: &str, key: &str) -> f64 {
-    s["methods"][method][key]
+    s["models"][method][key]
         .as_f64()
-        .unwrap_or_else(|| panic!("methods.{method}.{key} in {s}"))
+        .unwrap_or_else(|| panic!("models.{method}.{key} in {s}"))
 }
 
 /// The experiment with only LDMM, a shorter run and the given position controller gains.
@@ -86,7 +86,7 @@ fn default_experiment_shows_the_papers_findings() {
         let f = stat(&s, m, "peak_force");
         assert!((10.0..=25.0).contains(&f), "{m}: peak force {f}");
         assert_eq!(stat(&s, m, "held_cycles"), 0.0);
-        assert!(s["methods"][m]["failure"].is_null());
+        assert!(s["models"][m]["failure"].is_null());
     }
     assert_eq!(s["cycles"], 20_000);
     assert!(s["timing"]["total_seconds"].as_f64().unwrap() > 0.0);

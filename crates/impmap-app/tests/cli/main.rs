@@ -15,6 +15,7 @@ mod force_log;
 mod output_folder;
 mod paper_outputs;
 mod replay_log;
+mod results_schema;
 mod singular_run;
 mod size_caps;
 mod small_messages;

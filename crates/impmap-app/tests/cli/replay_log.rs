@@ -18,9 +18,10 @@ fn replay(dir: &Path, log: &str, extra: &[&str]) -> (std::process::Output, std::
 }
 
 fn stat(s: &serde_json::Value, key: &str) -> f64 {
-    s["stats"][key]
+    let method = s["method"].as_str().expect("method");
+    s["models"][method][key]
         .as_f64()
-        .unwrap_or_else(|| panic!("stats.{key} in {s}"))
+        .unwrap_or_else(|| panic!("models.{method}.{key} in {s}"))
 }
 
 #[test]
