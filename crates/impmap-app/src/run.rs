@@ -176,7 +176,7 @@ fn sample<F: ForceInput<2>>(
         s.q.push(pair(&st.pos));
         s.qd.push(pair(&st.vel));
         s.x.push(pair(&kin.x));
-        s.error.push(pair(&(kin.x - x_cic)));
+        s.error.push(pair(&robot.task_error(&kin.x, &x_cic)));
         s.singularity.push(robot.singularity_measure(&kin.j));
         s.mass.push(row_major(&imp.mass));
         s.damping.push(row_major(&imp.damping));

@@ -26,7 +26,7 @@ use impmap::integrate::PhaseState;
 use impmap::law::CicLaw;
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::plant::{JointCommand, PlantKind};
-use impmap::robot::SerialChain;
+use impmap::robot::{SerialChain, TaskPose};
 use impmap::{Matrix, Vector};
 use std::time::{Duration, Instant};
 
@@ -121,13 +121,13 @@ impl RunSeries {
     /// Actual error against the twin, `X(θ) − X_twin` [m], at sample `i`.
     #[must_use]
     pub fn error(&self, i: usize) -> [f64; 2] {
-        sub(self.x[i], self.x_twin[i])
+        deviation(self.x[i], self.x_twin[i])
     }
 
     /// Command-level error against the twin, `X(θ_cmd) − X_twin` [m] (the mapping alone).
     #[must_use]
     pub fn command_error(&self, i: usize) -> [f64; 2] {
-        sub(self.x_cmd[i], self.x_twin[i])
+        deviation(self.x_cmd[i], self.x_twin[i])
     }
 
     /// The method's joint impedance `(K_θ or K'_θ, D_θ, M_θ)` at sample `i`, evaluated at the
@@ -152,8 +152,10 @@ impl RunSeries {
     }
 }
 
-fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    [a[0] - b[0], a[1] - b[1]]
+/// The task deviation `x ⊖ x0` of the planar arm's poses ([`TaskPose::deviation_from`]).
+fn deviation(x: [f64; 2], x0: [f64; 2]) -> [f64; 2] {
+    let v = |a: [f64; 2]| Vector::<2>::new(a[0], a[1]);
+    pair(&v(x).deviation_from(&v(x0)))
 }
 
 fn pair(v: &Vector<2>) -> [f64; 2] {

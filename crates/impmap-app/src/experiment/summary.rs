@@ -14,6 +14,7 @@ use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::summary::{GainsSummary, TimingSummary};
 use impmap::plant::{PlantKind, PositionLaw};
+use impmap::robot::TaskPose;
 use impmap::Vector;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -72,6 +73,12 @@ pub struct RunStats {
     pub integration_seconds: f64,
 }
 
+/// The task deviation `x ⊖ x0` of the planar arm's poses ([`TaskPose::deviation_from`]).
+fn deviation(x: [f64; 2], x0: [f64; 2]) -> [f64; 2] {
+    let e = Vector::<2>::new(x[0], x[1]).deviation_from(&Vector::<2>::new(x0[0], x0[1]));
+    [e[0], e[1]]
+}
+
 fn norm(a: [f64; 2]) -> f64 {
     a[0].hypot(a[1])
 }
@@ -120,7 +127,7 @@ pub fn stats(run: &RunSeries, u: &Vector<2>, x0: [f64; 2]) -> RunStats {
         up(&mut s.max_command_error_norm, norm(c));
         up(&mut s.max_command_error_x, c[0].abs());
         up(&mut s.max_command_error_y, c[1].abs());
-        let d = [run.x[i][0] - x0[0], run.x[i][1] - x0[1]];
+        let d = deviation(run.x[i], x0);
         up(&mut s.max_off_axis_drift, (n[0] * d[0] + n[1] * d[1]).abs());
         up(&mut s.max_push_displacement, u[0] * d[0] + u[1] * d[1]);
         up(&mut s.peak_force, norm(run.force[i]));
@@ -128,7 +135,7 @@ pub fn stats(run: &RunSeries, u: &Vector<2>, x0: [f64; 2]) -> RunStats {
         for j in 0..2 {
             up(&mut s.max_tracking_error, (run.q_cmd[i][j] - run.q[i][j]).abs());
         }
-        let w = [run.x_twin[i][0] - x0[0], run.x_twin[i][1] - x0[1]];
+        let w = deviation(run.x_twin[i], x0);
         up(&mut s.twin_peak_displacement, norm(w));
         // |det J| / (l₁ l₂) of the planar 2R arm.
         let sing = run.q[i][1].sin().abs();
