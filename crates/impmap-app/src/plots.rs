@@ -411,8 +411,8 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     legend.push((
         "arm at θ₀".to_string(),
         Stroke {
-            color: RGBColor(105, 105, 115),
-            width: 6,
+            color: draw::ARM,
+            width: draw::ARM_WIDTH,
             dashed: false,
         },
     ));

@@ -88,7 +88,7 @@ impl Provenance {
             |c| format!("commit {}", &c[..c.len().min(12)]),
         );
         let mut s = format!(
-            "impmap {} ({commit}), `{}` run at {} on {}",
+            "impmap {}, {commit}: {} run at {} on {}",
             self.impmap_version, self.command, self.date, self.input.file
         );
         if let Some(log) = &self.input.log {

@@ -37,7 +37,7 @@ pub struct FigureRun<'a> {
     pub impedance: &'a [[[f64; 4]; 3]],
 }
 
-/// Stroke of the CIC twins: thin, dashed, black.
+/// Stroke of the CIC twins: thin, dashed, black, drawn over the runs.
 const TWIN_STROKE: Stroke = Stroke {
     color: RGBColor(20, 20, 20),
     width: 1,
@@ -132,14 +132,16 @@ pub fn figure_set(
     });
 
     // Paths.
+    // The runs first, then the twins on top: thin and dashed, so both stay visible where a
+    // run follows its twin.
     let mut paths = Vec::new();
-    for r in runs {
-        paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
-    }
     for r in runs {
         let mut l = path_line(&r.series.x, r.method.label(), model_stroke(r.method));
         l.stroke.dashed = false;
         paths.push(l);
+    }
+    for r in runs {
+        paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
     }
     let mut leg: Vec<(String, Stroke)> = runs
         .iter()

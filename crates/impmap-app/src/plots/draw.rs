@@ -11,7 +11,7 @@ use plotters::prelude::{
     Cartesian2d, ChartBuilder, ChartContext, DrawingArea, DrawingBackend, IntoFont, RGBColor,
 };
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{Color, ShapeStyle, TextStyle, BLACK, WHITE};
+use plotters::style::{ShapeStyle, TextStyle, BLACK, WHITE};
 
 /// Font family every text uses; registered from the embedded DejaVu Sans by the parent module.
 pub const FONT: &str = "sans-serif";
@@ -36,8 +36,10 @@ const GRID_LIGHT: RGBColor = RGBColor(236, 236, 236);
 const BOUNDARY: RGBColor = RGBColor(150, 150, 150);
 /// Top margin of a workspace view, room for its caption [px].
 const VIEW_TOP: u32 = 32;
-/// Colour of the arm's links.
-const ARM: RGBColor = RGBColor(105, 105, 115);
+/// Colour of the arm's links and joints: light, so the paths drawn over it stay visible.
+pub const ARM: RGBColor = RGBColor(204, 204, 212);
+/// Width of the arm's links [px].
+pub const ARM_WIDTH: u32 = 6;
 
 /// Result of drawing: plotters' error rendered to text (the backends' error types differ).
 pub type DrawResult = Result<(), String>;
@@ -631,21 +633,21 @@ fn draw_view<DB: DrawingBackend>(
     };
     let inside = |p: (f64, f64)| p.0 >= win.x.0 && p.0 <= win.x.1 && p.1 >= win.y.0 && p.1 <= win.y.1;
 
-    // Reachable boundary: |l₁ − l₂| ≤ |X| ≤ l₁ + l₂.
-    let [l1, l2] = ws.link_lengths;
-    let boundary = ShapeStyle::from(&BOUNDARY).stroke_width(1);
-    polyline(&circle_points(l1 + l2), boundary, true)?;
-    if (l1 - l2).abs() > 1e-12 {
-        polyline(&circle_points((l1 - l2).abs()), boundary, true)?;
-    }
-    // The arm at θ₀: thick links, joints as dots.
-    polyline(&ws.arm, ShapeStyle::from(&ARM.mix(0.55)).stroke_width(7), false)?;
+    // The arm at θ₀ first, light, beneath everything else: links, joints as dots.
+    polyline(&ws.arm, ShapeStyle::from(&ARM).stroke_width(ARM_WIDTH), false)?;
     for (k, &p) in ws.arm.iter().enumerate() {
         if inside(p) {
             let r = if k == 0 { 7 } else { 5 };
             plot.draw(&Circle::new(p, r, ShapeStyle::from(&ARM).filled()))
                 .map_err(de)?;
         }
+    }
+    // Reachable boundary: |l₁ − l₂| ≤ |X| ≤ l₁ + l₂.
+    let [l1, l2] = ws.link_lengths;
+    let boundary = ShapeStyle::from(&BOUNDARY).stroke_width(1);
+    polyline(&circle_points(l1 + l2), boundary, true)?;
+    if (l1 - l2).abs() > 1e-12 {
+        polyline(&circle_points((l1 - l2).abs()), boundary, true)?;
     }
     if let Some(o) = outline {
         let r = [
@@ -661,6 +663,7 @@ fn draw_view<DB: DrawingBackend>(
             false,
         )?;
     }
+    // The paths over the arm, in order (the last on top).
     for line in &ws.paths {
         let style = ShapeStyle::from(&line.stroke.color).stroke_width(line.stroke.width);
         polyline(&line.points, style, line.stroke.dashed)?;

@@ -38,6 +38,23 @@ fn assert_rfc3339_utc(d: &str) {
     assert!(n(11, 13) < 24 && n(14, 16) < 60 && n(17, 19) < 61, "{d}");
 }
 
+/// The report shows the setup (gains, solver, step) and the provenance, and wraps the
+/// input listing.
+fn assert_report_header(report: &Path, command: &str) {
+    let html = std::fs::read_to_string(report).expect("report.html");
+    let version = env!("CARGO_PKG_VERSION");
+    assert!(html.contains(&format!("impmap {version}, ")), "provenance line");
+    assert!(
+        html.contains(&format!(": {command} run at ")),
+        "command in provenance"
+    );
+    assert!(
+        html.contains("M_x = diag(") && html.contains("ode3 with h = "),
+        "setup line"
+    );
+    assert!(html.contains("white-space: pre-wrap"), "wrapped listing");
+}
+
 /// The keys every summary shares; returns the provenance input.
 fn assert_common(s: &Value, command: &str, methods: &[&str]) -> Value {
     let p = &s["provenance"];
@@ -96,6 +113,7 @@ fn paper_and_simulate_record_their_provenance_and_keep_the_legacy_paths() {
     assert!(s["cic"]["peak_displacement"].as_f64().unwrap() > 0.1);
     assert!(s["timing"]["integration_seconds"].as_f64().is_some());
     assert_eq!(s["gains"]["mass"][0][0].as_f64(), Some(10.0));
+    assert_report_header(&dir.path().join("out/report.html"), "paper");
 
     let text = first_pulse_only(&replace_line(CANONICAL, "end_time", "end_time = 8.0"));
     let file = dir.path().join("short.toml");
@@ -122,6 +140,7 @@ fn experiment_records_its_provenance_and_keeps_the_deprecated_aliases() {
     let period = s["control_period"].as_f64().unwrap();
     assert!(s["step"].as_f64().unwrap() <= period);
     assert!(s["gains"]["stiffness"][1][1].as_f64().is_some());
+    assert_report_header(&dir.path().join("out/report.html"), "experiment");
 
     // The matrices in the CSV are in the order M, D, K, as in the simulation's.
     let csv = std::fs::read_to_string(dir.path().join("out/timeseries.csv")).unwrap();
