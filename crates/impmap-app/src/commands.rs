@@ -79,7 +79,7 @@ pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> 
 pub fn check_summary(scn: &Scenario) -> String {
     let force = match &scn.force {
         ScenarioForce::Segments(p) => format!("{} force segment(s)", p.segments().len()),
-        ScenarioForce::Log { path, samples } => {
+        ScenarioForce::Log { path, samples, .. } => {
             format!("force log {} ({} samples)", path.display(), samples.times().len())
         }
     };

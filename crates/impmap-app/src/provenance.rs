@@ -34,7 +34,7 @@ pub struct InputRecord {
     pub file: String,
     /// Its whole text, verbatim.
     pub text: String,
-    /// The replayed force log (replay only).
+    /// The force log: the one a replay fed, or a scenario's `force.csv`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub log: Option<LogRecord>,
 }

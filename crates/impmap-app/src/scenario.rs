@@ -10,6 +10,7 @@
 //! the canonical scenario embedded in the binary ([`Scenario::canonical`]).
 
 use crate::error::{AppError, AppResult};
+use crate::provenance::LogRecord;
 use crate::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_named, pair, robot, solver_named, Locator,
     RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
@@ -64,6 +65,8 @@ pub enum ScenarioForce {
         path: PathBuf,
         /// The samples.
         samples: SampledForce<2>,
+        /// The file's size, line count and SHA-256, for the summary's provenance.
+        record: LogRecord,
     },
 }
 
@@ -326,7 +329,12 @@ fn build_force(
                 )
             })?;
             let samples = read_force_csv(&text, &path.display().to_string())?;
-            Ok(ScenarioForce::Log { path, samples })
+            let record = LogRecord::of(&path.display().to_string(), text.as_bytes());
+            Ok(ScenarioForce::Log {
+                path,
+                samples,
+                record,
+            })
         }
     }
 }

@@ -8,7 +8,7 @@
 use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::run::RunOutcome;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioForce};
 use impmap::{CartesianImpedance, Matrix};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -168,7 +168,10 @@ pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -
                 kind: "scenario".to_string(),
                 file: scn.file.clone(),
                 text: scn.toml.clone(),
-                log: None,
+                log: match &scn.force {
+                    ScenarioForce::Log { record, .. } => Some(record.clone()),
+                    ScenarioForce::Segments(_) => None,
+                },
             },
         ),
         scenario: scn.name.clone(),

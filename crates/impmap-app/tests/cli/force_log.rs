@@ -64,6 +64,14 @@ fn a_log_reproduces_the_analytic_pulse() {
     assert!(a.status.success(), "{}", stderr(&a));
     assert!(b.status.success(), "{}", stderr(&b));
     let (sa, sb) = (summary(&dir.path().join("a")), summary(&dir.path().join("b")));
+    // The log is in the provenance, with its size and lines; the analytic run has none.
+    let log = pulse_log(1e-3);
+    let rec = &sa["provenance"]["input"]["log"];
+    assert!(rec["path"].as_str().unwrap().ends_with("pulse.csv"), "{rec}");
+    assert_eq!(rec["bytes"].as_u64(), Some(log.len() as u64));
+    assert_eq!(rec["lines"].as_u64(), Some(log.lines().count() as u64));
+    assert_eq!(rec["sha256"].as_str().map(str::len), Some(64));
+    assert!(sb["provenance"]["input"].get("log").is_none());
     // One window, the whole run, for a log.
     let w = sa["models"]["SMM"]["windows"].as_array().unwrap();
     assert_eq!(w.len(), 1);
