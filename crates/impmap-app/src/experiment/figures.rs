@@ -33,11 +33,11 @@ pub struct FigureRun<'a> {
     pub method: Method,
     /// The run.
     pub series: &'a RunSeries,
-    /// `[K, D, M]` row-major at every sample.
+    /// `[M, D, K]` row-major at every sample.
     pub impedance: &'a [[[f64; 4]; 3]],
 }
 
-/// Stroke of the CIC twins: thin, dashed, black.
+/// Stroke of the CIC twins: thin, dashed, black, drawn over the runs.
 const TWIN_STROKE: Stroke = Stroke {
     color: RGBColor(20, 20, 20),
     width: 1,
@@ -132,14 +132,16 @@ pub fn figure_set(
     });
 
     // Paths.
+    // The runs first, then the twins on top: thin and dashed, so both stay visible where a
+    // run follows its twin.
     let mut paths = Vec::new();
-    for r in runs {
-        paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
-    }
     for r in runs {
         let mut l = path_line(&r.series.x, r.method.label(), model_stroke(r.method));
         l.stroke.dashed = false;
         paths.push(l);
+    }
+    for r in runs {
+        paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
     }
     let mut leg: Vec<(String, Stroke)> = runs
         .iter()
@@ -251,7 +253,12 @@ pub fn figure_set(
     // Matrix elements over time.
     for r in runs {
         let own_marker = failure_markers(std::slice::from_ref(r));
-        for (slot, kind) in MatrixKind::ALL.into_iter().enumerate() {
+        for kind in MatrixKind::ALL {
+            let slot = match kind {
+                MatrixKind::Mass => 0,
+                MatrixKind::Damping => 1,
+                MatrixKind::Stiffness => 2,
+            };
             let imp = r.impedance;
             figs.push(matrix_figure(
                 r.method,
