@@ -3,8 +3,12 @@
 //! fixed-step solver, with the error statistics of each joint model against CIC updated at
 //! every integration step.
 //!
+//! [`pose::PoseComparison`] does the same for 6-D pose tasks, with CIC on SE(3).
+//!
 //! [`Comparison::step`] allocates nothing; one model failing (a singularity, a non-finite
 //! state) stops that model only, and the others run on.
+
+pub mod pose;
 
 use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState, Solver, MAX_STAGES};

@@ -11,6 +11,7 @@ mod ldmm_matches_cic_on_se3;
 mod nullspace_projector;
 mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
+mod pose_comparison;
 mod random_chains;
 mod singularity_measure;
 mod so3_exp_log;

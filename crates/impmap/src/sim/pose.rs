@@ -1,0 +1,266 @@
+//! The four models side by side on a 6-D pose task (spec §8): CIC on SE(3), integrated on the
+//! group, and the joint law of each chosen method on a serial chain, advanced in lockstep by
+//! one fixed-step solver. At every integration step each joint model's position error
+//! `|p − p_CIC|` [m] and rotation error `|log(R R_CICᵀ)^∨|` [rad] update its statistics (over
+//! every step, and per force window); a model that fails (a singularity, a non-finite state)
+//! stops alone, with the time and the reason.
+
+use super::Failure;
+use crate::force::ForceInput;
+use crate::integrate::{PhaseState, Solver};
+use crate::law::se3::{CicPoseLaw, PoseState};
+use crate::law::JointLaw;
+use crate::mapping::Method;
+use crate::robot::{Pose, SerialChain, TaskPose};
+use crate::{CartesianGains, Error, Result, Vector};
+
+/// Running error statistics of one joint model against CIC on SE(3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseErrorStats {
+    /// `max |p − p_CIC|` over every integration step [m].
+    pub max_position_error: f64,
+    /// `max |log(R R_CICᵀ)^∨|` over every integration step [rad].
+    pub max_rotation_error: f64,
+    /// Per force window `[start, end]`: `(max position error [m], max rotation error [rad])`
+    /// over the steps inside it.
+    pub window_max: Vec<(f64, f64)>,
+    /// Position error at the last completed step [m].
+    pub final_position_error: f64,
+    /// Rotation error at the last completed step [rad].
+    pub final_rotation_error: f64,
+    /// Smallest singularity measure seen (dimensionless).
+    pub min_singularity_measure: f64,
+}
+
+/// One joint model of a [`PoseComparison`].
+#[derive(Debug, Clone)]
+pub struct PoseLane<R: SerialChain<N, 6, Pose = Pose>, const N: usize> {
+    law: JointLaw<R, N, 6>,
+    state: PhaseState<N>,
+    failure: Option<Failure>,
+    stats: PoseErrorStats,
+}
+
+impl<R: SerialChain<N, 6, Pose = Pose>, const N: usize> PoseLane<R, N> {
+    /// The mapping method.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        self.law.method()
+    }
+    /// Joint state `(θ, θ̇)` [rad, rad/s].
+    #[must_use]
+    pub fn state(&self) -> &PhaseState<N> {
+        &self.state
+    }
+    /// The tip pose at the current state.
+    #[must_use]
+    pub fn pose(&self) -> Pose {
+        self.law.robot().forward_kinematics(&self.state.pos)
+    }
+    /// `Some` once the model has stopped.
+    #[must_use]
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
+    }
+    /// Error statistics against CIC.
+    #[must_use]
+    pub fn stats(&self) -> &PoseErrorStats {
+        &self.stats
+    }
+}
+
+/// What a [`PoseComparison`] runs.
+#[derive(Debug, Clone)]
+pub struct PoseComparisonConfig<R, const N: usize> {
+    /// The robot, shared by every joint model.
+    pub robot: R,
+    /// Validated 6×6 Cartesian gains (`[linear; angular]`).
+    pub gains: CartesianGains<6>,
+    /// Equilibrium (initial) joint positions `θ₀` [rad].
+    pub equilibrium: Vector<N>,
+    /// Joint models to run beside CIC.
+    pub methods: Vec<Method>,
+    /// Fixed-step solver (RKMK for CIC's rotation).
+    pub solver: Solver,
+    /// Step size `h` [s], `> 0`.
+    pub step: f64,
+    /// Singularity threshold of every joint model (dimensionless).
+    pub singularity_threshold: f64,
+    /// Time windows `[start, end]` [s] with their own error maxima (one per force segment).
+    pub windows: Vec<(f64, f64)>,
+}
+
+/// CIC on SE(3) and the joint models of a pose task, side by side.
+#[derive(Debug, Clone)]
+pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> {
+    cic: CicPoseLaw,
+    cic_state: PoseState,
+    cic_failure: Option<Failure>,
+    cic_peak_displacement: f64,
+    cic_peak_rotation: f64,
+    lanes: Vec<PoseLane<R, N>>,
+    force: F,
+    solver: Solver,
+    h: f64,
+    steps_done: u64,
+    windows: Vec<(f64, f64)>,
+}
+
+impl<R, F, const N: usize> PoseComparison<R, F, N>
+where
+    R: SerialChain<N, 6, Pose = Pose> + Clone,
+    F: ForceInput<6>,
+{
+    /// Builds the comparison; every model starts at rest at `θ₀`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `step`; any error of [`JointLaw::with_threshold`].
+    pub fn new(cfg: PoseComparisonConfig<R, N>, force: F) -> Result<Self> {
+        if !(cfg.step.is_finite() && cfg.step > 0.0) {
+            return Err(Error::InvalidParameter {
+                field: "step",
+                reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
+            });
+        }
+        let mut lanes = Vec::with_capacity(cfg.methods.len());
+        for &m in &cfg.methods {
+            let law = JointLaw::with_threshold(
+                m,
+                cfg.robot.clone(),
+                cfg.gains,
+                cfg.equilibrium,
+                cfg.singularity_threshold,
+            )?;
+            let measure = cfg
+                .robot
+                .singularity_measure(&cfg.robot.jacobian(&cfg.equilibrium));
+            lanes.push(PoseLane {
+                law,
+                state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
+                failure: None,
+                stats: PoseErrorStats {
+                    max_position_error: 0.0,
+                    max_rotation_error: 0.0,
+                    window_max: vec![(0.0, 0.0); cfg.windows.len()],
+                    final_position_error: 0.0,
+                    final_rotation_error: 0.0,
+                    min_singularity_measure: measure,
+                },
+            });
+        }
+        let cic = CicPoseLaw::new(cfg.gains, cfg.robot.forward_kinematics(&cfg.equilibrium));
+        Ok(Self {
+            cic_state: cic.rest(),
+            cic,
+            cic_failure: None,
+            cic_peak_displacement: 0.0,
+            cic_peak_rotation: 0.0,
+            lanes,
+            force,
+            solver: cfg.solver,
+            h: cfg.step,
+            steps_done: 0,
+            windows: cfg.windows,
+        })
+    }
+
+    /// Current time `t = k h` [s].
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.steps_done as f64 * self.h
+    }
+    /// The CIC reference's pose.
+    #[must_use]
+    pub fn cic_pose(&self) -> Pose {
+        CicPoseLaw::pose(&self.cic_state)
+    }
+    /// `Some` once CIC has stopped.
+    #[must_use]
+    pub fn cic_failure(&self) -> Option<&Failure> {
+        self.cic_failure.as_ref()
+    }
+    /// `max |p_CIC − p₀|` over every step [m].
+    #[must_use]
+    pub fn cic_peak_displacement(&self) -> f64 {
+        self.cic_peak_displacement
+    }
+    /// `max |log(R_CIC R₀ᵀ)^∨|` over every step [rad].
+    #[must_use]
+    pub fn cic_peak_rotation(&self) -> f64 {
+        self.cic_peak_rotation
+    }
+    /// The joint models, in the order of `methods`.
+    #[must_use]
+    pub fn lanes(&self) -> &[PoseLane<R, N>] {
+        &self.lanes
+    }
+
+    /// Advances every live model by one step `h` and updates the statistics.
+    pub fn step(&mut self) {
+        let t = self.time();
+        let t_new = (self.steps_done + 1) as f64 * self.h;
+        if self.cic_failure.is_none() {
+            match self
+                .solver
+                .step_group(&self.cic.driven_by(&self.force), t, &self.cic_state, self.h)
+            {
+                Ok(s) => {
+                    self.cic_state = s;
+                    let e = CicPoseLaw::pose(&s).deviation_from(self.cic.equilibrium());
+                    self.cic_peak_displacement = self.cic_peak_displacement.max(e.fixed_rows::<3>(0).norm());
+                    self.cic_peak_rotation = self.cic_peak_rotation.max(e.fixed_rows::<3>(3).norm());
+                }
+                Err(error) => self.cic_failure = Some(Failure { time: t, error }),
+            }
+        }
+        let reference = self
+            .cic_failure
+            .is_none()
+            .then(|| CicPoseLaw::pose(&self.cic_state));
+        for lane in &mut self.lanes {
+            if lane.failure.is_some() {
+                continue;
+            }
+            match self
+                .solver
+                .step(&lane.law.driven_by(&self.force), t, &lane.state, self.h)
+            {
+                Ok(s) => lane.state = s,
+                Err(error) => {
+                    if let Error::Singular { measure, .. } = error {
+                        lane.stats.min_singularity_measure = lane.stats.min_singularity_measure.min(measure);
+                    }
+                    lane.failure = Some(Failure { time: t, error });
+                    continue;
+                }
+            }
+            let robot = lane.law.robot();
+            let st = &mut lane.stats;
+            st.min_singularity_measure = st
+                .min_singularity_measure
+                .min(robot.singularity_measure(&robot.jacobian(&lane.state.pos)));
+            if let Some(r) = &reference {
+                let x = robot.forward_kinematics(&lane.state.pos);
+                let (ep, er) = (x.position_distance(r), x.rotation_distance(r));
+                st.max_position_error = st.max_position_error.max(ep);
+                st.max_rotation_error = st.max_rotation_error.max(er);
+                st.final_position_error = ep;
+                st.final_rotation_error = er;
+                for (w, wm) in self.windows.iter().zip(st.window_max.iter_mut()) {
+                    if t_new >= w.0 && t_new <= w.1 {
+                        wm.0 = wm.0.max(ep);
+                        wm.1 = wm.1.max(er);
+                    }
+                }
+            }
+        }
+        self.steps_done += 1;
+    }
+
+    /// Runs steps until `t ≥ end_time − h/2`.
+    pub fn run_until(&mut self, end_time: f64) {
+        while self.time() < end_time - 0.5 * self.h {
+            self.step();
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! The four models side by side on the UR5's 6-D pose task (`sim::pose::PoseComparison`):
+//! LDMM stays on CIC (≤ 1e-9 m and rad over every step) while SMM and CCT miss; each force
+//! window keeps its own maxima (the moment pulse drives the rotation error); and a model that
+//! reaches a singularity stops alone, with the time, while the others run on.
+
+use super::common::repo;
+use impmap::force::{ForceProfile, ForceSegment, PulseShape};
+use impmap::integrate::Solver;
+use impmap::mapping::Method;
+use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection};
+use impmap::sim::pose::{PoseComparison, PoseComparisonConfig};
+use impmap::{CartesianGains, Error, Vector};
+
+fn q0() -> Vector<6> {
+    Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
+}
+
+fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
+    let spec = chain_from_urdf_file(
+        &repo().join("robots/ur5/ur5.urdf"),
+        &ChainSelection::to_tip("tool0"),
+    )
+    .unwrap();
+    PoseComparisonConfig {
+        robot: Chain::<6>::new(&spec).unwrap().with_reference(&q0()).unwrap(),
+        gains: CartesianGains::diagonal(
+            [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
+            [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
+            [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
+        )
+        .unwrap(),
+        equilibrium: q0(),
+        methods: vec![Method::Smm, Method::Cct, Method::Ldmm],
+        solver: Solver::Ode3,
+        step: 1e-3,
+        singularity_threshold: threshold,
+        windows: vec![(0.0, 1.0), (1.0, 2.0)],
+    }
+}
+
+fn force(scale: f64) -> ForceProfile<6> {
+    ForceProfile::new(vec![
+        ForceSegment::new(
+            PulseShape::Sin2,
+            0.0,
+            1.0,
+            30.0 * scale,
+            Vector::<6>::new(0.2, -1.0, 0.4, 0.0, 0.0, 0.0),
+        )
+        .unwrap(),
+        ForceSegment::new(
+            PulseShape::Sin2,
+            1.0,
+            1.0,
+            3.0 * scale,
+            Vector::<6>::new(0.0, 0.0, 0.0, 0.3, -1.0, 0.5),
+        )
+        .unwrap(),
+    ])
+}
+
+#[test]
+fn ldmm_stays_on_cic_and_the_windows_see_their_own_pulse() {
+    let mut sim = PoseComparison::new(config(1e-3), force(1.0)).unwrap();
+    sim.run_until(3.0);
+    assert!(sim.cic_failure().is_none());
+    assert!(
+        sim.cic_peak_displacement() > 0.05 && sim.cic_peak_rotation() > 0.2,
+        "{} {}",
+        sim.cic_peak_displacement(),
+        sim.cic_peak_rotation()
+    );
+    let [smm, cct, ldmm] = [0, 1, 2].map(|i| sim.lanes()[i].stats().clone());
+    assert!(
+        ldmm.max_position_error <= 1e-9 && ldmm.max_rotation_error <= 1e-9,
+        "{ldmm:?}"
+    );
+    for s in [&smm, &cct] {
+        assert!(
+            s.max_position_error > 1e-3 || s.max_rotation_error > 1e-3,
+            "{s:?}"
+        );
+        assert!(s
+            .window_max
+            .iter()
+            .all(|w| w.0 <= s.max_position_error && w.1 <= s.max_rotation_error));
+    }
+    // The moment pulse (second window) is where SMM's rotation error peaks.
+    assert!(smm.window_max[1].1 > smm.window_max[0].1, "{:?}", smm.window_max);
+    assert!(sim.lanes().iter().all(|l| l.failure().is_none()));
+}
+
+#[test]
+fn a_model_that_reaches_a_singularity_stops_alone() {
+    // A threshold between the equilibrium's measure (1) and the lowest measure a model reaches
+    // in a free run: that model must stop there; CIC runs on.
+    let mut free = PoseComparison::new(config(1e-3), force(1.0)).unwrap();
+    free.run_until(3.0);
+    let lowest = free
+        .lanes()
+        .iter()
+        .map(|l| l.stats().min_singularity_measure)
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest < 0.999, "the push must change the measure: {lowest}");
+    let threshold = 0.5 * (lowest + 1.0);
+    let mut sim = PoseComparison::new(config(threshold), force(1.0)).unwrap();
+    sim.run_until(3.0);
+    let failed: Vec<_> = sim.lanes().iter().filter(|l| l.failure().is_some()).collect();
+    assert!(!failed.is_empty(), "some model should reach the band");
+    for l in &failed {
+        let f = l.failure().unwrap();
+        assert!(matches!(f.error, Error::Singular { .. }), "{:?}", f.error);
+        assert!(f.time > 0.0 && f.time < 3.0);
+        assert!(l.stats().min_singularity_measure <= threshold);
+    }
+    assert!(sim.cic_failure().is_none());
+    assert!((sim.time() - 3.0).abs() < 1e-9);
+}
