@@ -18,6 +18,7 @@
 //! | [`HeldTorque`] | the plant as an [`OdeSystem`](crate::integrate::OdeSystem) with a held torque |
 //! | [`PositionController`] | PD + model-based feedforward ([`PositionLaw`], [`PositionGains`]) |
 //! | [`RobotSim`] | plant state + position controller, one control period per step; or the ideal plant |
+//! | [`ChainPlant`] | the same for any URDF chain: CRBA/RNEA dynamics, drives, effort limits, computed-torque position control |
 //! | [`ExternalLoad`], [`NoLoad`] | a joint torque from outside (e.g. `Jᵀ F` of a hand), per solver stage, for [`RobotSim::step_with_load`] |
 //!
 //! # Frames and units
@@ -88,10 +89,12 @@
 //! # Ok::<(), impmap::Error>(())
 //! ```
 
+mod chain_plant;
 mod dynamics;
 mod position_control;
 mod robot_sim;
 
+pub use chain_plant::{ChainCommand, ChainDrive, ChainPlant, ChainPlantConfig};
 pub use dynamics::{
     bias_torque, coriolis, forward_dynamics, friction_torque, inverse_dynamics, kinetic_energy, mass_matrix,
     rnea, saturate_torque, JointDrive, LinkInertia, PlantParams,

@@ -3,6 +3,7 @@
 //! Each module is one behaviour.
 
 mod bad_urdf;
+mod chain_plant_tracking;
 pub mod common;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
