@@ -141,6 +141,23 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         v.sort_unstable();
         v.join(", ")
     };
+    // A URDF is a tree: walking up from any link must reach a root within as many steps as
+    // there are joints (a joint whose child is its own ancestor would loop forever).
+    for l in &robot.links {
+        let mut cur = l.name.as_str();
+        let mut steps = 0;
+        while let Some(&i) = parent_joint.get(cur) {
+            steps += 1;
+            if steps > robot.joints.len() {
+                return Err(err(
+                    joint_line(&robot.joints[i].name),
+                    Some(format!("joint `{}`", robot.joints[i].name)),
+                    format!("the joints form a loop through link `{cur}`; a URDF must be a tree"),
+                ));
+            }
+            cur = robot.joints[i].parent.link.as_str();
+        }
+    }
     let roots: Vec<&str> = robot
         .links
         .iter()

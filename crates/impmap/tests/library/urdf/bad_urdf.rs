@@ -241,3 +241,22 @@ fn negative_masses_and_indefinite_inertia_tensors_are_refused_at_their_link() {
     assert_eq!(spec.bodies[0].mass, 2.0);
     assert!((spec.bodies[0].com - impmap::Vector::<3>::new(0.25, 0.0, 0.0)).norm() < 1e-15);
 }
+
+#[test]
+fn joints_that_form_a_loop_are_refused_not_followed_forever() {
+    use impmap::robot::chain_from_urdf_str;
+    // Found by fuzzing: `a → b → a` has no root, and a walk up from the tip never ends.
+    let text = r#"<robot name="r"><link name="a"/><link name="b"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>
+  <joint name="j2" type="revolute"><parent link="b"/><child link="a"/><axis xyz="0 0 1"/></joint>
+  <joint name="j3" type="fixed"><parent link="b"/><child link="tool"/></joint>
+</robot>"#;
+    for base in [None, Some("a".to_string()), Some("nolink".to_string())] {
+        let sel = ChainSelection { base: base.clone(), ..tool() };
+        let e = chain_from_urdf_str(text, "loop.urdf", &sel).unwrap_err();
+        assert!(e.to_string().contains("form a loop") || e.to_string().contains("no root"), "{base:?}: {e}");
+    }
+    // The fuzzer's own find, kept as a regression input: refused, in bounded time.
+    let found = std::fs::read_to_string(bad("fuzz_loop.urdf")).unwrap();
+    assert!(chain_from_urdf_str(&found, "fuzz_loop.urdf", &tool()).is_err());
+}
