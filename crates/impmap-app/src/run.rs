@@ -133,7 +133,7 @@ fn run_with<F: ForceInput<2>>(scn: &Scenario, force: F) -> AppResult<RunOutcome>
         .lanes()
         .iter()
         .map(|lane| ModelOutcome {
-            method: lane.law().method(),
+            method: lane.method(),
             stats: lane.stats().clone(),
             failure: lane.failure().map(failure_record),
         })
@@ -170,8 +170,8 @@ fn sample<F: ForceInput<2>>(
             continue;
         }
         let st = lane.state();
-        let imp = lane.impedance(&f, kin);
-        let robot = lane.law().robot();
+        let imp = sim.impedance(lane, &f, kin);
+        let robot = sim.robot();
         let s = &mut m.series;
         s.q.push(pair(&st.pos));
         s.qd.push(pair(&st.vel));

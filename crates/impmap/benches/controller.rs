@@ -24,7 +24,7 @@ fn bench_update(c: &mut Criterion) {
             ..SensorConfig::default()
         }
         .with_only_axis(1);
-        let mut ctrl = Controller::new(cfg).unwrap();
+        let mut ctrl = Controller::with_inverse_kinematics(cfg, PlanarArm::fum_scara()).unwrap();
         let mut out = Output::default();
         let mut k = 0u64;
         group.bench_function(name, |b| {

@@ -36,7 +36,7 @@ fn main() -> Result<(), impmap::Error> {
         let s = lane.stats();
         println!(
             "{:>5}: max |e| = {:.3e} m (x {:.3e}, y {:.3e}), failure: {:?}",
-            lane.law().method().label(),
+            lane.method().label(),
             s.max_error_norm,
             s.max_error_abs[0],
             s.max_error_abs[1],

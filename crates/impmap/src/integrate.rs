@@ -165,12 +165,44 @@ impl Solver {
     /// is not finite.
     #[inline]
     pub fn step<S: OdeSystem>(self, sys: &S, t: f64, y: &S::State, h: f64) -> Result<S::State> {
+        self.step_from(sys, t, y, h, None)
+    }
+
+    /// As [`Solver::step`], with the first stage's derivative `k1 = f(t, y)` supplied by the
+    /// caller instead of evaluated: every solver's first stage is at exactly `(t, y)`, so a
+    /// caller that already knows `f(t, y)` (the comparison keeps the kinematics it computed
+    /// at the end of the previous step) saves one evaluation. With `k1 = sys.derivative(t, y)`
+    /// the result is bit for bit that of [`Solver::step`].
+    ///
+    /// # Errors
+    /// As [`Solver::step`] (for the stages after the first).
+    #[inline]
+    pub fn step_with_first_derivative<S: OdeSystem>(
+        self,
+        sys: &S,
+        t: f64,
+        y: &S::State,
+        h: f64,
+        k1: &S::State,
+    ) -> Result<S::State> {
+        self.step_from(sys, t, y, h, Some(k1))
+    }
+
+    #[inline(always)]
+    fn step_from<S: OdeSystem>(
+        self,
+        sys: &S,
+        t: f64,
+        y: &S::State,
+        h: f64,
+        k1: Option<&S::State>,
+    ) -> Result<S::State> {
         let out = match self {
-            Solver::Ode1 => rk_step::<S, 1>(&ODE1, sys, t, y, h),
-            Solver::Ode2 => rk_step::<S, 2>(&ODE2, sys, t, y, h),
-            Solver::Ode3 => rk_step::<S, 3>(&ODE3, sys, t, y, h),
-            Solver::Ode4 => rk_step::<S, 4>(&ODE4, sys, t, y, h),
-            Solver::Ode5 => rk_step::<S, 6>(&ODE5, sys, t, y, h),
+            Solver::Ode1 => rk_step::<S, 1>(&ODE1, sys, t, y, h, k1),
+            Solver::Ode2 => rk_step::<S, 2>(&ODE2, sys, t, y, h, k1),
+            Solver::Ode3 => rk_step::<S, 3>(&ODE3, sys, t, y, h, k1),
+            Solver::Ode4 => rk_step::<S, 4>(&ODE4, sys, t, y, h, k1),
+            Solver::Ode5 => rk_step::<S, 6>(&ODE5, sys, t, y, h, k1),
         }?;
         if out.is_finite() {
             Ok(out)
@@ -285,7 +317,8 @@ fn stage_time(c: &[f64; MAX_STAGES], i: usize, t: f64, h: f64) -> f64 {
 }
 
 /// One explicit Runge–Kutta step with the first `STAGES` stages of `tab`; the constant stage
-/// count lets the compiler unroll the stage loops and drop the zero coefficients.
+/// count lets the compiler unroll the stage loops and drop the zero coefficients. `k1`, when
+/// given, is the first stage's derivative `f(t, y)` (every tableau has `c₁ = 0`).
 #[inline(always)]
 fn rk_step<S: OdeSystem, const STAGES: usize>(
     tab: &Tableau,
@@ -293,6 +326,7 @@ fn rk_step<S: OdeSystem, const STAGES: usize>(
     t: f64,
     y: &S::State,
     h: f64,
+    k1: Option<&S::State>,
 ) -> Result<S::State> {
     debug_assert_eq!(STAGES, tab.stages);
     let mut k = [S::State::zero(); STAGES];
@@ -305,7 +339,10 @@ fn rk_step<S: OdeSystem, const STAGES: usize>(
                 yi = yi + *kj * (h * a);
             }
         }
-        k[i] = sys.derivative(stage_time(&tab.c, i, t, h), &yi)?;
+        k[i] = match k1 {
+            Some(k1) if i == 0 => *k1,
+            _ => sys.derivative(stage_time(&tab.c, i, t, h), &yi)?,
+        };
         if tab.b[i] != 0.0 {
             acc = acc + k[i] * (h * tab.b[i]);
         }

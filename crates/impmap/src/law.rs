@@ -50,7 +50,7 @@ impl<const M: usize> CicLaw<M> {
     #[inline]
     #[must_use]
     pub fn acceleration(&self, xe: &Vector<M>, xde: &Vector<M>, f: &Vector<M>) -> Vector<M> {
-        self.gains.mass_inverse() * (f - self.gains.damping() * xde - self.gains.stiffness() * xe)
+        cic_acceleration(&self.gains, xe, xde, f)
     }
 
     /// Binds the law to a force input, giving an ODE in `(Xₑ, Ẋₑ)`.
@@ -60,38 +60,69 @@ impl<const M: usize> CicLaw<M> {
     }
 }
 
+/// `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)` under `gains` (see [`CicLaw::acceleration`]).
+#[inline(always)]
+pub(crate) fn cic_acceleration<const M: usize>(
+    gains: &CartesianGains<M>,
+    xe: &Vector<M>,
+    xde: &Vector<M>,
+    f: &Vector<M>,
+) -> Vector<M> {
+    gains.mass_inverse() * (f - gains.damping() * xde - gains.stiffness() * xe)
+}
+
+/// Cartesian impedance under borrowed `gains`, bound to a force input: the same ODE as
+/// [`CicLaw::driven_by`] (what the controller integrates, its gains being blended).
+pub(crate) struct CicSystem<'a, F, const M: usize> {
+    pub(crate) gains: &'a CartesianGains<M>,
+    pub(crate) force: &'a F,
+}
+
+impl<const M: usize, F: ForceInput<M>> OdeSystem for CicSystem<'_, F, M> {
+    type State = PhaseState<M>;
+    #[inline(always)]
+    fn derivative(&self, t: f64, y: &PhaseState<M>) -> Result<PhaseState<M>> {
+        let f = self.force.force(t);
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "force" });
+        }
+        Ok(PhaseState::new(
+            y.vel,
+            cic_acceleration(self.gains, &y.pos, &y.vel, &f),
+        ))
+    }
+}
+
 /// The joint-space impedance law of one mapping method for a robot `R` with `N` joints and an
 /// `M`-dimensional task. The state is absolute joint position `θ` [rad] and velocity `θ̇`
 /// [rad/s]; the equilibrium is `θ₀` with `X₀ = X(θ₀)`.
+///
+/// `R` is any [`SerialChain`]: the robot itself, a borrow of it (`JointLaw<&Chain<7>, 7, 6>`)
+/// or a shared owner (`JointLaw<Arc<Chain<7>>, 7, 6>`), so many laws can use one robot
+/// description without copying it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointLaw<R: SerialChain<N, M>, const N: usize, const M: usize> {
-    method: Method,
     robot: R,
     gains: CartesianGains<M>,
-    q0: Vector<N>,
-    x0: R::Pose,
-    threshold: f64,
+    params: JointLawParams<N, M, R::Pose>,
 }
 
-impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
-    /// A law for `method` on `robot` with equilibrium `q0` [rad] and the default singularity
-    /// threshold.
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] for a redundant or under-actuated task (`N ≠ M`) or a
-    /// non-finite `q0`; [`Error::Singular`] when `q0` is itself (near) singular.
-    pub fn new(method: Method, robot: R, gains: CartesianGains<M>, q0: Vector<N>) -> Result<Self> {
-        Self::with_threshold(method, robot, gains, q0, DEFAULT_SINGULARITY_THRESHOLD)
-    }
+/// The robot-free part of a joint law: method, equilibrium `θ₀`, `X₀` and threshold. The
+/// comparison and the controller keep one robot and one set of gains and evaluate each law
+/// from these with [`JointLawParams::acceleration_from_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct JointLawParams<const N: usize, const M: usize, P> {
+    pub(crate) method: Method,
+    pub(crate) q0: Vector<N>,
+    pub(crate) x0: P,
+    pub(crate) threshold: f64,
+}
 
-    /// As [`JointLaw::new`] with an explicit singularity threshold (dimensionless, `≥ 0`).
-    ///
-    /// # Errors
-    /// As [`JointLaw::new`], and [`Error::InvalidParameter`] naming `singularity_threshold`.
-    pub fn with_threshold(
+impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
+    /// Validates the law's inputs on `robot` (see [`JointLaw::with_threshold`]).
+    pub(crate) fn new<R: SerialChain<N, M, Pose = P>>(
         method: Method,
-        robot: R,
-        gains: CartesianGains<M>,
+        robot: &R,
         q0: Vector<N>,
         threshold: f64,
     ) -> Result<Self> {
@@ -122,18 +153,143 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         let x0 = robot.forward_kinematics(&q0);
         Ok(Self {
             method,
-            robot,
-            gains,
             q0,
             x0,
             threshold,
         })
     }
 
+    /// Evaluates the kinematics of `robot` at `(q, qd, f)` into `kin` and returns `θ̈`
+    /// [rad/s²] under `gains` (see [`JointLaw::evaluate`]).
+    #[inline(always)]
+    pub(crate) fn evaluate<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &mut KinematicState<N, M, P>,
+    ) -> Result<Vector<N>> {
+        robot.kinematic_state_into(q, qd, f, kin);
+        let measure = robot.singularity_measure(&kin.j);
+        self.acceleration_from_kinematics(robot, gains, q, qd, f, kin, measure)
+    }
+
+    /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` and the
+    /// singularity measure of `kin.j` (the second half of [`JointLawParams::evaluate`]; the
+    /// comparison reuses what it computed at the end of the previous step for the first stage
+    /// of the next one).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn acceleration_from_kinematics<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &KinematicState<N, M, P>,
+        measure: f64,
+    ) -> Result<Vector<N>> {
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "force" });
+        }
+        // A NaN measure counts as singular.
+        if measure.is_nan() || measure <= self.threshold {
+            return Err(Error::Singular {
+                measure,
+                threshold: self.threshold,
+            });
+        }
+        let (m, d, k) = (gains.mass(), gains.damping(), gains.stiffness());
+        let j = &kin.j;
+        let xd = j * qd;
+        let mut w = f - d * xd;
+        let mut extra = Vector::<N>::zeros();
+        match self.method {
+            Method::Smm => w -= k * (j * (q - self.q0)),
+            Method::Cct => {
+                let qe = q - self.q0;
+                w -= k * (j * qe);
+                extra = kin.k_g * qe;
+            }
+            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
+        }
+        let tau = j.tr_mul(&w) - extra;
+        let m_theta = j.tr_mul(&(m * j));
+        let qdd = solve_mass(&m_theta, &tau).ok_or(Error::SingularMass)?;
+        if qdd.iter().all(|v| v.is_finite()) {
+            Ok(qdd)
+        } else {
+            Err(Error::NonFinite { what: "acceleration" })
+        }
+    }
+}
+
+/// The joint law of `params` on `robot` under `gains`, bound to a force input: an
+/// [`OdeSystem`] in `(θ, θ̇)` that borrows everything (what the controller integrates).
+pub(crate) struct JointSystem<'a, R: SerialChain<N, M>, F, const N: usize, const M: usize> {
+    pub(crate) robot: &'a R,
+    pub(crate) gains: &'a CartesianGains<M>,
+    pub(crate) params: &'a JointLawParams<N, M, R::Pose>,
+    pub(crate) force: &'a F,
+}
+
+impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> OdeSystem
+    for JointSystem<'_, R, F, N, M>
+{
+    type State = PhaseState<N>;
+    #[inline]
+    fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
+        let f = self.force.force(t);
+        let mut kin = KinematicState::default();
+        let qdd = self
+            .params
+            .evaluate(self.robot, self.gains, &y.pos, &y.vel, &f, &mut kin)?;
+        Ok(PhaseState::new(y.vel, qdd))
+    }
+}
+
+impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
+    /// A law for `method` on `robot` with equilibrium `q0` [rad] and the default singularity
+    /// threshold. `robot` may be a borrow (`&arm`) or a shared owner (`Arc`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a redundant or under-actuated task (`N ≠ M`) or a
+    /// non-finite `q0`; [`Error::Singular`] when `q0` is itself (near) singular.
+    pub fn new(method: Method, robot: R, gains: CartesianGains<M>, q0: Vector<N>) -> Result<Self> {
+        Self::with_threshold(method, robot, gains, q0, DEFAULT_SINGULARITY_THRESHOLD)
+    }
+
+    /// As [`JointLaw::new`] with an explicit singularity threshold (dimensionless, `≥ 0`).
+    ///
+    /// # Errors
+    /// As [`JointLaw::new`], and [`Error::InvalidParameter`] naming `singularity_threshold`.
+    pub fn with_threshold(
+        method: Method,
+        robot: R,
+        gains: CartesianGains<M>,
+        q0: Vector<N>,
+        threshold: f64,
+    ) -> Result<Self> {
+        let params = JointLawParams::new(method, &robot, q0, threshold)?;
+        Ok(Self { robot, gains, params })
+    }
+
+    /// A law from parts already validated (the comparison's view of one of its models).
+    pub(crate) fn from_parts(
+        robot: R,
+        gains: CartesianGains<M>,
+        params: JointLawParams<N, M, R::Pose>,
+    ) -> Self {
+        Self { robot, gains, params }
+    }
+
     /// The mapping method.
     #[must_use]
     pub fn method(&self) -> Method {
-        self.method
+        self.params.method
     }
     /// The robot.
     #[must_use]
@@ -154,17 +310,17 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     /// Equilibrium joint positions `θ₀` [rad].
     #[must_use]
     pub fn equilibrium(&self) -> &Vector<N> {
-        &self.q0
+        &self.params.q0
     }
     /// Equilibrium task pose `X₀ = X(θ₀)` (base frame [m], rotation for 6-D tasks).
     #[must_use]
     pub fn equilibrium_task(&self) -> &R::Pose {
-        &self.x0
+        &self.params.x0
     }
     /// Singularity threshold (dimensionless).
     #[must_use]
     pub fn singularity_threshold(&self) -> f64 {
-        self.threshold
+        self.params.threshold
     }
 
     /// Evaluates the kinematics at `(q, qd, f)` into `kin` and returns `θ̈` [rad/s²].
@@ -181,56 +337,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         f: &Vector<M>,
         kin: &mut KinematicState<N, M, R::Pose>,
     ) -> Result<Vector<N>> {
-        self.robot.kinematic_state_into(q, qd, f, kin);
-        let measure = self.robot.singularity_measure(&kin.j);
-        self.acceleration_from_kinematics(q, qd, f, kin, measure)
-    }
-
-    /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` and the
-    /// singularity measure of `kin.j` (the second half of [`JointLaw::evaluate`]; the
-    /// comparison reuses what it computed at the end of the previous step for the first stage
-    /// of the next one).
-    #[inline(always)]
-    pub(crate) fn acceleration_from_kinematics(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        f: &Vector<M>,
-        kin: &KinematicState<N, M, R::Pose>,
-        measure: f64,
-    ) -> Result<Vector<N>> {
-        if f.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { what: "force" });
-        }
-        // A NaN measure counts as singular.
-        if measure.is_nan() || measure <= self.threshold {
-            return Err(Error::Singular {
-                measure,
-                threshold: self.threshold,
-            });
-        }
-        let (m, d, k) = (self.gains.mass(), self.gains.damping(), self.gains.stiffness());
-        let j = &kin.j;
-        let xd = j * qd;
-        let mut w = f - d * xd;
-        let mut extra = Vector::<N>::zeros();
-        match self.method {
-            Method::Smm => w -= k * (j * (q - self.q0)),
-            Method::Cct => {
-                let qe = q - self.q0;
-                w -= k * (j * qe);
-                extra = kin.k_g * qe;
-            }
-            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * self.robot.task_error(&kin.x, &self.x0),
-        }
-        let tau = j.tr_mul(&w) - extra;
-        let m_theta = j.tr_mul(&(m * j));
-        let qdd = solve_mass(&m_theta, &tau).ok_or(Error::SingularMass)?;
-        if qdd.iter().all(|v| v.is_finite()) {
-            Ok(qdd)
-        } else {
-            Err(Error::NonFinite { what: "acceleration" })
-        }
+        self.params.evaluate(&self.robot, &self.gains, q, qd, f, kin)
     }
 
     /// `θ̈` [rad/s²] at `(q, qd)` under force `f` [N].
@@ -253,7 +360,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         kin: &mut KinematicState<N, M, R::Pose>,
     ) -> JointImpedance<N, M> {
         self.robot.kinematic_state_into(q, qd, f, kin);
-        map_to_joint(self.method, kin, self.gains.impedance())
+        map_to_joint(self.params.method, kin, self.gains.impedance())
     }
 
     /// Binds the law to a force input, giving an ODE in `(θ, θ̇)`.

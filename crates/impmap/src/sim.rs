@@ -4,12 +4,14 @@
 //! every integration step.
 //!
 //! [`Comparison::step`] allocates nothing; one model failing (a singularity, a non-finite
-//! state) stops that model only, and the others run on.
+//! state) stops that model only, and the others run on. The comparison holds the robot once
+//! (owned, borrowed as `&R` or shared as an `Arc`); its joint models ([`JointLane`]) hold
+//! only what differs between them.
 
 use crate::force::ForceInput;
-use crate::integrate::{OdeSystem, PhaseState, Solver, MAX_STAGES};
-use crate::law::{CicLaw, JointLaw};
-use crate::mapping::{JointImpedance, Method};
+use crate::integrate::{PhaseState, Solver, MAX_STAGES};
+use crate::law::{CicLaw, JointLaw, JointLawParams, JointSystem};
+use crate::mapping::{map_to_joint, JointImpedance, Method};
 use crate::robot::{KinematicState, SerialChain, TaskPose};
 use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
@@ -49,10 +51,11 @@ impl<const M: usize> ErrorStats<M> {
     }
 }
 
-/// One joint-space model of a [`Comparison`].
+/// One joint-space model of a [`Comparison`]: its method, state, statistics and kinematics.
+/// The robot and the gains are the comparison's ([`Comparison::law`] gives the law).
 #[derive(Debug, Clone)]
 pub struct JointLane<R: SerialChain<N, M>, const N: usize, const M: usize> {
-    law: JointLaw<R, N, M>,
+    params: JointLawParams<N, M, R::Pose>,
     state: PhaseState<N>,
     failure: Option<Failure>,
     stats: ErrorStats<M>,
@@ -67,10 +70,10 @@ pub struct JointLane<R: SerialChain<N, M>, const N: usize, const M: usize> {
 }
 
 impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
-    /// The law.
+    /// The mapping method of this model.
     #[must_use]
-    pub fn law(&self) -> &JointLaw<R, N, M> {
-        &self.law
+    pub fn method(&self) -> Method {
+        self.params.method
     }
     /// Current `(θ, θ̇)` [rad, rad/s].
     #[must_use]
@@ -92,16 +95,13 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLane<R, N, M> {
     pub fn kinematics(&self) -> &KinematicState<N, M, R::Pose> {
         &self.kin
     }
-    /// The joint impedance of this lane's method at its current state, under force `f` [N]
-    /// (for recording; `kin` receives the kinematics with `K_g(θ, f)`).
-    pub fn impedance(&self, f: &Vector<M>, kin: &mut KinematicState<N, M, R::Pose>) -> JointImpedance<N, M> {
-        self.law.impedance(&self.state.pos, &self.state.vel, f, kin)
-    }
 }
 
 /// The CIC reference and several joint models, driven by one force `F` and advanced in lockstep.
 #[derive(Debug, Clone)]
 pub struct Comparison<R: SerialChain<N, M>, F, const N: usize, const M: usize> {
+    robot: R,
+    gains: CartesianGains<M>,
     cic: CicLaw<M>,
     cic_state: PhaseState<M>,
     cic_failure: Option<Failure>,
@@ -120,7 +120,7 @@ pub struct Comparison<R: SerialChain<N, M>, F, const N: usize, const M: usize> {
 /// Everything a [`Comparison`] needs apart from the force.
 #[derive(Debug, Clone)]
 pub struct ComparisonConfig<R, const N: usize, const M: usize> {
-    /// The robot, shared by every joint model.
+    /// The robot, shared by every joint model: owned, borrowed (`&R`) or shared (`Arc<R>`).
     pub robot: R,
     /// Validated Cartesian gains.
     pub gains: CartesianGains<M>,
@@ -141,7 +141,7 @@ pub struct ComparisonConfig<R, const N: usize, const M: usize> {
 
 impl<R, F, const N: usize, const M: usize> Comparison<R, F, N, M>
 where
-    R: SerialChain<N, M> + Clone,
+    R: SerialChain<N, M>,
     F: ForceInput<M>,
 {
     /// Builds the models at rest at the equilibrium, `t = 0`.
@@ -158,13 +158,7 @@ where
         let f_now = force.force(0.0);
         let mut lanes = Vec::with_capacity(cfg.methods.len());
         for &method in &cfg.methods {
-            let law = JointLaw::with_threshold(
-                method,
-                cfg.robot.clone(),
-                cfg.gains,
-                cfg.equilibrium,
-                cfg.singularity_threshold,
-            )?;
+            let params = JointLawParams::new(method, &cfg.robot, cfg.equilibrium, cfg.singularity_threshold)?;
             let mut kin_next = KinematicState::default();
             cfg.robot
                 .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &f_now, &mut kin_next);
@@ -172,7 +166,7 @@ where
             let measure_next = cfg.robot.singularity_measure(&kin_next.j);
             stats.min_singularity_measure = measure_next;
             lanes.push(JointLane {
-                law,
+                params,
                 state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
                 failure: None,
                 stats,
@@ -181,12 +175,15 @@ where
                 measure_next,
             });
         }
+        let x0 = cfg.robot.forward_kinematics(&cfg.equilibrium);
         Ok(Self {
+            robot: cfg.robot,
+            gains: cfg.gains,
             cic: CicLaw::new(cfg.gains),
             cic_state: PhaseState::new(Vector::zeros(), Vector::zeros()),
             cic_failure: None,
             cic_peak: 0.0,
-            x0: cfg.robot.forward_kinematics(&cfg.equilibrium),
+            x0,
             lanes,
             force,
             solver: cfg.solver,
@@ -248,6 +245,33 @@ where
     pub fn lanes(&self) -> &[JointLane<R, N, M>] {
         &self.lanes
     }
+    /// The robot every model shares.
+    #[must_use]
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+    /// The Cartesian gains every model shares.
+    #[must_use]
+    pub fn gains(&self) -> &CartesianGains<M> {
+        &self.gains
+    }
+    /// The joint law of `lane` (one of [`Comparison::lanes`]), borrowing the robot.
+    #[must_use]
+    pub fn law(&self, lane: &JointLane<R, N, M>) -> JointLaw<&R, N, M> {
+        JointLaw::from_parts(&self.robot, self.gains, lane.params)
+    }
+    /// The joint impedance of `lane`'s method at its current state, under force `f` [N]
+    /// (for recording; `kin` receives the kinematics with `K_g(θ, f)`).
+    pub fn impedance(
+        &self,
+        lane: &JointLane<R, N, M>,
+        f: &Vector<M>,
+        kin: &mut KinematicState<N, M, R::Pose>,
+    ) -> JointImpedance<N, M> {
+        self.robot
+            .kinematic_state_into(&lane.state.pos, &lane.state.vel, f, kin);
+        map_to_joint(lane.params.method, kin, self.gains.impedance())
+    }
 
     /// Advances every live model by one step `h` and updates the statistics. Allocates nothing.
     pub fn step(&mut self) {
@@ -274,15 +298,31 @@ where
             if lane.failure.is_some() {
                 continue;
             }
-            let sys = LaneSystem {
-                law: &lane.law,
+            let sys = JointSystem {
+                robot: &self.robot,
+                gains: &self.gains,
+                params: &lane.params,
                 force: &forces,
-                t0: t,
-                y0: lane.state,
-                kin0: &lane.kin_next,
-                measure0: lane.measure_next,
             };
-            match self.solver.step(&sys, t, &lane.state, self.h) {
+            // The first stage is at exactly (t, θ, θ̇) with the force F(t): the kinematics
+            // computed at the end of the previous step are its kinematics.
+            let k1 = lane
+                .params
+                .acceleration_from_kinematics(
+                    &self.robot,
+                    &self.gains,
+                    &lane.state.pos,
+                    &lane.state.vel,
+                    &forces.force(t),
+                    &lane.kin_next,
+                    lane.measure_next,
+                )
+                .map(|qdd| PhaseState::new(lane.state.vel, qdd));
+            let stepped = k1.and_then(|k1| {
+                self.solver
+                    .step_with_first_derivative(&sys, t, &lane.state, self.h, &k1)
+            });
+            match stepped {
                 Ok(s) => lane.state = s,
                 Err(error) => {
                     if let Error::Singular { measure, .. } = error {
@@ -293,7 +333,7 @@ where
                     continue;
                 }
             }
-            let robot = lane.law.robot();
+            let robot = &self.robot;
             robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &f_new, &mut lane.kin_next);
             lane.kin = zero_force_view(&lane.kin_next);
             let st = &mut lane.stats;
@@ -380,37 +420,5 @@ impl<F: ForceInput<M>, const M: usize> ForceInput<M> for StageForces<'_, F, M> {
             }
         }
         self.input.force(t)
-    }
-}
-
-/// One joint model's right-hand side within a step from `(t0, y0)`: the first stage, at
-/// exactly that time and state, reuses the kinematics `kin0` and singularity measure
-/// `measure0` computed at the end of the previous step (same `θ`, `θ̇` and force, hence the
-/// same values); other stages evaluate
-/// their own.
-struct LaneSystem<'a, R: SerialChain<N, M>, F, const N: usize, const M: usize> {
-    law: &'a JointLaw<R, N, M>,
-    force: &'a F,
-    t0: f64,
-    y0: PhaseState<N>,
-    kin0: &'a KinematicState<N, M, R::Pose>,
-    measure0: f64,
-}
-
-impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> OdeSystem
-    for LaneSystem<'_, R, F, N, M>
-{
-    type State = PhaseState<N>;
-    #[inline(always)]
-    fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
-        let f = self.force.force(t);
-        let qdd = if t == self.t0 && *y == self.y0 {
-            self.law
-                .acceleration_from_kinematics(&y.pos, &y.vel, &f, self.kin0, self.measure0)?
-        } else {
-            let mut kin = KinematicState::default();
-            self.law.evaluate(&y.pos, &y.vel, &f, &mut kin)?
-        };
-        Ok(PhaseState::new(y.vel, qdd))
     }
 }

@@ -196,7 +196,7 @@ pub fn run_mode(
     source: ForceSource<'_>,
     cycles: usize,
 ) -> impmap::Result<RunSeries> {
-    let mut ctrl = Controller::new(exp.controller_config(mode))?;
+    let mut ctrl = Controller::with_inverse_kinematics(exp.controller_config(mode), exp.robot)?;
     let mut robot = robot_for(exp)?;
     let mut rec = RunSeries::with_capacity(mode, cycles + 1);
     let period = exp.control_period();

@@ -1,14 +1,18 @@
-//! The admittance controller: configuration, per-cycle input and output, and the loop itself.
+//! The admittance controller: configuration, per-cycle input and output, the validated
+//! immutable [`ControllerModel`], the per-cycle [`ControllerState`], and the loop itself
+//! ([`ControllerModel::update`]); [`Controller`] pairs one model with one state.
 
 // `!(x > t)` is deliberate throughout: it is true for NaN, which must count as failing.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::ik::{IkError, InverseKinematics};
+use super::blend::GainBlend;
+use super::ik::{IkError, InverseKinematics, NoInverseKinematics};
+use super::limiter::{BrakeState, Limiter, Limits};
 use super::sensor::{ForcePipeline, Rejection, SensorConfig};
 use super::status::Status;
 use crate::force::ConstantForce;
 use crate::integrate::{OdeSystem, PhaseState, Solver};
-use crate::law::{CicLaw, JointLaw, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::law::{CicSystem, JointLawParams, JointSystem, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::mapping::Method;
 use crate::robot::{KinematicState, SerialChain};
 use crate::{CartesianGains, CartesianImpedance, Error, Matrix, Result, Vector};
@@ -21,9 +25,6 @@ pub const DEFAULT_GAIN_TIME_CONSTANT: f64 = 0.1;
 /// Default largest accepted cycle time [s]; longer cycles are held (the explicit solvers are
 /// not meant to take arbitrarily long steps).
 pub const DEFAULT_MAX_DT: f64 = 0.05;
-/// A gain blend ends (the gains snap to the target) once `max |G − G_target|` is below this
-/// fraction of `max(1, max |G_target|)`.
-pub const BLEND_SNAP_TOL: f64 = 1e-10;
 /// Largest difference [rad] accepted between the equilibrium and the inverse kinematics of
 /// its own task position when a CIC-mode controller is built.
 pub const IK_CHECK_TOL: f64 = 1e-9;
@@ -37,29 +38,17 @@ pub enum Mode {
     /// joint space: force → `τ = Jᵀ F` → joint impedance → `θ` (the paper's fig. 3 loop).
     Joint(Method),
     /// Cartesian impedance integrated in task space (spec §2), followed by exact inverse
-    /// kinematics on the equilibrium's solution branch.
+    /// kinematics on the equilibrium's solution branch. The only mode that needs an
+    /// inverse-kinematics object ([`ControllerModel::with_inverse_kinematics`]).
     Cic,
 }
 
-/// Joint command limits; each is off when `None`.
-///
-/// Both also shape a held cycle (see [`Controller::update`]): with `max_acceleration` set, a
-/// hold brings a moving command to rest at that deceleration instead of within one cycle;
-/// without it, a hold stops the command at once, whatever its speed.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Limits<const N: usize> {
-    /// Per joint `|θ̇_cmd| ≤ max_velocity` [rad/s], each `> 0`.
-    pub max_velocity: Option<Vector<N>>,
-    /// Per joint `|θ̇_cmd(k) − θ̇_cmd(k−1)| / dt ≤ max_acceleration` and
-    /// `|θ̈_cmd| ≤ max_acceleration` [rad/s²], each `> 0`, on good and on held cycles alike.
-    pub max_acceleration: Option<Vector<N>>,
-}
-
-/// Everything [`Controller::new`] needs; build with [`ControllerConfig::new`] and adjust the
-/// public fields.
+/// Everything [`ControllerModel::new`] needs; build with [`ControllerConfig::new`] and adjust
+/// the public fields.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerConfig<R, const N: usize, const M: usize> {
-    /// The robot (kinematics only).
+    /// The robot (kinematics only): owned, borrowed (`&R`) or shared (`Arc<R>`); the model
+    /// keeps this one handle.
     pub robot: R,
     /// What to integrate.
     pub mode: Mode,
@@ -183,68 +172,135 @@ impl<const N: usize, const M: usize> Default for Output<N, M> {
     }
 }
 
-#[derive(Debug, Clone, PartialEq)]
-enum Law<R: SerialChain<N, M>, const N: usize, const M: usize> {
-    Joint(JointLaw<R, N, M>),
-    Cic(CicLaw<M>),
+/// The admittance law a controller model integrates; its gains are the state's
+/// ([`GainBlend`]), since a blend changes them from cycle to cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ModelLaw<const N: usize, const M: usize> {
+    Joint(JointLawParams<N, M, Vector<M>>),
+    Cic,
 }
 
-/// The real-time admittance controller (see the [module docs](super) for the loop).
+/// The validated, immutable controller: configuration, law and robot (see the
+/// [module docs](super) for the loop).
 ///
-/// Built once by [`Controller::new`]; then [`Controller::update`] every cycle. `update`,
-/// [`Controller::set_gains`] and [`Controller::tare`] allocate nothing, take no lock and do not
-/// panic (as long as the robot's kinematics and `R::clone` do not).
+/// Built once by [`ControllerModel::new`] (or [`ControllerModel::with_inverse_kinematics`]
+/// for [`Mode::Cic`]); then [`ControllerModel::update`] every cycle on a [`ControllerState`]
+/// from [`ControllerModel::initial_state`]. One model serves any number of states (several
+/// controllers of the same robot and configuration, on as many threads: the model is only
+/// read). `update`, [`ControllerModel::set_gains`] and [`ControllerModel::reset`] allocate
+/// nothing, take no lock and do not panic (as long as the robot's kinematics and the inverse
+/// kinematics do not).
+///
+/// `K` is the inverse kinematics, used only by [`Mode::Cic`]; joint modes take the default
+/// [`NoInverseKinematics`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Controller<R: SerialChain<N, M>, const N: usize, const M: usize> {
+pub struct ControllerModel<R: SerialChain<N, M>, const N: usize, const M: usize, K = NoInverseKinematics> {
     robot: R,
+    ik: K,
     mode: Mode,
-    law: Law<R, N, M>,
-    target: CartesianGains<M>,
-    /// `true` while the law's gains are still on their way to `target`.
-    blending: bool,
+    law: ModelLaw<N, M>,
+    gains: CartesianGains<M>,
     solver: Solver,
     substeps: usize,
-    limits: Limits<N>,
+    limiter: Limiter<N>,
     stop: f64,
     warn: f64,
     gain_tau: f64,
     max_dt: f64,
-    /// The last accepted cycle time [s]; a held cycle with an invalid `dt` decelerates over it.
-    /// Starts at `max_dt`, which is never used: the command only moves after a good cycle.
-    last_dt: f64,
+    /// The validated sensor pipeline at rest, copied into every new state.
     sensor: ForcePipeline<M>,
     q0: Vector<N>,
     x0: Vector<M>,
+    /// The kinematics at the equilibrium, at rest and under zero force.
+    kin0: KinematicState<N, M>,
+    measure0: f64,
+    /// Sign of the robot's [`SerialChain::branch_indicator`] at the equilibrium (for the 2R
+    /// arm the elbow branch), else 0 (not checked). A step whose indicator has another sign
+    /// has crossed the singularity.
+    branch: f64,
+}
+
+/// Every per-cycle buffer of a controller: the command, the admittance model's state, the
+/// kinematics at the command, the clock, the sensor pipeline's filter and bias, the gain blend
+/// and the braking hold. Made by [`ControllerModel::initial_state`], advanced by
+/// [`ControllerModel::update`], put back at rest by [`ControllerModel::reset`]; every part can
+/// be inspected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerState<const N: usize, const M: usize> {
     joint: PhaseState<N>,
     qdd: Vector<N>,
     task: PhaseState<M>,
     x_cmd: Vector<M>,
     measure: f64,
-    /// Sign of `det J` at the equilibrium for a square 2×2 Jacobian (the elbow branch), else 0
-    /// (not checked). A step whose `det J` has another sign has crossed the singularity.
-    branch: f64,
     time: f64,
     kin: KinematicState<N, M>,
-    beta_cache: (f64, f64),
+    sensor: ForcePipeline<M>,
+    blend: GainBlend<M>,
+    brake: BrakeState,
+}
+
+impl<const N: usize, const M: usize> ControllerState<N, M> {
+    /// Time integrated so far, the sum of the accepted cycle times [s].
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The current command `(θ, θ̇)` [rad, rad/s] (the admittance model's joint state).
+    #[must_use]
+    pub fn command(&self) -> &PhaseState<N> {
+        &self.joint
+    }
+    /// The commanded acceleration of the last cycle [rad/s²].
+    #[must_use]
+    pub fn command_acceleration(&self) -> &Vector<N> {
+        &self.qdd
+    }
+    /// CIC mode's task-space model state `(Xₑ, Ẋₑ)` [m, m/s], deviations from `X₀`; in joint
+    /// modes it stays zero.
+    #[must_use]
+    pub fn task_state(&self) -> &PhaseState<M> {
+        &self.task
+    }
+    /// Task position of the command `X(q_cmd)`, base frame [m].
+    #[must_use]
+    pub fn task_command(&self) -> &Vector<M> {
+        &self.x_cmd
+    }
+    /// Singularity measure at the command (dimensionless).
+    #[must_use]
+    pub fn singularity_measure(&self) -> f64 {
+        self.measure
+    }
+    /// The kinematics at the command (`J` always; `X`, `J̇`, `K_g` as of the last cycle that
+    /// moved the command).
+    #[must_use]
+    pub fn kinematics(&self) -> &KinematicState<N, M> {
+        &self.kin
+    }
+    /// The gain blend: the gains in effect and their target.
+    #[must_use]
+    pub fn blend(&self) -> &GainBlend<M> {
+        &self.blend
+    }
+    /// The braking hold's memory (the last accepted cycle time).
+    #[must_use]
+    pub fn brake(&self) -> &BrakeState {
+        &self.brake
+    }
+    /// The force processing and its state.
+    #[must_use]
+    pub fn sensor(&self) -> &ForcePipeline<M> {
+        &self.sensor
+    }
+    /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
+    /// returns the new bias (sensor frame [N]) or `None` if no reading has been seen yet.
+    pub fn tare(&mut self) -> Option<Vector<M>> {
+        self.sensor.tare()
+    }
 }
 
 fn invalid(field: &'static str, reason: String) -> Error {
     Error::InvalidParameter { field, reason }
-}
-
-fn check_positive_vector<const N: usize>(field: &'static str, v: &Option<Vector<N>>) -> Result<()> {
-    if let Some(v) = v {
-        if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
-            return Err(invalid(
-                field,
-                format!(
-                    "joint {} has limit {x}; every limit must be finite and > 0",
-                    i + 1
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// The flag a failed integration or evaluation maps to.
@@ -255,20 +311,35 @@ fn held_flag(e: &Error) -> Status {
     }
 }
 
-impl<R, const N: usize, const M: usize> Controller<R, N, M>
+impl<R, const N: usize, const M: usize> ControllerModel<R, N, M>
 where
-    R: SerialChain<N, M, Pose = Vector<M>> + InverseKinematics<N, M> + Clone,
+    R: SerialChain<N, M, Pose = Vector<M>>,
 {
-    /// Validates `config` and builds the controller, at rest at the equilibrium.
+    /// Validates `config` and builds a model without inverse kinematics: joint modes only.
+    ///
+    /// # Errors
+    /// As [`ControllerModel::with_inverse_kinematics`]; [`Mode::Cic`] is refused naming
+    /// `mode`.
+    pub fn new(config: ControllerConfig<R, N, M>) -> Result<Self> {
+        Self::with_inverse_kinematics(config, NoInverseKinematics)
+    }
+}
+
+impl<R, K, const N: usize, const M: usize> ControllerModel<R, N, M, K>
+where
+    R: SerialChain<N, M, Pose = Vector<M>>,
+    K: InverseKinematics<N, M>,
+{
+    /// Validates `config` and builds the model, with `ik` as the inverse kinematics of
+    /// [`Mode::Cic`] (unused in joint modes).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming the field: `robot` (needs `N = M`), `equilibrium`,
     /// `substeps`, `singularity_threshold`, `singularity_warning`, `gain_time_constant`,
     /// `max_dt`, `limits.max_velocity`, `limits.max_acceleration`, `sensor.*`, or `mode` (CIC
-    /// on a robot without inverse kinematics, or whose inverse kinematics does not reproduce
-    /// the equilibrium); [`Error::Singular`] when the equilibrium is at or below the stop
-    /// threshold.
-    pub fn new(config: ControllerConfig<R, N, M>) -> Result<Self> {
+    /// without inverse kinematics, or with one that does not reproduce the equilibrium);
+    /// [`Error::Singular`] when the equilibrium is at or below the stop threshold.
+    pub fn with_inverse_kinematics(config: ControllerConfig<R, N, M>, ik: K) -> Result<Self> {
         let ControllerConfig {
             robot,
             mode,
@@ -322,8 +393,7 @@ where
                 format!("{max_dt} is not a finite time > 0 [s]"),
             ));
         }
-        check_positive_vector("limits.max_velocity", &limits.max_velocity)?;
-        check_positive_vector("limits.max_acceleration", &limits.max_acceleration)?;
+        let limiter = Limiter::new(limits)?;
         let sensor = ForcePipeline::new(sensor)?;
         let mut kin = KinematicState::default();
         robot.kinematic_state_into(&q0, &Vector::zeros(), &Vector::zeros(), &mut kin);
@@ -339,14 +409,12 @@ where
             // The law itself refuses only the exact singularity; the controller applies the
             // stop threshold to each step (see `leaves_safe_region`), so that a command at
             // rest beyond it may still move back out.
-            Mode::Joint(method) => {
-                Law::Joint(JointLaw::with_threshold(method, robot.clone(), gains, q0, 0.0)?)
-            }
+            Mode::Joint(method) => ModelLaw::Joint(JointLawParams::new(method, &robot, q0, 0.0)?),
             Mode::Cic => {
-                let q = robot.inverse_kinematics(&x0, &q0).map_err(|e| match e {
+                let q = ik.inverse_kinematics(&x0, &q0).map_err(|e| match e {
                     IkError::Unsupported => invalid(
                         "mode",
-                        "CIC mode needs inverse kinematics, and this robot has none; use a joint mode".into(),
+                        "CIC mode needs inverse kinematics, and none was given; build with `with_inverse_kinematics` or use a joint mode".into(),
                     ),
                     other => invalid(
                         "mode",
@@ -360,36 +428,48 @@ where
                         format!("inverse kinematics of X(θ₀) differs from θ₀ by {err:.3e} rad"),
                     ));
                 }
-                Law::Cic(CicLaw::new(gains))
+                ModelLaw::Cic
             }
         };
+        let branch = robot.branch_indicator(&kin.j).map_or(0.0, f64::signum);
         Ok(Self {
             robot,
+            ik,
             mode,
             law,
-            target: gains,
-            blending: false,
+            gains,
             solver,
             substeps,
-            limits,
+            limiter,
             stop,
             warn,
             gain_tau,
             max_dt,
-            last_dt: max_dt,
             sensor,
             q0,
             x0,
-            joint: PhaseState::new(q0, Vector::zeros()),
+            kin0: kin,
+            measure0: measure,
+            branch,
+        })
+    }
+
+    /// A state at rest at the equilibrium, with the configured gains in effect, the filter at
+    /// zero force, no bias and the clock at zero.
+    #[must_use]
+    pub fn initial_state(&self) -> ControllerState<N, M> {
+        ControllerState {
+            joint: PhaseState::new(self.q0, Vector::zeros()),
             qdd: Vector::zeros(),
             task: PhaseState::new(Vector::zeros(), Vector::zeros()),
-            x_cmd: x0,
-            measure,
-            branch: det_2x2(&kin.j).map_or(0.0, f64::signum),
+            x_cmd: self.x0,
+            measure: self.measure0,
             time: 0.0,
-            kin,
-            beta_cache: (f64::NAN, 0.0),
-        })
+            kin: self.kin0,
+            sensor: self.sensor.clone(),
+            blend: GainBlend::new(self.gains),
+            brake: BrakeState::new(self.max_dt),
+        }
     }
 
     /// The mode.
@@ -402,6 +482,21 @@ where
     pub fn robot(&self) -> &R {
         &self.robot
     }
+    /// The inverse kinematics (used by [`Mode::Cic`] only).
+    #[must_use]
+    pub fn inverse_kinematics(&self) -> &K {
+        &self.ik
+    }
+    /// The configured gains (the start of every state's blend) [kg, N·s/m, N/m].
+    #[must_use]
+    pub fn configured_gains(&self) -> &CartesianGains<M> {
+        &self.gains
+    }
+    /// The command limits.
+    #[must_use]
+    pub fn limiter(&self) -> &Limiter<N> {
+        &self.limiter
+    }
     /// Equilibrium joint positions `θ₀` [rad].
     #[must_use]
     pub fn equilibrium(&self) -> &Vector<N> {
@@ -412,108 +507,49 @@ where
     pub fn equilibrium_task(&self) -> &Vector<M> {
         &self.x0
     }
-    /// Time integrated so far, the sum of the accepted cycle times [s].
+    /// Time constant of the gain blend [s].
     #[must_use]
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-    /// The current command `(θ, θ̇)` [rad, rad/s] (the admittance model's joint state).
-    #[must_use]
-    pub fn command(&self) -> &PhaseState<N> {
-        &self.joint
-    }
-    /// CIC mode's task-space model state `(Xₑ, Ẋₑ)` [m, m/s], deviations from `X₀`; in joint
-    /// modes it stays zero.
-    #[must_use]
-    pub fn task_state(&self) -> &PhaseState<M> {
-        &self.task
-    }
-    /// The gains in effect this cycle (blended while a blend is running) [kg, N·s/m, N/m].
-    #[must_use]
-    pub fn gains(&self) -> &CartesianImpedance<M> {
-        self.law_gains().impedance()
-    }
-    /// The target gains of the last [`Controller::set_gains`] (or of the configuration).
-    #[must_use]
-    pub fn target_gains(&self) -> &CartesianGains<M> {
-        &self.target
-    }
-    /// `true` while gains are being blended toward the target.
-    #[must_use]
-    pub fn is_blending(&self) -> bool {
-        self.blending
-    }
-    /// The force processing and its state.
-    #[must_use]
-    pub fn sensor(&self) -> &ForcePipeline<M> {
-        &self.sensor
+    pub fn gain_time_constant(&self) -> f64 {
+        self.gain_tau
     }
 
-    /// The output to send before the first cycle: the current command, at rest.
+    /// The output to send before the first cycle of `state`: its command, at rest.
     #[must_use]
-    pub fn rest_output(&self) -> Output<N, M> {
+    pub fn rest_output(&self, state: &ControllerState<N, M>) -> Output<N, M> {
         Output {
-            q_cmd: self.joint.pos,
-            x_cmd: self.x_cmd,
-            singularity_measure: self.measure,
+            q_cmd: state.joint.pos,
+            x_cmd: state.x_cmd,
+            singularity_measure: state.measure,
             ..Output::default()
         }
     }
 
-    /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
-    /// returns the new bias (sensor frame [N]) or `None` if no reading has been seen yet.
-    pub fn tare(&mut self) -> Option<Vector<M>> {
-        self.sensor.tare()
+    /// Puts `state` back at rest at the equilibrium, with the target gains in effect, the
+    /// filter at zero force and the clock at zero; the bias is kept.
+    pub fn reset(&self, state: &mut ControllerState<N, M>) {
+        state.joint = PhaseState::new(self.q0, Vector::zeros());
+        state.qdd = Vector::zeros();
+        state.task = PhaseState::new(Vector::zeros(), Vector::zeros());
+        state.x_cmd = self.x0;
+        self.robot.jacobian_into(&self.q0, &mut state.kin.j);
+        state.measure = self.robot.singularity_measure(&state.kin.j);
+        state.blend.settle();
+        state.time = 0.0;
+        state.sensor.reset();
     }
 
-    /// Puts the controller back at rest at the equilibrium, with the target gains in effect,
-    /// the filter at zero force and the clock at zero; the bias is kept.
-    pub fn reset(&mut self) {
-        self.joint = PhaseState::new(self.q0, Vector::zeros());
-        self.qdd = Vector::zeros();
-        self.task = PhaseState::new(Vector::zeros(), Vector::zeros());
-        self.x_cmd = self.x0;
-        self.robot.jacobian_into(&self.q0, &mut self.kin.j);
-        self.measure = self.robot.singularity_measure(&self.kin.j);
-        self.blending = false;
-        self.set_law_gains(self.target);
-        self.time = 0.0;
-        self.sensor.reset();
-    }
-
-    /// Changes the Cartesian gains while running. The gains in effect move toward `gains`
-    /// with the first-order filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)` per cycle
+    /// Changes the Cartesian gains of `state` while running. The gains in effect move toward
+    /// `gains` with the first-order filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)` per cycle
     /// (`τ` = `gain_time_constant`; the exact discretisation of `τ Ġ = G_target − G`), applied
     /// to `M_x`, `D_x` and `K_x`, so the command does not jump. Every intermediate gain is a
     /// convex combination of two valid gains, hence valid. With `τ = 0` the switch is immediate.
     /// `gains` are validated by their type, so this cannot fail; it allocates nothing.
-    pub fn set_gains(&mut self, gains: CartesianGains<M>) {
-        self.target = gains;
-        if self.gain_tau > 0.0 {
-            self.blending = true;
-        } else {
-            self.set_law_gains(gains);
-            self.blending = false;
-        }
+    pub fn set_gains(&self, state: &mut ControllerState<N, M>, gains: CartesianGains<M>) {
+        state.blend.set_target(gains, self.gain_tau);
     }
 
-    /// The gains the law uses this cycle.
-    fn law_gains(&self) -> &CartesianGains<M> {
-        match &self.law {
-            Law::Joint(law) => law.gains(),
-            Law::Cic(law) => law.gains(),
-        }
-    }
-
-    fn set_law_gains(&mut self, gains: CartesianGains<M>) {
-        match &mut self.law {
-            Law::Joint(law) => law.set_gains(gains),
-            Law::Cic(law) => law.set_gains(gains),
-        }
-    }
-
-    /// One control cycle: processes `input.wrench`, integrates the admittance model over
-    /// `input.dt` with that force held, applies the limits and writes the commands into
+    /// One control cycle of `state`: processes `input.wrench`, integrates the admittance model
+    /// over `input.dt` with that force held, applies the limits and writes the commands into
     /// `output`. Returns the cycle's [`Status`] (also in `output.status`).
     ///
     /// Never fails: on bad data (non-finite or out-of-range wrench, non-finite `q_measured`,
@@ -526,7 +562,7 @@ where
     ///   `v' = v − sign(v)·min(|v|, a_max·dt)`, `q' = q + ½(v + v')·dt` (trapezoid rule),
     ///   `qdd_cmd = (v' − v)/dt`, and [`Status::ACCELERATION_LIMITED`] is set while some joint
     ///   is still moving at the end of the cycle. `dt` is the cycle's own, or the last accepted
-    ///   one when it is the `dt` that is invalid (then [`Controller::time`] does not advance).
+    ///   one when it is the `dt` that is invalid (then the state's time does not advance).
     ///   The velocity only shrinks, so `max_velocity` stays respected. Once at rest, the
     ///   command stays still.
     ///
@@ -535,32 +571,37 @@ where
     /// decelerating state, without a jump.
     ///
     /// The singularity takes precedence over the acceleration limit: where a braking cycle
-    /// would end at or below the stop threshold, or with `det J` of the other sign (a jump
-    /// across the singularity onto the other elbow branch), the command stops at once at its
-    /// current pose and the cycle reports [`Status::HELD_SINGULAR`]. A command therefore never
-    /// enters the stop band nor crosses the singularity; set the warning threshold high enough
-    /// that the approach is reported in time to slow down. Steps that move away from the
-    /// singularity (a released push) are taken, so the command recovers.
-    pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M>) -> Status {
+    /// would end at or below the stop threshold, or on the other side of the singularity (for
+    /// the 2R arm, `det J` of the other sign: the other elbow branch), the command stops at
+    /// once at its current pose and the cycle reports [`Status::HELD_SINGULAR`]. A command
+    /// therefore never enters the stop band nor crosses the singularity; set the warning
+    /// threshold high enough that the approach is reported in time to slow down. Steps that
+    /// move away from the singularity (a released push) are taken, so the command recovers.
+    pub fn update(
+        &self,
+        state: &mut ControllerState<N, M>,
+        input: &Input<N, M>,
+        output: &mut Output<N, M>,
+    ) -> Status {
         let mut status = Status::OK;
         output.tracking_error = None;
         if let Some(qm) = &input.q_measured {
             if qm.iter().all(|v| v.is_finite()) {
-                output.tracking_error = Some(self.joint.pos - qm);
+                output.tracking_error = Some(state.joint.pos - qm);
             } else {
                 status |= Status::HELD_Q_MEASURED_NON_FINITE;
             }
         }
         let dt = input.dt;
         if !(dt.is_finite() && dt > 0.0 && dt <= self.max_dt) {
-            return self.hold(status | Status::HELD_DT_INVALID, None, output);
+            return self.hold(state, status | Status::HELD_DT_INVALID, None, output);
         }
-        self.last_dt = dt;
-        self.advance_blend(dt);
-        if self.blending {
+        state.brake.accept(dt);
+        state.blend.advance(dt, self.gain_tau);
+        if state.blend.is_blending() {
             status |= Status::BLENDING_GAINS;
         }
-        let force = match self.sensor.process(&input.wrench, dt) {
+        let force = match state.sensor.process(&input.wrench, dt) {
             Ok(f) => Some(f),
             Err(Rejection::NonFinite) => {
                 status |= Status::HELD_WRENCH_NON_FINITE;
@@ -575,102 +616,102 @@ where
                 None
             }
         };
-        let t = self.time;
-        self.time += dt;
+        let t = state.time;
+        state.time += dt;
         let f = match force {
             Some(f) if !status.is_held() => f,
-            _ => return self.hold(status, force, output),
+            _ => return self.hold(state, status, force, output),
         };
-        let step = match self.mode {
-            Mode::Joint(_) => self.step_joint(&f, t, dt),
-            Mode::Cic => self.step_cic(&f, t, dt),
+        let step = match &self.law {
+            ModelLaw::Joint(params) => self.step_joint(state, params, &f, t, dt),
+            ModelLaw::Cic => self.step_cic(state, &f, t, dt),
         };
         match step {
             Ok(flags) => {
                 status |= flags;
-                if self.measure < self.warn {
+                if state.measure < self.warn {
                     status |= Status::SINGULARITY_WARNING;
                 }
-                output.q_cmd = self.joint.pos;
-                output.qd_cmd = self.joint.vel;
-                output.qdd_cmd = self.qdd;
+                output.q_cmd = state.joint.pos;
+                output.qd_cmd = state.joint.vel;
+                output.qdd_cmd = state.qdd;
                 output.status = status;
                 output.force = f;
-                output.x_cmd = self.x_cmd;
-                output.singularity_measure = self.measure;
+                output.x_cmd = state.x_cmd;
+                output.singularity_measure = state.measure;
                 status
             }
-            Err(flag) => self.hold(status | flag, Some(f), output),
+            Err(flag) => self.hold(state, status | flag, Some(f), output),
         }
     }
 
-    /// A held cycle (see [`Controller::update`]): stops the command at once, or, with an
+    /// A held cycle (see [`ControllerModel::update`]): stops the command at once, or, with an
     /// acceleration limit, decelerates it toward rest over the last accepted cycle time.
-    fn hold(&mut self, mut status: Status, force: Option<Vector<M>>, output: &mut Output<N, M>) -> Status {
-        let moving = self.joint.vel.iter().any(|v| *v != 0.0);
-        match self.limits.max_acceleration {
-            Some(amax) if moving => status |= self.decelerate(&amax, &force.unwrap_or_else(Vector::zeros)),
-            _ => {
-                self.joint.vel = Vector::zeros();
-                self.qdd = Vector::zeros();
-                self.task.vel = Vector::zeros();
+    fn hold(
+        &self,
+        state: &mut ControllerState<N, M>,
+        mut status: Status,
+        force: Option<Vector<M>>,
+        output: &mut Output<N, M>,
+    ) -> Status {
+        match self.limiter.brake(&state.brake, &state.joint) {
+            Some(braked) => status |= self.decelerate(state, braked, &force.unwrap_or_else(Vector::zeros)),
+            None => {
+                state.joint.vel = Vector::zeros();
+                state.qdd = Vector::zeros();
+                state.task.vel = Vector::zeros();
             }
         }
-        if self.measure < self.warn {
+        if state.measure < self.warn {
             status |= Status::SINGULARITY_WARNING;
         }
-        output.q_cmd = self.joint.pos;
-        output.qd_cmd = self.joint.vel;
-        output.qdd_cmd = self.qdd;
+        output.q_cmd = state.joint.pos;
+        output.qd_cmd = state.joint.vel;
+        output.qdd_cmd = state.qdd;
         output.status = status;
         output.force = force.unwrap_or_else(Vector::zeros);
-        output.x_cmd = self.x_cmd;
-        output.singularity_measure = self.measure;
+        output.x_cmd = state.x_cmd;
+        output.singularity_measure = state.measure;
         status
     }
 
-    /// One held cycle of braking at `amax` [rad/s²] over `last_dt`, with the model following
-    /// the command; returns [`Status::ACCELERATION_LIMITED`] while some joint still moves.
-    /// `f` is the cycle's processed force (base frame [N], zero if rejected), used only for
-    /// the kinematic state's `K_g`.
-    fn decelerate(&mut self, amax: &Vector<N>, f: &Vector<M>) -> Status {
-        let h = self.last_dt;
-        let v = self.joint.vel;
-        let mut v_new = v;
-        for i in 0..N {
-            let dv = amax[i] * h;
-            v_new[i] = if v[i].abs() > dv {
-                v[i] - dv.copysign(v[i])
-            } else {
-                0.0
-            };
-        }
-        let q_new = self.joint.pos + (v + v_new) * (0.5 * h);
+    /// Takes one braking cycle `(q', v', h)` of [`Limiter::brake`], with the model following
+    /// the command, unless it would reach the singularity; returns
+    /// [`Status::ACCELERATION_LIMITED`] while some joint still moves. `f` is the cycle's
+    /// processed force (base frame [N], zero if rejected), used only for the kinematic state's
+    /// `K_g`.
+    fn decelerate(
+        &self,
+        state: &mut ControllerState<N, M>,
+        (q_new, v_new, h): (Vector<N>, Vector<N>, f64),
+        f: &Vector<M>,
+    ) -> Status {
+        let v = state.joint.vel;
         if !q_new.iter().all(|x| x.is_finite()) {
             // Cannot happen with a finite state; stop at once rather than send a NaN.
-            self.joint.vel = Vector::zeros();
-            self.qdd = Vector::zeros();
-            self.task.vel = Vector::zeros();
+            state.joint.vel = Vector::zeros();
+            state.qdd = Vector::zeros();
+            state.task.vel = Vector::zeros();
             return Status::OK;
         }
-        let mut kin = self.kin;
+        let mut kin = state.kin;
         self.robot.kinematic_state_into(&q_new, &v_new, f, &mut kin);
         let measure = self.robot.singularity_measure(&kin.j);
         if !(measure > self.stop) || self.crosses_branch(&kin.j) {
             // Braking would reach the stop threshold (or jump past the singularity): the
             // singularity takes precedence over the acceleration limit, so stop here at once.
-            self.joint.vel = Vector::zeros();
-            self.qdd = -v / h;
-            self.task.vel = Vector::zeros();
+            state.joint.vel = Vector::zeros();
+            state.qdd = -v / h;
+            state.task.vel = Vector::zeros();
             return Status::HELD_SINGULAR;
         }
-        self.qdd = (v_new - v) / h;
-        self.joint = PhaseState::new(q_new, v_new);
-        self.kin = kin;
-        self.measure = measure;
-        self.x_cmd = self.kin.x;
+        state.qdd = (v_new - v) / h;
+        state.joint = PhaseState::new(q_new, v_new);
+        state.kin = kin;
+        state.measure = measure;
+        state.x_cmd = state.kin.x;
         if self.mode == Mode::Cic {
-            self.task = PhaseState::new(self.robot.task_error(&self.kin.x, &self.x0), self.kin.j * v_new);
+            state.task = PhaseState::new(self.robot.task_error(&state.kin.x, &self.x0), state.kin.j * v_new);
         }
         if v_new.iter().any(|x| *x != 0.0) {
             Status::ACCELERATION_LIMITED
@@ -679,139 +720,72 @@ where
         }
     }
 
-    fn advance_blend(&mut self, dt: f64) {
-        if !self.blending {
-            return;
-        }
-        if self.beta_cache.0 != dt {
-            self.beta_cache = (dt, -(-dt / self.gain_tau).exp_m1());
-        }
-        let mut g = *self.law_gains();
-        g.blend_toward(&self.target, self.beta_cache.1);
-        let (a, t) = (g.impedance(), self.target.impedance());
-        let scale = 1f64
-            .max(t.mass.amax())
-            .max(t.damping.amax())
-            .max(t.stiffness.amax());
-        let diff = (t.mass - a.mass)
-            .amax()
-            .max((t.damping - a.damping).amax())
-            .max((t.stiffness - a.stiffness).amax());
-        if diff <= BLEND_SNAP_TOL * scale {
-            g = self.target;
-            self.blending = false;
-        }
-        self.set_law_gains(g);
-    }
-
-    fn limit(
+    fn step_joint(
         &self,
-        prev: &PhaseState<N>,
-        q_new: &Vector<N>,
-        v_new: &Vector<N>,
+        state: &mut ControllerState<N, M>,
+        params: &JointLawParams<N, M, Vector<M>>,
+        f: &Vector<M>,
+        t0: f64,
         dt: f64,
-    ) -> (Vector<N>, Vector<N>, Status) {
-        let mut flags = Status::OK;
-        let (mut q, mut v) = (*q_new, *v_new);
-        let mut touched = [false; N];
-        if let Some(amax) = &self.limits.max_acceleration {
-            for i in 0..N {
-                let lim = amax[i] * dt;
-                let dv = v[i] - prev.vel[i];
-                if dv.abs() > lim {
-                    v[i] = prev.vel[i] + lim.copysign(dv);
-                    touched[i] = true;
-                    flags |= Status::ACCELERATION_LIMITED;
-                }
-            }
-        }
-        if let Some(vmax) = &self.limits.max_velocity {
-            for i in 0..N {
-                if v[i].abs() > vmax[i] {
-                    v[i] = vmax[i].copysign(v[i]);
-                    touched[i] = true;
-                    flags |= Status::VELOCITY_LIMITED;
-                }
-            }
-        }
-        for i in 0..N {
-            if touched[i] {
-                q[i] = prev.pos[i] + 0.5 * (prev.vel[i] + v[i]) * dt;
-            }
-        }
-        (q, v, flags)
-    }
-
-    fn clamp_acceleration(&self, qdd: &mut Vector<N>, flags: &mut Status) {
-        if let Some(amax) = &self.limits.max_acceleration {
-            for i in 0..N {
-                if qdd[i].abs() > amax[i] {
-                    qdd[i] = amax[i].copysign(qdd[i]);
-                    *flags |= Status::ACCELERATION_LIMITED;
-                }
-            }
-        }
-    }
-
-    fn step_joint(&mut self, f: &Vector<M>, t0: f64, dt: f64) -> std::result::Result<Status, Status> {
-        let Law::Joint(law) = &self.law else {
-            return Err(Status::HELD_NUMERICAL);
+    ) -> std::result::Result<Status, Status> {
+        let gains = state.blend.current();
+        let sys = JointSystem {
+            robot: &self.robot,
+            gains,
+            params,
+            force: &ConstantForce(*f),
         };
-        let y = integrate_cycle(
-            self.solver,
-            self.substeps,
-            &law.driven_by(&ConstantForce(*f)),
-            self.joint,
-            t0,
-            dt,
-        )?;
-        let (q, qd, mut flags) = self.limit(&self.joint, &y.pos, &y.vel, dt);
-        let mut kin = self.kin;
-        let mut qdd = law.evaluate(&q, &qd, f, &mut kin).map_err(|e| held_flag(&e))?;
+        let y = integrate_cycle(self.solver, self.substeps, &sys, state.joint, t0, dt)?;
+        let (q, qd, mut flags) = self.limiter.limit(&state.joint, &y.pos, &y.vel, dt);
+        let mut kin = state.kin;
+        let mut qdd = params
+            .evaluate(&self.robot, gains, &q, &qd, f, &mut kin)
+            .map_err(|e| held_flag(&e))?;
         let measure = self.robot.singularity_measure(&kin.j);
-        if self.leaves_safe_region(measure) || self.crosses_branch(&kin.j) {
+        if self.leaves_safe_region(state, measure) || self.crosses_branch(&kin.j) {
             return Err(Status::HELD_SINGULAR);
         }
-        self.clamp_acceleration(&mut qdd, &mut flags);
-        self.kin = kin;
-        self.measure = measure;
-        self.joint = PhaseState::new(q, qd);
-        self.qdd = qdd;
-        self.x_cmd = kin.x;
+        self.limiter.clamp_acceleration(&mut qdd, &mut flags);
+        state.kin = kin;
+        state.measure = measure;
+        state.joint = PhaseState::new(q, qd);
+        state.qdd = qdd;
+        state.x_cmd = kin.x;
         Ok(flags)
     }
 
-    fn step_cic(&mut self, f: &Vector<M>, t0: f64, dt: f64) -> std::result::Result<Status, Status> {
-        let Law::Cic(law) = &self.law else {
-            return Err(Status::HELD_NUMERICAL);
+    fn step_cic(
+        &self,
+        state: &mut ControllerState<N, M>,
+        f: &Vector<M>,
+        t0: f64,
+        dt: f64,
+    ) -> std::result::Result<Status, Status> {
+        let gains = state.blend.current();
+        let sys = CicSystem {
+            gains,
+            force: &ConstantForce(*f),
         };
-        let y = integrate_cycle(
-            self.solver,
-            self.substeps,
-            &law.driven_by(&ConstantForce(*f)),
-            self.task,
-            t0,
-            dt,
-        )?;
+        let y = integrate_cycle(self.solver, self.substeps, &sys, state.task, t0, dt)?;
         let x = self.robot.task_compose(&self.x0, &y.pos);
         let q_ik = self
-            .robot
-            .inverse_kinematics(&x, &self.joint.pos)
+            .ik
+            .inverse_kinematics(&x, &state.joint.pos)
             .map_err(|e| match e {
                 IkError::Unreachable { .. } => Status::HELD_UNREACHABLE,
                 _ => Status::HELD_NUMERICAL,
             })?;
-        let mut kin = self.kin;
+        let mut kin = state.kin;
         // J at the new pose (J̇ and K_g are not needed yet), then θ̇ = J⁻¹ Ẋ.
         self.robot.jacobian_into(&q_ik, &mut kin.j);
-        let jtj_inv = self.invert_at(&kin.j)?;
+        let jtj_inv = self.invert_at(state, &kin.j)?;
         let qd_ik = jtj_inv * kin.j.tr_mul(&y.vel);
-        let (q, qd, mut flags) = self.limit(&self.joint, &q_ik, &qd_ik, dt);
+        let (q, qd, mut flags) = self.limiter.limit(&state.joint, &q_ik, &qd_ik, dt);
         self.robot.kinematic_state_into(&q, &qd, f, &mut kin);
         let jtj_inv = if flags.is_ok() {
             jtj_inv
         } else {
-            self.invert_at(&kin.j)?
+            self.invert_at(state, &kin.j)?
         };
         let task = if flags.is_ok() {
             y
@@ -819,18 +793,18 @@ where
             // A saturated command leaves the model where the command is.
             PhaseState::new(self.robot.task_error(&kin.x, &self.x0), kin.j * qd)
         };
-        let xdd = law.acceleration(&task.pos, &task.vel, f);
+        let xdd = crate::law::cic_acceleration(gains, &task.pos, &task.vel, f);
         let mut qdd = jtj_inv * kin.j.tr_mul(&(xdd - kin.j_dot * qd));
         if !(qdd.iter().all(|v| v.is_finite()) && qd.iter().all(|v| v.is_finite())) {
             return Err(Status::HELD_NUMERICAL);
         }
-        self.clamp_acceleration(&mut qdd, &mut flags);
-        self.measure = self.robot.singularity_measure(&kin.j);
-        self.kin = kin;
-        self.task = task;
-        self.joint = PhaseState::new(q, qd);
-        self.qdd = qdd;
-        self.x_cmd = kin.x;
+        self.limiter.clamp_acceleration(&mut qdd, &mut flags);
+        state.measure = self.robot.singularity_measure(&kin.j);
+        state.kin = kin;
+        state.task = task;
+        state.joint = PhaseState::new(q, qd);
+        state.qdd = qdd;
+        state.x_cmd = kin.x;
         Ok(flags)
     }
 
@@ -838,20 +812,28 @@ where
     /// the stop threshold and not above the current command's measure (NaN counts as both).
     /// A step that raises the measure is let through even below the threshold, which only a
     /// command braked to rest past it ([`Limits::max_acceleration`]) can be at.
-    fn leaves_safe_region(&self, measure: f64) -> bool {
-        !(measure > self.stop) && !(measure > self.measure)
+    fn leaves_safe_region(&self, state: &ControllerState<N, M>, measure: f64) -> bool {
+        !(measure > self.stop) && !(measure > state.measure)
     }
 
-    /// `true` when `det J` has left the equilibrium's sign: the step jumped across the
-    /// singularity onto the other elbow branch (checked for square 2×2 Jacobians).
+    /// `true` when the robot's branch indicator has left the equilibrium's sign: the step
+    /// jumped across the singularity onto another branch (for the 2R arm, the other elbow).
     fn crosses_branch(&self, j: &Matrix<M, N>) -> bool {
-        self.branch != 0.0 && det_2x2(j).is_some_and(|d| !(d * self.branch > 0.0))
+        self.branch != 0.0
+            && self
+                .robot
+                .branch_indicator(j)
+                .is_some_and(|d| !(d * self.branch > 0.0))
     }
 
     /// `(JᵀJ)⁻¹` at a pose the step may reach (see `leaves_safe_region`), else the held flag.
-    fn invert_at(&self, j: &Matrix<M, N>) -> std::result::Result<Matrix<N, N>, Status> {
+    fn invert_at(
+        &self,
+        state: &ControllerState<N, M>,
+        j: &Matrix<M, N>,
+    ) -> std::result::Result<Matrix<N, N>, Status> {
         let measure = self.robot.singularity_measure(j);
-        if self.leaves_safe_region(measure) || !(measure > 0.0) || self.crosses_branch(j) {
+        if self.leaves_safe_region(state, measure) || !(measure > 0.0) || self.crosses_branch(j) {
             return Err(Status::HELD_SINGULAR);
         }
         j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)
@@ -877,7 +859,145 @@ fn integrate_cycle<S: OdeSystem>(
     Ok(y)
 }
 
-/// `det J` of a square 2×2 Jacobian, `None` for other shapes.
-fn det_2x2<const M: usize, const N: usize>(j: &Matrix<M, N>) -> Option<f64> {
-    (M == 2 && N == 2).then(|| j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)])
+/// One controller: a [`ControllerModel`] and the [`ControllerState`] it drives, for the
+/// common case of one state per model. Every method forwards to the model with this state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller<R: SerialChain<N, M>, const N: usize, const M: usize, K = NoInverseKinematics> {
+    model: ControllerModel<R, N, M, K>,
+    state: ControllerState<N, M>,
+}
+
+impl<R, const N: usize, const M: usize> Controller<R, N, M>
+where
+    R: SerialChain<N, M, Pose = Vector<M>>,
+{
+    /// Validates `config` and builds the controller, at rest at the equilibrium; joint modes
+    /// only (see [`ControllerModel::new`]).
+    ///
+    /// # Errors
+    /// As [`ControllerModel::with_inverse_kinematics`]; [`Mode::Cic`] is refused naming
+    /// `mode`.
+    pub fn new(config: ControllerConfig<R, N, M>) -> Result<Self> {
+        Self::with_inverse_kinematics(config, NoInverseKinematics)
+    }
+}
+
+impl<R, K, const N: usize, const M: usize> Controller<R, N, M, K>
+where
+    R: SerialChain<N, M, Pose = Vector<M>>,
+    K: InverseKinematics<N, M>,
+{
+    /// Validates `config` and builds the controller, at rest at the equilibrium, with `ik` as
+    /// the inverse kinematics of [`Mode::Cic`] (see
+    /// [`ControllerModel::with_inverse_kinematics`]).
+    ///
+    /// # Errors
+    /// As [`ControllerModel::with_inverse_kinematics`].
+    pub fn with_inverse_kinematics(config: ControllerConfig<R, N, M>, ik: K) -> Result<Self> {
+        Ok(Self::from_model(ControllerModel::with_inverse_kinematics(
+            config, ik,
+        )?))
+    }
+
+    /// `model` with a fresh state at rest.
+    #[must_use]
+    pub fn from_model(model: ControllerModel<R, N, M, K>) -> Self {
+        let state = model.initial_state();
+        Self { model, state }
+    }
+
+    /// The validated model.
+    #[must_use]
+    pub fn model(&self) -> &ControllerModel<R, N, M, K> {
+        &self.model
+    }
+    /// The per-cycle state.
+    #[must_use]
+    pub fn state(&self) -> &ControllerState<N, M> {
+        &self.state
+    }
+    /// The model and the state, taken apart.
+    #[must_use]
+    pub fn into_parts(self) -> (ControllerModel<R, N, M, K>, ControllerState<N, M>) {
+        (self.model, self.state)
+    }
+
+    /// The mode.
+    #[must_use]
+    pub fn mode(&self) -> Mode {
+        self.model.mode()
+    }
+    /// The robot.
+    #[must_use]
+    pub fn robot(&self) -> &R {
+        self.model.robot()
+    }
+    /// Equilibrium joint positions `θ₀` [rad].
+    #[must_use]
+    pub fn equilibrium(&self) -> &Vector<N> {
+        self.model.equilibrium()
+    }
+    /// Equilibrium task position `X₀ = X(θ₀)`, base frame [m].
+    #[must_use]
+    pub fn equilibrium_task(&self) -> &Vector<M> {
+        self.model.equilibrium_task()
+    }
+    /// Time integrated so far, the sum of the accepted cycle times [s].
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.state.time()
+    }
+    /// The current command `(θ, θ̇)` [rad, rad/s] (the admittance model's joint state).
+    #[must_use]
+    pub fn command(&self) -> &PhaseState<N> {
+        self.state.command()
+    }
+    /// CIC mode's task-space model state `(Xₑ, Ẋₑ)` [m, m/s], deviations from `X₀`; in joint
+    /// modes it stays zero.
+    #[must_use]
+    pub fn task_state(&self) -> &PhaseState<M> {
+        self.state.task_state()
+    }
+    /// The gains in effect this cycle (blended while a blend is running) [kg, N·s/m, N/m].
+    #[must_use]
+    pub fn gains(&self) -> &CartesianImpedance<M> {
+        self.state.blend().current().impedance()
+    }
+    /// The target gains of the last [`Controller::set_gains`] (or of the configuration).
+    #[must_use]
+    pub fn target_gains(&self) -> &CartesianGains<M> {
+        self.state.blend().target()
+    }
+    /// `true` while gains are being blended toward the target.
+    #[must_use]
+    pub fn is_blending(&self) -> bool {
+        self.state.blend().is_blending()
+    }
+    /// The force processing and its state.
+    #[must_use]
+    pub fn sensor(&self) -> &ForcePipeline<M> {
+        self.state.sensor()
+    }
+    /// The output to send before the first cycle: the current command, at rest.
+    #[must_use]
+    pub fn rest_output(&self) -> Output<N, M> {
+        self.model.rest_output(&self.state)
+    }
+    /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
+    /// returns the new bias (sensor frame [N]) or `None` if no reading has been seen yet.
+    pub fn tare(&mut self) -> Option<Vector<M>> {
+        self.state.tare()
+    }
+    /// Puts the controller back at rest (see [`ControllerModel::reset`]).
+    pub fn reset(&mut self) {
+        self.model.reset(&mut self.state);
+    }
+    /// Changes the Cartesian gains while running (see [`ControllerModel::set_gains`]).
+    pub fn set_gains(&mut self, gains: CartesianGains<M>) {
+        self.model.set_gains(&mut self.state, gains);
+    }
+    /// One control cycle (see [`ControllerModel::update`]).
+    pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M>) -> Status {
+        self.model.update(&mut self.state, input, output)
+    }
 }

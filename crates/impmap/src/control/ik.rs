@@ -1,10 +1,13 @@
 //! Exact inverse kinematics, as the controller's CIC mode needs it.
 //!
-//! [`InverseKinematics`] is the trait the [`Controller`](super::Controller) is generic over;
+//! [`InverseKinematics`] is a capability only [`Mode::Cic`](super::Mode::Cic) asks for: a
+//! controller in CIC mode is built with an inverse-kinematics object
+//! ([`ControllerModel::with_inverse_kinematics`](super::ControllerModel::with_inverse_kinematics));
+//! joint modes need none and default to [`NoInverseKinematics`].
 //! [`PlanarArm<2>`](crate::robot::PlanarArm) implements it in closed form (see
-//! `PlanarArm::<2>::inverse_kinematics_elbow`). A robot without an inverse-kinematics solver
-//! implements the trait with an empty body: the default method answers
-//! [`IkError::Unsupported`], and the controller then refuses the CIC mode at construction.
+//! `PlanarArm::<2>::inverse_kinematics_elbow`). A solver that cannot answer keeps the default
+//! method, which answers [`IkError::Unsupported`]; the controller then refuses the CIC mode at
+//! construction.
 
 use crate::Vector;
 use std::fmt;
@@ -83,5 +86,28 @@ pub trait InverseKinematics<const N: usize, const M: usize> {
     fn inverse_kinematics(&self, x: &Vector<M>, reference: &Vector<N>) -> Result<Vector<N>, IkError> {
         let _ = (x, reference);
         Err(IkError::Unsupported)
+    }
+}
+
+/// The inverse-kinematics object of a controller built without one: every query answers
+/// [`IkError::Unsupported`], so a CIC-mode controller is refused at construction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoInverseKinematics;
+
+impl<const N: usize, const M: usize> InverseKinematics<N, M> for NoInverseKinematics {}
+
+impl<T: InverseKinematics<N, M> + ?Sized, const N: usize, const M: usize> InverseKinematics<N, M> for &T {
+    #[inline(always)]
+    fn inverse_kinematics(&self, x: &Vector<M>, reference: &Vector<N>) -> Result<Vector<N>, IkError> {
+        (**self).inverse_kinematics(x, reference)
+    }
+}
+
+impl<T: InverseKinematics<N, M> + ?Sized, const N: usize, const M: usize> InverseKinematics<N, M>
+    for std::sync::Arc<T>
+{
+    #[inline(always)]
+    fn inverse_kinematics(&self, x: &Vector<M>, reference: &Vector<N>) -> Result<Vector<N>, IkError> {
+        (**self).inverse_kinematics(x, reference)
     }
 }

@@ -78,17 +78,21 @@
 //!
 //! Design helpers for the gains (allocating; call them before the loop) are in [`design`].
 
+mod blend;
 mod controller;
 pub mod design;
 pub mod ik;
+mod limiter;
 pub mod sensor;
 mod status;
 
+pub use blend::{GainBlend, BLEND_SNAP_TOL};
 pub use controller::{
-    Controller, ControllerConfig, Input, Limits, Mode, Output, BLEND_SNAP_TOL, DEFAULT_GAIN_TIME_CONSTANT,
-    DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL,
+    Controller, ControllerConfig, ControllerModel, ControllerState, Input, Mode, Output,
+    DEFAULT_GAIN_TIME_CONSTANT, DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL,
 };
 pub use design::damping_from_ratio;
-pub use ik::{Elbow, IkError, InverseKinematics};
+pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};
+pub use limiter::{BrakeState, Limiter, Limits};
 pub use sensor::{ForcePipeline, Rejection, SensorConfig};
 pub use status::Status;

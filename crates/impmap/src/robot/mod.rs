@@ -157,7 +157,88 @@ pub trait SerialChain<const N: usize, const M: usize> {
         };
         det.max(0.0).sqrt() / self.manipulability_scale()
     }
+
+    /// A quantity whose sign changes only when a configuration crosses a singularity onto
+    /// another solution branch, at the Jacobian `j`; `None` (the default) when the chain does
+    /// not track branches. The planar 2R arm answers `det J` (its elbow branch); the
+    /// controller refuses a step that changes this sign. Must not allocate or panic.
+    #[inline]
+    fn branch_indicator(&self, j: &Matrix<M, N>) -> Option<f64> {
+        let _ = j;
+        None
+    }
 }
+
+/// Forwards every [`SerialChain`] method of a shared handle to the chain it points to, so a
+/// law, a comparison or a controller can borrow one robot (`&Chain<7>`) or share ownership of
+/// it (`Arc<Chain<7>>`) instead of owning a copy.
+macro_rules! forward_serial_chain {
+    ($($handle:ty),*) => {$(
+        impl<T, const N: usize, const M: usize> SerialChain<N, M> for $handle
+        where
+            T: SerialChain<N, M> + ?Sized,
+        {
+            type Pose = T::Pose;
+            #[inline(always)]
+            fn forward_kinematics(&self, q: &Vector<N>) -> Self::Pose {
+                (**self).forward_kinematics(q)
+            }
+            #[inline(always)]
+            fn jacobian_into(&self, q: &Vector<N>, j: &mut Matrix<M, N>) {
+                (**self).jacobian_into(q, j);
+            }
+            #[inline(always)]
+            fn hessian_into(&self, q: &Vector<N>, h: &mut [Matrix<M, N>; N]) {
+                (**self).hessian_into(q, h);
+            }
+            #[inline(always)]
+            fn manipulability_scale(&self) -> f64 {
+                (**self).manipulability_scale()
+            }
+            #[inline(always)]
+            fn task_error(&self, x: &Self::Pose, x0: &Self::Pose) -> Vector<M> {
+                (**self).task_error(x, x0)
+            }
+            #[inline(always)]
+            fn task_compose(&self, x0: &Self::Pose, xe: &Vector<M>) -> Self::Pose {
+                (**self).task_compose(x0, xe)
+            }
+            #[inline(always)]
+            fn jacobian(&self, q: &Vector<N>) -> Matrix<M, N> {
+                (**self).jacobian(q)
+            }
+            #[inline(always)]
+            fn kinematic_state_into(
+                &self,
+                q: &Vector<N>,
+                qd: &Vector<N>,
+                f: &Vector<M>,
+                out: &mut KinematicState<N, M, Self::Pose>,
+            ) {
+                (**self).kinematic_state_into(q, qd, f, out);
+            }
+            #[inline(always)]
+            fn kinematic_state(
+                &self,
+                q: &Vector<N>,
+                qd: &Vector<N>,
+                f: &Vector<M>,
+            ) -> KinematicState<N, M, Self::Pose> {
+                (**self).kinematic_state(q, qd, f)
+            }
+            #[inline(always)]
+            fn singularity_measure(&self, j: &Matrix<M, N>) -> f64 {
+                (**self).singularity_measure(j)
+            }
+            #[inline(always)]
+            fn branch_indicator(&self, j: &Matrix<M, N>) -> Option<f64> {
+                (**self).branch_indicator(j)
+            }
+        }
+    )*};
+}
+
+forward_serial_chain!(&T, std::sync::Arc<T>);
 
 /// `J̇ = Σₖ (∂J/∂θₖ) θ̇ₖ` from the manipulator Hessian `h` (see [`SerialChain::hessian_into`]).
 #[must_use]

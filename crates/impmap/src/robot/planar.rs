@@ -107,6 +107,12 @@ impl<const N: usize> PlanarArm<N> {
 impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
     type Pose = Vector<2>;
 
+    /// `det J` for two links (its sign is the elbow branch, `sin θ₂`); `None` otherwise.
+    #[inline]
+    fn branch_indicator(&self, j: &Matrix<2, N>) -> Option<f64> {
+        (N == 2).then(|| j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)])
+    }
+
     fn forward_kinematics(&self, q: &Vector<N>) -> Vector<2> {
         let s = self.suffix_sums(q);
         Vector::<2>::new(s[0][0], s[0][1])

@@ -2,7 +2,7 @@
 //! mode, with NaN and out-of-range wrenches, bad cycle times, NaN measurements, saturation,
 //! singular holds, unreachable targets and gain changes, counted by a global allocator.
 
-use impmap::control::{Controller, ControllerConfig, Input, Limits, Mode, Output, SensorConfig};
+use impmap::control::{ControllerConfig, Input, Limits, Mode, Output, SensorConfig};
 use impmap::mapping::Method;
 use impmap::robot::PlanarArm;
 use impmap::{CartesianGains, Matrix, Vector};
@@ -48,7 +48,7 @@ fn update_allocates_nothing_whatever_the_data() {
                 max_acceleration: Some(Vector::<2>::repeat(40.0)),
             };
             cfg.singularity_threshold = if mode == Mode::Cic { 0.0 } else { 0.02 };
-            Controller::new(cfg).unwrap()
+            common::planar_controller(cfg).unwrap()
         })
         .collect();
     let mut out = Output::default();

@@ -2,7 +2,8 @@
 //! inverse kinematics: `X(q_cmd)` is the CIC trajectory, `J q̇_cmd` its velocity and
 //! `J q̈_cmd + J̇ q̇_cmd` its acceleration.
 
-use impmap::control::{Controller, ControllerConfig, Input, Mode, Output};
+use crate::common;
+use impmap::control::{ControllerConfig, Input, Mode, Output};
 use impmap::force::ConstantForce;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::CicLaw;
@@ -23,7 +24,7 @@ fn cic_mode_reproduces_the_cic_law_through_exact_ik() {
     let q0 = Vector::<2>::new(0.0, FRAC_PI_2);
     let mut cfg = ControllerConfig::new(arm, Mode::Cic, gains, q0);
     cfg.substeps = 2;
-    let mut ctrl = Controller::new(cfg).unwrap();
+    let mut ctrl = common::planar_controller(cfg).unwrap();
     let law = CicLaw::new(gains);
     let x0 = arm.forward_kinematics(&q0);
     let mut y = PhaseState::new(Vector::<2>::zeros(), Vector::zeros());
@@ -63,8 +64,9 @@ fn cic_mode_and_ldmm_agree_up_to_integration_error() {
     let arm = PlanarArm::fum_scara();
     let gains = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2]).unwrap();
     let q0 = Vector::<2>::new(0.0, FRAC_PI_2);
-    let mut cic = Controller::new(ControllerConfig::new(arm, Mode::Cic, gains, q0)).unwrap();
-    let mut ldmm = Controller::new(ControllerConfig::new(arm, Mode::Joint(Method::Ldmm), gains, q0)).unwrap();
+    let mut cic = common::planar_controller(ControllerConfig::new(arm, Mode::Cic, gains, q0)).unwrap();
+    let mut ldmm =
+        common::planar_controller(ControllerConfig::new(arm, Mode::Joint(Method::Ldmm), gains, q0)).unwrap();
     let (mut a, mut b) = (Output::default(), Output::default());
     let mut worst: f64 = 0.0;
     for k in 0..6000 {

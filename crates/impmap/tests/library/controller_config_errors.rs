@@ -23,7 +23,8 @@ fn field_of<R>(cfg: ControllerConfig<R, 2, 2>) -> &'static str
 where
     R: SerialChain<2, 2, Pose = Vector<2>> + InverseKinematics<2, 2> + Clone,
 {
-    match Controller::new(cfg) {
+    let ik = cfg.robot.clone();
+    match Controller::with_inverse_kinematics(cfg, ik) {
         Err(Error::InvalidParameter { field, .. }) => field,
         Err(e) => panic!("unexpected error {e}"),
         Ok(_) => panic!("accepted an invalid configuration"),
@@ -79,7 +80,12 @@ fn each_invalid_field_is_named() {
     );
     // The defaults are valid.
     assert!(Controller::new(base(Mode::Joint(Method::Ldmm))).is_ok());
-    assert!(Controller::new(base(Mode::Cic)).is_ok());
+    assert!(Controller::with_inverse_kinematics(base(Mode::Cic), PlanarArm::fum_scara()).is_ok());
+    // CIC is the one mode that needs inverse kinematics: without it, it is refused.
+    assert!(matches!(
+        Controller::new(base(Mode::Cic)),
+        Err(Error::InvalidParameter { field: "mode", .. })
+    ));
 }
 
 #[test]
@@ -88,8 +94,12 @@ fn a_singular_equilibrium_is_refused() {
     c.equilibrium = Vector::<2>::new(0.3, 0.0);
     assert!(matches!(Controller::new(c), Err(Error::Singular { .. })));
     let mut c = base(Mode::Cic);
+    let ik = c.robot;
     c.equilibrium = Vector::<2>::new(0.3, 1e-3);
-    assert!(matches!(Controller::new(c), Err(Error::Singular { .. })));
+    assert!(matches!(
+        Controller::with_inverse_kinematics(c, ik),
+        Err(Error::Singular { .. })
+    ));
 }
 
 #[test]
@@ -161,7 +171,11 @@ fn cic_mode_needs_a_working_inverse_kinematics() {
     let wrong_branch: IkFn = |arm, x, _| arm.inverse_kinematics_elbow(x, impmap::control::Elbow::Negative);
     assert_eq!(field_of(cfg(Some(wrong_branch))), "mode");
     let right: IkFn = |arm, x, r| arm.inverse_kinematics(x, r);
-    assert!(Controller::new(cfg(Some(right))).is_ok());
+    let ik = |ik| Wrapped {
+        arm: PlanarArm::fum_scara(),
+        ik,
+    };
+    assert!(Controller::with_inverse_kinematics(cfg(Some(right)), ik(Some(right))).is_ok());
     // Joint modes do not need inverse kinematics at all.
     let joint = ControllerConfig::new(
         Wrapped {

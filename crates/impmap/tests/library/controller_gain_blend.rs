@@ -2,7 +2,8 @@
 //! constant, the blended law is the joint law with those gains, and the acceleration command
 //! changes smoothly instead of stepping.
 
-use impmap::control::{Controller, ControllerConfig, Input, Mode, Output};
+use crate::common;
+use impmap::control::{ControllerConfig, Input, Mode, Output};
 use impmap::force::ConstantForce;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::JointLaw;
@@ -31,7 +32,7 @@ fn stiff() -> CartesianGains<2> {
     CartesianGains::new(full).unwrap()
 }
 
-fn controller(mode: Mode, tau: f64) -> Controller<PlanarArm<2>, 2, 2> {
+fn controller(mode: Mode, tau: f64) -> common::PlanarController {
     let mut cfg = ControllerConfig::new(
         PlanarArm::fum_scara(),
         mode,
@@ -39,7 +40,7 @@ fn controller(mode: Mode, tau: f64) -> Controller<PlanarArm<2>, 2, 2> {
         Vector::<2>::new(0.0, FRAC_PI_2),
     );
     cfg.gain_time_constant = tau;
-    Controller::new(cfg).unwrap()
+    common::planar_controller(cfg).unwrap()
 }
 
 /// Largest per-cycle change of `q̈_cmd` over cycles `from..to`, switching gains at `switch`.

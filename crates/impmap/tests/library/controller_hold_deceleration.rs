@@ -6,7 +6,8 @@
 // Per-joint checks index several vectors with the same joint number.
 #![allow(clippy::needless_range_loop)]
 
-use impmap::control::{Controller, ControllerConfig, Input, Limits, Mode, Output, Status};
+use crate::common;
+use impmap::control::{ControllerConfig, Input, Limits, Mode, Output, Status};
 use impmap::force::ConstantForce;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::JointLaw;
@@ -31,10 +32,10 @@ fn push() -> Vector<2> {
     Vector::<2>::new(12.0, -30.0)
 }
 
-fn controller(mode: Mode, limits: Limits<2>) -> Controller<PlanarArm<2>, 2, 2> {
+fn controller(mode: Mode, limits: Limits<2>) -> common::PlanarController {
     let mut cfg = ControllerConfig::new(PlanarArm::fum_scara(), mode, gains(), q0());
     cfg.limits = limits;
-    Controller::new(cfg).unwrap()
+    common::planar_controller(cfg).unwrap()
 }
 
 fn braking_limits() -> Limits<2> {
@@ -45,7 +46,7 @@ fn braking_limits() -> Limits<2> {
 }
 
 /// Runs `n` good cycles of `push()` with cycle time `dt`; returns the last output.
-fn spin_up(ctrl: &mut Controller<PlanarArm<2>, 2, 2>, n: usize, dt: f64) -> Output<2, 2> {
+fn spin_up(ctrl: &mut common::PlanarController, n: usize, dt: f64) -> Output<2, 2> {
     let mut out = ctrl.rest_output();
     for _ in 0..n {
         let s = ctrl.update(&Input::new(push(), dt), &mut out);
@@ -59,7 +60,7 @@ fn spin_up(ctrl: &mut Controller<PlanarArm<2>, 2, 2>, n: usize, dt: f64) -> Outp
 /// closed form, `q_k = q_{k−1} + ½(v_{k−1} + v_k)·h`, `qdd_k = (v_k − v_{k−1})/h`. Returns the
 /// number of braking cycles.
 fn check_braking(
-    ctrl: &mut Controller<PlanarArm<2>, 2, 2>,
+    ctrl: &mut common::PlanarController,
     before: &Output<2, 2>,
     bad: &Input<2, 2>,
     flag: Status,
@@ -248,7 +249,7 @@ fn a_singular_stop_takes_precedence_over_the_acceleration_limit_and_recovers() {
     cfg.limits = braking_limits();
     cfg.singularity_threshold = 0.1;
     cfg.singularity_warning = 0.3;
-    let mut ctrl = Controller::new(cfg).unwrap();
+    let mut ctrl = common::planar_controller(cfg).unwrap();
     let outward = Vector::<2>::new(0.4, 0.3).normalize() * 40.0;
     let mut out = ctrl.rest_output();
     let (mut first_held, mut held_speed, mut hard_stops) = (None, 0.0, 0);
@@ -302,7 +303,7 @@ fn braking_never_crosses_the_singularity() {
             max_velocity: Some(Vector::<2>::repeat(5.0)),
             max_acceleration: Some(Vector::<2>::repeat(9.0)),
         };
-        let mut ctrl = Controller::new(cfg).unwrap();
+        let mut ctrl = common::planar_controller(cfg).unwrap();
         let outward = Vector::<2>::new(0.4, 0.3).normalize() * 40.0;
         let mut out = ctrl.rest_output();
         let mut held = false;

@@ -27,12 +27,13 @@ fn dt_at(k: usize, jitter: bool) -> f64 {
 fn check(method: Method, solver: Solver, substeps: usize, jitter: bool) {
     let gains = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2]).unwrap();
     let q0 = Vector::<2>::new(0.0, FRAC_PI_2);
+    // One robot description, borrowed by both the controller and the law.
     let arm = PlanarArm::fum_scara();
-    let mut cfg = ControllerConfig::new(arm, Mode::Joint(method), gains, q0);
+    let mut cfg = ControllerConfig::new(&arm, Mode::Joint(method), gains, q0);
     cfg.solver = solver;
     cfg.substeps = substeps;
     let mut ctrl = Controller::new(cfg).unwrap();
-    let law = JointLaw::with_threshold(method, arm, gains, q0, DEFAULT_SINGULARITY_THRESHOLD).unwrap();
+    let law = JointLaw::with_threshold(method, &arm, gains, q0, DEFAULT_SINGULARITY_THRESHOLD).unwrap();
 
     let mut y = PhaseState::new(q0, Vector::zeros());
     let mut t = 0.0;

@@ -1,7 +1,8 @@
 //! Safety behaviour: velocity and acceleration saturation, held commands on bad data and at
 //! the singularity stop, recovery afterwards, and the singularity warning before the stop.
 
-use impmap::control::{Controller, ControllerConfig, Input, Limits, Mode, Output, SensorConfig, Status};
+use crate::common;
+use impmap::control::{ControllerConfig, Input, Limits, Mode, Output, SensorConfig, Status};
 use impmap::force::ConstantForce;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::JointLaw;
@@ -28,7 +29,7 @@ fn config(mode: Mode) -> ControllerConfig<PlanarArm<2>, 2, 2> {
 fn push_run(limits: Limits<2>) -> (Vector<2>, Vector<2>, Vector<2>, Status) {
     let mut cfg = config(Mode::Joint(Method::Ldmm));
     cfg.limits = limits;
-    let mut ctrl = Controller::new(cfg).unwrap();
+    let mut ctrl = common::planar_controller(cfg).unwrap();
     let mut out = ctrl.rest_output();
     let (mut vmax, mut amax, mut qdd_max) =
         (Vector::<2>::zeros(), Vector::<2>::zeros(), Vector::<2>::zeros());
@@ -88,7 +89,7 @@ fn hold_and_recover(bad: Input<2, 2>, flag: Status, sensor: SensorConfig<2>) {
     let method = Method::Ldmm;
     let mut cfg = config(Mode::Joint(method));
     cfg.sensor = sensor;
-    let mut ctrl = Controller::new(cfg).unwrap();
+    let mut ctrl = common::planar_controller(cfg).unwrap();
     let law = JointLaw::new(method, PlanarArm::fum_scara(), gains(), q0()).unwrap();
     let f = Vector::<2>::new(4.0, -12.0);
     let mut out = Output::default();
@@ -155,7 +156,7 @@ fn bad_measurements_hold_the_last_command_then_recover() {
 
 #[test]
 fn measured_positions_give_the_tracking_error() {
-    let mut ctrl = Controller::new(config(Mode::Joint(Method::Ldmm))).unwrap();
+    let mut ctrl = common::planar_controller(config(Mode::Joint(Method::Ldmm))).unwrap();
     let mut out = Output::default();
     let f = Vector::<2>::new(0.0, -10.0);
     ctrl.update(&Input::new(f, DT), &mut out);
@@ -175,16 +176,11 @@ fn stretch(
     mode: Mode,
     stop: f64,
     warn: f64,
-) -> (
-    Option<usize>,
-    Option<usize>,
-    Status,
-    Controller<PlanarArm<2>, 2, 2>,
-) {
+) -> (Option<usize>, Option<usize>, Status, common::PlanarController) {
     let mut cfg = config(mode);
     cfg.singularity_threshold = stop;
     cfg.singularity_warning = warn;
-    let mut ctrl = Controller::new(cfg).unwrap();
+    let mut ctrl = common::planar_controller(cfg).unwrap();
     let mut out = Output::default();
     let outward = Vector::<2>::new(0.4, 0.3).normalize() * 40.0;
     let (mut first_warn, mut first_held, mut held_flags) = (None, None, Status::OK);

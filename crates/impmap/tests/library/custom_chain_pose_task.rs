@@ -129,7 +129,7 @@ fn ldmm_matches_cic_for_a_pose_task_while_smm_and_cct_do_not() {
     for lane in sim.lanes() {
         assert!(lane.failure().is_none(), "{:?}", lane.failure());
         let e = lane.stats().max_error_norm;
-        match lane.law().method() {
+        match lane.method() {
             Method::Ldmm => assert!(e < 1e-10, "LDMM {e:e}"),
             m => assert!(e > 1e-3, "{m} {e:e}"),
         }

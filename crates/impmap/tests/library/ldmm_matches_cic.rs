@@ -23,15 +23,11 @@ fn ldmm_matches_cic_on_the_canonical_scenario() {
         assert!(
             lane.failure().is_none(),
             "{}: {:?}",
-            lane.law().method(),
+            lane.method(),
             lane.failure()
         );
     }
-    let ldmm = sim
-        .lanes()
-        .iter()
-        .find(|l| l.law().method() == Method::Ldmm)
-        .unwrap();
+    let ldmm = sim.lanes().iter().find(|l| l.method() == Method::Ldmm).unwrap();
     let s = ldmm.stats();
     assert!(
         s.max_error_norm < 1e-10,
@@ -43,15 +39,15 @@ fn ldmm_matches_cic_on_the_canonical_scenario() {
         assert!(*n <= s.max_error_norm, "window {window}");
     }
     // The final positions agree too, recomputed from the lane's own joint state.
-    let x_ldmm = ldmm.law().robot().forward_kinematics(&ldmm.state().pos);
+    let x_ldmm = sim.robot().forward_kinematics(&ldmm.state().pos);
     assert!((x_ldmm - sim.cic_position()).norm() < 1e-10);
 
     // The small-displacement methods do not match: the comparison is able to see an error.
-    for lane in sim.lanes().iter().filter(|l| l.law().method() != Method::Ldmm) {
+    for lane in sim.lanes().iter().filter(|l| l.method() != Method::Ldmm) {
         assert!(
             lane.stats().max_error_norm > 1e-3,
             "{}: {:e}",
-            lane.law().method(),
+            lane.method(),
             lane.stats().max_error_norm
         );
     }

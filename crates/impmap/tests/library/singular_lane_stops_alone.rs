@@ -33,7 +33,7 @@ fn check_only_failure(sim: &Comparison<PlanarArm<2>, ForceProfile<2>, 2, 2>, fai
     assert!(sim.cic_failure().is_none());
     assert!((sim.time() - END).abs() < 1e-9);
     for lane in sim.lanes() {
-        let method = lane.law().method();
+        let method = lane.method();
         if method == failed {
             let f = lane
                 .failure()
@@ -51,11 +51,7 @@ fn check_only_failure(sim: &Comparison<PlanarArm<2>, ForceProfile<2>, 2, 2>, fai
         }
     }
     // LDMM keeps following CIC to the end.
-    let ldmm = sim
-        .lanes()
-        .iter()
-        .find(|l| l.law().method() == Method::Ldmm)
-        .unwrap();
+    let ldmm = sim.lanes().iter().find(|l| l.method() == Method::Ldmm).unwrap();
     assert!(
         ldmm.stats().max_error_norm < 1e-9,
         "{:e}",

@@ -31,7 +31,7 @@ fn zero_force_gives_zero_error() {
         assert!(
             s.max_error_norm < 1e-15,
             "{}: {:e}",
-            lane.law().method(),
+            lane.method(),
             s.max_error_norm
         );
         assert!((lane.state().pos - common::paper_equilibrium()).amax() < 1e-15);

@@ -5,6 +5,7 @@
 
 pub mod counting;
 
+use impmap::control::{Controller, ControllerConfig};
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;
 use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
@@ -69,4 +70,14 @@ pub fn sine_reference(center: Vector<2>, t: f64) -> impmap::plant::JointCommand 
         cmd.acc[i] = -a[i] * w * w * (w * t).sin();
     }
     cmd
+}
+
+/// A controller of a planar 2R arm in any mode: the arm is its own inverse kinematics, which
+/// only [`Mode::Cic`](impmap::control::Mode::Cic) uses.
+pub type PlanarController = Controller<PlanarArm<2>, 2, 2, PlanarArm<2>>;
+
+/// Builds a [`PlanarController`] from `cfg`, with `cfg.robot` as the inverse kinematics.
+pub fn planar_controller(cfg: ControllerConfig<PlanarArm<2>, 2, 2>) -> impmap::Result<PlanarController> {
+    let ik = cfg.robot;
+    Controller::with_inverse_kinematics(cfg, ik)
 }
