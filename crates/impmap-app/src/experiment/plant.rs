@@ -38,9 +38,9 @@ impl EndEffectorLoad for Hand {
 
 /// No load at all (a replayed log drives the controller only).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct NoLoad;
+pub struct NoEndEffectorLoad;
 
-impl EndEffectorLoad for NoLoad {
+impl EndEffectorLoad for NoEndEffectorLoad {
     #[inline]
     fn force(&self, _t: f64, _xe: &Vector<2>, _xd: &Vector<2>) -> Vector<2> {
         Vector::zeros()
@@ -174,7 +174,7 @@ mod tests {
         for k in 0..2000 {
             let cmd = command(k);
             let m = core.step(&cmd).unwrap();
-            ours.step(&cmd, &NoLoad).unwrap();
+            ours.step(&cmd, &NoEndEffectorLoad).unwrap();
             assert_eq!(ours.state().pos, m.pos, "period {k}");
             assert_eq!(ours.state().vel, m.vel, "period {k}");
         }

@@ -227,7 +227,7 @@ pub fn run_mode(
         ForceSource::Operator { hand, sensor } => (Some(hand), Some(sensor), None),
         ForceSource::Log(l) => (None, None, Some(l)),
     };
-    let no_load = super::plant::NoLoad;
+    let no_load = super::plant::NoEndEffectorLoad;
     let started = Instant::now();
     for k in 0..cycles {
         let t = k as f64 * period;

@@ -18,7 +18,7 @@
 //! | [`HeldTorque`] | the plant as an [`OdeSystem`](crate::integrate::OdeSystem) with a held torque |
 //! | [`PositionController`] | PD + model-based feedforward ([`PositionLaw`], [`PositionGains`]) |
 //! | [`RobotSim`] | plant state + position controller, one control period per step; or the ideal plant |
-//! | [`ExternalLoad`], [`NoLoad`] | a joint torque from outside (e.g. `Jᵀ F` of a hand), per solver stage, for [`RobotSim::step_with_load`] |
+//! | [`ExternalLoad`], [`NoExternalLoad`] | a joint torque from outside (e.g. `Jᵀ F` of a hand), per solver stage, for [`RobotSim::step_with_load`] |
 //!
 //! # Frames and units
 //!
@@ -100,6 +100,6 @@ pub use position_control::{
     JointCommand, PositionController, PositionControllerConfig, PositionGains, PositionLaw,
 };
 pub use robot_sim::{
-    ExternalLoad, HeldTorque, JointMeasurement, NoLoad, PlantKind, RobotSim, RobotSimConfig, SimTiming,
-    PERIOD_RATIO_TOL,
+    ExternalLoad, HeldTorque, JointMeasurement, NoExternalLoad, PlantKind, RobotSim, RobotSimConfig,
+    SimTiming, PERIOD_RATIO_TOL,
 };

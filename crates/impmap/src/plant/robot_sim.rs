@@ -67,9 +67,9 @@ where
 /// (`x + (−0) = x` for every `x`, `−0` included), so the loaded equations reproduce the
 /// held-torque plant ([`HeldTorque`]) bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct NoLoad;
+pub struct NoExternalLoad;
 
-impl ExternalLoad for NoLoad {
+impl ExternalLoad for NoExternalLoad {
     #[inline]
     fn joint_torque(&self, _t: f64, _q: &Vector<2>, _qd: &Vector<2>) -> Vector<2> {
         Vector::<2>::repeat(-0.0)
@@ -208,10 +208,10 @@ pub struct JointMeasurement {
     pub saturated: [bool; 2],
 }
 
-// One lane per robot; boxing the large variant would allocate and lose `Copy`.
+// One plant model per robot; boxing the large variant would allocate and lose `Copy`.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Lane {
+enum PlantModel {
     Dynamic {
         params: PlantParams,
         controller: PositionController,
@@ -232,7 +232,7 @@ enum Lane {
 /// allocates nothing. A failed step leaves the robot unchanged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotSim {
-    lane: Lane,
+    model: PlantModel,
     control_period: f64,
     state: PhaseState<2>,
     periods: u64,
@@ -259,8 +259,8 @@ impl RobotSim {
         controller
             .gains()
             .check_sampled_stability(timing.control_period)?;
-        Self::with_lane(
-            Lane::Dynamic {
+        Self::with_model(
+            PlantModel::Dynamic {
                 params,
                 controller,
                 solver: timing.solver,
@@ -285,8 +285,8 @@ impl RobotSim {
                 reason: format!("{control_period}; must be finite and > 0 [s]"),
             });
         }
-        Self::with_lane(
-            Lane::Ideal,
+        Self::with_model(
+            PlantModel::Ideal,
             control_period,
             PhaseState::new(initial_pos, Vector::zeros()),
         )
@@ -310,9 +310,9 @@ impl RobotSim {
         }
     }
 
-    fn with_lane(lane: Lane, control_period: f64, initial: PhaseState<2>) -> Result<Self> {
+    fn with_model(model: PlantModel, control_period: f64, initial: PhaseState<2>) -> Result<Self> {
         let mut sim = Self {
-            lane,
+            model,
             control_period,
             state: initial,
             periods: 0,
@@ -342,13 +342,13 @@ impl RobotSim {
     }
 
     /// Advances one control period under the command `cmd` and returns the measurement at its
-    /// end. Allocation-free. The same as [`RobotSim::step_with_load`] with [`NoLoad`].
+    /// end. Allocation-free. The same as [`RobotSim::step_with_load`] with [`NoExternalLoad`].
     ///
     /// # Errors
     /// [`Error::NonFinite`] with `what = "joint command"` for a non-finite command, or from
     /// the solver when the plant state diverges; in both cases nothing changes.
     pub fn step(&mut self, cmd: &JointCommand) -> Result<JointMeasurement> {
-        self.step_with_load(cmd, &NoLoad)
+        self.step_with_load(cmd, &NoExternalLoad)
     }
 
     /// Advances one control period under the command `cmd` with the external joint torque
@@ -379,15 +379,15 @@ impl RobotSim {
             });
         }
         let time = (self.periods + 1) as f64 * self.control_period;
-        let out = match &self.lane {
-            Lane::Ideal => {
+        let out = match &self.model {
+            PlantModel::Ideal => {
                 let state = PhaseState::new(cmd.pos, cmd.vel);
                 (
                     state,
                     measurement(time, &state, Vector::zeros(), Vector::zeros(), [false; 2]),
                 )
             }
-            Lane::Dynamic {
+            PlantModel::Dynamic {
                 params,
                 controller,
                 solver,
@@ -445,36 +445,36 @@ impl RobotSim {
     /// Plant steps per control period (1 for the ideal plant).
     #[must_use]
     pub fn steps_per_period(&self) -> usize {
-        match &self.lane {
-            Lane::Dynamic { steps, .. } => *steps,
-            Lane::Ideal => 1,
+        match &self.model {
+            PlantModel::Dynamic { steps, .. } => *steps,
+            PlantModel::Ideal => 1,
         }
     }
 
     /// Which plant this is.
     #[must_use]
     pub fn kind(&self) -> PlantKind {
-        match &self.lane {
-            Lane::Dynamic { .. } => PlantKind::Dynamic,
-            Lane::Ideal => PlantKind::Ideal,
+        match &self.model {
+            PlantModel::Dynamic { .. } => PlantKind::Dynamic,
+            PlantModel::Ideal => PlantKind::Ideal,
         }
     }
 
     /// The plant parameters (`None` for the ideal plant).
     #[must_use]
     pub fn params(&self) -> Option<&PlantParams> {
-        match &self.lane {
-            Lane::Dynamic { params, .. } => Some(params),
-            Lane::Ideal => None,
+        match &self.model {
+            PlantModel::Dynamic { params, .. } => Some(params),
+            PlantModel::Ideal => None,
         }
     }
 
     /// The position controller (`None` for the ideal plant).
     #[must_use]
     pub fn controller(&self) -> Option<&PositionController> {
-        match &self.lane {
-            Lane::Dynamic { controller, .. } => Some(controller),
-            Lane::Ideal => None,
+        match &self.model {
+            PlantModel::Dynamic { controller, .. } => Some(controller),
+            PlantModel::Ideal => None,
         }
     }
 }

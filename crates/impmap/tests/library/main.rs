@@ -27,6 +27,7 @@ mod gain_validation;
 mod ik_planar_round_trip;
 mod kinematics_derivatives;
 mod law_errors;
+mod law_matches_mapping;
 mod ldmm_matches_cic;
 mod mapping_round_trip;
 mod plant_allocates_nothing;

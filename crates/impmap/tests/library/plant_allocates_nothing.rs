@@ -4,7 +4,7 @@
 
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{
-    forward_dynamics, inverse_dynamics, rnea, HeldTorque, JointCommand, NoLoad, PlantParams,
+    forward_dynamics, inverse_dynamics, rnea, HeldTorque, JointCommand, NoExternalLoad, PlantParams,
     PositionController, PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming,
 };
 use impmap::Vector;
@@ -79,7 +79,7 @@ fn control_periods_allocate_nothing() {
             let cmd = command(k as f64 * 1e-3);
             let m = sim.step_with_load(&cmd, &spring).unwrap();
             checksum += m.pos[1] + m.torque_applied[0];
-            checksum += sim.step_with_load(&cmd, &NoLoad).unwrap().vel[0];
+            checksum += sim.step_with_load(&cmd, &NoExternalLoad).unwrap().vel[0];
             if k % 100 == 0 {
                 assert!(sim.step_with_load(&bad, &spring).is_err());
             }

@@ -8,7 +8,7 @@ use crate::common;
 
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{
-    mass_matrix, saturate_torque, HeldTorque, JointCommand, NoLoad, PlantParams, PositionController,
+    mass_matrix, saturate_torque, HeldTorque, JointCommand, NoExternalLoad, PlantParams, PositionController,
     PositionControllerConfig, PositionGains, PositionLaw, RobotSim, SimTiming,
 };
 use impmap::{Matrix, Vector};
@@ -202,7 +202,7 @@ fn without_load_it_is_step_bit_for_bit() {
                 reference(k as f64 * 1e-3)
             };
             let a = plain.step(&cmd).unwrap();
-            let b = none.step_with_load(&cmd, &NoLoad).unwrap();
+            let b = none.step_with_load(&cmd, &NoExternalLoad).unwrap();
             let c = zero.step_with_load(&cmd, &zeros).unwrap();
             assert_eq!(bits(&a.pos), bits(&b.pos), "{law:?} period {k}");
             assert_eq!(bits(&a.vel), bits(&b.vel), "{law:?} period {k}");
