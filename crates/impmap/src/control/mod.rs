@@ -3,9 +3,23 @@
 //! This is the loop of the paper's experiment (spec §5, fig. 3): a force/torque sensor at the
 //! end-effector, a joint-space admittance law turning the force into a joint displacement
 //! `θₑ` added to the equilibrium `θ₀`, and the robot's own joint position controller
-//! following `θ = θ₀ + θₑ`. The [`Controller`] is that middle block, shaped like a loop
-//! (as ruckig's): built once with [`Controller::new`], which validates everything, then called
-//! every cycle with [`Controller::update`]`(&input, &mut output)`.
+//! following `θ = θ₀ + θₑ`. The controller is that middle block, shaped like a loop (as
+//! ruckig's), and split as Pinocchio's `Model`/`Data`:
+//!
+//! - a [`ControllerModel`], built once by [`ControllerModel::new`] (joint modes) or
+//!   [`ControllerModel::with_inverse_kinematics`] (any mode, CIC included), which validates
+//!   everything and is immutable afterwards: configuration, law, and the robot (owned,
+//!   borrowed as `&R` or shared as an `Arc`);
+//! - a [`ControllerState`] per running controller ([`ControllerModel::initial_state`]): every
+//!   per-cycle buffer — command, task state, kinematics, clock, the [`sensor`] pipeline's
+//!   filter and bias, the [`GainBlend`] and the braking hold ([`BrakeState`]) — open to
+//!   inspection and put back at rest by [`ControllerModel::reset`];
+//! - [`ControllerModel::update`]`(&mut state, &input, &mut output)` every cycle. One model
+//!   drives any number of states.
+//!
+//! [`Controller`] pairs one model with one state for the common case:
+//! [`Controller::new`], then [`Controller::update`]`(&input, &mut output)`. The command limits
+//! and the braking of a held command are the [`Limiter`]; the gain blend is the [`GainBlend`].
 //!
 //! # One cycle
 //!
@@ -21,7 +35,8 @@
 //!      of SMM, CCT or LDMM in `(θ, θ̇)`;
 //!    - [`Mode::Cic`] integrates Cartesian impedance [`CicLaw`](crate::law::CicLaw) in
 //!      `(Xₑ, Ẋₑ)` and maps the result to joints by exact inverse kinematics
-//!      ([`ik::InverseKinematics`]) on the equilibrium's branch, `θ̇ = J⁻¹ Ẋ`,
+//!      ([`ik::InverseKinematics`], the one capability only this mode asks for) on the
+//!      equilibrium's branch, `θ̇ = J⁻¹ Ẋ`,
 //!      `θ̈ = J⁻¹ (Ẍ − J̇ θ̇)`.
 //! 5. Saturate joint velocity and acceleration ([`Limits`]).
 //! 6. Write `q_cmd`, `qd_cmd`, `qdd_cmd` and the [`Status`] flags into the [`Output`].
@@ -47,10 +62,12 @@
 //! # Real-time use
 //!
 //! Build the controller (and any new gains for [`Controller::set_gains`]) outside the control
-//! thread: construction validates and allocates. [`Controller::update`],
-//! [`Controller::set_gains`] and [`Controller::tare`] then allocate nothing, take no lock,
-//! do no I/O and never panic on data; everything lives on the stack or inside the
-//! controller. One update of the 2-DOF arm costs a few hundred nanoseconds.
+//! thread: construction validates and allocates. [`ControllerModel::initial_state`],
+//! [`Controller::update`],
+//! [`Controller::set_gains`], [`Controller::reset`] and [`Controller::tare`] (and their
+//! [`ControllerModel`] and [`ControllerState`] forms) then allocate nothing, take no lock,
+//! do no I/O and never panic on data; everything lives on the stack or inside the model and
+//! the state. One update of the 2-DOF arm costs a few hundred nanoseconds.
 //!
 //! ```
 //! use impmap::control::{Controller, ControllerConfig, Input, Mode, Output, SensorConfig};

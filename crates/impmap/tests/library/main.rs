@@ -36,6 +36,7 @@ mod plant_energy;
 mod plant_external_load;
 mod plant_invalid_config;
 mod plant_tracking;
+mod shared_model;
 mod singular_lane_stops_alone;
 mod smm_cct_second_order_error;
 mod solver_convergence;
