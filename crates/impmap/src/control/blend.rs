@@ -22,6 +22,7 @@ pub struct GainBlend<const M: usize> {
 impl<const M: usize> GainBlend<M> {
     /// At rest on `gains`: in effect and target, no blend running.
     #[must_use]
+    #[inline]
     pub fn new(gains: CartesianGains<M>) -> Self {
         Self {
             current: gains,
@@ -32,21 +33,25 @@ impl<const M: usize> GainBlend<M> {
     }
     /// The gains in effect.
     #[must_use]
+    #[inline]
     pub fn current(&self) -> &CartesianGains<M> {
         &self.current
     }
     /// The target of the last [`GainBlend::set_target`].
     #[must_use]
+    #[inline]
     pub fn target(&self) -> &CartesianGains<M> {
         &self.target
     }
     /// `true` while the gains in effect are still on their way to the target.
     #[must_use]
+    #[inline]
     pub fn is_blending(&self) -> bool {
         self.blending
     }
 
     /// A new target; with `tau > 0` [s] the blend starts, else the gains switch at once.
+    #[inline]
     pub fn set_target(&mut self, gains: CartesianGains<M>, tau: f64) {
         self.target = gains;
         if tau > 0.0 {
@@ -58,6 +63,7 @@ impl<const M: usize> GainBlend<M> {
     }
 
     /// Ends any blend with the target in effect.
+    #[inline]
     pub fn settle(&mut self) {
         self.blending = false;
         self.current = self.target;
@@ -65,6 +71,7 @@ impl<const M: usize> GainBlend<M> {
 
     /// One cycle `dt` [s] of the filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)`, snapping
     /// to the target within [`BLEND_SNAP_TOL`]. Does nothing when no blend runs.
+    #[inline]
     pub fn advance(&mut self, dt: f64, tau: f64) {
         if !self.blending {
             return;

@@ -37,15 +37,18 @@ impl BrakeState {
     /// A brake whose last accepted cycle time is `dt` [s] (a controller starts with its
     /// `max_dt`, never used: the command only moves after a good cycle).
     #[must_use]
+    #[inline]
     pub fn new(dt: f64) -> Self {
         Self { last_dt: dt }
     }
     /// The last accepted cycle time [s].
     #[must_use]
+    #[inline]
     pub fn last_dt(&self) -> f64 {
         self.last_dt
     }
     /// Records an accepted cycle time [s].
+    #[inline]
     pub fn accept(&mut self, dt: f64) {
         self.last_dt = dt;
     }
@@ -75,6 +78,7 @@ impl<const N: usize> Limiter<N> {
     /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) naming
     /// `limits.max_velocity` or `limits.max_acceleration` for a limit that is not finite and
     /// `> 0`.
+    #[inline]
     pub fn new(limits: Limits<N>) -> crate::Result<Self> {
         check_positive_vector("limits.max_velocity", &limits.max_velocity)?;
         check_positive_vector("limits.max_acceleration", &limits.max_acceleration)?;
@@ -83,6 +87,7 @@ impl<const N: usize> Limiter<N> {
 
     /// The limits.
     #[must_use]
+    #[inline]
     pub fn limits(&self) -> &Limits<N> {
         &self.limits
     }
@@ -92,6 +97,7 @@ impl<const N: usize> Limiter<N> {
     /// joint's position follows by the trapezoid rule from `prev`. Returns the limited
     /// position, velocity and the flags raised.
     #[must_use]
+    #[inline]
     pub fn limit(
         &self,
         prev: &PhaseState<N>,
@@ -132,6 +138,7 @@ impl<const N: usize> Limiter<N> {
 
     /// Saturates a commanded acceleration at `max_acceleration`, raising
     /// [`Status::ACCELERATION_LIMITED`] in `flags` when it does.
+    #[inline]
     pub fn clamp_acceleration(&self, qdd: &mut Vector<N>, flags: &mut Status) {
         if let Some(amax) = &self.limits.max_acceleration {
             for i in 0..N {
@@ -148,6 +155,7 @@ impl<const N: usize> Limiter<N> {
     /// without [`Limits::max_acceleration`] or when `cmd` is at rest (the hold then stops at
     /// once); else `(q', v', h)`.
     #[must_use]
+    #[inline]
     pub fn brake(&self, brake: &BrakeState, cmd: &PhaseState<N>) -> Option<(Vector<N>, Vector<N>, f64)> {
         let amax = self.limits.max_acceleration.as_ref()?;
         if cmd.vel.iter().all(|v| *v == 0.0) {
