@@ -10,6 +10,11 @@
 //!
 //! The right-hand sides are evaluated in the factored form `Jᵀ(F − D_x J θ̇ − …)`, which is
 //! the same algebra with fewer operations.
+//!
+//! A law borrows or shares its robot rather than copying it: `R` may be `&Chain<7>` or an
+//! `Arc`. The robot-free part of a joint law (method, `θ₀`, `X₀`, threshold) is evaluated
+//! against a robot and gains passed in, so the comparison and the controller keep one robot
+//! and one set of gains for all their models.
 
 use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState};
