@@ -198,7 +198,7 @@ pub fn run_mode(
     source: ForceSource<'_>,
     cycles: usize,
 ) -> impmap::Result<RunSeries> {
-    let mut ctrl = Controller::new(exp.controller_config(mode))?;
+    let mut ctrl = Controller::with_inverse_kinematics(exp.controller_config(mode), exp.robot)?;
     let mut robot = robot_for(exp)?;
     let mut rec = RunSeries::with_capacity(mode, cycles + 1);
     let period = exp.control_period();
@@ -229,7 +229,7 @@ pub fn run_mode(
         ForceSource::Operator { hand, sensor } => (Some(hand), Some(sensor), None),
         ForceSource::Log(l) => (None, None, Some(l)),
     };
-    let no_load = super::plant::NoLoad;
+    let no_load = super::plant::NoEndEffectorLoad;
     let started = Instant::now();
     for k in 0..cycles {
         let t = k as f64 * period;
