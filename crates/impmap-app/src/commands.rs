@@ -3,11 +3,12 @@
 use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
 use crate::output::{check_target, write_atomic, Staged};
+use crate::record::rows;
 use crate::scenario::{Scenario, ScenarioForce};
 use crate::{export, plots, report, run, summary, table};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::robot::SerialChain;
-use impmap::{Matrix, Vector};
+use impmap::Vector;
 use std::path::Path;
 use std::time::Instant;
 
@@ -104,10 +105,6 @@ pub fn check_summary(scn: &Scenario) -> String {
     } else {
         format!("    {}\n", scn.description)
     }
-}
-
-fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {
-    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
 }
 
 /// `impmap map`: the joint impedance of every method at one state, as a table or JSON.

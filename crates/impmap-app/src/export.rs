@@ -22,26 +22,76 @@
 //! | `K11` … `K22` | K_θ (SMM, CCT) [N·m/rad]; LDMM: K'_θ = Jᵀ K_x [N] | |
 //!
 //! A model that failed has empty cells from its failure on.
+//!
+//! The columns follow the chain's run-time size `(N, M)` (see [`model_columns`]): `q1 … qN`,
+//! task coordinates `x, y` for a 2-D task and `x1 … xM` otherwise, matrix elements
+//! `M{i}{j}` (1-based, row-major; `M{i}_{j}` once a dimension exceeds 9). LDMM's
+//! quasi-stiffness is `N×M`.
 
 use crate::error::{AppError, AppResult};
-use crate::record::{ModelSeries, RunRecord};
+use crate::record::{MatrixKind, ModelSeries, RunRecord};
 use std::fmt::Write as _;
 
-/// Per-model column suffixes, in order.
-pub const MODEL_COLUMNS: [&str; 21] = [
-    "q1", "q2", "qd1", "qd2", "x", "y", "ex", "ey", "sing", "M11", "M12", "M21", "M22", "D11", "D12", "D21",
-    "D22", "K11", "K12", "K21", "K22",
-];
+/// Names of the `dim` task coordinates: `x`, `y` for a 2-D task, else `x1` … `x<dim>`.
+#[must_use]
+pub fn task_coordinate_names(dim: usize) -> Vec<String> {
+    if dim == 2 {
+        vec!["x".to_string(), "y".to_string()]
+    } else {
+        (1..=dim).map(|i| format!("x{i}")).collect()
+    }
+}
 
-/// The header of `timeseries.csv` for `rec`'s models.
+/// The name of element `(i, j)` (0-based) of matrix `symbol`: `M12` (1-based, no separator)
+/// when both dimensions are at most 9, else `M1_2`.
+#[must_use]
+pub fn element_name(symbol: &str, (rows, cols): (usize, usize), i: usize, j: usize) -> String {
+    if rows <= 9 && cols <= 9 {
+        format!("{symbol}{}{}", i + 1, j + 1)
+    } else {
+        format!("{symbol}{}_{}", i + 1, j + 1)
+    }
+}
+
+/// Per-model column suffixes of `s`, in order: `q1…qN`, `qd1…qdN`, the task coordinates, the
+/// errors (`e` + coordinate), `sing`, then `M_θ`, `D_θ` and the stiffness element by element,
+/// row-major. For the planar 2R arm: `q1, q2, qd1, qd2, x, y, ex, ey, sing, M11 … M22, D11 …
+/// D22, K11 … K22`.
+#[must_use]
+pub fn model_columns(s: &ModelSeries) -> Vec<String> {
+    let n = s.n_joints;
+    let coords = task_coordinate_names(s.task_dim);
+    let mut c: Vec<String> = (1..=n).map(|i| format!("q{i}")).collect();
+    c.extend((1..=n).map(|i| format!("qd{i}")));
+    c.extend(coords.iter().cloned());
+    c.extend(coords.iter().map(|x| format!("e{x}")));
+    c.push("sing".to_string());
+    for (symbol, kind) in [
+        ("M", MatrixKind::Mass),
+        ("D", MatrixKind::Damping),
+        ("K", MatrixKind::Stiffness),
+    ] {
+        let shape = s.shape(kind);
+        for i in 0..shape.0 {
+            for j in 0..shape.1 {
+                c.push(element_name(symbol, shape, i, j));
+            }
+        }
+    }
+    c
+}
+
+/// The header of `timeseries.csv` for `rec`'s models: `t`, the force (`F` + coordinate), the
+/// CIC position (`cic_` + coordinate), then each model's [`model_columns`] prefixed with its
+/// lower-case name.
 #[must_use]
 pub fn timeseries_header(rec: &RunRecord) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "Fx", "Fy", "cic_x", "cic_y"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let coords = task_coordinate_names(rec.task_dim);
+    let mut h = vec!["t".to_string()];
+    h.extend(coords.iter().map(|x| format!("F{x}")));
+    h.extend(coords.iter().map(|x| format!("cic_{x}")));
     for m in &rec.models {
-        for c in MODEL_COLUMNS {
+        for c in model_columns(&m.series) {
             h.push(format!("{}_{c}", m.method.name()));
         }
     }
@@ -49,14 +99,14 @@ pub fn timeseries_header(rec: &RunRecord) -> Vec<String> {
 }
 
 fn model_values(s: &ModelSeries, i: usize, out: &mut Vec<f64>) {
-    out.extend_from_slice(&s.q[i]);
-    out.extend_from_slice(&s.qd[i]);
-    out.extend_from_slice(&s.x[i]);
-    out.extend_from_slice(&s.error[i]);
+    out.extend_from_slice(s.q(i));
+    out.extend_from_slice(s.qd(i));
+    out.extend_from_slice(s.x(i));
+    out.extend_from_slice(s.error(i));
     out.push(s.singularity[i]);
-    out.extend_from_slice(&s.mass[i]);
-    out.extend_from_slice(&s.damping[i]);
-    out.extend_from_slice(&s.stiffness[i]);
+    for kind in [MatrixKind::Mass, MatrixKind::Damping, MatrixKind::Stiffness] {
+        out.extend_from_slice(s.matrix(kind, i));
+    }
 }
 
 /// `timeseries.csv` of `rec` as bytes. Numbers are written in Rust's shortest round-trip form;
@@ -66,16 +116,21 @@ fn model_values(s: &ModelSeries, i: usize, out: &mut Vec<f64>) {
 /// [`AppError::Usage`] if the CSV encoder fails (it writes to memory, so only on a defect).
 pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
     let header = timeseries_header(rec);
+    let widths: Vec<usize> = rec
+        .models
+        .iter()
+        .map(|m| model_columns(&m.series).len())
+        .collect();
     let capacity = rec.t.len() * header.len() * 12;
     numeric_csv("timeseries.csv", &header, 0..rec.t.len(), capacity, |i, vals| {
         vals.push(rec.t[i]);
-        vals.extend_from_slice(&rec.force[i]);
-        vals.extend_from_slice(&rec.cic_x[i]);
-        for m in &rec.models {
+        vals.extend_from_slice(rec.force(i));
+        vals.extend_from_slice(rec.cic_x(i));
+        for (m, &width) in rec.models.iter().zip(&widths) {
             if i < m.series.len() {
                 model_values(&m.series, i, vals);
             } else {
-                vals.extend(std::iter::repeat_n(f64::NAN, MODEL_COLUMNS.len()));
+                vals.extend(std::iter::repeat_n(f64::NAN, width));
             }
         }
     })

@@ -4,6 +4,7 @@
 
 use crate::cli::{AngleUnit, ChainArgs, KinematicsArgs, MapArgs, TaskKind};
 use crate::error::{AppError, AppResult};
+use crate::record::rows;
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::robot::{
     chain_from_urdf_file, AnyChain, Chain, ChainSelection, JointKind, KinematicState, Pose, SerialChain,
@@ -139,10 +140,6 @@ fn wrench<const M: usize>(args: &ChainArgs) -> AppResult<Vector<M>> {
             Ok(Vector::<M>::from_column_slice(&v))
         }
     }
-}
-
-fn rows<const R: usize, const C: usize>(m: &Matrix<R, C>) -> Vec<Vec<f64>> {
-    (0..R).map(|r| (0..C).map(|c| m[(r, c)]).collect()).collect()
 }
 
 /// The chain normalised at `q0` when given.

@@ -211,14 +211,16 @@ pub(crate) fn time_line(
     }
 }
 
-/// The `x`–`y` path of `n` positions, decimated to [`MAX_POINTS_PER_LINE`].
-pub(crate) fn path_line(x: &[[f64; 2]], label: &str, stroke: Stroke) -> Line {
-    let step = draw::stride(x.len(), MAX_POINTS_PER_LINE);
+/// The `x`–`y` path of the positions in `x`, `dim ≥ 2` task coordinates per sample (the first
+/// two are drawn), decimated to [`MAX_POINTS_PER_LINE`].
+pub(crate) fn path_line(x: &[f64], dim: usize, label: &str, stroke: Stroke) -> Line {
+    let n = x.len() / dim.max(1);
+    let step = draw::stride(n, MAX_POINTS_PER_LINE);
     Line {
         label: Some(label.to_string()),
         stroke,
-        points: draw::sample_indices(x.len(), step)
-            .map(|i| (x[i][0], x[i][1]))
+        points: draw::sample_indices(n, step)
+            .map(|i| (x[i * dim], x[i * dim + 1]))
             .collect(),
     }
 }
@@ -257,19 +259,30 @@ pub(crate) fn time_panel(
     }
 }
 
-/// Base, elbow and tip of the 2R arm with `link_lengths` [m] at joint angles `q0` [rad],
-/// base frame [m].
-pub(crate) fn arm_pose([l1, l2]: [f64; 2], [q1, q2]: [f64; 2]) -> [(f64, f64); 3] {
-    let elbow = (l1 * q1.cos(), l1 * q1.sin());
-    let tip = (elbow.0 + l2 * (q1 + q2).cos(), elbow.1 + l2 * (q1 + q2).sin());
-    [(0.0, 0.0), elbow, tip]
+/// Base, every joint and the tip of the planar chain with `link_lengths` [m] at joint angles
+/// `q0` [rad] (the first `link_lengths.len()` of them), base frame [m].
+pub(crate) fn arm_pose(link_lengths: &[f64], q0: &[f64]) -> Vec<(f64, f64)> {
+    let mut points = vec![(0.0, 0.0)];
+    let mut angle: Option<f64> = None;
+    let mut at: Option<(f64, f64)> = None;
+    for (&l, &q) in link_lengths.iter().zip(q0) {
+        let a = angle.map_or(q, |a| a + q);
+        let (dx, dy) = (l * a.cos(), l * a.sin());
+        let p = at.map_or((dx, dy), |(x, y)| (x + dx, y + dy));
+        points.push(p);
+        (angle, at) = (Some(a), Some(p));
+    }
+    points
 }
 
-/// The figure `<method>_<kind>`: the four elements of one joint matrix over time, `value(i, k)`
-/// being element `k` (row-major) at sample `i` of `t`, for the first `n` samples.
+/// The figure `<method>_<kind>`: every element of one `rows × cols` joint matrix over time, as
+/// a grid of small multiples, `value(i, k)` being element `k` (row-major) at sample `i` of
+/// `t`, for the first `n` samples.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn matrix_figure(
     method: Method,
     kind: MatrixKind,
+    (rows, cols): (usize, usize),
     t: &[f64],
     n: usize,
     value: impl Fn(usize, usize) -> f64,
@@ -277,9 +290,9 @@ pub(crate) fn matrix_figure(
     markers: &[Marker],
 ) -> FigureData {
     let (symbol, unit) = kind.symbol_unit(method);
-    let panels = (0..4)
+    let panels = (0..rows * cols)
         .map(|k| {
-            let element = format!("{symbol}({},{})", k / 2 + 1, k % 2 + 1);
+            let element = format!("{symbol}({},{})", k / cols + 1, k % cols + 1);
             let mut line = time_line(t, n, |i| value(i, k), "", model_stroke(method));
             line.label = None;
             line.stroke.dashed = false;
@@ -296,11 +309,7 @@ pub(crate) fn matrix_figure(
         name: format!("{}_{}", method.name(), kind.name()),
         title: kind.title(method),
         legend: Vec::new(),
-        body: Body::Grid {
-            rows: 2,
-            cols: 2,
-            panels,
-        },
+        body: Body::Grid { rows, cols, panels },
     }
 }
 
@@ -312,13 +321,7 @@ fn time_range(rec: &RunRecord) -> (f64, f64) {
     }
 }
 
-/// A matrix series of a joint model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum MatrixKind {
-    Stiffness,
-    Damping,
-    Mass,
-}
+pub(crate) use crate::record::MatrixKind;
 
 impl MatrixKind {
     pub(crate) const ALL: [MatrixKind; 3] = [MatrixKind::Stiffness, MatrixKind::Damping, MatrixKind::Mass];
@@ -353,14 +356,6 @@ impl MatrixKind {
         };
         format!("{}: {what}", method.label())
     }
-
-    fn series(self, m: &ModelRecord) -> &[[f64; 4]] {
-        match self {
-            MatrixKind::Stiffness => &m.series.stiffness,
-            MatrixKind::Damping => &m.series.damping,
-            MatrixKind::Mass => &m.series.mass,
-        }
-    }
 }
 
 /// Legend entries: CIC (when `with_cic`) and every model.
@@ -382,10 +377,10 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     let mut figs = Vec::new();
 
     // Force (fig. 5).
-    let n_force = rec.force.len();
+    let n_force = rec.t.len();
     let force_lines = vec![
-        time_line(t, n_force, |i| rec.force[i][0], "Fx", fx_stroke()),
-        time_line(t, n_force, |i| rec.force[i][1], "Fy", fy_stroke()),
+        time_line(t, n_force, |i| rec.force(i)[0], "Fx", fx_stroke()),
+        time_line(t, n_force, |i| rec.force(i)[1], "Fy", fy_stroke()),
     ];
     figs.push(FigureData {
         name: "force".to_string(),
@@ -401,11 +396,12 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     });
 
     // Paths in the workspace (fig. 6).
-    let mut paths = vec![path_line(&rec.cic_x, "CIC", CIC_STROKE)];
+    let dim = rec.task_dim;
+    let mut paths = vec![path_line(&rec.cic_x, dim, "CIC", CIC_STROKE)];
     paths.extend(
         rec.models
             .iter()
-            .map(|m| path_line(&m.series.x, m.method.label(), model_stroke(m.method))),
+            .map(|m| path_line(&m.series.x, dim, m.method.label(), model_stroke(m.method))),
     );
     let mut legend = model_legend(rec, true);
     legend.push((
@@ -429,8 +425,8 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
         title: "End-effector paths in the workspace".to_string(),
         legend,
         body: Body::Workspace(Workspace {
-            link_lengths: rec.link_lengths,
-            arm: arm_pose(rec.link_lengths, rec.q0),
+            link_lengths: rec.link_lengths.clone(),
+            arm: arm_pose(&rec.link_lengths, &rec.q0),
             paths,
         }),
     });
@@ -440,17 +436,17 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     for (axis, coord) in [(0, "x"), (1, "y")] {
         let mut lines = vec![time_line(
             t,
-            rec.cic_x.len(),
-            |i| rec.cic_x[i][axis],
+            rec.t.len(),
+            |i| rec.cic_x(i)[axis],
             "CIC",
             CIC_STROKE,
         )];
         lines.extend(rec.models.iter().map(|m| {
-            let x = &m.series.x;
+            let s = &m.series;
             time_line(
                 t,
-                x.len(),
-                |i| x[i][axis],
+                s.len(),
+                |i| s.x(i)[axis],
                 m.method.label(),
                 model_stroke(m.method),
             )
@@ -473,11 +469,11 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
             .models
             .iter()
             .map(|m| {
-                let e = &m.series.error;
+                let s = &m.series;
                 time_line(
                     t,
-                    e.len(),
-                    |i| e[i][axis],
+                    s.len(),
+                    |i| s.error(i)[axis],
                     m.method.label(),
                     model_stroke(m.method),
                 )
@@ -501,13 +497,17 @@ fn figure_set(rec: &RunRecord) -> Vec<FigureData> {
     for m in &rec.models {
         let own_marker = failure_markers(std::iter::once(m));
         for kind in MatrixKind::ALL {
-            let series = kind.series(m);
+            let s = &m.series;
+            let shape = s.shape(kind);
+            let values = s.matrices(kind);
+            let width = shape.0 * shape.1;
             figs.push(matrix_figure(
                 m.method,
                 kind,
+                shape,
                 t,
-                series.len(),
-                |i, k| series[i][k],
+                s.len(),
+                |i, k| values[i * width + k],
                 t_range,
                 &own_marker,
             ));
@@ -537,91 +537,63 @@ pub(crate) mod tests {
     use super::*;
     use crate::record::{FailureRecord, ModelSeries};
     use draw::{clip_polyline, clip_segment, equal_aspect, tick_formatter, y_range, Window};
+    use impmap::mapping::{JointImpedance, JointStiffness};
+    use impmap::{Matrix, Vector};
 
     /// A synthetic run: 10 s at 1 ms (10 001 samples), CIC on a circle arc, SMM offset from it,
     /// CCT stopping at 4 s, LDMM equal to CIC.
     pub(crate) fn synthetic_record() -> RunRecord {
         let n = 10_001;
         let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
-        let (l1, l2) = (0.4, 0.3);
         let q0 = [0.0, std::f64::consts::FRAC_PI_2];
         let x0 = [0.4, 0.3];
-        let cic_x: Vec<[f64; 2]> = t
-            .iter()
-            .map(|&s| {
-                let a = 0.2 * s;
-                [x0[0] + 0.1 * (a.cos() - 1.0), x0[1] - 0.1 * a.sin()]
-            })
-            .collect();
-        let force = t
-            .iter()
-            .map(|&s| [20.0 * (0.3 * s).sin().powi(2), -10.0 * (0.5 * s).sin()])
-            .collect();
-        let model = |len: usize, offset: f64| {
-            let x: Vec<[f64; 2]> = cic_x[..len]
-                .iter()
-                .zip(&t)
-                .map(|(p, &s)| [p[0] + offset * s, p[1] - 0.5 * offset * s])
-                .collect();
-            let error = x
-                .iter()
-                .zip(&cic_x)
-                .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
-                .collect();
-            let mat = |scale: f64| {
-                t[..len]
-                    .iter()
-                    .map(|&s| {
-                        [
-                            scale * (1.0 + 0.1 * s.sin()),
-                            0.5 * scale,
-                            0.4 * scale * s.cos(),
-                            scale,
-                        ]
-                    })
-                    .collect::<Vec<_>>()
-            };
-            ModelSeries {
-                q: vec![[0.0, 1.5]; len],
-                qd: vec![[0.0, 0.0]; len],
-                x,
-                error,
-                singularity: vec![1.0; len],
-                mass: mat(2.5),
-                damping: mat(25.0),
-                stiffness: mat(30.0),
-            }
+        let cic = |s: f64| {
+            let a = 0.2 * s;
+            Vector::<2>::new(x0[0] + 0.1 * (a.cos() - 1.0), x0[1] - 0.1 * a.sin())
         };
-        let models = vec![
-            ModelRecord {
-                method: Method::Smm,
-                series: model(n, 2e-3),
-                failure: None,
-            },
-            ModelRecord {
-                method: Method::Cct,
-                series: model(4001, -3e-3),
-                failure: Some(FailureRecord {
-                    time: 4.0,
-                    reason: "singularity measure below threshold".to_string(),
-                }),
-            },
-            ModelRecord {
-                method: Method::Ldmm,
-                series: model(n, 0.0),
-                failure: None,
-            },
-        ];
-        RunRecord {
-            name: "synthetic".to_string(),
-            link_lengths: [l1, l2],
-            q0,
-            x0,
-            t,
-            force,
-            cic_x,
-            models,
+        let methods = [Method::Smm, Method::Cct, Method::Ldmm];
+        let mut rec = RunRecord::new("synthetic", vec![0.4, 0.3], &q0, &x0, &methods, n);
+        for &s in &t {
+            let f = Vector::<2>::new(20.0 * (0.3 * s).sin().powi(2), -10.0 * (0.5 * s).sin());
+            rec.push_reference(s, &f, &cic(s));
         }
+        let mat = |scale: f64, s: f64| {
+            Matrix::<2, 2>::new(
+                scale * (1.0 + 0.1 * s.sin()),
+                0.5 * scale,
+                0.4 * scale * s.cos(),
+                scale,
+            )
+        };
+        for (m, (len, offset)) in rec.models.iter_mut().zip([(n, 2e-3), (4001, -3e-3), (n, 0.0)]) {
+            for &s in &t[..len] {
+                let c = cic(s);
+                let x = Vector::<2>::new(c[0] + offset * s, c[1] - 0.5 * offset * s);
+                let stiffness = if m.method == Method::Ldmm {
+                    JointStiffness::Quasi(mat(30.0, s))
+                } else {
+                    JointStiffness::Joint(mat(30.0, s))
+                };
+                let imp = JointImpedance {
+                    mass: mat(2.5, s),
+                    damping: mat(25.0, s),
+                    stiffness,
+                };
+                m.series.push(
+                    &Vector::<2>::new(0.0, 1.5),
+                    &Vector::<2>::zeros(),
+                    &x,
+                    &(x - c),
+                    1.0,
+                    &imp,
+                );
+            }
+        }
+        rec.models[1].failure = Some(FailureRecord {
+            time: 4.0,
+            reason: "singularity measure below threshold".to_string(),
+        });
+        rec
     }
 
     fn expected_names() -> Vec<String> {
@@ -681,16 +653,17 @@ pub(crate) mod tests {
     #[test]
     fn a_model_that_failed_at_once_and_non_finite_samples_still_render() {
         let mut rec = synthetic_record();
-        rec.models[1].series = ModelSeries::default();
+        rec.models[1].series = ModelSeries::new(Method::Cct, 2, 2, 0);
         rec.models[1].failure = Some(FailureRecord {
             time: 0.0,
             reason: "singular at start".to_string(),
         });
         // A run of non-finite samples longer than the decimation stride, so some are drawn.
         for i in 600..620 {
-            rec.models[0].series.x[i] = [f64::NAN, f64::INFINITY];
-            rec.models[0].series.error[i] = [f64::NAN, f64::NAN];
-            rec.models[0].series.stiffness[i] = [f64::NAN; 4];
+            let s = &mut rec.models[0].series;
+            s.x[2 * i..2 * i + 2].copy_from_slice(&[f64::NAN, f64::INFINITY]);
+            s.error[2 * i..2 * i + 2].fill(f64::NAN);
+            s.stiffness[4 * i..4 * i + 4].fill(f64::NAN);
         }
         let dir = tempfile::tempdir().expect("tempdir");
         let figures = write_figures(&rec, dir.path()).expect("figures");

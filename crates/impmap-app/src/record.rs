@@ -1,53 +1,195 @@
 //! What one simulation run produced, sampled at the output interval: the data every exporter
 //! (CSV, JSON, figures, report) reads. Exporters run after the integration loop, never in it.
 //!
-//! All positions are in the robot base frame; 2×2 matrices are stored row-major as
-//! `[a11, a12, a21, a22]`.
+//! The record is columnar and its widths are chosen at run time: a chain with `N` joints and an
+//! `M`-dimensional task stores `N` numbers per sample for `θ` and `θ̇`, `M` for the task
+//! coordinates, `N·N` for `M_θ` and `D_θ`, and `N·N` (SMM, CCT) or `N·M` (LDMM's
+//! quasi-stiffness) for the stiffness. Each quantity is one flat `Vec<f64>`, sample after
+//! sample; matrices are stored row-major. Only [`ModelSeries::push`] and
+//! [`RunRecord::push_reference`] are generic over `(N, M)`; everything that reads a record
+//! (CSV, figures, summary) works from the run-time widths, so no exporter is written per size.
+//!
+//! All positions are in the robot base frame.
 
-use impmap::mapping::Method;
+use impmap::mapping::{JointImpedance, JointStiffness, Method};
+use impmap::{Matrix, Vector};
 use serde::Serialize;
+
+/// Appends the elements of `m` to `out`, row by row.
+pub fn push_row_major<const R: usize, const C: usize>(out: &mut Vec<f64>, m: &Matrix<R, C>) {
+    for i in 0..R {
+        for j in 0..C {
+            out.push(m[(i, j)]);
+        }
+    }
+}
+
+/// The elements of `m`, row-major, as an array of `L = R·C` numbers.
+///
+/// # Panics
+/// If `L ≠ R·C`.
+#[must_use]
+pub fn row_major<const R: usize, const C: usize, const L: usize>(m: &Matrix<R, C>) -> [f64; L] {
+    assert_eq!(L, R * C, "array length");
+    std::array::from_fn(|k| m[(k / C, k % C)])
+}
+
+/// The rows of `m`, as nested vectors (the JSON form of a matrix).
+#[must_use]
+pub fn rows<const R: usize, const C: usize>(m: &Matrix<R, C>) -> Vec<Vec<f64>> {
+    (0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect()).collect()
+}
+
+/// Which matrix of a joint model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MatrixKind {
+    /// `K_θ` (SMM, CCT) or LDMM's quasi-stiffness `K'_θ = Jᵀ K_x`.
+    Stiffness,
+    /// `D_θ`.
+    Damping,
+    /// `M_θ`.
+    Mass,
+}
 
 /// Time series of one joint model (SMM, CCT or LDMM), one entry per output sample.
 #[derive(Debug, Clone, Default)]
 pub struct ModelSeries {
-    /// Joint positions `θ` [rad].
-    pub q: Vec<[f64; 2]>,
-    /// Joint velocities `θ̇` [rad/s].
-    pub qd: Vec<[f64; 2]>,
-    /// End-effector position `X(θ)` [m].
-    pub x: Vec<[f64; 2]>,
-    /// Error against CIC, `X_model − X_CIC` [m].
-    pub error: Vec<[f64; 2]>,
-    /// Normalised singularity measure (`|sin θ₂|` for the 2R arm).
+    /// Number of joints `N`.
+    pub n_joints: usize,
+    /// Task dimension `M`.
+    pub task_dim: usize,
+    /// Columns of the stiffness matrix: `N` for `K_θ`, `M` for LDMM's `K'_θ`.
+    pub stiffness_cols: usize,
+    /// Joint positions `θ` [rad], `N` per sample.
+    pub q: Vec<f64>,
+    /// Joint velocities `θ̇` [rad/s], `N` per sample.
+    pub qd: Vec<f64>,
+    /// End-effector task coordinates `X(θ)` [m] (a 6-D pose: position, then rotation vector
+    /// [rad]), `M` per sample.
+    pub x: Vec<f64>,
+    /// Error against CIC, `X_model ⊖ X_CIC` [m], `M` per sample.
+    pub error: Vec<f64>,
+    /// Normalised singularity measure (`|sin θ₂|` for the 2R arm), one per sample.
     pub singularity: Vec<f64>,
-    /// `M_θ = Jᵀ M_x J`, row-major [kg·m²].
-    pub mass: Vec<[f64; 4]>,
-    /// `D_θ`, row-major [N·m·s/rad] (LDMM: `Jᵀ D_x J + Jᵀ M_x J̇`).
-    pub damping: Vec<[f64; 4]>,
-    /// `K_θ` [N·m/rad] (SMM, CCT) or LDMM's quasi-stiffness `K'_θ = Jᵀ K_x` [N], row-major.
-    pub stiffness: Vec<[f64; 4]>,
+    /// `M_θ = Jᵀ M_x J`, `N×N` row-major per sample [kg·m²].
+    pub mass: Vec<f64>,
+    /// `D_θ`, `N×N` row-major per sample [N·m·s/rad] (LDMM: `Jᵀ D_x J + Jᵀ M_x J̇`).
+    pub damping: Vec<f64>,
+    /// `K_θ` [N·m/rad] (SMM, CCT, `N×N`) or LDMM's quasi-stiffness `K'_θ = Jᵀ K_x` [N]
+    /// (`N×M`), row-major per sample.
+    pub stiffness: Vec<f64>,
 }
 
 impl ModelSeries {
-    /// Empty series with room for `n` samples in every column.
+    /// Empty series of `method` on a chain with `n_joints` joints and a `task_dim`-dimensional
+    /// task, with room for `capacity` samples in every column.
     #[must_use]
-    pub fn with_capacity(n: usize) -> Self {
+    pub fn new(method: Method, n_joints: usize, task_dim: usize, capacity: usize) -> Self {
+        let (n, m) = (n_joints, task_dim);
+        let stiffness_cols = if method == Method::Ldmm { m } else { n };
         Self {
-            q: Vec::with_capacity(n),
-            qd: Vec::with_capacity(n),
-            x: Vec::with_capacity(n),
-            error: Vec::with_capacity(n),
-            singularity: Vec::with_capacity(n),
-            mass: Vec::with_capacity(n),
-            damping: Vec::with_capacity(n),
-            stiffness: Vec::with_capacity(n),
+            n_joints: n,
+            task_dim: m,
+            stiffness_cols,
+            q: Vec::with_capacity(capacity * n),
+            qd: Vec::with_capacity(capacity * n),
+            x: Vec::with_capacity(capacity * m),
+            error: Vec::with_capacity(capacity * m),
+            singularity: Vec::with_capacity(capacity),
+            mass: Vec::with_capacity(capacity * n * n),
+            damping: Vec::with_capacity(capacity * n * n),
+            stiffness: Vec::with_capacity(capacity * n * stiffness_cols),
         }
     }
 
-    /// Number of samples (every column has this length).
+    /// Number of samples (every column has this many).
     #[must_use]
     pub fn len(&self) -> usize {
-        self.q.len()
+        self.singularity.len()
+    }
+
+    /// Appends one sample. The widths must be the series' own (`N = n_joints`,
+    /// `M = task_dim`, and a `Quasi` stiffness exactly for LDMM's series).
+    ///
+    /// # Panics
+    /// If the sample's sizes do not match the series' widths (a defect of the caller).
+    pub fn push<const N: usize, const M: usize>(
+        &mut self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        x: &Vector<M>,
+        error: &Vector<M>,
+        singularity: f64,
+        imp: &JointImpedance<N, M>,
+    ) {
+        assert_eq!((N, M), (self.n_joints, self.task_dim), "sample size");
+        self.q.extend_from_slice(q.as_slice());
+        self.qd.extend_from_slice(qd.as_slice());
+        self.x.extend_from_slice(x.as_slice());
+        self.error.extend_from_slice(error.as_slice());
+        self.singularity.push(singularity);
+        push_row_major(&mut self.mass, &imp.mass);
+        push_row_major(&mut self.damping, &imp.damping);
+        match &imp.stiffness {
+            JointStiffness::Joint(k) => {
+                assert_eq!(self.stiffness_cols, N, "joint stiffness width");
+                push_row_major(&mut self.stiffness, k);
+            }
+            JointStiffness::Quasi(k) => {
+                assert_eq!(self.stiffness_cols, M, "quasi-stiffness width");
+                push_row_major(&mut self.stiffness, k);
+            }
+        }
+    }
+
+    /// `θ` at sample `i`.
+    #[must_use]
+    pub fn q(&self, i: usize) -> &[f64] {
+        &self.q[i * self.n_joints..(i + 1) * self.n_joints]
+    }
+
+    /// `θ̇` at sample `i`.
+    #[must_use]
+    pub fn qd(&self, i: usize) -> &[f64] {
+        &self.qd[i * self.n_joints..(i + 1) * self.n_joints]
+    }
+
+    /// `X(θ)` at sample `i`.
+    #[must_use]
+    pub fn x(&self, i: usize) -> &[f64] {
+        &self.x[i * self.task_dim..(i + 1) * self.task_dim]
+    }
+
+    /// The error against CIC at sample `i`.
+    #[must_use]
+    pub fn error(&self, i: usize) -> &[f64] {
+        &self.error[i * self.task_dim..(i + 1) * self.task_dim]
+    }
+
+    /// `(rows, cols)` of a matrix.
+    #[must_use]
+    pub fn shape(&self, kind: MatrixKind) -> (usize, usize) {
+        match kind {
+            MatrixKind::Stiffness => (self.n_joints, self.stiffness_cols),
+            MatrixKind::Damping | MatrixKind::Mass => (self.n_joints, self.n_joints),
+        }
+    }
+
+    /// The flat row-major column of a matrix, every sample after the other.
+    #[must_use]
+    pub fn matrices(&self, kind: MatrixKind) -> &[f64] {
+        match kind {
+            MatrixKind::Stiffness => &self.stiffness,
+            MatrixKind::Damping => &self.damping,
+            MatrixKind::Mass => &self.mass,
+        }
+    }
+
+    /// A matrix at sample `i`, row-major.
+    #[must_use]
+    pub fn matrix(&self, kind: MatrixKind, i: usize) -> &[f64] {
+        let (r, c) = self.shape(kind);
+        &self.matrices(kind)[i * r * c..(i + 1) * r * c]
     }
 }
 
@@ -76,18 +218,260 @@ pub struct ModelRecord {
 pub struct RunRecord {
     /// Scenario name.
     pub name: String,
-    /// Link lengths `l₁, l₂` [m].
-    pub link_lengths: [f64; 2],
-    /// Equilibrium joint positions `θ₀` [rad].
-    pub q0: [f64; 2],
-    /// Equilibrium end-effector position `X₀` [m].
-    pub x0: [f64; 2],
+    /// Number of joints `N`.
+    pub n_joints: usize,
+    /// Task dimension `M`.
+    pub task_dim: usize,
+    /// Link lengths of the planar chain drawn in the workspace figure [m].
+    pub link_lengths: Vec<f64>,
+    /// Equilibrium joint positions `θ₀` [rad], `N` of them.
+    pub q0: Vec<f64>,
+    /// Equilibrium end-effector task coordinates `X₀` [m], `M` of them.
+    pub x0: Vec<f64>,
     /// Output sample times [s].
     pub t: Vec<f64>,
-    /// External force `F` at each sample [N].
-    pub force: Vec<[f64; 2]>,
-    /// CIC end-effector position at each sample [m].
-    pub cic_x: Vec<[f64; 2]>,
+    /// External force `F` at each sample [N], `M` per sample.
+    pub force: Vec<f64>,
+    /// CIC end-effector task coordinates at each sample [m], `M` per sample.
+    pub cic_x: Vec<f64>,
     /// The joint models, in the scenario's order.
     pub models: Vec<ModelRecord>,
+}
+
+impl RunRecord {
+    /// An empty record of `methods` on an `(N, M)` chain at rest at `q0` (`N` angles [rad])
+    /// with the end-effector at `x0` (`M` coordinates [m]), with room for `capacity` samples.
+    #[must_use]
+    pub fn new(
+        name: &str,
+        link_lengths: Vec<f64>,
+        q0: &[f64],
+        x0: &[f64],
+        methods: &[Method],
+        capacity: usize,
+    ) -> Self {
+        let (n, m) = (q0.len(), x0.len());
+        Self {
+            name: name.to_string(),
+            n_joints: n,
+            task_dim: m,
+            link_lengths,
+            q0: q0.to_vec(),
+            x0: x0.to_vec(),
+            t: Vec::with_capacity(capacity),
+            force: Vec::with_capacity(capacity * m),
+            cic_x: Vec::with_capacity(capacity * m),
+            models: methods
+                .iter()
+                .map(|&method| ModelRecord {
+                    method,
+                    series: ModelSeries::new(method, n, m, capacity),
+                    failure: None,
+                })
+                .collect(),
+        }
+    }
+
+    /// Appends the time, force and CIC position of one sample (the models are pushed on their
+    /// own, [`ModelSeries::push`]).
+    ///
+    /// # Panics
+    /// If `M` is not the record's task dimension.
+    pub fn push_reference<const M: usize>(&mut self, t: f64, force: &Vector<M>, cic_x: &Vector<M>) {
+        assert_eq!(M, self.task_dim, "task dimension");
+        self.t.push(t);
+        self.force.extend_from_slice(force.as_slice());
+        self.cic_x.extend_from_slice(cic_x.as_slice());
+    }
+
+    /// The force at sample `i`.
+    #[must_use]
+    pub fn force(&self, i: usize) -> &[f64] {
+        &self.force[i * self.task_dim..(i + 1) * self.task_dim]
+    }
+
+    /// The CIC position at sample `i`.
+    #[must_use]
+    pub fn cic_x(&self, i: usize) -> &[f64] {
+        &self.cic_x[i * self.task_dim..(i + 1) * self.task_dim]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! A chain of any size goes through the records, `timeseries.csv` and the figures with no
+    //! code written for its size.
+
+    use super::*;
+    use crate::export::timeseries_csv;
+    use crate::plots::write_figures;
+    use crate::run::sample;
+    use impmap::force::ConstantForce;
+    use impmap::integrate::Solver;
+    use impmap::robot::{KinematicState, PlanarArm, PlanarPoseArm};
+    use impmap::sim::{Comparison, ComparisonConfig};
+    use impmap::CartesianGains;
+
+    /// The header of `timeseries.csv` of `rec` and its data rows, split into cells.
+    fn csv_of(rec: &RunRecord) -> (Vec<String>, Vec<Vec<String>>) {
+        let text = String::from_utf8(timeseries_csv(rec).expect("csv")).expect("utf-8");
+        let mut lines = text
+            .lines()
+            .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+        let header = lines.next().expect("header");
+        (header, lines.collect())
+    }
+
+    /// Writes the figure set of `rec` and checks every matrix figure has one panel per element.
+    fn figures_of(rec: &RunRecord, shapes: &[(&str, usize)]) {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let figures = write_figures(rec, dir.path()).expect("figures");
+        assert_eq!(figures.len(), 6 + 3 * rec.models.len());
+        for f in &figures {
+            let svg = std::fs::read_to_string(&f.svg).expect("svg");
+            assert!(
+                svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+                "{}",
+                f.name
+            );
+            assert!(!svg.contains("NaN"), "{}", f.name);
+            assert!(std::fs::metadata(&f.png).expect("png").len() > 0, "{}", f.name);
+        }
+        for &(name, panels) in shapes {
+            let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).expect(name);
+            // Each panel's caption appears once as a caption and once in its axis label.
+            let last = svg.matches(" [").count();
+            assert!(last >= panels, "{name}: {last} labelled axes for {panels} panels");
+        }
+    }
+
+    #[test]
+    fn a_planar_3r_pose_arm_goes_through_records_csv_and_figures() {
+        let arm = PlanarPoseArm::<3>::new(PlanarArm::new([0.4, 0.3, 0.1]).expect("arm"));
+        let q0 = Vector::<3>::new(0.2, 1.4, -0.9);
+        let gains =
+            CartesianGains::<3>::diagonal([10.0, 10.0, 0.5], [100.0, 100.0, 5.0], [100.0, 100.0, 5.0])
+                .expect("gains");
+        let methods = Method::ALL.to_vec();
+        let cfg = ComparisonConfig {
+            robot: arm,
+            gains,
+            equilibrium: q0,
+            methods: methods.clone(),
+            solver: Solver::Ode3,
+            step: 1e-3,
+            singularity_threshold: 1e-3,
+            windows: vec![(0.0, 0.5)],
+        };
+        let force = ConstantForce(Vector::<3>::new(2.0, -1.0, 0.05));
+        let mut sim = Comparison::new(cfg, force).expect("comparison");
+        let x0 = *sim.equilibrium_task();
+        let mut rec = RunRecord::new(
+            "3r",
+            vec![0.4, 0.3, 0.1],
+            q0.as_slice(),
+            x0.as_slice(),
+            &methods,
+            51,
+        );
+        let mut kin = KinematicState::default();
+        sample(&sim, &mut rec, &mut kin);
+        for _ in 0..50 {
+            for _ in 0..10 {
+                sim.step();
+            }
+            sample(&sim, &mut rec, &mut kin);
+        }
+        assert_eq!((rec.n_joints, rec.task_dim, rec.t.len()), (3, 3, 51));
+        for m in &rec.models {
+            assert_eq!(m.series.len(), 51, "{:?}", m.method);
+            assert_eq!(m.series.mass.len(), 51 * 9);
+            assert_eq!(m.series.stiffness.len(), 51 * 9);
+        }
+
+        let (header, rows) = csv_of(&rec);
+        let per_model = 3 + 3 + 3 + 3 + 1 + 3 * 9;
+        assert_eq!(header.len(), 1 + 3 + 3 + 3 * per_model);
+        assert_eq!(
+            &header[..7],
+            ["t", "Fx1", "Fx2", "Fx3", "cic_x1", "cic_x2", "cic_x3"]
+        );
+        let ldmm: Vec<&str> = header.iter().filter_map(|h| h.strip_prefix("ldmm_")).collect();
+        assert_eq!(
+            &ldmm[..13],
+            ["q1", "q2", "q3", "qd1", "qd2", "qd3", "x1", "x2", "x3", "ex1", "ex2", "ex3", "sing"]
+        );
+        assert_eq!(&ldmm[13..16], ["M11", "M12", "M13"]);
+        assert_eq!(ldmm.last(), Some(&"K33"));
+        assert_eq!(rows.len(), 51);
+        assert!(rows.iter().all(|r| r.len() == header.len()));
+        // The first sample is at rest at the equilibrium: q = θ₀, x = X₀.
+        let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+        let cell = |name: &str| rows[0][col(name)].parse::<f64>().expect(name);
+        assert_eq!(cell("smm_q3"), q0[2]);
+        assert_eq!(cell("cct_x3"), x0[2]);
+        // The push moves every model, and LDMM stays on CIC.
+        let last = |name: &str| rows[50][col(name)].parse::<f64>().expect(name);
+        assert!((last("ldmm_x1") - last("cic_x1")).abs() < 1e-6);
+        assert!((last("cic_x1") - x0[0]).abs() > 1e-4);
+
+        figures_of(
+            &rec,
+            &[("smm_stiffness", 9), ("ldmm_damping", 9), ("cct_mass", 9)],
+        );
+    }
+
+    #[test]
+    fn a_7_joint_6d_record_has_systematic_columns_and_renders() {
+        let q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8];
+        let x0 = [0.3, 0.0, 0.5, 3.1, 0.0, 0.0];
+        let methods = Method::ALL.to_vec();
+        let mut rec = RunRecord::new(
+            "7dof",
+            vec![0.33, 0.32, 0.38, 0.09, 0.1, 0.1, 0.1],
+            &q0,
+            &x0,
+            &methods,
+            101,
+        );
+        for i in 0..101 {
+            let s = f64::from(i) * 0.01;
+            let f = Vector::<6>::from_fn(|k, _| (s + k as f64).sin());
+            let x = Vector::<6>::from_fn(|k, _| x0[k] + 0.01 * (s * (k + 1) as f64).sin());
+            rec.push_reference(s, &f, &x);
+            for m in &mut rec.models {
+                let q = Vector::<7>::from_fn(|k, _| q0[k] + 0.1 * s * k as f64);
+                let jn = |scale: f64| Matrix::<7, 7>::from_fn(|r, c| scale * (1.0 + s) / (1 + r + c) as f64);
+                let stiffness = if m.method == Method::Ldmm {
+                    JointStiffness::Quasi(Matrix::<7, 6>::from_fn(|r, c| (r * 6 + c) as f64 * s))
+                } else {
+                    JointStiffness::Joint(jn(50.0))
+                };
+                let imp = JointImpedance {
+                    mass: jn(1.0),
+                    damping: jn(10.0),
+                    stiffness,
+                };
+                m.series.push(&q, &(q * 0.1), &x, &(x * 1e-3), 0.5, &imp);
+            }
+        }
+        let (header, rows) = csv_of(&rec);
+        let per_model = |k: usize| 7 + 7 + 6 + 6 + 1 + 49 + 49 + k;
+        assert_eq!(header.len(), 1 + 6 + 6 + 2 * per_model(49) + per_model(42));
+        let smm: Vec<&str> = header.iter().filter_map(|h| h.strip_prefix("smm_")).collect();
+        assert_eq!(&smm[..3], ["q1", "q2", "q3"]);
+        assert!(smm.contains(&"M77") && smm.contains(&"D17") && smm.contains(&"K77"));
+        let ldmm: Vec<&str> = header.iter().filter_map(|h| h.strip_prefix("ldmm_")).collect();
+        assert!(
+            ldmm.contains(&"K76") && !ldmm.contains(&"K77"),
+            "LDMM's K'_θ is 7×6"
+        );
+        assert_eq!(rows.len(), 101);
+        assert!(rows.iter().all(|r| r.len() == header.len()));
+
+        figures_of(
+            &rec,
+            &[("smm_stiffness", 49), ("ldmm_stiffness", 42), ("cct_mass", 49)],
+        );
+    }
 }

@@ -158,19 +158,25 @@ fn render_html(
         &format!("impmap report: {name}"),
         &format!("impmap run: {name}"),
     );
-    let [l1, l2] = rec.link_lengths;
     let g = &summary.gains;
+    let links: Vec<String> = rec
+        .link_lengths
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| format!("l{} = {} m", subscript(i + 1), short(l)))
+        .collect();
+    let joined = |v: &[f64], f: fn(f64) -> f64, sep: &str| {
+        v.iter().map(|&a| short(f(a))).collect::<Vec<_>>().join(sep)
+    };
     let _ = writeln!(
         h,
-        "<p class=\"sub\">Planar 2R arm, l₁ = {} m, l₂ = {} m; equilibrium θ₀ = ({}°, {}°), \
-         X₀ = ({} m, {} m); M_x = {} kg, D_x = {} N·s/m, K_x = {} N/m; {} with h = {} s, \
+        "<p class=\"sub\">Planar {}R arm, {}; equilibrium θ₀ = ({}°), \
+         X₀ = ({} m); M_x = {} kg, D_x = {} N·s/m, K_x = {} N/m; {} with h = {} s, \
          {} steps; {} output samples over t ∈ [{} s, {} s].</p>",
-        short(l1),
-        short(l2),
-        short(rec.q0[0].to_degrees()),
-        short(rec.q0[1].to_degrees()),
-        short(rec.x0[0]),
-        short(rec.x0[1]),
+        rec.n_joints,
+        links.join(", "),
+        joined(&rec.q0, f64::to_degrees, "°, "),
+        joined(&rec.x0, |x| x, " m, "),
         matrix_text(&g.mass),
         matrix_text(&g.damping),
         matrix_text(&g.stiffness),
@@ -212,19 +218,30 @@ fn render_html(
     h
 }
 
-/// `diag(a, b)` for a diagonal 2×2 matrix, `[[a, b], [c, d]]` otherwise.
-fn matrix_text(m: &[[f64; 2]; 2]) -> String {
-    if m[0][1] == 0.0 && m[1][0] == 0.0 {
-        format!("diag({}, {})", short(m[0][0]), short(m[1][1]))
+/// `diag(a, b, …)` for a diagonal matrix given by its rows, `[[a, b], [c, d]]` otherwise.
+fn matrix_text(m: &[Vec<f64>]) -> String {
+    let diagonal = m
+        .iter()
+        .enumerate()
+        .all(|(i, r)| r.iter().enumerate().all(|(j, &v)| i == j || v == 0.0));
+    if diagonal {
+        let d: Vec<String> = m.iter().enumerate().map(|(i, r)| short(r[i])).collect();
+        format!("diag({})", d.join(", "))
     } else {
-        format!(
-            "[[{}, {}], [{}, {}]]",
-            short(m[0][0]),
-            short(m[0][1]),
-            short(m[1][0]),
-            short(m[1][1])
-        )
+        let r: Vec<String> = m
+            .iter()
+            .map(|r| format!("[{}]", r.iter().map(|&v| short(v)).collect::<Vec<_>>().join(", ")))
+            .collect();
+        format!("[{}]", r.join(", "))
     }
+}
+
+/// `n` in Unicode subscript digits (`12` → `₁₂`).
+fn subscript(n: usize) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c))
+        .collect()
 }
 
 /// The labels of the run's models in its order, then any other entry of the summary.
@@ -417,7 +434,7 @@ mod tests {
 
     /// A summary with no models.
     fn empty_summary() -> Summary {
-        let diag = |a: f64| [[a, 0.0], [0.0, a]];
+        let diag = |a: f64| vec![vec![a, 0.0], vec![0.0, a]];
         Summary {
             provenance: Provenance::now(
                 "simulate",
@@ -430,7 +447,7 @@ mod tests {
             ),
             scenario: "synthetic".into(),
             robot: "fum-scara".into(),
-            link_lengths: [0.4, 0.3],
+            link_lengths: vec![0.4, 0.3],
             gains: GainsSummary {
                 mass: diag(25.0),
                 damping: diag(125.0),

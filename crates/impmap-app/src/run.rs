@@ -6,13 +6,13 @@
 //! records every live model.
 
 use crate::error::AppResult;
-use crate::record::{FailureRecord, ModelRecord, ModelSeries, RunRecord};
+use crate::record::{FailureRecord, RunRecord};
 use crate::scenario::{Scenario, ScenarioForce};
 use impmap::force::ForceInput;
-use impmap::mapping::{JointStiffness, Method};
-use impmap::robot::{KinematicState, PlanarArm, SerialChain};
+use impmap::mapping::Method;
+use impmap::robot::{KinematicState, PlanarArm, SerialChain, TaskPose};
 use impmap::sim::{Comparison, ComparisonConfig, ErrorStats};
-use impmap::{Matrix, Vector};
+use impmap::Vector;
 use std::time::{Duration, Instant};
 
 /// Final statistics of one joint model, over every integration step.
@@ -57,14 +57,6 @@ pub fn run(scn: &Scenario) -> AppResult<RunOutcome> {
     }
 }
 
-fn row_major(m: &Matrix<2, 2>) -> [f64; 4] {
-    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
-}
-
-fn pair(v: &Vector<2>) -> [f64; 2] {
-    [v[0], v[1]]
-}
-
 fn failure_record(f: &impmap::sim::Failure) -> FailureRecord {
     FailureRecord {
         time: f.time,
@@ -90,26 +82,16 @@ fn run_with<F: ForceInput<2>>(scn: &Scenario, force: F) -> AppResult<RunOutcome>
     let samples = (steps / stride + 1) as usize;
 
     let x0 = *sim.equilibrium_task();
-    let mut record = RunRecord {
-        name: scn.name.clone(),
-        link_lengths: *scn.robot.link_lengths(),
-        q0: pair(&scn.equilibrium),
-        x0: pair(&x0),
-        t: Vec::with_capacity(samples),
-        force: Vec::with_capacity(samples),
-        cic_x: Vec::with_capacity(samples),
-        models: scn
-            .methods
-            .iter()
-            .map(|&method| ModelRecord {
-                method,
-                series: ModelSeries::with_capacity(samples),
-                failure: None,
-            })
-            .collect(),
-    };
+    let mut record = RunRecord::new(
+        &scn.name,
+        scn.robot.link_lengths().to_vec(),
+        scn.equilibrium.as_slice(),
+        x0.as_slice(),
+        &scn.methods,
+        samples,
+    );
 
-    let mut kin = KinematicState::<2, 2>::default();
+    let mut kin = KinematicState::default();
     sample(&sim, &mut record, &mut kin);
     let mut integration = Duration::ZERO;
     let mut done = 0;
@@ -149,22 +131,21 @@ fn run_with<F: ForceInput<2>>(scn: &Scenario, force: F) -> AppResult<RunOutcome>
     })
 }
 
-/// Appends one sample of every live model at the comparison's current time.
-fn sample<F: ForceInput<2>>(
-    sim: &Comparison<PlanarArm<2>, F, 2, 2>,
+/// Appends one sample of every live model at the comparison's current time. Generic over the
+/// chain, so any `(N, M)` is recorded by the same code.
+pub(crate) fn sample<R, F, const N: usize, const M: usize>(
+    sim: &Comparison<R, F, N, M>,
     rec: &mut RunRecord,
-    kin: &mut KinematicState<2, 2>,
-) {
+    kin: &mut KinematicState<N, M, R::Pose>,
+) where
+    R: SerialChain<N, M> + Clone,
+    F: ForceInput<M>,
+{
     let t = sim.time();
     let f = sim.force().force(t);
-    let x_cic = if sim.cic_failure().is_none() {
-        sim.cic_position()
-    } else {
-        Vector::repeat(f64::NAN)
-    };
-    rec.t.push(t);
-    rec.force.push(pair(&f));
-    rec.cic_x.push(pair(&x_cic));
+    let x_cic = sim.cic_failure().is_none().then(|| sim.cic_position());
+    let nan = Vector::<M>::repeat(f64::NAN);
+    rec.push_reference(t, &f, &x_cic.as_ref().map_or(nan, task_coordinates));
     for (m, lane) in rec.models.iter_mut().zip(sim.lanes()) {
         if lane.failure().is_some() {
             continue;
@@ -172,17 +153,15 @@ fn sample<F: ForceInput<2>>(
         let st = lane.state();
         let imp = lane.impedance(&f, kin);
         let robot = lane.law().robot();
-        let s = &mut m.series;
-        s.q.push(pair(&st.pos));
-        s.qd.push(pair(&st.vel));
-        s.x.push(pair(&kin.x));
-        s.error.push(pair(&robot.task_error(&kin.x, &x_cic)));
-        s.singularity.push(robot.singularity_measure(&kin.j));
-        s.mass.push(row_major(&imp.mass));
-        s.damping.push(row_major(&imp.damping));
-        s.stiffness.push(match imp.stiffness {
-            JointStiffness::Joint(k) => row_major(&k),
-            JointStiffness::Quasi(k) => row_major(&k),
-        });
+        let error = x_cic.as_ref().map_or(nan, |c| robot.task_error(&kin.x, c));
+        let measure = robot.singularity_measure(&kin.j);
+        m.series
+            .push(&st.pos, &st.vel, &task_coordinates(&kin.x), &error, measure, &imp);
     }
+}
+
+/// A pose's task coordinates: its deviation from the base frame's origin (the vector itself
+/// for vector tasks).
+fn task_coordinates<const M: usize, P: TaskPose<M>>(x: &P) -> Vector<M> {
+    x.deviation_from(&P::origin())
 }

@@ -41,15 +41,20 @@ pub enum RobotKind {
     FumScara,
     /// A planar 2R arm with the scenario's `link_lengths`.
     Planar2R,
+    /// A planar arm with the scenario's `link_lengths = [l1, …, lN]`; only `N = 2` can be
+    /// simulated (`N = 1` is under-actuated for the 2-D tip task, `N > 2` redundant, which
+    /// needs null-space gains).
+    Planar,
 }
 
 impl RobotKind {
-    /// The name used in scenario files (`"fum-scara"`, `"planar-2r"`).
+    /// The name used in scenario files (`"fum-scara"`, `"planar-2r"`, `"planar"`).
     #[must_use]
     pub const fn name(self) -> &'static str {
         match self {
             RobotKind::FumScara => "fum-scara",
             RobotKind::Planar2R => "planar-2r",
+            RobotKind::Planar => "planar",
         }
     }
 }
@@ -739,6 +744,30 @@ end_time = 20
         );
         let s = parse(&src).unwrap();
         assert_eq!(s.robot.link_lengths(), &[0.5, 0.25]);
+    }
+
+    #[test]
+    fn planar_takes_two_link_lengths_and_refuses_other_counts() {
+        let with = |ls: &str| {
+            MINIMAL.replace(
+                "kind = \"fum-scara\"",
+                &format!("kind = \"planar\"\nlink_lengths = {ls}"),
+            )
+        };
+        let s = parse(&with("[0.5, 0.25]")).unwrap();
+        assert_eq!(s.robot_kind, RobotKind::Planar);
+        assert_eq!(s.robot.link_lengths(), &[0.5, 0.25]);
+        let line = MINIMAL.lines().position(|l| l.starts_with("kind")).unwrap() + 2;
+        for (ls, what) in [
+            ("[0.5]", "under-actuated"),
+            ("[0.4, 0.3, 0.1]", "null-space gains"),
+            ("[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "null-space gains"),
+            ("[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "1 to 7"),
+        ] {
+            let (l, key, msg) = scenario_err(&with(ls));
+            assert_eq!((l, key.as_str()), (line, "robot.link_lengths"), "{ls}");
+            assert!(msg.contains(what), "{ls}: {msg}");
+        }
     }
 
     #[test]

@@ -9,7 +9,7 @@ use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::run::RunOutcome;
 use crate::scenario::{Scenario, ScenarioForce};
-use impmap::{CartesianImpedance, Matrix};
+use impmap::CartesianImpedance;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -61,27 +61,21 @@ pub struct CicSummary {
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct GainsSummary {
     /// `M_x` [kg].
-    pub mass: [[f64; 2]; 2],
+    pub mass: Vec<Vec<f64>>,
     /// `D_x` [N·s/m].
-    pub damping: [[f64; 2]; 2],
+    pub damping: Vec<Vec<f64>>,
     /// `K_x` [N/m].
-    pub stiffness: [[f64; 2]; 2],
-}
-
-/// The rows of a 2×2 matrix.
-#[must_use]
-pub fn rows(m: &Matrix<2, 2>) -> [[f64; 2]; 2] {
-    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+    pub stiffness: Vec<Vec<f64>>,
 }
 
 impl GainsSummary {
     /// The entry of `g`.
     #[must_use]
-    pub fn of(g: &CartesianImpedance<2>) -> Self {
+    pub fn of<const M: usize>(g: &CartesianImpedance<M>) -> Self {
         Self {
-            mass: rows(&g.mass),
-            damping: rows(&g.damping),
-            stiffness: rows(&g.stiffness),
+            mass: crate::record::rows(&g.mass),
+            damping: crate::record::rows(&g.damping),
+            stiffness: crate::record::rows(&g.stiffness),
         }
     }
 }
@@ -105,7 +99,7 @@ pub struct Summary {
     /// Robot kind.
     pub robot: String,
     /// Link lengths [m].
-    pub link_lengths: [f64; 2],
+    pub link_lengths: Vec<f64>,
     /// Cartesian impedance gains.
     pub gains: GainsSummary,
     /// Solver name (`ode1` … `ode5`).
@@ -176,7 +170,7 @@ pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -
         ),
         scenario: scn.name.clone(),
         robot: scn.robot_kind.name().to_string(),
-        link_lengths: *scn.robot.link_lengths(),
+        link_lengths: scn.robot.link_lengths().to_vec(),
         gains: GainsSummary::of(scn.gains.impedance()),
         solver: scn.solver.name().to_string(),
         step: scn.step,

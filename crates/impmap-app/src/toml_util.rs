@@ -370,7 +370,7 @@ pub(crate) fn file_name(loc: &Locator, name: &Option<Spanned<String>>, example: 
 // ---------------------------------------------------------------------------------------------
 // Shared tables: [robot], [equilibrium], [gains]
 
-/// `[robot]`: `kind` and, for `planar-2r`, `link_lengths` [m].
+/// `[robot]`: `kind` and, for `planar-2r` and `planar`, `link_lengths` [m].
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawRobot {
@@ -396,10 +396,35 @@ pub(crate) fn robot(loc: &Locator, r: &RawRobot) -> AppResult<(RobotKind, [f64; 
             let ls = pair_with(loc, l, "robot.link_lengths", "two link lengths [m], each > 0", positive)?;
             Ok((RobotKind::Planar2R, ls))
         }
+        ("planar", None) => Err(loc.err(
+            r.kind.span(),
+            "robot.link_lengths",
+            "kind \"planar\" needs link_lengths = [l1, …, lN] in metres, each > 0",
+        )),
+        ("planar", Some(l)) => {
+            let n = l.get_ref().len();
+            let reason = match n {
+                2 => None,
+                1 => Some("1 link is under-actuated for the 2-D tip task".to_string()),
+                3..=7 => Some(format!(
+                    "{n} links make the arm redundant for the 2-D tip task, which needs null-space gains the joint models do not offer yet"
+                )),
+                _ => Some(format!("{n} links; a planar arm has 1 to 7")),
+            };
+            if let Some(reason) = reason {
+                return Err(loc.err(
+                    l.span(),
+                    "robot.link_lengths",
+                    format!("{reason}; only 2 link lengths [l1, l2] (a planar 2R arm) can be simulated"),
+                ));
+            }
+            let ls = pair_with(loc, l, "robot.link_lengths", "two link lengths [m], each > 0", positive)?;
+            Ok((RobotKind::Planar, ls))
+        }
         (other, _) => Err(loc.err(
             r.kind.span(),
             "robot.kind",
-            format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (planar 2R, l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" (with link_lengths)"),
+            format!("unknown robot `{other}`; valid kinds: \"fum-scara\" (planar 2R, l1 = 0.4 m, l2 = 0.3 m), \"planar-2r\" and \"planar\" (with link_lengths)"),
         )),
     }
 }

@@ -136,12 +136,22 @@ pub fn figure_set(
     // run follows its twin.
     let mut paths = Vec::new();
     for r in runs {
-        let mut l = path_line(&r.series.x, r.method.label(), model_stroke(r.method));
+        let mut l = path_line(
+            r.series.x.as_flattened(),
+            2,
+            r.method.label(),
+            model_stroke(r.method),
+        );
         l.stroke.dashed = false;
         paths.push(l);
     }
     for r in runs {
-        paths.push(path_line(&r.series.x_twin, "CIC twin", TWIN_STROKE));
+        paths.push(path_line(
+            r.series.x_twin.as_flattened(),
+            2,
+            "CIC twin",
+            TWIN_STROKE,
+        ));
     }
     let mut leg: Vec<(String, Stroke)> = runs
         .iter()
@@ -157,8 +167,8 @@ pub fn figure_set(
         title: "End-effector paths of each run and of its CIC twin".to_string(),
         legend: leg,
         body: Body::Workspace(Workspace {
-            link_lengths,
-            arm: arm_pose(link_lengths, q0),
+            link_lengths: link_lengths.to_vec(),
+            arm: arm_pose(&link_lengths, &q0),
             paths,
         }),
     });
@@ -263,6 +273,7 @@ pub fn figure_set(
             figs.push(matrix_figure(
                 r.method,
                 kind,
+                (2, 2),
                 &r.series.t,
                 imp.len(),
                 |i, k| imp[i][slot][k],

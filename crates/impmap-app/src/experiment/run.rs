@@ -19,7 +19,7 @@
 use super::config::Experiment;
 use super::operator::{ForceSensor, Hand};
 use super::plant::{EndEffectorLoad, LoadedRobot};
-use crate::record::FailureRecord;
+use crate::record::{row_major, FailureRecord};
 use impmap::control::{Controller, Input, Mode, Status};
 use impmap::force::ConstantForce;
 use impmap::integrate::PhaseState;
@@ -27,7 +27,7 @@ use impmap::law::CicLaw;
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::plant::{JointCommand, PlantKind};
 use impmap::robot::{SerialChain, TaskPose};
-use impmap::{Matrix, Vector};
+use impmap::Vector;
 use std::time::{Duration, Instant};
 
 /// Where the raw sensor reading of each cycle comes from.
@@ -160,10 +160,6 @@ fn deviation(x: [f64; 2], x0: [f64; 2]) -> [f64; 2] {
 
 fn pair(v: &Vector<2>) -> [f64; 2] {
     [v[0], v[1]]
-}
-
-fn row_major(m: &Matrix<2, 2>) -> [f64; 4] {
-    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
 }
 
 /// The arm of a run, as the experiment's plant settings say.

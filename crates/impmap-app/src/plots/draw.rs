@@ -101,12 +101,52 @@ pub struct Panel {
 /// The workspace figure: the arm at its equilibrium pose, the reachable boundary and the paths.
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    /// Link lengths `l₁, l₂` [m].
-    pub link_lengths: [f64; 2],
-    /// Joint positions of the base, elbow and end-effector at `θ₀` [m].
-    pub arm: [(f64, f64); 3],
+    /// Link lengths `l₁ … l_N` of the planar chain [m].
+    pub link_lengths: Vec<f64>,
+    /// Positions of the base, every joint and the end-effector at `θ₀` [m].
+    pub arm: Vec<(f64, f64)>,
     /// End-effector paths [m].
     pub paths: Vec<Line>,
+}
+
+impl Workspace {
+    /// Outer reach `Σ lᵢ` [m].
+    #[must_use]
+    pub fn reach(&self) -> f64 {
+        self.link_lengths
+            .iter()
+            .copied()
+            .reduce(|a, b| a + b)
+            .unwrap_or(0.0)
+    }
+
+    /// Inner reach `max(0, l_max − Σ of the others)` [m] (`|l₁ − l₂|` for two links).
+    #[must_use]
+    pub fn inner_reach(&self) -> f64 {
+        let Some((k, &longest)) = self
+            .link_lengths
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+        else {
+            return 0.0;
+        };
+        let others = self
+            .link_lengths
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != k)
+            .map(|(_, &l)| l)
+            .reduce(|a, b| a + b)
+            .unwrap_or(0.0);
+        (longest - others).max(0.0)
+    }
+
+    /// The end-effector at `θ₀` [m].
+    #[must_use]
+    pub fn tip(&self) -> (f64, f64) {
+        self.arm.last().copied().unwrap_or((0.0, 0.0))
+    }
 }
 
 /// What a figure shows below its title and legend.
@@ -495,8 +535,8 @@ fn bounds<'a>(points: impl Iterator<Item = &'a (f64, f64)>) -> Option<Window> {
 /// The window of the zoomed panel: the paths and the equilibrium end-effector position,
 /// padded by 12 % of the larger span (at least 1.5 % of the reach `l₁ + l₂`).
 pub fn zoom_window(ws: &Workspace) -> Window {
-    let reach = ws.link_lengths[0] + ws.link_lengths[1];
-    let ee = ws.arm[2];
+    let reach = ws.reach();
+    let ee = ws.tip();
     let b = bounds(
         ws.paths
             .iter()
@@ -573,7 +613,7 @@ fn chart_builder<'a, 'b, DB: DrawingBackend>(
 fn draw_workspace<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ws: &Workspace) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
     let (left, right) = area.split_horizontally((w as f64 * 0.45) as u32);
-    let reach = (ws.link_lengths[0] + ws.link_lengths[1]).abs().max(1e-9);
+    let reach = ws.reach().abs().max(1e-9);
     let full = Window {
         x: (-1.08 * reach, 1.08 * reach),
         y: (-1.08 * reach, 1.08 * reach),
@@ -642,12 +682,13 @@ fn draw_view<DB: DrawingBackend>(
                 .map_err(de)?;
         }
     }
-    // Reachable boundary: |l₁ − l₂| ≤ |X| ≤ l₁ + l₂.
-    let [l1, l2] = ws.link_lengths;
+    // Reachable boundary: |l₁ − l₂| ≤ |X| ≤ l₁ + l₂ (for N links: the longest less the
+    // others, and their sum).
     let boundary = ShapeStyle::from(&BOUNDARY).stroke_width(1);
-    polyline(&circle_points(l1 + l2), boundary, true)?;
-    if (l1 - l2).abs() > 1e-12 {
-        polyline(&circle_points((l1 - l2).abs()), boundary, true)?;
+    polyline(&circle_points(ws.reach()), boundary, true)?;
+    let inner = ws.inner_reach();
+    if inner > 1e-12 {
+        polyline(&circle_points(inner), boundary, true)?;
     }
     if let Some(o) = outline {
         let r = [
@@ -669,7 +710,7 @@ fn draw_view<DB: DrawingBackend>(
         polyline(&line.points, style, line.stroke.dashed)?;
     }
     // Equilibrium end-effector position on top.
-    let ee = ws.arm[2];
+    let ee = ws.tip();
     if inside(ee) {
         plot.draw(&Circle::new(ee, 4, ShapeStyle::from(&WHITE).filled()))
             .map_err(de)?;
