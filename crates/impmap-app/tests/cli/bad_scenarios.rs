@@ -137,6 +137,22 @@ const CASES: &[Case] = &[
         says: "> 0",
     },
     Case {
+        what: "planar arm with one link (under-actuated)",
+        from: "kind =",
+        to: "kind = \"planar\"\nlink_lengths = [0.7]",
+        at: Some("link_lengths = [0.7]"),
+        key: "robot.link_lengths",
+        says: "under-actuated",
+    },
+    Case {
+        what: "redundant planar arm (needs null-space gains)",
+        from: "kind =",
+        to: "kind = \"planar\"\nlink_lengths = [0.4, 0.3, 0.1]",
+        at: Some("link_lengths = [0.4, 0.3, 0.1]"),
+        key: "robot.link_lengths",
+        says: "null-space gains",
+    },
+    Case {
         what: "singular equilibrium (stretched out)",
         from: "joints =",
         to: "joints = [30.0, 0.0]",

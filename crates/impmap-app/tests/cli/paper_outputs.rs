@@ -174,6 +174,28 @@ fn simulate_on_the_shipped_file_matches_paper() {
 }
 
 #[test]
+fn a_planar_kind_with_the_scara_links_simulates_like_the_fum_scara() {
+    let dir = tempfile::tempdir().unwrap();
+    let planar = replace_line(
+        CANONICAL,
+        "kind =",
+        "kind = \"planar\"\nlink_lengths = [0.4, 0.3]",
+    );
+    std::fs::write(dir.path().join("p.toml"), planar).unwrap();
+    std::fs::write(dir.path().join("s.toml"), CANONICAL).unwrap();
+    let a = impmap(dir.path(), &["simulate", "p.toml", "--out", "a"]);
+    let b = impmap(dir.path(), &["simulate", "s.toml", "--out", "b"]);
+    assert!(a.status.success() && b.status.success(), "{}", stderr(&a));
+    let ta = std::fs::read(dir.path().join("a/timeseries.csv")).unwrap();
+    let tb = std::fs::read(dir.path().join("b/timeseries.csv")).unwrap();
+    assert!(
+        ta == tb,
+        "kind = \"planar\" with [0.4, 0.3] differs from the fum-scara"
+    );
+    assert_eq!(summary(&dir.path().join("a"))["robot"], "planar");
+}
+
+#[test]
 fn simulate_defaults_to_out_slash_name() {
     let dir = tempfile::tempdir().unwrap();
     let text = replace_line(CANONICAL, "name =", "name = \"short\"");
