@@ -29,8 +29,27 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-/// Size of every figure, `(width, height)` [px].
+/// Size of every figure, `(width, height)` [px], except grids of more than 3×3 panels.
 pub const FIGURE_SIZE: (u32, u32) = (900, 600);
+/// Least size of one panel of a grid larger than 3×3 [px]; such figures grow to fit.
+const GRID_CELL: (u32, u32) = (300, 190);
+
+/// The pixel size of `fig`: [`FIGURE_SIZE`], enlarged for a grid of more than 3 rows or
+/// columns (a 7×7 matrix) so every panel keeps at least [`GRID_CELL`].
+pub(crate) fn figure_size(fig: &FigureData) -> (u32, u32) {
+    match fig.body {
+        Body::Grid { rows, cols, .. } if rows > 3 || cols > 3 => {
+            let grow = |n: usize, cell: u32, least: u32| {
+                (n as u32).saturating_mul(cell).saturating_add(80).max(least)
+            };
+            (
+                grow(cols, GRID_CELL.0, FIGURE_SIZE.0),
+                grow(rows, GRID_CELL.1, FIGURE_SIZE.1),
+            )
+        }
+        _ => FIGURE_SIZE,
+    }
+}
 /// At most this many points are drawn per line; longer series are decimated evenly
 /// (the last sample is always kept, so a failed model's series ends where it stopped).
 pub const MAX_POINTS_PER_LINE: usize = 2000;
@@ -51,7 +70,8 @@ pub struct Figure {
 }
 
 /// Renders the paper's figure set of `rec` into `dir` (created if missing) as
-/// `<name>.svg` and `<name>.png`, [`FIGURE_SIZE`] pixels each, on two threads.
+/// `<name>.svg` and `<name>.png`, [`FIGURE_SIZE`] pixels each (larger matrix grids grow, see
+/// [`figure_size`]), on two threads.
 ///
 /// Returns the figures in a fixed order: force, paths, x, y, error_x, error_y, then for each
 /// model in the record's order its stiffness, damping and mass.
@@ -144,7 +164,7 @@ fn render(fig: &FigureData, dir: &Path) -> AppResult<Figure> {
     // plotters encodes PNGs only to a path (chosen by extension): encode into a temporary
     // `.png` next to the destination, then rename it into place.
     write_atomic_with(&png_path, ".png", |tmp| {
-        let root = BitMapBackend::new(tmp.path(), FIGURE_SIZE).into_drawing_area();
+        let root = BitMapBackend::new(tmp.path(), figure_size(fig)).into_drawing_area();
         draw::draw_figure(fig, &root).map_err(plot_err)?;
         root.present().map_err(|e| plot_err(e.to_string()))
     })?;
@@ -161,7 +181,7 @@ fn render(fig: &FigureData, dir: &Path) -> AppResult<Figure> {
 fn render_svg(fig: &FigureData) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, figure_size(fig)).into_drawing_area();
         draw::draw_figure(fig, &root)?;
         root.present().map_err(|e| e.to_string())?;
     }

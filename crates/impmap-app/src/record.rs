@@ -323,7 +323,7 @@ mod tests {
     }
 
     /// Writes the figure set of `rec` and checks every matrix figure has one panel per element.
-    fn figures_of(rec: &RunRecord, shapes: &[(&str, usize)]) {
+    fn figures_of(rec: &RunRecord, shapes: &[(&str, (usize, usize))]) {
         let dir = tempfile::tempdir().expect("tempdir");
         let figures = write_figures(rec, dir.path()).expect("figures");
         assert_eq!(figures.len(), 6 + 3 * rec.models.len());
@@ -337,11 +337,21 @@ mod tests {
             assert!(!svg.contains("NaN"), "{}", f.name);
             assert!(std::fs::metadata(&f.png).expect("png").len() > 0, "{}", f.name);
         }
-        for &(name, panels) in shapes {
+        for &(name, (rows, cols)) in shapes {
             let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).expect(name);
-            // Each panel's caption appears once as a caption and once in its axis label.
-            let last = svg.matches(" [").count();
-            assert!(last >= panels, "{name}: {last} labelled axes for {panels} panels");
+            // One panel per element, each with its caption.
+            for (i, j) in [(1, 1), (rows, cols), (rows, 1)] {
+                assert!(svg.contains(&format!("({i},{j}) [")), "{name}: ({i},{j})");
+            }
+            assert!(!svg.contains(&format!("({},{}) [", rows + 1, cols)), "{name}");
+            assert!(!svg.contains(&format!("({},{}) [", rows, cols + 1)), "{name}");
+            // Grids larger than 3×3 grow so that their panels stay legible.
+            let width = if cols > 3 { 80 + 300 * cols } else { 900 };
+            assert!(
+                svg.starts_with(&format!("<svg width=\"{width}\"")),
+                "{name}: {}",
+                &svg[..40]
+            );
         }
     }
 
@@ -417,7 +427,11 @@ mod tests {
 
         figures_of(
             &rec,
-            &[("smm_stiffness", 9), ("ldmm_damping", 9), ("cct_mass", 9)],
+            &[
+                ("smm_stiffness", (3, 3)),
+                ("ldmm_damping", (3, 3)),
+                ("cct_mass", (3, 3)),
+            ],
         );
     }
 
@@ -471,7 +485,11 @@ mod tests {
 
         figures_of(
             &rec,
-            &[("smm_stiffness", 49), ("ldmm_stiffness", 42), ("cct_mass", 49)],
+            &[
+                ("smm_stiffness", (7, 7)),
+                ("ldmm_stiffness", (7, 6)),
+                ("cct_mass", (7, 7)),
+            ],
         );
     }
 }
