@@ -252,9 +252,15 @@ fn joints_that_form_a_loop_are_refused_not_followed_forever() {
   <joint name="j3" type="fixed"><parent link="b"/><child link="tool"/></joint>
 </robot>"#;
     for base in [None, Some("a".to_string()), Some("nolink".to_string())] {
-        let sel = ChainSelection { base: base.clone(), ..tool() };
+        let sel = ChainSelection {
+            base: base.clone(),
+            ..tool()
+        };
         let e = chain_from_urdf_str(text, "loop.urdf", &sel).unwrap_err();
-        assert!(e.to_string().contains("form a loop") || e.to_string().contains("no root"), "{base:?}: {e}");
+        assert!(
+            e.to_string().contains("form a loop") || e.to_string().contains("no root"),
+            "{base:?}: {e}"
+        );
     }
     // The fuzzer's own find, kept as a regression input: refused, in bounded time.
     let found = std::fs::read_to_string(bad("fuzz_loop.urdf")).unwrap();
