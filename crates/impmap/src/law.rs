@@ -127,6 +127,8 @@ pub(crate) struct JointLawParams<const N: usize, const M: usize, P> {
     pub(crate) q0: Vector<N>,
     pub(crate) x0: P,
     pub(crate) threshold: f64,
+    /// Null-space impedance of a redundant arm (`N > M`; spec §9), `None` otherwise.
+    pub(crate) nullspace: Option<nullspace::NullSpaceGains<N>>,
 }
 
 impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
@@ -136,12 +138,21 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         robot: &R,
         q0: Vector<N>,
         threshold: f64,
+        nullspace: Option<nullspace::NullSpaceGains<N>>,
     ) -> Result<Self> {
-        if N != M {
+        if N < M {
             return Err(Error::InvalidParameter {
                 field: "robot",
                 reason: format!(
-                    "the joint law needs as many joints as task coordinates (got {N} joints, {M} coordinates); redundant arms need a null-space term"
+                    "the joint law needs at least as many joints as task coordinates (got {N} joints, {M} coordinates)"
+                ),
+            });
+        }
+        if N > M && nullspace.is_none() {
+            return Err(Error::InvalidParameter {
+                field: "nullspace",
+                reason: format!(
+                    "a redundant arm ({N} joints, {M} task coordinates) needs null-space gains: JᵀM_xJ is singular (rank {M} of {N}); give M_n, D_n, K_n"
                 ),
             });
         }
@@ -167,6 +178,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
             q0,
             x0,
             threshold,
+            nullspace: if N > M { nullspace } else { None },
         })
     }
 
@@ -227,8 +239,18 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
             }
             Method::Ldmm => w -= m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
         }
-        let tau = j.tr_mul(&w) - extra;
-        let m_theta = j.tr_mul(&(m * j));
+        let mut tau = j.tr_mul(&w) - extra;
+        let mut m_theta = j.tr_mul(&(m * j));
+        if let Some(ns) = &self.nullspace {
+            // Spec §9: Pᵀ M_n P on the mass, −Pᵀ(D_n P θ̇ + K_n P (θ − θ₀)) on the torque; the
+            // pseudo-inverse is damped only within ten thresholds of a singularity.
+            let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
+            let lambda2 = nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale);
+            let p = nullspace::projector(j, lambda2)?;
+            let pt = p.transpose();
+            m_theta += pt * ns.mass() * p;
+            tau -= pt * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0)));
+        }
         let qdd = solve_mass(&m_theta, &tau).ok_or(Error::SingularMass)?;
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
@@ -284,7 +306,25 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         q0: Vector<N>,
         threshold: f64,
     ) -> Result<Self> {
-        let params = JointLawParams::new(method, &robot, q0, threshold)?;
+        let params = JointLawParams::new(method, &robot, q0, threshold, None)?;
+        Ok(Self { robot, gains, params })
+    }
+
+    /// The law of a redundant arm (`N > M`) with the null-space impedance `ns` (spec §9):
+    /// `M_θ = JᵀM_xJ + Pᵀ M_n P` and the extra torque `−Pᵀ(D_n P θ̇ + K_n P (θ − θ₀))`, with
+    /// `P = I − J⁺J`. LDMM's task motion stays exactly CIC; the gains shape the self-motion.
+    /// For `N = M` the null space is empty and `ns` is ignored.
+    ///
+    /// # Errors
+    /// As [`JointLaw::new`], except that a redundant arm is accepted.
+    pub fn redundant(
+        method: Method,
+        robot: R,
+        gains: CartesianGains<M>,
+        ns: nullspace::NullSpaceGains<N>,
+        q0: Vector<N>,
+    ) -> Result<Self> {
+        let params = JointLawParams::new(method, &robot, q0, DEFAULT_SINGULARITY_THRESHOLD, Some(ns))?;
         Ok(Self { robot, gains, params })
     }
 

@@ -162,7 +162,13 @@ where
         let f_now = force.force(0.0);
         let mut lanes = Vec::with_capacity(cfg.methods.len());
         for &method in &cfg.methods {
-            let params = JointLawParams::new(method, &cfg.robot, cfg.equilibrium, cfg.singularity_threshold)?;
+            let params = JointLawParams::new(
+                method,
+                &cfg.robot,
+                cfg.equilibrium,
+                cfg.singularity_threshold,
+                None,
+            )?;
             let mut kin_next = KinematicState::default();
             cfg.robot
                 .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &f_now, &mut kin_next);

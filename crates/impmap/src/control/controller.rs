@@ -409,7 +409,7 @@ where
             // The law itself refuses only the exact singularity; the controller applies the
             // stop threshold to each step (see `leaves_safe_region`), so that a command at
             // rest beyond it may still move back out.
-            Mode::Joint(method) => ModelLaw::Joint(JointLawParams::new(method, &robot, q0, 0.0)?),
+            Mode::Joint(method) => ModelLaw::Joint(JointLawParams::new(method, &robot, q0, 0.0, None)?),
             Mode::Cic => {
                 let q = ik.inverse_kinematics(&x0, &q0).map_err(|e| match e {
                     IkError::Unsupported => invalid(

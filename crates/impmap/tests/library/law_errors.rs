@@ -114,9 +114,20 @@ fn invalid_parameters_name_their_field() {
         )),
         "equilibrium"
     );
-    // A redundant arm has no joint law of this form.
+    // A redundant arm needs null-space gains, and the error says so; with them it is accepted.
     let arm3 = PlanarArm::new([0.3, 0.2, 0.1]).unwrap();
     match JointLaw::new(Method::Ldmm, arm3, gains(), Vector::<3>::new(0.1, 0.5, 0.5)) {
+        Err(Error::InvalidParameter { field, reason }) => {
+            assert_eq!(field, "nullspace");
+            assert!(reason.contains("JᵀM_xJ is singular"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let ns = impmap::law::nullspace::NullSpaceGains::<3>::scalar(0.1, 1.0, 2.0).unwrap();
+    assert!(JointLaw::redundant(Method::Ldmm, arm3, gains(), ns, Vector::<3>::new(0.1, 0.5, 0.5)).is_ok());
+    // Fewer joints than task coordinates is refused at the robot.
+    let arm1 = PlanarArm::new([0.3]).unwrap();
+    match JointLaw::new(Method::Smm, arm1, gains(), Vector::<1>::new(0.1)) {
         Err(Error::InvalidParameter { field, .. }) => assert_eq!(field, "robot"),
         other => panic!("{other:?}"),
     }

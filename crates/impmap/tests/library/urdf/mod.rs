@@ -14,6 +14,7 @@ mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod pose_comparison;
 mod random_chains;
+mod redundant_ldmm;
 mod singularity_measure;
 mod so3_exp_log;
 mod tool_gravity_compensation;
