@@ -4,7 +4,8 @@
 #
 #   tools/compare-outputs.sh BASE [HEAD]      # revisions; HEAD defaults to the working tree
 #
-# It builds each revision in a temporary worktree (release profile, shared target folder),
+# It builds each revision in a temporary worktree (release profile, one target folder per
+# side, so a build of one revision can never stand in for the other),
 # runs `paper`, `experiment` and `replay scenarios/example-push.csv` (ldmm and cic, ideal and
 # scenario plant) into a folder per revision, and diffs them. Timing keys
 # (`*seconds*`) and provenance keys are skipped. Exit code 0 when identical.
@@ -14,12 +15,13 @@ base=${1:?usage: tools/compare-outputs.sh BASE [HEAD]}
 head=${2:-}
 work=$(mktemp -d)
 trap 'git -C "$top" worktree remove --force "$work/base-src" >/dev/null 2>&1 || true; [ -z "$head" ] || git -C "$top" worktree remove --force "$work/head-src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$top/target/compare}"
+target_root="${CARGO_TARGET_DIR:-$top/target}/compare"
 
-build_and_run() { # src out
-  local src=$1 out=$2
-  (cd "$src" && cargo build --release -q -p impmap-app)
-  local bin="$CARGO_TARGET_DIR/release/impmap"
+build_and_run() { # src out side
+  local src=$1 out=$2 side=$3
+  local target="$target_root-$side"
+  (cd "$src" && CARGO_TARGET_DIR="$target" cargo build --release -q -p impmap-app)
+  local bin="$target/release/impmap"
   mkdir -p "$out"
   (cd "$src" &&
     "$bin" paper --out "$out/paper" >/dev/null &&
@@ -30,12 +32,12 @@ build_and_run() { # src out
 }
 
 git -C "$top" worktree add --detach "$work/base-src" "$base" >/dev/null
-build_and_run "$work/base-src" "$work/base"
+build_and_run "$work/base-src" "$work/base" base
 if [ -n "$head" ]; then
   git -C "$top" worktree add --detach "$work/head-src" "$head" >/dev/null
-  build_and_run "$work/head-src" "$work/head"
+  build_and_run "$work/head-src" "$work/head" head
 else
-  build_and_run "$top" "$work/head"
+  build_and_run "$top" "$work/head" head
 fi
 
 status=0
