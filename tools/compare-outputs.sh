@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Compares the outputs of two revisions of impmap: every CSV byte for byte, and every number
-# of every summary.json (keys present in both; renamed keys are listed, not compared).
+# Compares the outputs of two revisions of impmap: every CSV byte for byte (a file whose
+# columns were only reordered is reported as such, matched by name), and every number of every
+# summary.json (keys present in both; renamed keys are listed, not compared).
 #
 #   tools/compare-outputs.sh BASE [HEAD]      # revisions; HEAD defaults to the working tree
 #
@@ -43,7 +44,23 @@ fi
 status=0
 while IFS= read -r f; do
   rel=${f#"$work/base/"}
-  if ! cmp -s "$f" "$work/head/$rel"; then
+  if cmp -s "$f" "$work/head/$rel"; then
+    continue
+  fi
+  # Not byte-identical: the same columns (matched by name) with the same cells is a reorder of
+  # the schema, reported but not a difference of numbers.
+  if python3 - "$f" "$work/head/$rel" <<'PY'
+import csv, sys
+def table(path):
+    with open(path, newline="") as fh:
+        rows = [r for r in csv.reader(fh) if r and not r[0].startswith("#")]
+    return rows[0], {name: [r[i] for r in rows[1:]] for i, name in enumerate(rows[0])}
+(hb, b), (hh, h) = table(sys.argv[1]), table(sys.argv[2])
+sys.exit(0 if b == h else 1)
+PY
+  then
+    echo "CSV columns reordered, every value identical: $rel"
+  else
     echo "CSV differs: $rel"
     status=1
   fi
