@@ -150,7 +150,7 @@ pub struct ChainArgs {
     /// The base link, whose frame p, R and J are expressed in [default: the root link].
     #[arg(long, value_name = "LINK")]
     pub base: Option<String>,
-    /// Hold a joint at a value [rad or m, whatever --unit says], e.g.
+    /// Hold a joint at a value [rad or m; --unit does not apply], e.g.
     /// --lock panda_finger_joint1=0. Repeatable.
     #[arg(long, value_name = "JOINT=VALUE", allow_hyphen_values = true)]
     pub lock: Vec<String>,
@@ -165,9 +165,12 @@ pub struct ChainArgs {
     /// with a position task takes the force (3 values) alone.
     #[arg(long, value_name = "FX,FY,FZ,MX,MY,MZ", allow_hyphen_values = true)]
     pub wrench: Option<String>,
-    /// The unit of revolute joint positions and velocities in --q, --qd and --lock.
-    #[arg(long, value_enum, default_value_t = AngleUnit::Rad)]
-    pub unit: AngleUnit,
+    /// The unit of joint angles and angular velocities: --q, --qd and --q0 of a URDF chain
+    /// [default: rad]; for the planar arm of `map`, given explicitly, --q1/--q2 and
+    /// --qd1/--qd2 alike [default there: deg for --q1/--q2 and rad/s for --qd1/--qd2, as
+    /// documented on each].
+    #[arg(long, value_enum)]
+    pub unit: Option<AngleUnit>,
     /// Where the singularity measure is 1 (same units as --q) [default: θ = 0 when it is not
     /// singular there, else the measure is σ_min itself, not normalised].
     #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
@@ -198,7 +201,7 @@ pub enum TaskKind {
 /// Arguments of `impmap map`.
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
-    /// Joint position θ1 of the planar arm [deg].
+    /// Joint position θ1 of the planar arm [deg, or --unit].
     #[arg(
         long,
         value_name = "DEG",
@@ -207,7 +210,7 @@ pub struct MapArgs {
         conflicts_with = "urdf"
     )]
     pub q1: Option<f64>,
-    /// Joint position θ2 of the planar arm [deg].
+    /// Joint position θ2 of the planar arm [deg, or --unit].
     #[arg(
         long,
         value_name = "DEG",
@@ -232,7 +235,7 @@ pub struct MapArgs {
     /// URDF chains: the Cartesian stiffness K_x, as --mass [N/m; N·m/rad].
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub stiffness: Option<String>,
-    /// Joint velocity θ̇1 [rad/s] (enters LDMM's damping through J̇).
+    /// Joint velocity θ̇1 [rad/s, or --unit per second] (enters LDMM's damping through J̇).
     #[arg(
         long,
         value_name = "RAD/S",
@@ -241,7 +244,7 @@ pub struct MapArgs {
         conflicts_with = "urdf"
     )]
     pub qd1: f64,
-    /// Joint velocity θ̇2 [rad/s].
+    /// Joint velocity θ̇2 [rad/s, or --unit per second].
     #[arg(
         long,
         value_name = "RAD/S",

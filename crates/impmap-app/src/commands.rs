@@ -133,8 +133,22 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
         Some(p) => Scenario::load(p)?,
         None => Scenario::canonical()?,
     };
-    let q = Vector::<2>::new(q1.to_radians(), q2.to_radians());
-    let qd = Vector::<2>::new(args.qd1, args.qd2);
+    // Without --unit the flags keep their documented units (deg, rad/s); with it, both follow.
+    let (q, qd, q_deg) = match args.chain.unit {
+        None => (
+            Vector::<2>::new(q1.to_radians(), q2.to_radians()),
+            Vector::<2>::new(args.qd1, args.qd2),
+            [q1, q2],
+        ),
+        Some(u) => {
+            let q = Vector::<2>::new(q1, q2) * u.to_rad();
+            (
+                q,
+                Vector::<2>::new(args.qd1, args.qd2) * u.to_rad(),
+                [q[0].to_degrees(), q[1].to_degrees()],
+            )
+        }
+    };
     let f = Vector::<2>::new(args.fx, args.fy);
     let kin = scn.robot.kinematic_state(&q, &qd, &f);
     let measure = scn.robot.singularity_measure(&kin.j);
@@ -163,7 +177,7 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
         let v = serde_json::json!({
             "robot": scn.robot_kind.name(),
             "link_lengths": scn.robot.link_lengths(),
-            "q_deg": [q1, q2],
+            "q_deg": q_deg,
             "q_rad": [q[0], q[1]],
             "qd": [qd[0], qd[1]],
             "force": [f[0], f[1]],
@@ -182,10 +196,10 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
     let mut out = format!(
         "{} at θ = ({}°, {}°), θ̇ = ({}, {}) rad/s, F = ({}, {}) N: X = ({:.6}, {:.6}) m, |sin θ2| = {:.4}{}\n\n",
         scn.robot_kind.name(),
-        q1,
-        q2,
-        args.qd1,
-        args.qd2,
+        q_deg[0],
+        q_deg[1],
+        qd[0],
+        qd[1],
         args.fx,
         args.fy,
         kin.x[0],

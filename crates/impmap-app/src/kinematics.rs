@@ -108,13 +108,14 @@ fn joint_state<const N: usize>(
         .q
         .as_ref()
         .ok_or_else(|| AppError::Usage("--q Q1,Q2,... is required with --urdf".into()))?;
-    let q = joint_vector(c, "--q", &parse_list("--q", q_text)?, args.unit)?;
+    let unit = args.unit.unwrap_or(AngleUnit::Rad);
+    let q = joint_vector(c, "--q", &parse_list("--q", q_text)?, unit)?;
     let qd = match &args.qd {
-        Some(t) => joint_vector(c, "--qd", &parse_list("--qd", t)?, args.unit)?,
+        Some(t) => joint_vector(c, "--qd", &parse_list("--qd", t)?, unit)?,
         None => Vector::zeros(),
     };
     let q0 = match &args.q0 {
-        Some(t) => Some(joint_vector(c, "--q0", &parse_list("--q0", t)?, args.unit)?),
+        Some(t) => Some(joint_vector(c, "--q0", &parse_list("--q0", t)?, unit)?),
         None => None,
     };
     Ok((q, qd, q0))

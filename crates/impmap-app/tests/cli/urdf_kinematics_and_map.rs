@@ -249,3 +249,57 @@ fn bad_input_exits_with_code_2_and_says_what() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("zero_axis.urdf:12: joint `j2`"));
 }
+
+#[test]
+fn the_planar_map_takes_one_explicit_unit_for_angles_and_rates() {
+    let base = json(&impmap(&[
+        "map", "--q1", "30", "--q2", "80", "--qd1", "0.5", "--qd2", "-0.2", "--json",
+    ]));
+    let (q1, q2) = (30f64.to_radians(), 80f64.to_radians());
+    let rad = json(&impmap(&[
+        "map",
+        "--q1",
+        &format!("{q1:?}"),
+        "--q2",
+        &format!("{q2:?}"),
+        "--qd1",
+        "0.5",
+        "--qd2",
+        "-0.2",
+        "--unit",
+        "rad",
+        "--json",
+    ]));
+    let deg = json(&impmap(&[
+        "map",
+        "--q1",
+        "30",
+        "--q2",
+        "80",
+        "--qd1",
+        &format!("{:?}", 0.5f64.to_degrees()),
+        "--qd2",
+        &format!("{:?}", (-0.2f64).to_degrees()),
+        "--unit",
+        "deg",
+        "--json",
+    ]));
+    for other in [&rad, &deg] {
+        for m in ["SMM", "CCT", "LDMM"] {
+            for key in ["mass", "damping", "stiffness"] {
+                let d = max_diff(&mat(&base["models"][m][key]), &mat(&other["models"][m][key]));
+                assert!(d < 1e-12, "{m}.{key}: {d:e}");
+            }
+        }
+    }
+    // LDMM's damping depends on θ̇: a wrong rate unit would show here.
+    let slow = json(&impmap(&[
+        "map", "--q1", "30", "--q2", "80", "--qd1", "0.5", "--qd2", "-0.2", "--unit", "deg", "--json",
+    ]));
+    assert!(
+        max_diff(
+            &mat(&base["models"]["LDMM"]["damping"]),
+            &mat(&slow["models"]["LDMM"]["damping"])
+        ) > 1e-3
+    );
+}
