@@ -241,7 +241,8 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         }
         let mut tau = j.tr_mul(&w) - extra;
         let mut m_theta = j.tr_mul(&(m * j));
-        if let Some(ns) = &self.nullspace {
+        // `N > M` is known at compile time: square tasks (the planar arm) pay nothing here.
+        if let (true, Some(ns)) = (N > M, &self.nullspace) {
             // Spec §9: Pᵀ M_n P on the mass, −Pᵀ(D_n P θ̇ + K_n P (θ − θ₀)) on the torque; the
             // pseudo-inverse is damped only within ten thresholds of a singularity.
             let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
