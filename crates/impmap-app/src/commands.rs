@@ -107,6 +107,37 @@ pub fn check_summary(scn: &Scenario) -> String {
     }
 }
 
+/// The `models` block of `map --json`: each method's `mass`, `damping`, `stiffness` (rows)
+/// and `stiffness_kind` (`joint`, or `quasi` for LDMM's `Jᵀ K_x`), for any `N×M`.
+pub(crate) fn models_json<const N: usize, const M: usize>(
+    maps: &[(Method, impmap::mapping::JointImpedance<N, M>)],
+) -> serde_json::Map<String, serde_json::Value> {
+    let mut methods = serde_json::Map::new();
+    for (m, imp) in maps {
+        let (kind, k) = match &imp.stiffness {
+            JointStiffness::Joint(k) => ("joint", rows(k)),
+            JointStiffness::Quasi(k) => ("quasi", rows(k)),
+        };
+        methods.insert(
+            m.label().to_string(),
+            serde_json::json!({
+                "mass": rows(&imp.mass),
+                "damping": rows(&imp.damping),
+                "stiffness": k,
+                "stiffness_kind": kind,
+            }),
+        );
+    }
+    methods
+}
+
+/// `v` as pretty JSON with a final newline.
+pub(crate) fn pretty_json(v: &serde_json::Value) -> AppResult<String> {
+    let mut s = serde_json::to_string_pretty(v).map_err(|e| AppError::Usage(e.to_string()))?;
+    s.push('\n');
+    Ok(s)
+}
+
 /// `impmap map`: the joint impedance of every method at one state, as a table or JSON.
 ///
 /// # Errors
@@ -158,22 +189,7 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
         .collect();
 
     if args.json {
-        let mut methods = serde_json::Map::new();
-        for (m, imp) in &maps {
-            let (kind, k) = match imp.stiffness {
-                JointStiffness::Joint(k) => ("joint", rows(&k)),
-                JointStiffness::Quasi(k) => ("quasi", rows(&k)),
-            };
-            methods.insert(
-                m.label().to_string(),
-                serde_json::json!({
-                    "mass": rows(&imp.mass),
-                    "damping": rows(&imp.damping),
-                    "stiffness": k,
-                    "stiffness_kind": kind,
-                }),
-            );
-        }
+        let methods = models_json(&maps);
         let v = serde_json::json!({
             "robot": scn.robot_kind.name(),
             "link_lengths": scn.robot.link_lengths(),
@@ -188,9 +204,7 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
             // Deprecated alias of `models`, kept for one release.
             "methods": methods,
         });
-        let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;
-        s.push('\n');
-        return Ok(s);
+        return pretty_json(&v);
     }
 
     let mut out = format!(

@@ -194,9 +194,7 @@ fn kinematics_of<const N: usize>(c: &Chain<N>, args: &KinematicsArgs) -> AppResu
             "length_scale": c.length_scale(),
             "conventions": "LOCAL_WORLD_ALIGNED: J rows [v; w] in base axes at the tip origin; J_dot = dJ/dt; K_g[i][k] = d(J^T w)_i/dq_k; SI units",
         });
-        let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;
-        s.push('\n');
-        return Ok(s);
+        return crate::commands::pretty_json(&v);
     }
     let mut out = format!(
         "{} → {}: {N} moving joints ({}){}\n",
@@ -309,17 +307,7 @@ where
         .collect();
     let task = if M == 6 { "pose" } else { "position" };
     if args.json {
-        let mut methods = serde_json::Map::new();
-        for (m, imp) in &maps {
-            let (kind, k) = match &imp.stiffness {
-                JointStiffness::Joint(k) => ("joint", rows(k)),
-                JointStiffness::Quasi(k) => ("quasi", rows(k)),
-            };
-            methods.insert(
-                m.label().to_string(),
-                json!({"mass": rows(&imp.mass), "damping": rows(&imp.damping), "stiffness": k, "stiffness_kind": kind}),
-            );
-        }
+        let methods = crate::commands::models_json(&maps);
         let v = json!({
             "base": c.base_name(),
             "tip": c.tip_name(),
@@ -334,9 +322,7 @@ where
             // Deprecated alias of `models`, kept for one release.
             "methods": methods,
         });
-        let mut s = serde_json::to_string_pretty(&v).map_err(|e| AppError::Usage(e.to_string()))?;
-        s.push('\n');
-        return Ok(s);
+        return crate::commands::pretty_json(&v);
     }
     let mut out = format!(
         "{} → {} ({task} task, {N} joints: {}), θ = {:?}, θ̇ = {:?}, w = {:?}: singularity measure {measure:.4}\n",

@@ -1,6 +1,8 @@
 //! Shared helpers: repository paths, fixture reading, building chains from the shipped robots.
 
+use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::robot::{chain_from_urdf_file, AnyChain, Chain, ChainSelection, ChainSpec};
+use impmap::{CartesianGains, Vector};
 use serde_json::Value;
 use std::path::PathBuf;
 
@@ -63,4 +65,51 @@ pub fn panda() -> Chain<7> {
         ],
     };
     Chain::<7>::new(&chain_from_urdf_file(&repo().join("robots/panda/panda.urdf"), &sel).unwrap()).unwrap()
+}
+
+/// The UR5's equilibrium of the 6-D tests [rad]: away from its singularities.
+pub fn ur5_q0() -> Vector<6> {
+    Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
+}
+
+/// The shipped UR5 to `tool0`, its singularity measure normalised at [`ur5_q0`].
+pub fn ur5() -> Chain<6> {
+    let spec = chain_from_urdf_file(
+        &repo().join("robots/ur5/ur5.urdf"),
+        &ChainSelection::to_tip("tool0"),
+    )
+    .unwrap();
+    Chain::<6>::new(&spec).unwrap().with_reference(&ur5_q0()).unwrap()
+}
+
+/// 6×6 pose-task gains of the 6-D tests: `[linear; angular]` blocks.
+pub fn pose_gains() -> CartesianGains<6> {
+    CartesianGains::diagonal(
+        [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
+        [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
+        [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
+    )
+    .unwrap()
+}
+
+/// A 30 N force pulse over 0–1 s, then a 3 N·m moment pulse over 1–2 s, both scaled by `scale`.
+pub fn force_then_moment(scale: f64) -> ForceProfile<6> {
+    ForceProfile::new(vec![
+        ForceSegment::new(
+            PulseShape::Sin2,
+            0.0,
+            1.0,
+            30.0 * scale,
+            Vector::<6>::new(0.2, -1.0, 0.4, 0.0, 0.0, 0.0),
+        )
+        .unwrap(),
+        ForceSegment::new(
+            PulseShape::Sin2,
+            1.0,
+            1.0,
+            3.0 * scale,
+            Vector::<6>::new(0.0, 0.0, 0.0, 0.3, -1.0, 0.5),
+        )
+        .unwrap(),
+    ])
 }

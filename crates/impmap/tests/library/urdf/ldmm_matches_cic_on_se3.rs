@@ -4,57 +4,14 @@
 //! millimetres and milliradians; with no wrench every model rests, and for small wrenches
 //! SMM's error grows as the square of the wrench.
 
-use super::common::repo;
-use impmap::force::{ForceProfile, ForceSegment, PulseShape};
+use super::common::{force_then_moment as wrench, pose_gains as gains, ur5, ur5_q0 as q0};
+use impmap::force::ForceProfile;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::se3::CicPoseLaw;
 use impmap::law::JointLaw;
 use impmap::mapping::Method;
-use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection, TaskPose};
-use impmap::{CartesianGains, Vector};
-
-fn ur5() -> Chain<6> {
-    let spec = chain_from_urdf_file(
-        &repo().join("robots/ur5/ur5.urdf"),
-        &ChainSelection::to_tip("tool0"),
-    )
-    .unwrap();
-    Chain::<6>::new(&spec).unwrap().with_reference(&q0()).unwrap()
-}
-
-fn q0() -> Vector<6> {
-    Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
-}
-
-fn gains() -> CartesianGains<6> {
-    CartesianGains::diagonal(
-        [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
-        [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
-        [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
-    )
-    .unwrap()
-}
-
-fn wrench(scale: f64) -> ForceProfile<6> {
-    ForceProfile::new(vec![
-        ForceSegment::new(
-            PulseShape::Sin2,
-            0.0,
-            1.0,
-            30.0 * scale,
-            Vector::<6>::new(0.2, -1.0, 0.4, 0.0, 0.0, 0.0),
-        )
-        .unwrap(),
-        ForceSegment::new(
-            PulseShape::Sin2,
-            1.0,
-            1.0,
-            3.0 * scale,
-            Vector::<6>::new(0.0, 0.0, 0.0, 0.3, -1.0, 0.5),
-        )
-        .unwrap(),
-    ])
-}
+use impmap::robot::TaskPose;
+use impmap::Vector;
 
 /// Max position [m] and rotation [rad] error of `method` against CIC over every step.
 fn max_errors(

@@ -3,32 +3,17 @@
 //! window keeps its own maxima (the moment pulse drives the rotation error); and a model that
 //! reaches a singularity stops alone, with the time, while the others run on.
 
-use super::common::repo;
-use impmap::force::{ForceProfile, ForceSegment, PulseShape};
+use super::common::{force_then_moment as force, pose_gains, ur5, ur5_q0 as q0};
 use impmap::integrate::Solver;
 use impmap::mapping::Method;
-use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection};
+use impmap::robot::Chain;
 use impmap::sim::pose::{PoseComparison, PoseComparisonConfig};
-use impmap::{CartesianGains, Error, Vector};
-
-fn q0() -> Vector<6> {
-    Vector::<6>::from_column_slice(&[0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
-}
+use impmap::Error;
 
 fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
-    let spec = chain_from_urdf_file(
-        &repo().join("robots/ur5/ur5.urdf"),
-        &ChainSelection::to_tip("tool0"),
-    )
-    .unwrap();
     PoseComparisonConfig {
-        robot: Chain::<6>::new(&spec).unwrap().with_reference(&q0()).unwrap(),
-        gains: CartesianGains::diagonal(
-            [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
-            [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
-            [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
-        )
-        .unwrap(),
+        robot: ur5(),
+        gains: pose_gains(),
         equilibrium: q0(),
         methods: vec![Method::Smm, Method::Cct, Method::Ldmm],
         solver: Solver::Ode3,
@@ -36,27 +21,6 @@ fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
         singularity_threshold: threshold,
         windows: vec![(0.0, 1.0), (1.0, 2.0)],
     }
-}
-
-fn force(scale: f64) -> ForceProfile<6> {
-    ForceProfile::new(vec![
-        ForceSegment::new(
-            PulseShape::Sin2,
-            0.0,
-            1.0,
-            30.0 * scale,
-            Vector::<6>::new(0.2, -1.0, 0.4, 0.0, 0.0, 0.0),
-        )
-        .unwrap(),
-        ForceSegment::new(
-            PulseShape::Sin2,
-            1.0,
-            1.0,
-            3.0 * scale,
-            Vector::<6>::new(0.0, 0.0, 0.0, 0.3, -1.0, 0.5),
-        )
-        .unwrap(),
-    ])
 }
 
 #[test]

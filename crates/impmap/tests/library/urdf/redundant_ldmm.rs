@@ -4,7 +4,7 @@
 //! tip stays at its pose (≤ 1e-9) while the posture settles, where SMM and CCT move the tip by
 //! millimetres; and without null-space gains the law is refused with the reason.
 
-use super::common::panda;
+use super::common::{panda, pose_gains as gains};
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::nullspace::{projector, NullSpaceGains};
@@ -12,19 +12,10 @@ use impmap::law::se3::CicPoseLaw;
 use impmap::law::JointLaw;
 use impmap::mapping::Method;
 use impmap::robot::{Chain, TaskPose};
-use impmap::{CartesianGains, Error, Vector};
+use impmap::{Error, Vector};
 
 fn q0() -> Vector<7> {
     Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8])
-}
-
-fn gains() -> CartesianGains<6> {
-    CartesianGains::diagonal(
-        [5.0, 5.0, 5.0, 0.05, 0.05, 0.05],
-        [80.0, 80.0, 80.0, 1.5, 1.5, 1.5],
-        [300.0, 300.0, 300.0, 10.0, 10.0, 10.0],
-    )
-    .unwrap()
 }
 
 fn nullspace() -> NullSpaceGains<7> {
