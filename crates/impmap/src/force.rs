@@ -1,13 +1,13 @@
-//! External force inputs `F(t)` in task coordinates of the base frame [N].
+//! External force inputs `F(t)` in task coordinates of the base frame \[N\].
 //!
 //! [`ForceProfile`] sums analytic pulses (the paper's canonical scenario is two sin² pulses);
 //! [`SampledForce`] interpolates a recorded log linearly. Both are evaluated without allocating.
 
 use crate::{Error, Result, Vector};
 
-/// A force that can be sampled at any time `t` [s].
+/// A force that can be sampled at any time `t` \[s\].
 pub trait ForceInput<const M: usize> {
-    /// The force at time `t` [s], M-vector [N].
+    /// The force at time `t` \[s\], M-vector \[N\].
     fn force(&self, t: f64) -> Vector<M>;
 }
 
@@ -47,10 +47,10 @@ pub enum PulseShape {
     Constant,
     /// Rises linearly from 0 to `A` over the window, then drops to 0.
     Ramp,
-    /// Rises linearly over `rise` [s], holds `A`, falls linearly over the last `rise` [s];
+    /// Rises linearly over `rise` \[s\], holds `A`, falls linearly over the last `rise` \[s\];
     /// `0 < rise ≤ duration / 2`.
     Trapezoid {
-        /// Rise (and fall) time [s].
+        /// Rise (and fall) time \[s\].
         rise: f64,
     },
 }
@@ -66,8 +66,8 @@ pub struct ForceSegment<const M: usize> {
 }
 
 impl<const M: usize> ForceSegment<M> {
-    /// A pulse of `shape` starting at `start` [s], lasting `duration` [s] (> 0), of peak
-    /// magnitude `amplitude` [N] along `direction` (any non-zero vector; it is normalised).
+    /// A pulse of `shape` starting at `start` \[s\], lasting `duration` \[s\] (> 0), of peak
+    /// magnitude `amplitude` \[N\] along `direction` (any non-zero vector; it is normalised).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `start`, `duration`, `amplitude`, `direction` or
@@ -112,22 +112,22 @@ impl<const M: usize> ForceSegment<M> {
         })
     }
 
-    /// Window start `t₀` [s].
+    /// Window start `t₀` \[s\].
     #[must_use]
     pub fn start(&self) -> f64 {
         self.start
     }
-    /// Window length `T` [s].
+    /// Window length `T` \[s\].
     #[must_use]
     pub fn duration(&self) -> f64 {
         self.duration
     }
-    /// Window end `t₀ + T` [s].
+    /// Window end `t₀ + T` \[s\].
     #[must_use]
     pub fn end(&self) -> f64 {
         self.start + self.duration
     }
-    /// Peak magnitude [N].
+    /// Peak magnitude \[N\].
     #[must_use]
     pub fn amplitude(&self) -> f64 {
         self.amplitude
@@ -143,7 +143,7 @@ impl<const M: usize> ForceSegment<M> {
         self.shape
     }
 
-    /// The scalar magnitude `a(t)` [N].
+    /// The scalar magnitude `a(t)` \[N\].
     #[must_use]
     pub fn magnitude(&self, t: f64) -> f64 {
         let tau = t - self.start;
@@ -230,7 +230,7 @@ pub struct SampledForce<const M: usize> {
 }
 
 impl<const M: usize> SampledForce<M> {
-    /// A log from strictly increasing finite times `t` [s] and finite forces `f` [N].
+    /// A log from strictly increasing finite times `t` \[s\] and finite forces `f` \[N\].
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming the sample (`samples`) whose index is given in the
@@ -266,12 +266,12 @@ impl<const M: usize> SampledForce<M> {
         }
         Ok(Self { t, f })
     }
-    /// Sample times [s].
+    /// Sample times \[s\].
     #[must_use]
     pub fn times(&self) -> &[f64] {
         &self.t
     }
-    /// Sampled forces [N].
+    /// Sampled forces \[N\].
     #[must_use]
     pub fn forces(&self) -> &[Vector<M>] {
         &self.f

@@ -7,13 +7,13 @@ use crate::{Error, GainProblem, Matrix, Result};
 pub const SYMMETRY_TOL: f64 = 1e-9;
 
 /// A desired Cartesian impedance `(M_x, D_x, K_x)`, each `M×M` in task coordinates of the
-/// base frame. Units for a position task: mass [kg], damping [N·s/m], stiffness [N/m].
+/// base frame. Units for a position task: mass \[kg\], damping [N·s/m], stiffness [N/m].
 ///
 /// This is plain data (no checks); laws and controllers take a [`CartesianGains`], which is
 /// built from it by validation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CartesianImpedance<const M: usize> {
-    /// Desired mass `M_x`, `M×M` [kg].
+    /// Desired mass `M_x`, `M×M` \[kg\].
     pub mass: Matrix<M, M>,
     /// Desired damping `D_x`, `M×M` [N·s/m].
     pub damping: Matrix<M, M>,
@@ -22,7 +22,7 @@ pub struct CartesianImpedance<const M: usize> {
 }
 
 impl<const M: usize> CartesianImpedance<M> {
-    /// Diagonal gains from per-axis values `mass[i]` [kg], `damping[i]` [N·s/m],
+    /// Diagonal gains from per-axis values `mass[i]` \[kg\], `damping[i]` [N·s/m],
     /// `stiffness[i]` [N/m].
     #[must_use]
     pub fn diagonal(mass: [f64; M], damping: [f64; M], stiffness: [f64; M]) -> Self {
@@ -94,7 +94,7 @@ impl<const M: usize> CartesianGains<M> {
     pub fn impedance(&self) -> &CartesianImpedance<M> {
         &self.imp
     }
-    /// `M_x` [kg].
+    /// `M_x` \[kg\].
     #[must_use]
     pub fn mass(&self) -> &Matrix<M, M> {
         &self.imp.mass

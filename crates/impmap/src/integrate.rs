@@ -20,7 +20,7 @@ pub trait OdeState: Copy + Add<Output = Self> + Mul<f64, Output = Self> {
 }
 
 /// Position–velocity state `(p, v)` of a second-order system of dimension `D` (task
-/// coordinates [m] and [m/s], or joint coordinates [rad] and [rad/s]).
+/// coordinates \[m\] and [m/s], or joint coordinates \[rad\] and [rad/s]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhaseState<const D: usize> {
     /// Position (deviation from equilibrium for task-space laws; absolute for joint laws).
@@ -172,7 +172,7 @@ impl Solver {
         }
     }
 
-    /// Advances `y` at time `t` by one step `h` [s] and returns `y(t + h)`.
+    /// Advances `y` at time `t` by one step `h` \[s\] and returns `y(t + h)`.
     ///
     /// # Errors
     /// Any error of the system's right-hand side, or [`Error::NonFinite`] when the new state

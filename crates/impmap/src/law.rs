@@ -56,8 +56,8 @@ impl<const M: usize> CicLaw<M> {
         self.gains = gains;
     }
 
-    /// `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)` for deviation `xe` [m], its rate `xde` [m/s] and
-    /// force `f` [N]; [m/s²].
+    /// `Ẍₑ = M_x⁻¹ (F − D_x Ẋₑ − K_x Xₑ)` for deviation `xe` \[m\], its rate `xde` [m/s] and
+    /// force `f` \[N\]; [m/s²].
     #[inline]
     #[must_use]
     pub fn acceleration(&self, xe: &Vector<M>, xde: &Vector<M>, f: &Vector<M>) -> Vector<M> {
@@ -105,7 +105,7 @@ impl<const M: usize, F: ForceInput<M>> OdeSystem for CicSystem<'_, F, M> {
 }
 
 /// The joint-space impedance law of one mapping method for a robot `R` with `N` joints and an
-/// `M`-dimensional task. The state is absolute joint position `θ` [rad] and velocity `θ̇`
+/// `M`-dimensional task. The state is absolute joint position `θ` \[rad\] and velocity `θ̇`
 /// [rad/s]; the equilibrium is `θ₀` with `X₀ = X(θ₀)`.
 ///
 /// `R` is any [`SerialChain`]: the robot itself, a borrow of it (`JointLaw<&Chain<7>, 7, 6>`)
@@ -286,7 +286,7 @@ impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> Ode
 }
 
 impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
-    /// A law for `method` on `robot` with equilibrium `q0` [rad] and the default singularity
+    /// A law for `method` on `robot` with equilibrium `q0` \[rad\] and the default singularity
     /// threshold. `robot` may be a borrow (`&arm`) or a shared owner (`Arc`).
     ///
     /// # Errors
@@ -359,12 +359,12 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
     pub fn set_gains(&mut self, gains: CartesianGains<M>) {
         self.gains = gains;
     }
-    /// Equilibrium joint positions `θ₀` [rad].
+    /// Equilibrium joint positions `θ₀` \[rad\].
     #[must_use]
     pub fn equilibrium(&self) -> &Vector<N> {
         &self.params.q0
     }
-    /// Equilibrium task pose `X₀ = X(θ₀)` (base frame [m], rotation for 6-D tasks).
+    /// Equilibrium task pose `X₀ = X(θ₀)` (base frame \[m\], rotation for 6-D tasks).
     #[must_use]
     pub fn equilibrium_task(&self) -> &R::Pose {
         &self.params.x0
@@ -392,7 +392,7 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize> JointLaw<R, N, M> {
         self.params.evaluate(&self.robot, &self.gains, q, qd, f, kin)
     }
 
-    /// `θ̈` [rad/s²] at `(q, qd)` under force `f` [N].
+    /// `θ̈` [rad/s²] at `(q, qd)` under force `f` \[N\].
     ///
     /// # Errors
     /// As [`JointLaw::evaluate`].

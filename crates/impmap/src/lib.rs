@@ -34,8 +34,8 @@
 //! ```
 
 #![warn(missing_docs)]
-// Unit annotations such as `[N/m]` in field docs are units, not intra-doc links.
-#![allow(rustdoc::broken_intra_doc_links)]
+// Unit annotations in docs are escaped (`\[N/m\]`), so every bracket that is not escaped is an
+// intra-doc link and rustdoc checks it (`.ci/run` denies its warnings).
 
 pub mod control;
 pub mod error;

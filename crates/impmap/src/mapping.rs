@@ -60,7 +60,7 @@ impl fmt::Display for Method {
 pub enum JointStiffness<const N: usize, const M: usize> {
     /// SMM and CCT: `K_θ`, `N×N` [N·m/rad], multiplying `θ − θ₀`.
     Joint(Matrix<N, N>),
-    /// LDMM: the quasi-stiffness `K'_θ = Jᵀ K_x`, `N×M` [N], multiplying `X(θ) − X₀` [m].
+    /// LDMM: the quasi-stiffness `K'_θ = Jᵀ K_x`, `N×M` \[N\], multiplying `X(θ) − X₀` \[m\].
     Quasi(Matrix<N, M>),
 }
 

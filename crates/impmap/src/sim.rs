@@ -22,22 +22,22 @@ use crate::{CartesianGains, Error, Matrix, Result, Vector};
 /// Why and when a model stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
-    /// Start time of the step that could not be completed [s].
+    /// Start time of the step that could not be completed \[s\].
     pub time: f64,
     /// What went wrong.
     pub error: Error,
 }
 
-/// Running error statistics of one joint model against CIC; `e = X_model − X_CIC` [m].
+/// Running error statistics of one joint model against CIC; `e = X_model − X_CIC` \[m\].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorStats<const M: usize> {
-    /// `max ‖e‖` over every integration step [m].
+    /// `max ‖e‖` over every integration step \[m\].
     pub max_error_norm: f64,
-    /// Per-axis `max |eᵢ|` over every integration step [m].
+    /// Per-axis `max |eᵢ|` over every integration step \[m\].
     pub max_error_abs: Vector<M>,
     /// Per force window: `(max ‖e‖, per-axis max |eᵢ|)` over the steps inside that window.
     pub window_max: Vec<(f64, Vector<M>)>,
-    /// `‖e‖` at the last completed step [m].
+    /// `‖e‖` at the last completed step \[m\].
     pub final_error_norm: f64,
     /// Smallest singularity measure seen (dimensionless).
     pub min_singularity_measure: f64,
@@ -128,17 +128,17 @@ pub struct ComparisonConfig<R, const N: usize, const M: usize> {
     pub robot: R,
     /// Validated Cartesian gains.
     pub gains: CartesianGains<M>,
-    /// Equilibrium (initial) joint positions `θ₀` [rad].
+    /// Equilibrium (initial) joint positions `θ₀` \[rad\].
     pub equilibrium: Vector<N>,
     /// Joint models to run beside CIC.
     pub methods: Vec<Method>,
     /// Fixed-step solver.
     pub solver: Solver,
-    /// Step size `h` [s], `> 0`.
+    /// Step size `h` \[s\], `> 0`.
     pub step: f64,
     /// Singularity threshold of every joint model (dimensionless).
     pub singularity_threshold: f64,
-    /// Time windows `[start, end]` [s] over which error maxima are also kept separately
+    /// Time windows `[start, end]` \[s\] over which error maxima are also kept separately
     /// (typically one per force pulse).
     pub windows: Vec<(f64, f64)>,
 }
@@ -204,12 +204,12 @@ where
         })
     }
 
-    /// Current time `t = k h` [s].
+    /// Current time `t = k h` \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
         self.steps_done as f64 * self.h
     }
-    /// Step size [s].
+    /// Step size \[s\].
     #[must_use]
     pub fn step_size(&self) -> f64 {
         self.h
@@ -235,7 +235,7 @@ where
         &self.cic_state
     }
     /// CIC end-effector pose `X₀ ⊕ Xₑ` ([`TaskPose::displaced`]; for vector tasks `X₀ + Xₑ`
-    /// [m]).
+    /// \[m\]).
     #[must_use]
     pub fn cic_position(&self) -> R::Pose {
         self.x0.displaced(&self.cic_state.pos)
@@ -245,7 +245,7 @@ where
     pub fn cic_failure(&self) -> Option<&Failure> {
         self.cic_failure.as_ref()
     }
-    /// `max ‖X_CIC − X₀‖` over every step so far [m].
+    /// `max ‖X_CIC − X₀‖` over every step so far \[m\].
     #[must_use]
     pub fn cic_peak_displacement(&self) -> f64 {
         self.cic_peak
@@ -270,7 +270,7 @@ where
     pub fn law(&self, lane: &JointLane<R, N, M>) -> JointLaw<&R, N, M> {
         JointLaw::from_parts(&self.robot, self.gains, lane.params)
     }
-    /// The joint impedance of `lane`'s method at its current state, under force `f` [N]
+    /// The joint impedance of `lane`'s method at its current state, under force `f` \[N\]
     /// (for recording; `kin` receives the kinematics with `K_g(θ, f)`).
     pub fn impedance(
         &self,

@@ -50,7 +50,7 @@ impl<const M: usize> GainBlend<M> {
         self.blending
     }
 
-    /// A new target; with `tau > 0` [s] the blend starts, else the gains switch at once.
+    /// A new target; with `tau > 0` \[s\] the blend starts, else the gains switch at once.
     #[inline]
     pub fn set_target(&mut self, gains: CartesianGains<M>, tau: f64) {
         self.target = gains;
@@ -69,7 +69,7 @@ impl<const M: usize> GainBlend<M> {
         self.current = self.target;
     }
 
-    /// One cycle `dt` [s] of the filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)`, snapping
+    /// One cycle `dt` \[s\] of the filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)`, snapping
     /// to the target within [`BLEND_SNAP_TOL`]. Does nothing when no blend runs.
     #[inline]
     pub fn advance(&mut self, dt: f64, tau: f64) {

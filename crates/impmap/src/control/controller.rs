@@ -20,12 +20,12 @@ use crate::{CartesianGains, CartesianImpedance, Error, Matrix, Result, Vector};
 /// Default warning threshold of the singularity measure (dimensionless; for the 2R arm
 /// `|sin θ₂|`): below it every cycle reports [`Status::SINGULARITY_WARNING`].
 pub const DEFAULT_SINGULARITY_WARNING: f64 = 0.1;
-/// Default time constant of the gain blend after [`Controller::set_gains`] [s].
+/// Default time constant of the gain blend after [`Controller::set_gains`] \[s\].
 pub const DEFAULT_GAIN_TIME_CONSTANT: f64 = 0.1;
-/// Default largest accepted cycle time [s]; longer cycles are held (the explicit solvers are
+/// Default largest accepted cycle time \[s\]; longer cycles are held (the explicit solvers are
 /// not meant to take arbitrarily long steps).
 pub const DEFAULT_MAX_DT: f64 = 0.05;
-/// Largest difference [rad] accepted between the equilibrium and the inverse kinematics of
+/// Largest difference \[rad\] accepted between the equilibrium and the inverse kinematics of
 /// its own task position when a CIC-mode controller is built.
 pub const IK_CHECK_TOL: f64 = 1e-9;
 
@@ -55,7 +55,7 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     /// Desired Cartesian impedance `(M_x, D_x, K_x)` [kg, N·s/m, N/m], task coordinates of the
     /// base frame.
     pub gains: CartesianGains<M>,
-    /// Equilibrium joint positions `θ₀` [rad]; the command starts here, at rest, and the
+    /// Equilibrium joint positions `θ₀` \[rad\]; the command starts here, at rest, and the
     /// equilibrium task position is `X₀ = X(θ₀)`.
     pub equilibrium: Vector<N>,
     /// Fixed-step solver for one cycle (default [`Solver::Ode3`], the paper's).
@@ -76,15 +76,15 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     /// Warning threshold of the singularity measure (dimensionless, `>` the stop threshold;
     /// default [`DEFAULT_SINGULARITY_WARNING`]).
     pub singularity_warning: f64,
-    /// Time constant `τ` of the first-order gain blend after [`Controller::set_gains`] [s],
+    /// Time constant `τ` of the first-order gain blend after [`Controller::set_gains`] \[s\],
     /// `≥ 0` (0 switches at once; default [`DEFAULT_GAIN_TIME_CONSTANT`]).
     pub gain_time_constant: f64,
-    /// Largest accepted cycle time [s], `> 0` (default [`DEFAULT_MAX_DT`]).
+    /// Largest accepted cycle time \[s\], `> 0` (default [`DEFAULT_MAX_DT`]).
     pub max_dt: f64,
 }
 
 impl<R, const N: usize, const M: usize> ControllerConfig<R, N, M> {
-    /// A configuration with the given robot, mode, gains and equilibrium `θ₀` [rad] and the
+    /// A configuration with the given robot, mode, gains and equilibrium `θ₀` \[rad\] and the
     /// defaults documented on each field.
     #[must_use]
     pub fn new(robot: R, mode: Mode, gains: CartesianGains<M>, equilibrium: Vector<N>) -> Self {
@@ -108,20 +108,20 @@ impl<R, const N: usize, const M: usize> ControllerConfig<R, N, M> {
 /// One cycle's measurements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Input<const N: usize, const M: usize> {
-    /// Measured wrench at the end-effector, raw, in the sensor frame, M-vector [N]. It is
+    /// Measured wrench at the end-effector, raw, in the sensor frame, M-vector \[N\]. It is
     /// processed by the [`SensorConfig`] pipeline and held constant over the cycle.
     pub wrench: Vector<M>,
-    /// Measured joint positions [rad], if available. Used only for monitoring: checked for
+    /// Measured joint positions \[rad\], if available. Used only for monitoring: checked for
     /// finiteness (a non-finite value holds the command) and compared with the previous
     /// command ([`Output::tracking_error`]). The admittance model itself is driven by its own
     /// state, as in the paper's loop, not by the measurement.
     pub q_measured: Option<Vector<N>>,
-    /// Time since the previous cycle [s], finite and in `(0, max_dt]`.
+    /// Time since the previous cycle \[s\], finite and in `(0, max_dt]`.
     pub dt: f64,
 }
 
 impl<const N: usize, const M: usize> Input<N, M> {
-    /// An input with a wrench (sensor frame [N]) and a cycle time [s], without measured joints.
+    /// An input with a wrench (sensor frame \[N\]) and a cycle time \[s\], without measured joints.
     #[must_use]
     pub fn new(wrench: Vector<M>, dt: f64) -> Self {
         Self {
@@ -135,7 +135,7 @@ impl<const N: usize, const M: usize> Input<N, M> {
 /// One cycle's commands for the robot's joint position controller, and what happened.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Output<const N: usize, const M: usize> {
-    /// Joint position command `θ = θ₀ + θₑ` [rad] (absolute).
+    /// Joint position command `θ = θ₀ + θₑ` \[rad\] (absolute).
     pub q_cmd: Vector<N>,
     /// Joint velocity command `θ̇` [rad/s] (feedforward). On a held cycle: zero without
     /// [`Limits::max_acceleration`], else the velocity of the command decelerating to rest.
@@ -146,13 +146,13 @@ pub struct Output<const N: usize, const M: usize> {
     pub qdd_cmd: Vector<N>,
     /// The cycle's flags (the same value `update` returns).
     pub status: Status,
-    /// Processed force that drove this cycle, base frame [N]; zero when the wrench was rejected.
+    /// Processed force that drove this cycle, base frame \[N\]; zero when the wrench was rejected.
     pub force: Vector<M>,
-    /// Task position of the command `X(q_cmd)`, base frame [m].
+    /// Task position of the command `X(q_cmd)`, base frame \[m\].
     pub x_cmd: Vector<M>,
     /// Singularity measure at `q_cmd` (dimensionless; for the 2R arm `|sin θ₂|`).
     pub singularity_measure: f64,
-    /// Previous cycle's `q_cmd` minus this cycle's `q_measured` [rad]: how far the robot lags
+    /// Previous cycle's `q_cmd` minus this cycle's `q_measured` \[rad\]: how far the robot lags
     /// the command. `None` when no (finite) measurement was given.
     pub tracking_error: Option<Vector<N>>,
 }
@@ -240,7 +240,7 @@ pub struct ControllerState<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> ControllerState<N, M> {
-    /// Time integrated so far, the sum of the accepted cycle times [s].
+    /// Time integrated so far, the sum of the accepted cycle times \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
         self.time
@@ -261,7 +261,7 @@ impl<const N: usize, const M: usize> ControllerState<N, M> {
     pub fn task_state(&self) -> &PhaseState<M> {
         &self.task
     }
-    /// Task position of the command `X(q_cmd)`, base frame [m].
+    /// Task position of the command `X(q_cmd)`, base frame \[m\].
     #[must_use]
     pub fn task_command(&self) -> &Vector<M> {
         &self.x_cmd
@@ -293,7 +293,7 @@ impl<const N: usize, const M: usize> ControllerState<N, M> {
         &self.sensor
     }
     /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
-    /// returns the new bias (sensor frame [N]) or `None` if no reading has been seen yet.
+    /// returns the new bias (sensor frame \[N\]) or `None` if no reading has been seen yet.
     pub fn tare(&mut self) -> Option<Vector<M>> {
         self.sensor.tare()
     }
@@ -497,17 +497,17 @@ where
     pub fn limiter(&self) -> &Limiter<N> {
         &self.limiter
     }
-    /// Equilibrium joint positions `θ₀` [rad].
+    /// Equilibrium joint positions `θ₀` \[rad\].
     #[must_use]
     pub fn equilibrium(&self) -> &Vector<N> {
         &self.q0
     }
-    /// Equilibrium task position `X₀ = X(θ₀)`, base frame [m].
+    /// Equilibrium task position `X₀ = X(θ₀)`, base frame \[m\].
     #[must_use]
     pub fn equilibrium_task(&self) -> &Vector<M> {
         &self.x0
     }
-    /// Time constant of the gain blend [s].
+    /// Time constant of the gain blend \[s\].
     #[must_use]
     pub fn gain_time_constant(&self) -> f64 {
         self.gain_tau
@@ -932,17 +932,17 @@ where
     pub fn robot(&self) -> &R {
         self.model.robot()
     }
-    /// Equilibrium joint positions `θ₀` [rad].
+    /// Equilibrium joint positions `θ₀` \[rad\].
     #[must_use]
     pub fn equilibrium(&self) -> &Vector<N> {
         self.model.equilibrium()
     }
-    /// Equilibrium task position `X₀ = X(θ₀)`, base frame [m].
+    /// Equilibrium task position `X₀ = X(θ₀)`, base frame \[m\].
     #[must_use]
     pub fn equilibrium_task(&self) -> &Vector<M> {
         self.model.equilibrium_task()
     }
-    /// Time integrated so far, the sum of the accepted cycle times [s].
+    /// Time integrated so far, the sum of the accepted cycle times \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
         self.state.time()
@@ -984,7 +984,7 @@ where
         self.model.rest_output(&self.state)
     }
     /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
-    /// returns the new bias (sensor frame [N]) or `None` if no reading has been seen yet.
+    /// returns the new bias (sensor frame \[N\]) or `None` if no reading has been seen yet.
     pub fn tare(&mut self) -> Option<Vector<M>> {
         self.state.tare()
     }

@@ -5,7 +5,7 @@ use crate::{Error, Matrix, Result};
 use nalgebra::DMatrix;
 
 /// Cartesian damping `D_x` [N·s/m] that gives **every** mode of `M_x Ẍ + D_x Ẋ + K_x X = 0`
-/// the damping ratio `zeta`, for full (non-diagonal) symmetric `M_x` [kg] (positive definite)
+/// the damping ratio `zeta`, for full (non-diagonal) symmetric `M_x` \[kg\] (positive definite)
 /// and `K_x` [N/m] (positive semi-definite), all `M×M`.
 ///
 /// Per-axis `2ζ√(m k)` is only right when both matrices are diagonal. In general the modes

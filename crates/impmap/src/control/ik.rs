@@ -16,13 +16,13 @@ use std::fmt;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IkError {
     /// The target is outside the reachable workspace. For the planar 2R arm `radius` is the
-    /// target's distance from the base [m] and `[inner, outer]` the reachable annulus [m].
+    /// target's distance from the base \[m\] and `[inner, outer]` the reachable annulus \[m\].
     Unreachable {
-        /// Distance of the target from the base [m].
+        /// Distance of the target from the base \[m\].
         radius: f64,
-        /// Inner radius of the workspace [m].
+        /// Inner radius of the workspace \[m\].
         inner: f64,
-        /// Outer radius of the workspace [m].
+        /// Outer radius of the workspace \[m\].
         outer: f64,
     },
     /// The target or the reference configuration is not finite.
@@ -59,7 +59,7 @@ pub enum Elbow {
 }
 
 impl Elbow {
-    /// The branch of the configuration whose elbow angle is `theta2` [rad].
+    /// The branch of the configuration whose elbow angle is `theta2` \[rad\].
     #[must_use]
     pub fn of_angle(theta2: f64) -> Self {
         if theta2.sin() >= 0.0 {
@@ -72,7 +72,7 @@ impl Elbow {
 
 /// Exact inverse kinematics of a serial chain with `N` joints and an `M`-dimensional task.
 pub trait InverseKinematics<const N: usize, const M: usize> {
-    /// Joint positions `θ` [rad] with `X(θ) = x` (task coordinates in the base frame, [m]),
+    /// Joint positions `θ` \[rad\] with `X(θ) = x` (task coordinates in the base frame, \[m\]),
     /// on the same solution branch as `reference` and with every revolute angle chosen as
     /// the representative (modulo `2π`) nearest to the corresponding angle of `reference`.
     ///

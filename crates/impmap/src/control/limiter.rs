@@ -34,20 +34,20 @@ pub struct BrakeState {
 }
 
 impl BrakeState {
-    /// A brake whose last accepted cycle time is `dt` [s] (a controller starts with its
+    /// A brake whose last accepted cycle time is `dt` \[s\] (a controller starts with its
     /// `max_dt`, never used: the command only moves after a good cycle).
     #[must_use]
     #[inline]
     pub fn new(dt: f64) -> Self {
         Self { last_dt: dt }
     }
-    /// The last accepted cycle time [s].
+    /// The last accepted cycle time \[s\].
     #[must_use]
     #[inline]
     pub fn last_dt(&self) -> f64 {
         self.last_dt
     }
-    /// Records an accepted cycle time [s].
+    /// Records an accepted cycle time \[s\].
     #[inline]
     pub fn accept(&mut self, dt: f64) {
         self.last_dt = dt;
@@ -92,7 +92,7 @@ impl<const N: usize> Limiter<N> {
         &self.limits
     }
 
-    /// Saturates the step from `prev` to `(q_new, v_new)` over `dt` [s]: the velocity change
+    /// Saturates the step from `prev` to `(q_new, v_new)` over `dt` \[s\]: the velocity change
     /// per joint at `max_acceleration · dt`, then the velocity at `max_velocity`; a saturated
     /// joint's position follows by the trapezoid rule from `prev`. Returns the limited
     /// position, velocity and the flags raised.

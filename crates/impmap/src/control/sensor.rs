@@ -29,19 +29,19 @@ pub const ROTATION_TOL: f64 = 1e-9;
 /// Configuration of the force processing; every stage is off when its field is `None`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SensorConfig<const M: usize> {
-    /// Fixed bias subtracted from every raw reading, sensor frame, M-vector [N].
+    /// Fixed bias subtracted from every raw reading, sensor frame, M-vector \[N\].
     pub bias: Option<Vector<M>>,
     /// Rotation `R` taking sensor-frame components to base-frame components (`f_base = R
     /// f_sensor`), `M×M`, orthonormal with `det R = +1`.
     pub rotation: Option<Matrix<M, M>>,
-    /// Cut-off frequency `f_c` of the first-order low-pass filter [Hz], `> 0`.
+    /// Cut-off frequency `f_c` of the first-order low-pass filter \[Hz\], `> 0`.
     pub cutoff_hz: Option<f64>,
-    /// Per base axis dead-band width [N], each `≥ 0`.
+    /// Per base axis dead-band width \[N\], each `≥ 0`.
     pub dead_band: Option<Vector<M>>,
     /// Per base axis: `true` keeps the component, `false` multiplies it by zero. At least one
     /// axis must be kept.
     pub keep_axes: Option<[bool; M]>,
-    /// Largest accepted magnitude `‖w − b‖` of a bias-removed reading [N], `> 0`; larger
+    /// Largest accepted magnitude `‖w − b‖` of a bias-removed reading \[N\], `> 0`; larger
     /// readings are rejected as out of range.
     pub max_force: Option<f64>,
 }
@@ -137,7 +137,7 @@ pub enum Rejection {
     NonFinite,
     /// The bias-removed magnitude exceeds [`SensorConfig::max_force`].
     OverLimit {
-        /// `‖w − b‖` [N].
+        /// `‖w − b‖` \[N\].
         magnitude: f64,
     },
     /// The cycle time is not finite and `> 0`.
@@ -186,26 +186,26 @@ impl<const M: usize> ForcePipeline<M> {
         &self.config
     }
 
-    /// The bias currently subtracted, sensor frame [N].
+    /// The bias currently subtracted, sensor frame \[N\].
     #[must_use]
     pub fn bias(&self) -> &Vector<M> {
         &self.bias
     }
 
-    /// Time constant `τ_f = 1/(2π f_c)` of the low-pass filter [s], if it is on.
+    /// Time constant `τ_f = 1/(2π f_c)` of the low-pass filter \[s\], if it is on.
     #[must_use]
     pub fn filter_time_constant(&self) -> Option<f64> {
         self.filter_tau
     }
 
-    /// The last finite raw reading seen, sensor frame [N].
+    /// The last finite raw reading seen, sensor frame \[N\].
     #[must_use]
     pub fn last_raw(&self) -> Option<&Vector<M>> {
         self.last_raw.as_ref()
     }
 
     /// Tare: from now on subtract the last finite raw reading, so that reading maps to zero.
-    /// Returns the new bias (sensor frame [N]), or `None` (bias unchanged) when no finite
+    /// Returns the new bias (sensor frame \[N\]), or `None` (bias unchanged) when no finite
     /// reading has been seen yet. The filter state is kept, so the processed force moves to
     /// its new value through the filter rather than jumping.
     pub fn tare(&mut self) -> Option<Vector<M>> {
@@ -220,8 +220,8 @@ impl<const M: usize> ForcePipeline<M> {
         self.last_raw = None;
     }
 
-    /// Processes one raw reading `raw` (sensor frame [N]) held over a cycle of `dt` [s] and
-    /// returns the force in the base frame [N] (order of operations: see the module docs).
+    /// Processes one raw reading `raw` (sensor frame \[N\]) held over a cycle of `dt` \[s\] and
+    /// returns the force in the base frame \[N\] (order of operations: see the module docs).
     ///
     /// # Errors
     /// A [`Rejection`]; the filter state is then unchanged.

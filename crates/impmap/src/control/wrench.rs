@@ -3,7 +3,7 @@
 //!
 //! Frames. The tip frame is the chain's (`base_R_tip` from the kinematics); the sensor frame is
 //! fixed on the tip at `tip_R_sensor` with its origin at `offset` (tip axes). A wrench
-//! `w = [f; m]` is a force [N] and a moment [N·m] about a stated point: the sensor reads the
+//! `w = [f; m]` is a force \[N\] and a moment [N·m] about a stated point: the sensor reads the
 //! wrench the tool side exerts on it, in sensor axes, about the sensor origin; the laws want the
 //! external wrench on the tip, in base axes, about the tip origin.
 //!
@@ -15,7 +15,7 @@
 use crate::robot::so3;
 use crate::{Error, Matrix, Result, Vector};
 
-/// A wrench `[f; m]`: force [N] then moment [N·m].
+/// A wrench `[f; m]`: force \[N\] then moment [N·m].
 pub type Wrench = Vector<6>;
 
 fn split(w: &Wrench) -> (Vector<3>, Vector<3>) {
@@ -30,12 +30,12 @@ fn join(f: &Vector<3>, m: &Vector<3>) -> Wrench {
 }
 
 /// The sensor's placement on the tip: `rotation = tip_R_sensor` (orthonormal, `det = +1`) and
-/// the sensor origin `offset` in tip axes [m].
+/// the sensor origin `offset` in tip axes \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorMount {
     /// `tip_R_sensor`: the sensor's axes as columns in tip axes.
     pub rotation: Matrix<3, 3>,
-    /// The sensor origin in tip axes [m].
+    /// The sensor origin in tip axes \[m\].
     pub offset: Vector<3>,
 }
 
@@ -102,12 +102,12 @@ impl SensorMount {
     }
 }
 
-/// A tool carried by the sensor: `mass` [kg] and its centre of mass `com` in sensor axes [m].
+/// A tool carried by the sensor: `mass` \[kg\] and its centre of mass `com` in sensor axes \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Tool {
-    /// Mass [kg], `≥ 0`.
+    /// Mass \[kg\], `≥ 0`.
     pub mass: f64,
-    /// Centre of mass in sensor axes [m].
+    /// Centre of mass in sensor axes \[m\].
     pub com: Vector<3>,
 }
 

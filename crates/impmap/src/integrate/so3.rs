@@ -67,7 +67,7 @@ pub fn dexp_inv(theta: &Vector<3>, omega: &Vector<3>) -> Vector<3> {
 }
 
 impl Solver {
-    /// Advances `state` at time `t` by one step `h` [s] on `Rᴰ × SO(3)` with this solver's
+    /// Advances `state` at time `t` by one step `h` \[s\] on `Rᴰ × SO(3)` with this solver's
     /// tableau in Runge–Kutta–Munthe-Kaas form (see the [module docs](self)).
     ///
     /// # Errors

@@ -14,7 +14,7 @@ use crate::integrate::so3::{GroupOdeSystem, GroupState};
 use crate::robot::{Pose, TaskPose};
 use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
-/// The state of [`CicPoseLaw`]: `y = [p; v]` (position [m], then the twist `[ṗ; ω]` [m/s,
+/// The state of [`CicPoseLaw`]: `y = [p; v]` (position \[m\], then the twist `[ṗ; ω]` [m/s,
 /// rad/s], base axes) and the rotation `base_R_tip`.
 pub type PoseState = GroupState<Vector<9>>;
 

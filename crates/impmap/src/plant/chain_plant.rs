@@ -23,7 +23,7 @@ use crate::{Error, Matrix, Result, Vector};
 /// One joint's drive: reflected rotor inertia and friction.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ChainDrive {
-    /// Reflected rotor inertia added to the diagonal of `M` [kg·m²] (or [kg]); `≥ 0`.
+    /// Reflected rotor inertia added to the diagonal of `M` [kg·m²] (or \[kg\]); `≥ 0`.
     pub armature: f64,
     /// Viscous friction `b` [N·m·s/rad]; `≥ 0`.
     pub viscous: f64,
@@ -196,7 +196,7 @@ impl<'a, const N: usize> ChainPlant<'a, N> {
     pub fn state(&self) -> &PhaseState<N> {
         &self.state
     }
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
         self.time
@@ -273,7 +273,7 @@ impl<'a, const N: usize> ChainPlant<'a, N> {
         Ok(tau)
     }
 
-    /// Kinetic plus potential energy of the arm (rotors included) [J].
+    /// Kinetic plus potential energy of the arm (rotors included) \[J\].
     #[must_use]
     pub fn energy(&self) -> f64 {
         let (q, qd) = (&self.state.pos, &self.state.vel);

@@ -28,18 +28,18 @@ use crate::{Error, Matrix, Result, Vector};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LinkInertia {
-    /// Mass of the link with everything it carries [kg]; `> 0`.
+    /// Mass of the link with everything it carries \[kg\]; `> 0`.
     pub mass: f64,
     /// Distance of the centre of mass from the link's joint axis, measured along the link
-    /// (from joint `i` toward joint `i + 1` or the tip) [m]; any finite value.
+    /// (from joint `i` toward joint `i + 1` or the tip) \[m\]; any finite value.
     pub com_distance: f64,
     /// Moment of inertia about the vertical axis through the centre of mass [kg·m²]; `≥ 0`.
     pub inertia: f64,
 }
 
 impl LinkInertia {
-    /// A uniform slender rod of `length` [m] and `rod_mass` [kg] with a point mass `tip_mass`
-    /// [kg] at its far end: `m = m_rod + m_tip`, `r = (m_rod l/2 + m_tip l)/m`,
+    /// A uniform slender rod of `length` \[m\] and `rod_mass` \[kg\] with a point mass `tip_mass`
+    /// \[kg\] at its far end: `m = m_rod + m_tip`, `r = (m_rod l/2 + m_tip l)/m`,
     /// `I = m_rod l²/3 + m_tip l² − m r²` (parallel-axis theorem, about the centre of mass).
     ///
     /// # Errors
@@ -110,7 +110,7 @@ pub struct JointDrive {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PlantParams {
-    /// Link lengths `(l₁, l₂)` [m], joint axis to joint axis and joint 2 to tip; `> 0`.
+    /// Link lengths `(l₁, l₂)` \[m\], joint axis to joint axis and joint 2 to tip; `> 0`.
     pub link_lengths: [f64; 2],
     /// Inertial parameters of link 1 and link 2.
     pub links: [LinkInertia; 2],
@@ -142,8 +142,8 @@ impl PlantParams {
     ///
     /// | | link 1 | link 2 |
     /// | --- | --- | --- |
-    /// | mass [kg] | 7.0 (rod 4.0 + elbow drive 3.0) | 3.5 (rod 2.0 + z-axis/wrist 1.5) |
-    /// | COM distance [m] | 2/7 ≈ 0.2857 | 0.75/3.5 ≈ 0.2143 |
+    /// | mass \[kg\] | 7.0 (rod 4.0 + elbow drive 3.0) | 3.5 (rod 2.0 + z-axis/wrist 1.5) |
+    /// | COM distance \[m\] | 2/7 ≈ 0.2857 | 0.75/3.5 ≈ 0.2143 |
     /// | inertia about COM [kg·m²] | ≈ 0.1219 | ≈ 0.0343 |
     /// | armature [kg·m²] | 0.05 | 0.02 |
     /// | viscous [N·m·s/rad] | 0.4 | 0.2 |
@@ -342,7 +342,7 @@ fn inertia_constants(p: &PlantParams) -> (f64, f64, f64) {
 }
 
 /// Joint-space mass matrix `M(θ)`, 2×2, symmetric positive definite for valid parameters
-/// [kg·m²]; `q` = `(θ₁, θ₂)` [rad].
+/// [kg·m²]; `q` = `(θ₁, θ₂)` \[rad\].
 #[inline]
 #[must_use]
 pub fn mass_matrix(params: &PlantParams, q: &Vector<2>) -> Matrix<2, 2> {
@@ -441,7 +441,7 @@ pub fn inverse_dynamics(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>, qdd
     mass_matrix(params, q) * qdd + bias_torque(params, q, qd)
 }
 
-/// Kinetic energy `½ θ̇ᵀ M(θ) θ̇` [J], rotors included. With no gravity in the horizontal
+/// Kinetic energy `½ θ̇ᵀ M(θ) θ̇` \[J\], rotors included. With no gravity in the horizontal
 /// plane this is the whole mechanical energy of the arm.
 #[inline]
 #[must_use]
@@ -455,7 +455,7 @@ pub fn kinetic_energy(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>) -> f6
 /// Works in the base frame: a forward pass propagates the angular velocity and acceleration
 /// of each link and the linear accelerations of the elbow and both centres of mass; a
 /// backward pass sums forces and moments from the tip to the base; the joint torque is the
-/// moment about the joint axis plus `aᵢ θ̈ᵢ` for the rotor. `q` [rad], `qd` [rad/s], `qdd`
+/// moment about the joint axis plus `aᵢ θ̈ᵢ` for the rotor. `q` \[rad\], `qd` [rad/s], `qdd`
 /// [rad/s²]; returns [N·m].
 #[must_use]
 pub fn rnea(params: &PlantParams, q: &Vector<2>, qd: &Vector<2>, qdd: &Vector<2>) -> Vector<2> {

@@ -12,7 +12,7 @@ use crate::{Error, Result, Vector};
 /// Joint command `(θ_cmd, θ̇_cmd, θ̈_cmd)` sent to the position controller every control tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointCommand {
-    /// Commanded joint positions [rad].
+    /// Commanded joint positions \[rad\].
     pub pos: Vector<2>,
     /// Commanded joint velocities [rad/s].
     pub vel: Vector<2>,
@@ -21,7 +21,7 @@ pub struct JointCommand {
 }
 
 impl JointCommand {
-    /// Hold still at `pos` [rad].
+    /// Hold still at `pos` \[rad\].
     #[must_use]
     pub fn hold(pos: Vector<2>) -> Self {
         Self {
@@ -120,7 +120,7 @@ impl PositionGains {
         Vector::<2>::from_fn(|i, _| 2.0 * self.damping_ratio[i] * self.natural_frequency[i])
     }
 
-    /// Checks that the sampled loop is stable at control period `period` [s]: with a perfect
+    /// Checks that the sampled loop is stable at control period `period` \[s\]: with a perfect
     /// model each joint is a double integrator driven by an acceleration held over the period,
     /// `e_{k+1} = A e_k`, whose eigenvalues lie inside the unit circle iff
     /// `Kp T / 2 < Kd < 2 / T` (Jury's test on `A`), i.e. `ω_n T < 4ζ` and `ζ ω_n T < 1`.
@@ -217,7 +217,7 @@ impl PositionController {
         &self.gains
     }
 
-    /// Motor torque command [N·m] (before saturation) for measured joint positions `q` [rad]
+    /// Motor torque command [N·m] (before saturation) for measured joint positions `q` \[rad\]
     /// and velocities `qd` [rad/s] and the command `cmd`. Allocation-free.
     #[inline]
     #[must_use]

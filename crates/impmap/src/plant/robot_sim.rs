@@ -45,8 +45,8 @@ impl OdeSystem for HeldTorque<'_> {
 /// `Fn(f64, &Vector<2>, &Vector<2>) -> Vector<2>` closure is a load. Implementations are
 /// called `stages × k` times per control period and should not allocate.
 pub trait ExternalLoad {
-    /// External joint torque `τ_ext` [N·m] at time `t` [s] on the plant in state `q` = `θ`
-    /// [rad], `qd` = `θ̇` [rad/s]. A non-finite value makes the plant state non-finite and
+    /// External joint torque `τ_ext` [N·m] at time `t` \[s\] on the plant in state `q` = `θ`
+    /// \[rad\], `qd` = `θ̇` [rad/s]. A non-finite value makes the plant state non-finite and
     /// the step fail.
     fn joint_torque(&self, t: f64, q: &Vector<2>, qd: &Vector<2>) -> Vector<2>;
 }
@@ -102,9 +102,9 @@ impl<L: ExternalLoad + ?Sized> OdeSystem for LoadedPlant<'_, L> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct SimTiming {
-    /// Integration step of the plant [s]; finite and `> 0`.
+    /// Integration step of the plant \[s\]; finite and `> 0`.
     pub plant_step: f64,
-    /// Period of the position controller (and of the commands) [s]; an integer multiple of
+    /// Period of the position controller (and of the commands) \[s\]; an integer multiple of
     /// `plant_step` to a relative tolerance of 1e-9.
     pub control_period: f64,
     /// Solver that integrates the plant.
@@ -193,9 +193,9 @@ pub struct RobotSimConfig {
 /// What the robot reports after a control period.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointMeasurement {
-    /// Time at the end of the period [s].
+    /// Time at the end of the period \[s\].
     pub time: f64,
-    /// Measured joint positions [rad].
+    /// Measured joint positions \[rad\].
     pub pos: Vector<2>,
     /// Measured joint velocities [rad/s].
     pub vel: Vector<2>,
@@ -241,7 +241,7 @@ pub struct RobotSim {
 
 impl RobotSim {
     /// A dynamic robot with plant `params`, position `controller`, `timing` and initial
-    /// state `initial` (`θ` [rad], `θ̇` [rad/s]).
+    /// state `initial` (`θ` \[rad\], `θ̇` [rad/s]).
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] from [`PlantParams::validate`] or
@@ -272,8 +272,8 @@ impl RobotSim {
         )
     }
 
-    /// An ideal robot (see [`PlantKind::Ideal`]) sampled every `control_period` [s], starting
-    /// at rest at `initial_pos` [rad].
+    /// An ideal robot (see [`PlantKind::Ideal`]) sampled every `control_period` \[s\], starting
+    /// at rest at `initial_pos` \[rad\].
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `control_period` when it is not finite and `> 0`, or
@@ -357,7 +357,7 @@ impl RobotSim {
     ///
     /// The position controller's torque is computed once, from the state sampled at the start
     /// of the period, saturated and held; the load is evaluated at every solver stage, at the
-    /// stage's time `t` [s] (the robot's own clock, [`RobotSim::time`] at the period's start)
+    /// stage's time `t` \[s\] (the robot's own clock, [`RobotSim::time`] at the period's start)
     /// and state, so a state-dependent load (a spring, a damper, a hand) is integrated to the
     /// solver's order. `torque_commanded` and `torque_applied` in the measurement are the
     /// motor torques only; the load is not included.
@@ -418,7 +418,7 @@ impl RobotSim {
         Ok(out.1)
     }
 
-    /// The current plant state (`θ` [rad], `θ̇` [rad/s]).
+    /// The current plant state (`θ` \[rad\], `θ̇` [rad/s]).
     #[must_use]
     pub fn state(&self) -> &PhaseState<2> {
         &self.state
@@ -430,13 +430,13 @@ impl RobotSim {
         &self.last
     }
 
-    /// Simulated time [s], `periods · control_period`.
+    /// Simulated time \[s\], `periods · control_period`.
     #[must_use]
     pub fn time(&self) -> f64 {
         self.periods as f64 * self.control_period
     }
 
-    /// Control period [s].
+    /// Control period \[s\].
     #[must_use]
     pub fn control_period(&self) -> f64 {
         self.control_period

@@ -48,14 +48,14 @@ pub const MAX_JOINTS: usize = 7;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum JointKind {
-    /// Rotation about the axis by `θ` [rad] (URDF `revolute` and `continuous`).
+    /// Rotation about the axis by `θ` \[rad\] (URDF `revolute` and `continuous`).
     Revolute,
-    /// Translation along the axis by `θ` [m] (URDF `prismatic`).
+    /// Translation along the axis by `θ` \[m\] (URDF `prismatic`).
     Prismatic,
 }
 
 /// Limits of one joint as the description states them; kept for controllers and plants.
-/// Units: [rad] or [m] for positions, [rad/s] or [m/s], [N·m] or [N].
+/// Units: \[rad\] or \[m\] for positions, [rad/s] or [m/s], [N·m] or \[N\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Lower position limit (−∞ for a continuous joint).
@@ -178,7 +178,7 @@ impl ChainSpec {
         self.joints.len()
     }
 
-    /// The chain's length scale `L` [m]: the sum of the distances between consecutive joint
+    /// The chain's length scale `L` \[m\]: the sum of the distances between consecutive joint
     /// origins and from the last joint to the tip, i.e. the reach of the chain stretched out
     /// (prismatic travel excluded); 1 m for a chain with no length at all (a lone wrist). Used
     /// to make the singularity measure unit-invariant.
@@ -390,7 +390,7 @@ impl<const N: usize> Chain<N> {
     pub fn unmodelled_joints(&self) -> &[String] {
         &self.info.unmodelled
     }
-    /// The length scale `L` [m] of the singularity measure ([`ChainSpec::length_scale`]).
+    /// The length scale `L` \[m\] of the singularity measure ([`ChainSpec::length_scale`]).
     #[must_use]
     pub fn length_scale(&self) -> f64 {
         self.length_scale
@@ -491,7 +491,7 @@ impl<const N: usize> Chain<N> {
     }
 
     /// Fills `out` with the full pose-task state at `(q, qd, w)`: pose, 6×N `J`, classical
-    /// `J̇` and `K_g` for the wrench `w = [f; m]` ([N], [N·m], base axes, at the tip origin).
+    /// `J̇` and `K_g` for the wrench `w = [f; m]` (\[N\], [N·m], base axes, at the tip origin).
     /// Allocation-free; `O(N²)`.
     #[inline]
     pub fn kinematics_into(

@@ -28,13 +28,13 @@ use crate::{Error, Matrix, Result, Vector};
 /// Standard gravity along −z of the base frame, `[0, 0, −9.81]` m/s².
 pub const GRAVITY: Vector<3> = Vector::<3>::new(0.0, 0.0, -9.81);
 
-/// The inertia of one rigid body: `mass` [kg], centre of mass `com` [m] and inertia `inertia`
+/// The inertia of one rigid body: `mass` \[kg\], centre of mass `com` \[m\] and inertia `inertia`
 /// about the centre of mass [kg·m²], both in the body's frame (the child frame of its joint).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyInertia {
-    /// Mass [kg], `≥ 0`.
+    /// Mass \[kg\], `≥ 0`.
     pub mass: f64,
-    /// Centre of mass in the body frame [m].
+    /// Centre of mass in the body frame \[m\].
     pub com: Vector<3>,
     /// Inertia about the centre of mass, body axes, symmetric positive semi-definite [kg·m²].
     pub inertia: Matrix<3, 3>,
@@ -247,13 +247,13 @@ impl<const N: usize> Chain<N> {
         }
     }
 
-    /// Kinetic energy `½ θ̇ᵀ M(θ) θ̇` [J].
+    /// Kinetic energy `½ θ̇ᵀ M(θ) θ̇` \[J\].
     #[must_use]
     pub fn kinetic_energy(&self, q: &Vector<N>, qd: &Vector<N>) -> f64 {
         0.5 * qd.dot(&(self.mass_matrix(q) * qd))
     }
 
-    /// Potential energy `−Σ mᵢ g · cᵢ` [J] (zero at the base origin's height).
+    /// Potential energy `−Σ mᵢ g · cᵢ` \[J\] (zero at the base origin's height).
     #[must_use]
     pub fn potential_energy(&self, q: &Vector<N>, gravity: &Vector<3>) -> f64 {
         let b = self.bodies(q);

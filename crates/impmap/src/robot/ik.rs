@@ -6,8 +6,8 @@ use crate::Vector;
 use std::f64::consts::{PI, TAU};
 
 impl PlanarArm<2> {
-    /// Closed-form inverse kinematics of the 2R arm: the joint positions `(θ₁, θ₂)` [rad]
-    /// whose end-effector position is `x` (base frame [m]), on the given elbow branch, with
+    /// Closed-form inverse kinematics of the 2R arm: the joint positions `(θ₁, θ₂)` \[rad\]
+    /// whose end-effector position is `x` (base frame \[m\]), on the given elbow branch, with
     /// `θ₁ ∈ (−π, π]` and `θ₂ ∈ [0, π]` (positive elbow) or `(−π, 0)` (negative elbow).
     ///
     /// With `r² = x² + y²`, `cos θ₂ = (r² − l₁² − l₂²)/(2 l₁ l₂)`, `sin θ₂ = ±√(1 − cos² θ₂)`

@@ -32,7 +32,7 @@ use crate::{Matrix, Vector};
 /// itself for position and planar tasks, a [`Pose`] for 6-D tasks.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KinematicState<const N: usize, const M: usize, P = Vector<M>> {
-    /// End-effector pose `X(θ)` (for vector tasks an `M`-vector [m]; for 6-D tasks position
+    /// End-effector pose `X(θ)` (for vector tasks an `M`-vector \[m\]; for 6-D tasks position
     /// and rotation, base frame).
     pub x: P,
     /// Jacobian `J = ∂X/∂θ`, `M×N` [m/rad].
@@ -69,7 +69,7 @@ pub trait SerialChain<const N: usize, const M: usize> {
     /// [`SerialChain::task_compose`].
     type Pose: TaskPose<M>;
 
-    /// Forward kinematics `X(θ)` for joint positions `q` (N-vector, [rad] or [m] per joint).
+    /// Forward kinematics `X(θ)` for joint positions `q` (N-vector, \[rad\] or \[m\] per joint).
     fn forward_kinematics(&self, q: &Vector<N>) -> Self::Pose;
 
     /// Fills `j` with the Jacobian `∂X/∂θ` at `q` (`M×N`).
@@ -109,7 +109,7 @@ pub trait SerialChain<const N: usize, const M: usize> {
     }
 
     /// Fills `out` with `X`, `J`, `J̇` (for joint velocities `qd`) and `K_g` (for the force `f`,
-    /// an M-vector in task coordinates [N]) at `q`, in one pass.
+    /// an M-vector in task coordinates \[N\]) at `q`, in one pass.
     fn kinematic_state_into(
         &self,
         q: &Vector<N>,
@@ -257,7 +257,7 @@ pub fn jacobian_dot_from_hessian<const N: usize, const M: usize>(
 
 /// `K_g[(i, k)] = ∂(Jᵀ F)ᵢ/∂θₖ = Σᵣ Fᵣ ∂J[(r, i)]/∂θₖ`, i.e. column `k` of `K_g` is
 /// `(∂J/∂θₖ)ᵀ F` (row = torque component, column = joint), from the manipulator Hessian `h`
-/// and the force `f` (M-vector in task coordinates, [N] or [N, N·m]); `N×N` [N·m/rad].
+/// and the force `f` (M-vector in task coordinates, \[N\] or [N, N·m]); `N×N` [N·m/rad].
 /// Symmetric for a pure force on a position task; not when moments act on a 6-D task.
 #[must_use]
 pub fn geometric_stiffness_from_hessian<const N: usize, const M: usize>(

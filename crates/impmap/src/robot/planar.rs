@@ -4,7 +4,7 @@
 use super::{KinematicState, SerialChain};
 use crate::{Error, Matrix, Result, Vector};
 
-/// Planar serial arm of `N` revolute joints, task = end-effector position `(x, y)` [m] in the
+/// Planar serial arm of `N` revolute joints, task = end-effector position `(x, y)` \[m\] in the
 /// base frame (x along the first link at `θ = 0`, rotations counter-clockwise about z).
 ///
 /// With `φᵢ = θ₁ + … + θᵢ`, `X = Σᵢ lᵢ (cos φᵢ, sin φᵢ)`. Writing
@@ -26,7 +26,7 @@ impl PlanarArm<2> {
 }
 
 impl<const N: usize> PlanarArm<N> {
-    /// An arm with the given link lengths [m]; each must be finite and `> 0`.
+    /// An arm with the given link lengths \[m\]; each must be finite and `> 0`.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `link_lengths` otherwise.
@@ -51,19 +51,19 @@ impl<const N: usize> PlanarArm<N> {
         Ok(Self { link_lengths })
     }
 
-    /// Link lengths `l₁ … l_N` [m].
+    /// Link lengths `l₁ … l_N` \[m\].
     #[must_use]
     pub fn link_lengths(&self) -> &[f64; N] {
         &self.link_lengths
     }
 
-    /// Outer radius of the reachable workspace, `Σ lᵢ` [m].
+    /// Outer radius of the reachable workspace, `Σ lᵢ` \[m\].
     #[must_use]
     pub fn reach(&self) -> f64 {
         self.link_lengths.iter().sum()
     }
 
-    /// Inner radius of the reachable workspace, `max(0, 2 max lᵢ − Σ lᵢ)` [m] (for `N = 2`:
+    /// Inner radius of the reachable workspace, `max(0, 2 max lᵢ − Σ lᵢ)` \[m\] (for `N = 2`:
     /// `|l₁ − l₂|`).
     #[must_use]
     pub fn inner_reach(&self) -> f64 {
@@ -71,7 +71,7 @@ impl<const N: usize> PlanarArm<N> {
         (2.0 * max - self.reach()).max(0.0)
     }
 
-    /// Positions of the base, every joint and the tip, `N + 1` points [m] (for drawing).
+    /// Positions of the base, every joint and the tip, `N + 1` points \[m\] (for drawing).
     #[must_use]
     pub fn joint_positions(&self, q: &Vector<N>) -> Vec<[f64; 2]> {
         let mut pts = Vec::with_capacity(N + 1);
@@ -182,8 +182,8 @@ impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
     }
 }
 
-/// A planar arm with the planar pose task `(x, y, φ)`: the tip position [m] and the
-/// orientation of the last link `φ = θ₁ + … + θ_N` [rad], base frame. For `N = 3` the task is
+/// A planar arm with the planar pose task `(x, y, φ)`: the tip position \[m\] and the
+/// orientation of the last link `φ = θ₁ + … + θ_N` \[rad\], base frame. For `N = 3` the task is
 /// square. `φ` is an exact SO(2) coordinate, so the analytic and geometric Jacobians coincide
 /// (the third row is all ones) and its deviation is the plain difference; a wrench is
 /// `(Fx, Fy, τz)` [N, N, N·m].

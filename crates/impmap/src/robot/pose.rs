@@ -25,10 +25,10 @@ pub trait TaskPose<const M: usize>: Copy + core::fmt::Debug + PartialEq {
     /// [`TaskPose::deviation_from`]).
     fn displaced(&self, deviation: &Vector<M>) -> Self;
 
-    /// The Euclidean distance of the position parts [m] (the whole vector for vector poses).
+    /// The Euclidean distance of the position parts \[m\] (the whole vector for vector poses).
     fn position_distance(&self, other: &Self) -> f64;
 
-    /// The rotation angle between the orientations, `|log(R Rₒᵀ)|` [rad]; 0 for poses with no
+    /// The rotation angle between the orientations, `|log(R Rₒᵀ)|` \[rad\]; 0 for poses with no
     /// orientation.
     fn rotation_distance(&self, _other: &Self) -> f64 {
         0.0
@@ -54,11 +54,11 @@ impl<const M: usize> TaskPose<M> for Vector<M> {
     }
 }
 
-/// A rigid placement in the base frame: `position` `p` (3-vector, base axes [m]) and `rotation`
+/// A rigid placement in the base frame: `position` `p` (3-vector, base axes \[m\]) and `rotation`
 /// `base_R_tip` (3×3, the tip's axes as columns in base axes, dimensionless).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
-    /// Origin of the frame in base coordinates [m].
+    /// Origin of the frame in base coordinates \[m\].
     pub position: Vector<3>,
     /// Orientation `base_R_frame`.
     pub rotation: Matrix<3, 3>,

@@ -1,7 +1,7 @@
 //! The rotation group SO(3): the hat map, the exponential and the logarithm (spec §8).
 //!
 //! Rotations are plain `3×3` matrices `R` with `RᵀR = I`, `det R = 1`. A rotation vector
-//! `φ ∈ R³` [rad] is the axis scaled by the angle; `exp([φ]ₓ)` is Rodrigues' formula and
+//! `φ ∈ R³` \[rad\] is the axis scaled by the angle; `exp([φ]ₓ)` is Rodrigues' formula and
 //! `log(R)^∨` its inverse with `|φ| ≤ π`. Both are written for full precision at every angle:
 //! near the identity the logarithm uses `atan2` of the skew part rather than `acos` of the
 //! trace (which loses half the digits there), and near `π` it recovers the axis from the
@@ -16,7 +16,7 @@ pub fn hat(v: &Vector<3>) -> Matrix<3, 3> {
     Matrix::<3, 3>::new(0.0, -v[2], v[1], v[2], 0.0, -v[0], -v[1], v[0], 0.0)
 }
 
-/// `exp([φ]ₓ)` for the rotation vector `φ` [rad]: the rotation by `|φ|` about `φ/|φ|`.
+/// `exp([φ]ₓ)` for the rotation vector `φ` \[rad\]: the rotation by `|φ|` about `φ/|φ|`.
 #[must_use]
 pub fn exp(phi: &Vector<3>) -> Matrix<3, 3> {
     let t2 = phi.norm_squared();
@@ -32,7 +32,7 @@ pub fn exp(phi: &Vector<3>) -> Matrix<3, 3> {
     Matrix::<3, 3>::identity() + k * a + k * k * b
 }
 
-/// `log(R)^∨`: the rotation vector `φ` [rad], `|φ| ≤ π`, with `exp([φ]ₓ) = R`, for a rotation
+/// `log(R)^∨`: the rotation vector `φ` \[rad\], `|φ| ≤ π`, with `exp([φ]ₓ) = R`, for a rotation
 /// matrix `r`. At exactly `π` the sign of the axis is a choice (both are valid).
 #[must_use]
 pub fn log(r: &Matrix<3, 3>) -> Vector<3> {
@@ -67,14 +67,14 @@ pub fn log(r: &Matrix<3, 3>) -> Vector<3> {
     axis * theta
 }
 
-/// `Rz(angle)`: the rotation by `angle` [rad] about the z axis.
+/// `Rz(angle)`: the rotation by `angle` \[rad\] about the z axis.
 #[must_use]
 pub fn rot_z(angle: f64) -> Matrix<3, 3> {
     let (s, c) = angle.sin_cos();
     Matrix::<3, 3>::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// The URDF convention for `rpy = (r, p, y)` [rad]: `Rz(y) Ry(p) Rx(r)` (fixed axes x, then y,
+/// The URDF convention for `rpy = (r, p, y)` \[rad\]: `Rz(y) Ry(p) Rx(r)` (fixed axes x, then y,
 /// then z).
 #[must_use]
 pub fn from_rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix<3, 3> {

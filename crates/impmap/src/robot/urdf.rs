@@ -58,7 +58,7 @@ pub struct ChainSelection {
     pub base: Option<String>,
     /// Tip link.
     pub tip: String,
-    /// Joints held at a value ([rad] or [m]): folded into the placements. Joints off the
+    /// Joints held at a value (\[rad\] or \[m\]): folded into the placements. Joints off the
     /// base–tip path may be named too (they do not change the kinematics).
     pub lock: Vec<(String, f64)>,
 }

@@ -1,7 +1,7 @@
 //! The four models side by side on a 6-D pose task (spec §8): CIC on SE(3), integrated on the
 //! group, and the joint law of each chosen method on a serial chain, advanced in lockstep by
 //! one fixed-step solver. At every integration step each joint model's position error
-//! `|p − p_CIC|` [m] and rotation error `|log(R R_CICᵀ)^∨|` [rad] update its statistics (over
+//! `|p − p_CIC|` \[m\] and rotation error `|log(R R_CICᵀ)^∨|` \[rad\] update its statistics (over
 //! every step, and per force window); a model that fails (a singularity, a non-finite state)
 //! stops alone, with the time and the reason.
 
@@ -17,16 +17,16 @@ use crate::{CartesianGains, Error, Result, Vector};
 /// Running error statistics of one joint model against CIC on SE(3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseErrorStats {
-    /// `max |p − p_CIC|` over every integration step [m].
+    /// `max |p − p_CIC|` over every integration step \[m\].
     pub max_position_error: f64,
-    /// `max |log(R R_CICᵀ)^∨|` over every integration step [rad].
+    /// `max |log(R R_CICᵀ)^∨|` over every integration step \[rad\].
     pub max_rotation_error: f64,
     /// Per force window `[start, end]`: `(max position error [m], max rotation error [rad])`
     /// over the steps inside it.
     pub window_max: Vec<(f64, f64)>,
-    /// Position error at the last completed step [m].
+    /// Position error at the last completed step \[m\].
     pub final_position_error: f64,
-    /// Rotation error at the last completed step [rad].
+    /// Rotation error at the last completed step \[rad\].
     pub final_rotation_error: f64,
     /// Smallest singularity measure seen (dimensionless).
     pub min_singularity_measure: f64,
@@ -76,17 +76,17 @@ pub struct PoseComparisonConfig<R, const N: usize> {
     pub robot: R,
     /// Validated 6×6 Cartesian gains (`[linear; angular]`).
     pub gains: CartesianGains<6>,
-    /// Equilibrium (initial) joint positions `θ₀` [rad].
+    /// Equilibrium (initial) joint positions `θ₀` \[rad\].
     pub equilibrium: Vector<N>,
     /// Joint models to run beside CIC.
     pub methods: Vec<Method>,
     /// Fixed-step solver (RKMK for CIC's rotation).
     pub solver: Solver,
-    /// Step size `h` [s], `> 0`.
+    /// Step size `h` \[s\], `> 0`.
     pub step: f64,
     /// Singularity threshold of every joint model (dimensionless).
     pub singularity_threshold: f64,
-    /// Time windows `[start, end]` [s] with their own error maxima (one per force segment).
+    /// Time windows `[start, end]` \[s\] with their own error maxima (one per force segment).
     pub windows: Vec<(f64, f64)>,
 }
 
@@ -164,7 +164,7 @@ where
         })
     }
 
-    /// Current time `t = k h` [s].
+    /// Current time `t = k h` \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
         self.steps_done as f64 * self.h
@@ -179,12 +179,12 @@ where
     pub fn cic_failure(&self) -> Option<&Failure> {
         self.cic_failure.as_ref()
     }
-    /// `max |p_CIC − p₀|` over every step [m].
+    /// `max |p_CIC − p₀|` over every step \[m\].
     #[must_use]
     pub fn cic_peak_displacement(&self) -> f64 {
         self.cic_peak_displacement
     }
-    /// `max |log(R_CIC R₀ᵀ)^∨|` over every step [rad].
+    /// `max |log(R_CIC R₀ᵀ)^∨|` over every step \[rad\].
     #[must_use]
     pub fn cic_peak_rotation(&self) -> f64 {
         self.cic_peak_rotation
