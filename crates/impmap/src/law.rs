@@ -435,11 +435,11 @@ impl<const M: usize, F: ForceInput<M>> OdeSystem for Driven<'_, CicLaw<M>, F> {
     type State = PhaseState<M>;
     #[inline(always)]
     fn derivative(&self, t: f64, y: &PhaseState<M>) -> Result<PhaseState<M>> {
-        let f = self.force.force(t);
-        if f.iter().any(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { what: "force" });
+        CicSystem {
+            gains: &self.law.gains,
+            force: self.force,
         }
-        Ok(PhaseState::new(y.vel, self.law.acceleration(&y.pos, &y.vel, &f)))
+        .derivative(t, y)
     }
 }
 
