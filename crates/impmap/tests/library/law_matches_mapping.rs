@@ -1,7 +1,8 @@
 //! The joint laws of `law.rs` are the mappings of `mapping.rs` put into the equation of motion:
 //! for random states, forces, equilibria and gains, `JointLaw::acceleration` equals the `θ̈`
 //! solved from `M_θ θ̈ = Jᵀ F − D_θ θ̇ − (K_θ θₑ or K'_θ Xₑ)` with `(M_θ, D_θ, K_θ | K'_θ)`
-//! from `map_to_joint`, to 1e-9 relative, for SMM, CCT and LDMM — on the planar 2R arm
+//! from `map_to_joint`, to 1e-9 relative (or round-off times the condition number of `M_θ`,
+//! when that is larger), for SMM, CCT and LDMM — on the planar 2R arm
 //! (position task) and on a planar 3R arm with the pose task `(x, y, φ)`.
 
 use impmap::law::JointLaw;
@@ -66,9 +67,14 @@ where
     // against the numbers that cancel.
     let scale = (inv * drive).norm() + (inv * damping).norm() + (inv * spring).norm();
     let err = (qdd_law - qdd_map).norm();
+    // The two sides solve with M_θ in different orders of operations, so they may differ by
+    // round-off times its condition number (Frobenius estimate, an upper bound of the 2-norm
+    // one): 1e-9 relative, or that, whichever is larger.
+    let cond = imp.mass.norm() * inv.norm();
+    let tol = 1e-9_f64.max(1e-13 * cond);
     prop_assert!(
-        err <= 1e-9 * scale.max(f64::MIN_POSITIVE),
-        "{method}: law θ̈ = {qdd_law:?}, mapping θ̈ = {qdd_map:?}, error {err:e} vs scale {scale:e}"
+        err <= tol * scale.max(f64::MIN_POSITIVE),
+        "{method}: law θ̈ = {qdd_law:?}, mapping θ̈ = {qdd_map:?}, error {err:e} vs scale {scale:e} (cond {cond:e})"
     );
     Ok(())
 }
