@@ -3,13 +3,15 @@
 //! one fixed-step solver. At every integration step each joint model's position error
 //! `|p − p_CIC|` \[m\] and rotation error `|log(R R_CICᵀ)^∨|` \[rad\] update its statistics (over
 //! every step, and per force window); a model that fails (a singularity, a non-finite state)
-//! stops alone, with the time and the reason.
+//! stops alone, with the time and the reason. The robot and the gains are held once and shared
+//! by every model; a redundant arm runs with the null-space impedance of its config.
 
 use super::Failure;
 use crate::force::ForceInput;
 use crate::integrate::{PhaseState, Solver};
+use crate::law::nullspace::NullSpaceGains;
 use crate::law::se3::{CicPoseLaw, PoseState};
-use crate::law::JointLaw;
+use crate::law::{JointLawParams, JointSystem};
 use crate::mapping::Method;
 use crate::robot::{Pose, SerialChain, TaskPose};
 use crate::{CartesianGains, Error, Result, Vector};
@@ -34,28 +36,23 @@ pub struct PoseErrorStats {
 
 /// One joint model of a [`PoseComparison`].
 #[derive(Debug, Clone)]
-pub struct PoseLane<R: SerialChain<N, 6, Pose = Pose>, const N: usize> {
-    law: JointLaw<R, N, 6>,
+pub struct PoseLane<const N: usize> {
+    params: JointLawParams<N, 6, Pose>,
     state: PhaseState<N>,
     failure: Option<Failure>,
     stats: PoseErrorStats,
 }
 
-impl<R: SerialChain<N, 6, Pose = Pose>, const N: usize> PoseLane<R, N> {
+impl<const N: usize> PoseLane<N> {
     /// The mapping method.
     #[must_use]
     pub fn method(&self) -> Method {
-        self.law.method()
+        self.params.method
     }
     /// Joint state `(θ, θ̇)` [rad, rad/s].
     #[must_use]
     pub fn state(&self) -> &PhaseState<N> {
         &self.state
-    }
-    /// The tip pose at the current state.
-    #[must_use]
-    pub fn pose(&self) -> Pose {
-        self.law.robot().forward_kinematics(&self.state.pos)
     }
     /// `Some` once the model has stopped.
     #[must_use]
@@ -88,17 +85,22 @@ pub struct PoseComparisonConfig<R, const N: usize> {
     pub singularity_threshold: f64,
     /// Time windows `[start, end]` \[s\] with their own error maxima (one per force segment).
     pub windows: Vec<(f64, f64)>,
+    /// Null-space impedance of every joint model of a redundant arm (`N > 6`); required there,
+    /// ignored for `N = 6`.
+    pub nullspace: Option<NullSpaceGains<N>>,
 }
 
 /// CIC on SE(3) and the joint models of a pose task, side by side.
 #[derive(Debug, Clone)]
 pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> {
+    robot: R,
+    gains: CartesianGains<6>,
     cic: CicPoseLaw,
     cic_state: PoseState,
     cic_failure: Option<Failure>,
     cic_peak_displacement: f64,
     cic_peak_rotation: f64,
-    lanes: Vec<PoseLane<R, N>>,
+    lanes: Vec<PoseLane<N>>,
     force: F,
     solver: Solver,
     h: f64,
@@ -108,13 +110,14 @@ pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> 
 
 impl<R, F, const N: usize> PoseComparison<R, F, N>
 where
-    R: SerialChain<N, 6, Pose = Pose> + Clone,
+    R: SerialChain<N, 6, Pose = Pose>,
     F: ForceInput<6>,
 {
     /// Builds the comparison; every model starts at rest at `θ₀`.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `step`; any error of [`JointLaw::with_threshold`].
+    /// [`Error::InvalidParameter`] naming `step`, or `nullspace` for a redundant arm without
+    /// null-space gains; any error of [`crate::law::JointLaw::with_threshold`].
     pub fn new(cfg: PoseComparisonConfig<R, N>, force: F) -> Result<Self> {
         if !(cfg.step.is_finite() && cfg.step > 0.0) {
             return Err(Error::InvalidParameter {
@@ -124,18 +127,18 @@ where
         }
         let mut lanes = Vec::with_capacity(cfg.methods.len());
         for &m in &cfg.methods {
-            let law = JointLaw::with_threshold(
+            let params = JointLawParams::new(
                 m,
-                cfg.robot.clone(),
-                cfg.gains,
+                &cfg.robot,
                 cfg.equilibrium,
                 cfg.singularity_threshold,
+                cfg.nullspace,
             )?;
             let measure = cfg
                 .robot
                 .singularity_measure(&cfg.robot.jacobian(&cfg.equilibrium));
             lanes.push(PoseLane {
-                law,
+                params,
                 state: PhaseState::new(cfg.equilibrium, Vector::zeros()),
                 failure: None,
                 stats: PoseErrorStats {
@@ -150,6 +153,8 @@ where
         }
         let cic = CicPoseLaw::new(cfg.gains, cfg.robot.forward_kinematics(&cfg.equilibrium));
         Ok(Self {
+            robot: cfg.robot,
+            gains: cfg.gains,
             cic_state: cic.rest(),
             cic,
             cic_failure: None,
@@ -191,8 +196,18 @@ where
     }
     /// The joint models, in the order of `methods`.
     #[must_use]
-    pub fn lanes(&self) -> &[PoseLane<R, N>] {
+    pub fn lanes(&self) -> &[PoseLane<N>] {
         &self.lanes
+    }
+    /// The robot every model shares.
+    #[must_use]
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+    /// The tip pose of `lane` (one of [`PoseComparison::lanes`]) at its current state.
+    #[must_use]
+    pub fn lane_pose(&self, lane: &PoseLane<N>) -> Pose {
+        self.robot.forward_kinematics(&lane.state.pos)
     }
 
     /// Advances every live model by one step `h` and updates the statistics.
@@ -221,10 +236,13 @@ where
             if lane.failure.is_some() {
                 continue;
             }
-            match self
-                .solver
-                .step(&lane.law.driven_by(&self.force), t, &lane.state, self.h)
-            {
+            let sys = JointSystem {
+                robot: &self.robot,
+                gains: &self.gains,
+                params: &lane.params,
+                force: &self.force,
+            };
+            match self.solver.step(&sys, t, &lane.state, self.h) {
                 Ok(s) => lane.state = s,
                 Err(error) => {
                     if let Error::Singular { measure, .. } = error {
@@ -234,7 +252,7 @@ where
                     continue;
                 }
             }
-            let robot = lane.law.robot();
+            let robot = &self.robot;
             let st = &mut lane.stats;
             st.min_singularity_measure = st
                 .min_singularity_measure

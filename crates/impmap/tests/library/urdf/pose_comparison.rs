@@ -1,14 +1,17 @@
 //! The four models side by side on the UR5's 6-D pose task (`sim::pose::PoseComparison`):
 //! LDMM stays on CIC (≤ 1e-9 m and rad over every step) while SMM and CCT miss; each force
 //! window keeps its own maxima (the moment pulse drives the rotation error); and a model that
-//! reaches a singularity stops alone, with the time, while the others run on.
+//! reaches a singularity stops alone, with the time, while the others run on. A redundant arm
+//! (the Panda, borrowed) runs with its null-space gains, and without them is refused.
 
-use super::common::{force_then_moment as force, pose_gains, ur5, ur5_q0 as q0};
+use super::common::{force_then_moment as force, panda, pose_gains, ur5, ur5_q0 as q0};
 use impmap::integrate::Solver;
+use impmap::law::nullspace::NullSpaceGains;
 use impmap::mapping::Method;
 use impmap::robot::Chain;
+use impmap::robot::TaskPose;
 use impmap::sim::pose::{PoseComparison, PoseComparisonConfig};
-use impmap::Error;
+use impmap::{Error, Vector};
 
 fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
     PoseComparisonConfig {
@@ -20,6 +23,7 @@ fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
         step: 1e-3,
         singularity_threshold: threshold,
         windows: vec![(0.0, 1.0), (1.0, 2.0)],
+        nullspace: None,
     }
 }
 
@@ -79,4 +83,46 @@ fn a_model_that_reaches_a_singularity_stops_alone() {
     }
     assert!(sim.cic_failure().is_none());
     assert!((sim.time() - 3.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_redundant_arm_runs_with_null_space_gains_and_is_refused_without() {
+    let q0 = Vector::<7>::from_column_slice(&[0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8]);
+    let c = panda().with_reference(&q0).unwrap();
+    let cfg = |nullspace| PoseComparisonConfig {
+        robot: &c,
+        gains: pose_gains(),
+        equilibrium: q0,
+        methods: vec![Method::Smm, Method::Ldmm],
+        solver: Solver::Ode3,
+        step: 1e-3,
+        singularity_threshold: 1e-3,
+        windows: vec![],
+        nullspace,
+    };
+    let e = PoseComparison::new(cfg(None), force(1.0)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidParameter {
+                field: "nullspace",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let ns = NullSpaceGains::scalar(0.2, 4.0, 10.0).unwrap();
+    let mut sim = PoseComparison::new(cfg(Some(ns)), force(1.0)).unwrap();
+    sim.run_until(2.5);
+    let (smm, ldmm) = (sim.lanes()[0].stats(), sim.lanes()[1].stats());
+    assert!(
+        ldmm.max_position_error <= 1e-9 && ldmm.max_rotation_error <= 1e-9,
+        "{ldmm:?}"
+    );
+    assert!(
+        smm.max_position_error > 1e-3 || smm.max_rotation_error > 1e-3,
+        "{smm:?}"
+    );
+    let tip = sim.lane_pose(&sim.lanes()[1]);
+    assert!(tip.position_distance(&sim.cic_pose()) <= 1e-9);
 }
