@@ -14,6 +14,7 @@ pub mod pose;
 
 use crate::force::ForceInput;
 use crate::integrate::{PhaseState, Solver, MAX_STAGES};
+use crate::law::nullspace::NullSpaceGains;
 use crate::law::{CicLaw, JointLaw, JointLawParams, JointSystem};
 use crate::mapping::{map_to_joint, JointImpedance, Method};
 use crate::robot::{KinematicState, SerialChain, TaskPose};
@@ -153,6 +154,20 @@ where
     /// # Errors
     /// [`Error::InvalidParameter`] naming `step`; any error of [`JointLaw::with_threshold`].
     pub fn new(cfg: ComparisonConfig<R, N, M>, force: F) -> Result<Self> {
+        Self::build(cfg, force, None)
+    }
+
+    /// Builds the models of a redundant arm (`N > M`) with the null-space impedance `ns`
+    /// (spec §9) on every joint model; for `N = M` the gains are unused and this equals
+    /// [`Comparison::new`].
+    ///
+    /// # Errors
+    /// As [`Comparison::new`].
+    pub fn with_nullspace(cfg: ComparisonConfig<R, N, M>, force: F, ns: NullSpaceGains<N>) -> Result<Self> {
+        Self::build(cfg, force, Some(ns))
+    }
+
+    fn build(cfg: ComparisonConfig<R, N, M>, force: F, ns: Option<NullSpaceGains<N>>) -> Result<Self> {
         if !(cfg.step.is_finite() && cfg.step > 0.0) {
             return Err(Error::InvalidParameter {
                 field: "step",
@@ -162,13 +177,8 @@ where
         let f_now = force.force(0.0);
         let mut lanes = Vec::with_capacity(cfg.methods.len());
         for &method in &cfg.methods {
-            let params = JointLawParams::new(
-                method,
-                &cfg.robot,
-                cfg.equilibrium,
-                cfg.singularity_threshold,
-                None,
-            )?;
+            let params =
+                JointLawParams::new(method, &cfg.robot, cfg.equilibrium, cfg.singularity_threshold, ns)?;
             let mut kin_next = KinematicState::default();
             cfg.robot
                 .kinematic_state_into(&cfg.equilibrium, &Vector::zeros(), &f_now, &mut kin_next);

@@ -459,6 +459,15 @@ impl<const N: usize> Chain<N> {
         (fr, t.compose(&self.tip))
     }
 
+    /// The joint origins `oᵢ` \[m\] and unit joint axes `zᵢ` of the moving joints at `q`, base
+    /// frame, base to tip (the point and direction each joint turns about or slides along).
+    /// Used to draw the arm and to check the geometry of a task.
+    #[must_use]
+    pub fn joint_frames(&self, q: &Vector<N>) -> ([Vector<3>; N], [Vector<3>; N]) {
+        let (fr, _) = self.frames(q);
+        (fr.o, fr.z)
+    }
+
     /// The tip pose `(p, base_R_tip)` at `q`.
     #[must_use]
     pub fn pose(&self, q: &Vector<N>) -> Pose {

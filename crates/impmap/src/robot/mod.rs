@@ -10,6 +10,7 @@ mod chain;
 mod dynamics;
 mod ik;
 mod planar;
+mod plane;
 mod pose;
 pub mod so3;
 #[cfg(feature = "urdf")]
@@ -18,6 +19,7 @@ mod urdf;
 pub use chain::{sigma_min, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
 pub use dynamics::{BodyInertia, GRAVITY};
 pub use planar::{PlanarArm, PlanarPoseArm};
+pub use plane::PlanarChain;
 pub use pose::{Pose, TaskPose};
 #[cfg(feature = "urdf")]
 pub use urdf::{chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError};

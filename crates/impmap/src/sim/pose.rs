@@ -12,8 +12,8 @@ use crate::integrate::{PhaseState, Solver};
 use crate::law::nullspace::NullSpaceGains;
 use crate::law::se3::{CicPoseLaw, PoseState};
 use crate::law::{JointLawParams, JointSystem};
-use crate::mapping::Method;
-use crate::robot::{Pose, SerialChain, TaskPose};
+use crate::mapping::{map_to_joint, JointImpedance, Method};
+use crate::robot::{KinematicState, Pose, SerialChain, TaskPose};
 use crate::{CartesianGains, Error, Result, Vector};
 
 /// Running error statistics of one joint model against CIC on SE(3).
@@ -203,6 +203,45 @@ where
     #[must_use]
     pub fn robot(&self) -> &R {
         &self.robot
+    }
+    /// The Cartesian gains every model shares.
+    #[must_use]
+    pub fn gains(&self) -> &CartesianGains<6> {
+        &self.gains
+    }
+    /// The external wrench input.
+    #[must_use]
+    pub fn force(&self) -> &F {
+        &self.force
+    }
+    /// Integration steps taken so far.
+    #[must_use]
+    pub fn steps_done(&self) -> u64 {
+        self.steps_done
+    }
+    /// Step size `h` \[s\].
+    #[must_use]
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+    /// The equilibrium pose `X₀ = X(θ₀)`, CIC's rest pose.
+    #[must_use]
+    pub fn equilibrium_pose(&self) -> &Pose {
+        self.cic.equilibrium()
+    }
+    /// The joint impedance of `lane`'s method at its current state under the wrench `w`
+    /// (`[f; m]`, \[N\], \[N·m\], base axes; for recording): `M_θ`, `D_θ` and `K_θ` (SMM,
+    /// CCT) or LDMM's quasi-stiffness `Jᵀ K_x`. `kin` receives the kinematics with `K_g(θ, w)`.
+    /// The null-space terms of a redundant arm are not part of it.
+    pub fn impedance(
+        &self,
+        lane: &PoseLane<N>,
+        w: &Vector<6>,
+        kin: &mut KinematicState<N, 6, Pose>,
+    ) -> JointImpedance<N, 6> {
+        self.robot
+            .kinematic_state_into(&lane.state.pos, &lane.state.vel, w, kin);
+        map_to_joint(lane.params.method, kin, self.gains.impedance())
     }
     /// The tip pose of `lane` (one of [`PoseComparison::lanes`]) at its current state.
     #[must_use]

@@ -3,7 +3,7 @@
 
 use super::common::repo;
 use impmap::robot::{
-    chain_from_urdf_file, Chain, ChainSelection, KinematicState, PlanarArm, Pose, SerialChain,
+    chain_from_urdf_file, Chain, ChainSelection, KinematicState, PlanarArm, PlanarChain, Pose, SerialChain,
 };
 use impmap::Vector;
 
@@ -42,4 +42,60 @@ fn scara_urdf_equals_planar_arm_on_the_xy_rows() {
         assert!((kin.j.row(5).sum() - 2.0).abs() < 1e-15);
     }
     assert!(worst <= 1e-14, "URDF and PlanarArm differ by {worst:e}");
+}
+
+/// `PlanarChain`, the planar `(x, y)` task of the URDF chain, is `PlanarArm::fum_scara()`: the
+/// same X, J, J̇, K_g and singularity measure `|sin θ₂|`, to 1e-14, and link lengths 0.4, 0.3 m.
+#[test]
+fn planar_chain_task_equals_planar_arm() {
+    let spec = chain_from_urdf_file(
+        &repo().join("robots/fum-scara/fum_scara.urdf"),
+        &ChainSelection::to_tip("tool"),
+    )
+    .unwrap();
+    let task = PlanarChain::new(Chain::<2>::new(&spec).unwrap()).unwrap();
+    let arm = PlanarArm::fum_scara();
+    assert!((task.link_lengths()[0] - 0.4).abs() < 1e-15 && (task.link_lengths()[1] - 0.3).abs() < 1e-15);
+    let mut worst: f64 = 0.0;
+    for (a, b, va, vb, fx, fy) in [
+        (0.0, std::f64::consts::FRAC_PI_2, 0.3, -0.2, 3.0, -20.0),
+        (-0.7, 2.2, 1.1, 0.4, -7.0, 2.5),
+        (2.9, -1.0, -0.9, 0.8, 12.0, 11.0),
+    ] {
+        let (q, qd, f) = (
+            Vector::<2>::new(a, b),
+            Vector::<2>::new(va, vb),
+            Vector::<2>::new(fx, fy),
+        );
+        let p = arm.kinematic_state(&q, &qd, &f);
+        let c = task.kinematic_state(&q, &qd, &f);
+        worst = worst
+            .max((p.x - c.x).amax())
+            .max((p.j - c.j).amax())
+            .max((p.j_dot - c.j_dot).amax())
+            .max((p.k_g - c.k_g).amax())
+            .max((task.jacobian(&q) - p.j).amax());
+        let mut h = [impmap::Matrix::<2, 2>::zeros(); 2];
+        task.hessian_into(&q, &mut h);
+        let mut hp = [impmap::Matrix::<2, 2>::zeros(); 2];
+        arm.hessian_into(&q, &mut hp);
+        worst = worst.max((h[0] - hp[0]).amax()).max((h[1] - hp[1]).amax());
+        let (mc, mp) = (task.singularity_measure(&c.j), arm.singularity_measure(&p.j));
+        assert!(
+            (mc - mp).abs() < 1e-14 && (mp - b.sin().abs()).abs() < 1e-14,
+            "{mc} vs {mp}"
+        );
+    }
+    assert!(worst <= 1e-14, "PlanarChain and PlanarArm differ by {worst:e}");
+}
+
+/// A chain whose axes are not all parallel to the base z axis has no planar task: the UR5
+/// (its shoulder turns about a horizontal axis) is refused by name.
+#[test]
+fn planar_chain_refuses_a_spatial_arm() {
+    let err = PlanarChain::new(super::common::ur5()).unwrap_err().to_string();
+    assert!(
+        err.contains("parallel to the base z axis") && err.contains("shoulder_lift_joint"),
+        "{err}"
+    );
 }
