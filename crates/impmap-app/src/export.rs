@@ -53,14 +53,14 @@ pub fn element_name(symbol: &str, (rows, cols): (usize, usize), i: usize, j: usi
     }
 }
 
-/// Per-model column suffixes of `s`, in order: `q1…qN`, `qd1…qdN`, the task coordinates, the
+/// Per-model column suffixes of `s`, in order: `q1…qN`, `qd1…qdN`, the task coordinates `coords`
+/// (a record's [`RunRecord::coordinates`]), the
 /// errors (`e` + coordinate), `sing`, then `M_θ`, `D_θ` and the stiffness element by element,
 /// row-major. For the planar 2R arm: `q1, q2, qd1, qd2, x, y, ex, ey, sing, M11 … M22, D11 …
 /// D22, K11 … K22`.
 #[must_use]
-pub fn model_columns(s: &ModelSeries) -> Vec<String> {
+pub fn model_columns(s: &ModelSeries, coords: &[String]) -> Vec<String> {
     let n = s.n_joints;
-    let coords = task_coordinate_names(s.task_dim);
     let mut c: Vec<String> = (1..=n).map(|i| format!("q{i}")).collect();
     c.extend((1..=n).map(|i| format!("qd{i}")));
     c.extend(coords.iter().cloned());
@@ -86,12 +86,17 @@ pub fn model_columns(s: &ModelSeries) -> Vec<String> {
 /// lower-case name.
 #[must_use]
 pub fn timeseries_header(rec: &RunRecord) -> Vec<String> {
-    let coords = task_coordinate_names(rec.task_dim);
+    let coords = &rec.coordinates;
     let mut h = vec!["t".to_string()];
-    h.extend(coords.iter().map(|x| format!("F{x}")));
+    // The wrench: a force `F` along each position coordinate, a moment `M` about each
+    // rotation coordinate (`rx` → `Mx`).
+    h.extend(coords.iter().map(|x| match x.strip_prefix('r') {
+        Some(axis) => format!("M{axis}"),
+        None => format!("F{x}"),
+    }));
     h.extend(coords.iter().map(|x| format!("cic_{x}")));
     for m in &rec.models {
-        for c in model_columns(&m.series) {
+        for c in model_columns(&m.series, coords) {
             h.push(format!("{}_{c}", m.method.name()));
         }
     }
@@ -119,7 +124,7 @@ pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
     let widths: Vec<usize> = rec
         .models
         .iter()
-        .map(|m| model_columns(&m.series).len())
+        .map(|m| model_columns(&m.series, &rec.coordinates).len())
         .collect();
     let capacity = rec.t.len() * header.len() * 12;
     numeric_csv("timeseries.csv", &header, 0..rec.t.len(), capacity, |i, vals| {

@@ -2,6 +2,7 @@
 //! replay recorded force logs, and print the joint-space impedance of each mapping method.
 //! See `impmap --help`.
 
+mod chain;
 mod cli;
 mod commands;
 mod error;
@@ -19,6 +20,7 @@ mod summary;
 mod table;
 mod toml_util;
 
+use chain::scenario::ChainScenario;
 use clap::Parser;
 use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
@@ -36,11 +38,20 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             commands::simulate("paper", &scn, &out, started)
         }
         Command::Simulate { file, out } => {
+            if is_urdf_scenario(&file) {
+                let scn = ChainScenario::load(&file)?;
+                let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+                return chain::simulate("simulate", &scn, &out, started);
+            }
             let scn = Scenario::load(&file)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
             commands::simulate("simulate", &scn, &out, started)
         }
         Command::Check { file } => {
+            if is_urdf_scenario(&file) {
+                print!("{}", chain::check_summary(&ChainScenario::load(&file)?));
+                return Ok(());
+            }
             let scn = Scenario::load(&file)?;
             print!("{}", commands::check_summary(&scn));
             Ok(())
@@ -95,6 +106,12 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             Ok(())
         }
     }
+}
+
+/// Whether the scenario file at `path` names a URDF robot; an unreadable file is left to the
+/// planar reader, whose error names it.
+fn is_urdf_scenario(path: &std::path::Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t))
 }
 
 fn main() -> ExitCode {

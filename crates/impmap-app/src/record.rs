@@ -234,6 +234,10 @@ pub struct RunRecord {
     pub force: Vec<f64>,
     /// CIC end-effector task coordinates at each sample [m], `M` per sample.
     pub cic_x: Vec<f64>,
+    /// Names of the `M` task coordinates, as in the CSV header (`x`, `y` for a 2-D task;
+    /// `x, y, z, rx, ry, rz` for a pose; `x1 … xM` unless set, see
+    /// [`RunRecord::with_coordinates`]).
+    pub coordinates: Vec<String>,
     /// The joint models, in the scenario's order.
     pub models: Vec<ModelRecord>,
 }
@@ -261,6 +265,7 @@ impl RunRecord {
             t: Vec::with_capacity(capacity),
             force: Vec::with_capacity(capacity * m),
             cic_x: Vec::with_capacity(capacity * m),
+            coordinates: crate::export::task_coordinate_names(m),
             models: methods
                 .iter()
                 .map(|&method| ModelRecord {
@@ -270,6 +275,17 @@ impl RunRecord {
                 })
                 .collect(),
         }
+    }
+
+    /// The same record with task coordinates named `names` (one per task coordinate).
+    ///
+    /// # Panics
+    /// If there are not `M` names (a defect of the caller).
+    #[must_use]
+    pub fn with_coordinates(mut self, names: Vec<String>) -> Self {
+        assert_eq!(names.len(), self.task_dim, "coordinate names");
+        self.coordinates = names;
+        self
     }
 
     /// Appends the time, force and CIC position of one sample (the models are pushed on their

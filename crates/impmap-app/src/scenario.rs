@@ -224,9 +224,11 @@ struct RawSegment {
     rise: Option<Spanned<f64>>,
 }
 
+/// `[simulation]`: solver, step, end time, output interval, methods and threshold; shared by
+/// the planar and the URDF scenarios.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSimulation {
+pub(crate) struct RawSimulation {
     solver: Option<Spanned<String>>,
     step: Spanned<f64>,
     end_time: Spanned<f64>,
@@ -346,37 +348,7 @@ fn build_force(
 
 fn build_segment(loc: &Locator, s: &RawSegment, i: usize) -> AppResult<ForceSegment<2>> {
     let key = |k: &str| format!("force.segments[{i}].{k}");
-    let shape = match (s.shape.get_ref().as_str(), &s.rise) {
-        ("sin2", None) => PulseShape::Sin2,
-        ("constant", None) => PulseShape::Constant,
-        ("ramp", None) => PulseShape::Ramp,
-        ("trapezoid", Some(r)) => PulseShape::Trapezoid {
-            rise: finite(loc, r, &key("rise"), "a rise time [s]")?,
-        },
-        ("trapezoid", None) => {
-            return Err(loc.err(
-                s.shape.span(),
-                &key("rise"),
-                "shape \"trapezoid\" needs rise = <seconds>, with 0 < rise <= duration / 2",
-            ))
-        }
-        ("sin2" | "constant" | "ramp", Some(r)) => {
-            return Err(loc.err(
-                r.span(),
-                &key("rise"),
-                "only shape \"trapezoid\" takes a rise time",
-            ))
-        }
-        (other, _) => {
-            return Err(loc.err(
-                s.shape.span(),
-                &key("shape"),
-                format!(
-                    "unknown shape `{other}`; valid shapes: \"sin2\", \"constant\", \"ramp\", \"trapezoid\""
-                ),
-            ))
-        }
-    };
+    let shape = pulse_shape(loc, &s.shape, &s.rise, i)?;
     let start = finite(loc, &s.start, &key("start"), "a start time [s]")?;
     let duration = finite(loc, &s.duration, &key("duration"), "a duration [s] > 0")?;
     let amplitude = finite(loc, &s.amplitude, &key("amplitude"), "a peak force [N]")?;
@@ -403,9 +375,52 @@ fn build_segment(loc: &Locator, s: &RawSegment, i: usize) -> AppResult<ForceSegm
     })
 }
 
-type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
+/// The pulse shape of segment `i` (`shape`, and `rise` for a trapezoid), checked.
+pub(crate) fn pulse_shape(
+    loc: &Locator,
+    shape: &Spanned<String>,
+    rise: &Option<Spanned<f64>>,
+    i: usize,
+) -> AppResult<PulseShape> {
+    let key = |k: &str| format!("force.segments[{i}].{k}");
+    Ok(match (shape.get_ref().as_str(), rise) {
+        ("sin2", None) => PulseShape::Sin2,
+        ("constant", None) => PulseShape::Constant,
+        ("ramp", None) => PulseShape::Ramp,
+        ("trapezoid", Some(r)) => PulseShape::Trapezoid {
+            rise: finite(loc, r, &key("rise"), "a rise time [s]")?,
+        },
+        ("trapezoid", None) => {
+            return Err(loc.err(
+                shape.span(),
+                &key("rise"),
+                "shape \"trapezoid\" needs rise = <seconds>, with 0 < rise <= duration / 2",
+            ))
+        }
+        ("sin2" | "constant" | "ramp", Some(r)) => {
+            return Err(loc.err(
+                r.span(),
+                &key("rise"),
+                "only shape \"trapezoid\" takes a rise time",
+            ))
+        }
+        (other, _) => {
+            return Err(loc.err(
+                shape.span(),
+                &key("shape"),
+                format!(
+                    "unknown shape `{other}`; valid shapes: \"sin2\", \"constant\", \"ramp\", \"trapezoid\""
+                ),
+            ))
+        }
+    })
+}
 
-fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
+/// `(solver, step, end time, output interval, methods, singularity threshold)`.
+pub(crate) type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
+
+/// The checked `[simulation]` table.
+pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
     let solver = solver_named(loc, &s.solver, "simulation.solver", Solver::Ode3)?;
     let end_time = finite(loc, &s.end_time, "simulation.end_time", "an end time [s] > 0")?;
     if end_time <= 0.0 {
