@@ -273,7 +273,7 @@ pub fn figure_set(out: &ChainOutcome) -> Vec<FigureData> {
                         t,
                         s.len(),
                         |i| values[i * width + d * shape.1 + d],
-                        &format!("{symbol}({},{})", d + 1, d + 1),
+                        &format!("({},{})", d + 1, d + 1),
                         palette(d),
                     )
                 })
@@ -291,7 +291,7 @@ pub fn figure_set(out: &ChainOutcome) -> Vec<FigureData> {
                         .sum::<f64>()
                         .sqrt()
                 },
-                &format!("‖{symbol}‖_F"),
+                "‖·‖F",
                 norm_stroke,
             ));
             let legend = lines

@@ -358,7 +358,23 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainSce
             ),
         ));
     }
+    if task == TaskKind::Planar {
+        with_chain!(&chain, c, _N => planar_task(c).map(|_| ()))
+            .map_err(|e| loc.err(raw.task.kind.span(), "task.kind", core_reason(&e)))?;
+    }
     let equilibrium = build_equilibrium(loc, &raw.equilibrium, &chain)?;
+    // The singularity measure is normalised at θ₀: 1 there, 0 at a singularity, so the
+    // threshold is a fraction of the equilibrium's dexterity whatever the arm.
+    let chain = chain.with_reference(&equilibrium).map_err(|e| {
+        loc.err(
+            raw.equilibrium.joints.span(),
+            "equilibrium.joints",
+            format!(
+                "{}; move the joints away from the singular configuration",
+                core_reason(&e)
+            ),
+        )
+    })?;
     let gains = build_gains(loc, &raw.gains, task)?;
     let nullspace = match (&raw.nullspace, n > m) {
         (Some(ns), true) => Some(build_nullspace(loc, ns, n)?),

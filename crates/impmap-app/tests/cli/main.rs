@@ -22,3 +22,4 @@ mod small_messages;
 mod suspicious_inputs;
 mod unknown_table;
 mod urdf_kinematics_and_map;
+mod urdf_scenarios;

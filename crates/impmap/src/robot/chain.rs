@@ -913,6 +913,33 @@ impl AnyChain {
     pub fn joint_names(&self) -> &[String] {
         with_chain!(self, c, _N => c.joint_names())
     }
+
+    /// The same chain with its singularity measure normalised at `q0` (one value per moving
+    /// joint), as [`Chain::with_reference`].
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `equilibrium` when `q0` has the wrong length or a
+    /// non-finite value; [`Error::Singular`] when the chain is singular at `q0`.
+    pub fn with_reference(self, q0: &[f64]) -> Result<Self> {
+        if q0.len() != self.dof() {
+            return Err(Error::InvalidParameter {
+                field: "equilibrium",
+                reason: format!(
+                    "{} joint positions for a chain of {} joints",
+                    q0.len(),
+                    self.dof()
+                ),
+            });
+        }
+        macro_rules! re {
+            ($($v:ident),*) => {
+                match self {
+                    $(AnyChain::$v(c) => AnyChain::$v(c.with_reference(&Vector::from_column_slice(q0))?),)*
+                }
+            };
+        }
+        Ok(re!(J1, J2, J3, J4, J5, J6, J7))
+    }
 }
 
 /// `Rot(axis, angle)` applied to `v`, used by the URDF reader for locked joints.
