@@ -3,10 +3,10 @@
 //! pipeline — `timeseries.csv`, `summary.json`, `scenario.toml`, figures and `report.html` —
 //! written into a staging folder and moved into place together.
 //!
-//! - [`scenario`]: the file format and its validation;
-//! - [`run`]: dispatch on the joint count and task, and the sampled record;
-//! - [`summary`]: `summary.json`;
-//! - [`figures`]: the figure set (three projections, log errors, joints, matrices);
+//! - `scenario`: the file format and its validation;
+//! - `run`: dispatch on the joint count and task, and the sampled record;
+//! - `summary`: the summary, `summary.json`;
+//! - `figures`: the figure set (three projections, log errors, joints, matrices);
 //! - this file: the command and its one-page report.
 
 pub mod figures;

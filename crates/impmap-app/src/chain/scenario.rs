@@ -71,8 +71,10 @@ impl TaskKind {
     }
 }
 
-/// The Cartesian gains of a URDF scenario, sized by its task.
+/// The Cartesian gains of a URDF scenario, sized by its task (built once per scenario, so the
+/// variants' sizes do not matter).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum TaskGains {
     /// 6×6, `[linear; angular]`.
     Pose(CartesianGains<6>),
