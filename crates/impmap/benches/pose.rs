@@ -8,7 +8,7 @@ use impmap::integrate::Solver;
 use impmap::law::nullspace::NullSpaceGains;
 use impmap::law::JointLaw;
 use impmap::mapping::Method;
-use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection};
+use impmap::robot::{chain_from_urdf_file, Chain, ChainSelection, SerialChain};
 use impmap::sim::pose::{PoseComparison, PoseComparisonConfig};
 use impmap::{CartesianGains, Vector};
 use std::path::PathBuf;
@@ -48,6 +48,21 @@ fn bench_pose(c: &mut Criterion) {
     let mut g = c.benchmark_group("joint_law_rhs");
     g.bench_function("panda_pose_nullspace/ldmm", |b| {
         b.iter(|| black_box(law.acceleration(black_box(&q), &qd, &w).unwrap()))
+    });
+    // The singularity measure inside it: the law asks only whether it is below ten thresholds
+    // (the damping band), which the cheap bound answers away from singularities.
+    let j = panda.jacobian6(&q);
+    g.bench_function("panda_pose_nullspace/singularity_measure_exact", |b| {
+        b.iter(|| black_box(SerialChain::<7, 6>::singularity_measure(&panda, black_box(&j))))
+    });
+    g.bench_function("panda_pose_nullspace/singularity_measure_above_band", |b| {
+        b.iter(|| {
+            black_box(SerialChain::<7, 6>::singularity_measure_above(
+                &panda,
+                black_box(&j),
+                0.1,
+            ))
+        })
     });
     g.finish();
 

@@ -195,7 +195,14 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         kin: &mut KinematicState<N, M, P>,
     ) -> Result<Vector<N>> {
         robot.kinematic_state_into(q, qd, f, kin);
-        let measure = robot.singularity_measure(&kin.j);
+        // The law asks only whether the measure is below its threshold, or, for a redundant
+        // arm, below the band where the pseudo-inverse is damped: above that a bound will do.
+        let floor = if N > M {
+            10.0 * self.threshold
+        } else {
+            self.threshold
+        };
+        let measure = robot.singularity_measure_above(&kin.j, floor);
         self.acceleration_from_kinematics(robot, gains, q, qd, f, kin, measure)
     }
 

@@ -609,13 +609,59 @@ impl<const N: usize> Chain<N> {
     /// `σ_min` of `J` with its linear rows (the first three) divided by `L`.
     #[inline]
     fn scaled_sigma_min<const M: usize>(&self, j: &Matrix<M, N>) -> f64 {
+        sigma_min(&self.scaled(j))
+    }
+
+    /// [`sigma_min_above`] of the scaled `J`.
+    #[inline]
+    fn scaled_sigma_min_above<const M: usize>(&self, j: &Matrix<M, N>, floor: f64) -> f64 {
+        sigma_min_above(&self.scaled(j), floor)
+    }
+
+    /// `J` with its linear rows (the first three) divided by `L`.
+    #[inline(always)]
+    fn scaled<const M: usize>(&self, j: &Matrix<M, N>) -> Matrix<M, N> {
         let mut s = *j;
         for r in 0..3.min(M) {
             for c in 0..N {
                 s[(r, c)] /= self.length_scale;
             }
         }
-        sigma_min(&s)
+        s
+    }
+}
+
+/// A lower bound of `σ_min(a)` when it lies above `floor`, else `σ_min(a)` itself (see
+/// [`sigma_min`]): from the Cholesky factor `L` of the Gram matrix `G`,
+/// `λ_min(G) ≥ 1 / tr(G⁻¹) = 1 / ‖L⁻¹‖_F²`, which is within a factor `√K` of `σ_min` (`K` the
+/// Gram matrix's size) and costs a fraction of the eigenvalue computation. Allocation-free.
+#[must_use]
+pub fn sigma_min_above<const M: usize, const N: usize>(a: &Matrix<M, N>, floor: f64) -> f64 {
+    fn bound<const K: usize>(g: Matrix<K, K>) -> Option<f64> {
+        let l = g.cholesky()?.unpack();
+        // ‖L⁻¹‖_F² by forward substitution, column by column of the identity.
+        let mut sum = 0.0;
+        for c in 0..K {
+            let mut x = [0.0; K];
+            for r in c..K {
+                let mut v = if r == c { 1.0 } else { 0.0 };
+                for k in c..r {
+                    v -= l[(r, k)] * x[k];
+                }
+                x[r] = v / l[(r, r)];
+                sum += x[r] * x[r];
+            }
+        }
+        (sum.is_finite() && sum > 0.0).then(|| (1.0 / sum).sqrt())
+    }
+    let lower = if M <= N {
+        bound(a * a.transpose())
+    } else {
+        bound(a.transpose() * a)
+    };
+    match lower {
+        Some(b) if b > floor => b,
+        _ => sigma_min(a),
     }
 }
 
@@ -775,6 +821,9 @@ impl<const N: usize> SerialChain<N, 6> for Chain<N> {
     fn singularity_measure(&self, j: &Matrix<6, N>) -> f64 {
         self.scaled_sigma_min(j) / self.sigma_ref[0]
     }
+    fn singularity_measure_above(&self, j: &Matrix<6, N>, floor: f64) -> f64 {
+        self.scaled_sigma_min_above(j, floor * self.sigma_ref[0]) / self.sigma_ref[0]
+    }
 }
 
 impl<const N: usize> SerialChain<N, 3> for Chain<N> {
@@ -816,6 +865,9 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
     /// `σ_min(J_v / L) / σ_ref` for the position rows (spec §8).
     fn singularity_measure(&self, j: &Matrix<3, N>) -> f64 {
         self.scaled_sigma_min(j) / self.sigma_ref[1]
+    }
+    fn singularity_measure_above(&self, j: &Matrix<3, N>, floor: f64) -> f64 {
+        self.scaled_sigma_min_above(j, floor * self.sigma_ref[1]) / self.sigma_ref[1]
     }
 }
 

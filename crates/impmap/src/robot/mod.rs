@@ -16,7 +16,9 @@ pub mod so3;
 #[cfg(feature = "urdf")]
 mod urdf;
 
-pub use chain::{sigma_min, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
+pub use chain::{
+    sigma_min, sigma_min_above, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS,
+};
 pub use dynamics::{BodyInertia, GRAVITY};
 pub use planar::{PlanarArm, PlanarPoseArm};
 pub use plane::PlanarChain;
@@ -162,6 +164,17 @@ pub trait SerialChain<const N: usize, const M: usize> {
         det.max(0.0).sqrt() / self.manipulability_scale()
     }
 
+    /// The singularity measure where it matters, a cheap lower bound where it does not: the
+    /// exact [`SerialChain::singularity_measure`] whenever it is at or below `floor`, otherwise
+    /// any value above `floor` that does not exceed it. The joint laws ask only whether the
+    /// measure lies below their threshold (or their damping band), so a chain may answer that
+    /// question without the full eigenvalue computation. Default: the exact measure.
+    #[inline]
+    fn singularity_measure_above(&self, j: &Matrix<M, N>, floor: f64) -> f64 {
+        let _ = floor;
+        self.singularity_measure(j)
+    }
+
     /// A quantity whose sign changes only when a configuration crosses a singularity onto
     /// another solution branch, at the Jacobian `j`; `None` (the default) when the chain does
     /// not track branches. The planar 2R arm answers `det J` (its elbow branch); the
@@ -233,6 +246,10 @@ macro_rules! forward_serial_chain {
             #[inline(always)]
             fn singularity_measure(&self, j: &Matrix<M, N>) -> f64 {
                 (**self).singularity_measure(j)
+            }
+            #[inline(always)]
+            fn singularity_measure_above(&self, j: &Matrix<M, N>, floor: f64) -> f64 {
+                (**self).singularity_measure_above(j, floor)
             }
             #[inline(always)]
             fn branch_indicator(&self, j: &Matrix<M, N>) -> Option<f64> {

@@ -4,7 +4,7 @@
 
 use super::common::repo;
 use impmap::robot::{
-    chain_from_urdf_file, chain_from_urdf_str, sigma_min, Chain, ChainSelection, SerialChain,
+    chain_from_urdf_file, chain_from_urdf_str, sigma_min, sigma_min_above, Chain, ChainSelection, SerialChain,
 };
 use impmap::{Matrix, Vector};
 
@@ -88,4 +88,50 @@ fn sigma_min_matches_a_known_matrix() {
     }
     assert!((sigma_min(&b) - 0.25).abs() < 1e-15);
     assert!((sigma_min(&b.transpose()) - 0.25).abs() < 1e-15);
+}
+
+/// The cheap bound the joint laws use: exact at or below the floor, and above it a value
+/// between `σ_min / √K` and `σ_min` (K = 6 for a 6×7 Jacobian); the chain's
+/// `singularity_measure_above` is the exact measure near the wrist singularity.
+#[test]
+fn the_bound_is_exact_below_the_floor_and_a_lower_bound_above() {
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for case in 0..200 {
+        let mut a = Matrix::<6, 7>::from_fn(|_, _| next());
+        if case % 4 == 0 {
+            // Nearly rank-deficient: one row close to a combination of two others.
+            let r = a.row(1) * 0.7 + a.row(2) * 0.3;
+            a.set_row(4, &(r + Matrix::<1, 7>::from_fn(|_, _| 1e-4 * next())));
+        }
+        let exact = sigma_min(&a);
+        for floor in [0.0, 0.05, 0.2, 10.0] {
+            let b = sigma_min_above(&a, floor);
+            if b <= floor {
+                assert_eq!(b, exact, "case {case}, floor {floor}");
+            } else {
+                // The exact value itself is good to about 1e-8 σ_max near a singularity.
+                let tol = 1e-8 * a.norm();
+                assert!(
+                    b <= exact + tol && b >= exact / 6f64.sqrt() - tol,
+                    "case {case}: {b} vs {exact}"
+                );
+            }
+        }
+        assert_eq!(sigma_min_above(&a, f64::INFINITY), exact);
+    }
+    let c = ur5().with_reference(&q0()).unwrap();
+    let mut q = q0();
+    q[4] = 1e-3; // wrist nearly aligned
+    let j = c.jacobian6(&q);
+    let exact = SerialChain::<6, 6>::singularity_measure(&c, &j);
+    assert!(exact < 0.05, "{exact}");
+    assert_eq!(SerialChain::<6, 6>::singularity_measure_above(&c, &j, 0.1), exact);
+    let far = SerialChain::<6, 6>::singularity_measure_above(&c, &c.jacobian6(&q0()), 0.1);
+    assert!(far > 0.1 && far <= 1.0 + 1e-12, "{far}");
 }
