@@ -85,6 +85,19 @@ pub enum Error {
         /// What was non-finite: `"state"`, `"force"`, `"acceleration"`, ...
         what: &'static str,
     },
+    /// A model's state grew beyond what its scenario can produce: the step is beyond the
+    /// solver's stability limit, or the model is unstable (see [`crate::sim::Comparison`]).
+    #[error(
+        "diverged: {what} {value:.3e} exceeds {bound:.3e}, far beyond what the force can cause; the step is likely beyond the solver's stability limit for these gains"
+    )]
+    Diverged {
+        /// What grew: `"displacement [m]"`, `"task velocity [m/s]"`, ...
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound it passed.
+        bound: f64,
+    },
     /// The joint-space mass matrix `Jᵀ M_x J` could not be inverted.
     #[error("the joint-space mass matrix Jᵀ M_x J is not invertible")]
     SingularMass,

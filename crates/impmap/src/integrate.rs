@@ -6,6 +6,7 @@
 //! `Rᴰ × SO(3)` (Runge–Kutta–Munthe-Kaas), for rotations.
 
 pub mod so3;
+pub mod stability;
 
 use crate::{Error, Result, Vector};
 use std::fmt;

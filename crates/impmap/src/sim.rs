@@ -6,7 +6,8 @@
 //! [`pose::PoseComparison`] does the same for 6-D pose tasks, with CIC on SE(3).
 //!
 //! [`Comparison::step`] allocates nothing; one model failing (a singularity, a non-finite
-//! state) stops that model only, and the others run on. The comparison holds the robot once
+//! state, or divergence, see [`DivergenceGuard`]) stops that model only, and the others run
+//! on. The comparison holds the robot once
 //! (owned, borrowed as `&R` or shared as an `Arc`); its joint models ([`JointLane`]) hold
 //! only what differs between them.
 
@@ -120,6 +121,79 @@ pub struct Comparison<R: SerialChain<N, M>, F, const N: usize, const M: usize> {
     windows: Vec<(f64, f64)>,
     /// `F(t)` at the current time `t`.
     f_now: Vector<M>,
+    guard: DivergenceGuard,
+    /// `max ‖F‖` at the step ends so far \[N\].
+    f_peak: f64,
+}
+
+/// How many times what the scenario can produce a model may reach before it counts as
+/// diverged (see [`DivergenceGuard`]).
+pub const DIVERGENCE_FACTOR: f64 = 1e3;
+
+/// Bounds that no stable model of a scenario can reach, derived from its gains, its
+/// equilibrium and the largest force seen so far: a displacement
+/// `B = DIVERGENCE_FACTOR · (‖K_x⁻¹‖ ‖F‖max + ‖X₀‖ + 1)` (task units: the static deflection
+/// plus the robot's scale, with 1 m of margin) and a task velocity `V = B · ω`, with
+/// `ω = max(√(λmax(K_x)/λmin(M_x)), λmax(D_x)/λmin(M_x), 1 s⁻¹)` the fastest rate of the
+/// impedance. CIC past `B` or `V`, or a joint model whose task velocity `‖J θ̇‖` passes `V`, has
+/// diverged — a step beyond the solver's stability limit, typically — and stops with
+/// [`Error::Diverged`] instead of running on to `1e46`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DivergenceGuard {
+    /// `‖K_x⁻¹‖₂` (`+∞` for a singular stiffness: no displacement bound).
+    pub compliance: f64,
+    /// `‖X₀‖ + 1`, the robot's scale with margin \[m\].
+    pub length: f64,
+    /// `ω` \[1/s\].
+    pub rate: f64,
+}
+
+impl DivergenceGuard {
+    /// The guard of `gains` around an equilibrium at distance `x0_norm` from the base origin.
+    #[must_use]
+    pub fn new<const M: usize>(gains: &CartesianGains<M>, x0_norm: f64) -> Self {
+        // Construction-time only: a dynamic copy reaches nalgebra's symmetric eigen-solver.
+        let ev = |m: &Matrix<M, M>| {
+            nalgebra::DMatrix::from_column_slice(M, M, m.as_slice()).symmetric_eigenvalues()
+        };
+        let (k, mass, d) = (ev(gains.stiffness()), ev(gains.mass()), ev(gains.damping()));
+        let k_min = k.min();
+        let m_min = mass.min().max(f64::MIN_POSITIVE);
+        let rate = ((k.max() / m_min).sqrt()).max(d.max() / m_min).max(1.0);
+        Self {
+            compliance: if k_min > 0.0 { 1.0 / k_min } else { f64::INFINITY },
+            length: x0_norm + 1.0,
+            rate,
+        }
+    }
+
+    /// `(B, V)`: the displacement \[m\] and task velocity \[m/s\] bounds for a peak force
+    /// `f_peak` \[N\].
+    #[must_use]
+    pub fn bounds(&self, f_peak: f64) -> (f64, f64) {
+        let b = DIVERGENCE_FACTOR * (self.compliance * f_peak + self.length);
+        (b, b * self.rate)
+    }
+
+    /// `Some(error)` when a displacement `x` or velocity `v` passes the bounds.
+    #[must_use]
+    pub fn check(&self, f_peak: f64, x: Option<f64>, v: f64) -> Option<Error> {
+        let (b, vb) = self.bounds(f_peak);
+        if let Some(x) = x {
+            if x > b {
+                return Some(Error::Diverged {
+                    what: "displacement [m]",
+                    value: x,
+                    bound: b,
+                });
+            }
+        }
+        (v > vb).then_some(Error::Diverged {
+            what: "task velocity [m/s]",
+            value: v,
+            bound: vb,
+        })
+    }
 }
 
 /// Everything a [`Comparison`] needs apart from the force.
@@ -196,6 +270,7 @@ where
             });
         }
         let x0 = cfg.robot.forward_kinematics(&cfg.equilibrium);
+        let guard = DivergenceGuard::new(&cfg.gains, x0.deviation_from(&R::Pose::origin()).norm());
         Ok(Self {
             robot: cfg.robot,
             gains: cfg.gains,
@@ -210,7 +285,9 @@ where
             h: cfg.step,
             steps_done: 0,
             windows: cfg.windows,
+            f_peak: f_now.norm(),
             f_now,
+            guard,
         })
     }
 
@@ -308,6 +385,9 @@ where
                 Ok(s) => {
                     self.cic_state = s;
                     self.cic_peak = self.cic_peak.max(s.pos.norm());
+                    if let Some(error) = self.guard.check(self.f_peak, Some(s.pos.norm()), s.vel.norm()) {
+                        self.cic_failure = Some(Failure { time: t, error });
+                    }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),
             }
@@ -355,6 +435,13 @@ where
             }
             let robot = &self.robot;
             robot.kinematic_state_into(&lane.state.pos, &lane.state.vel, &f_new, &mut lane.kin_next);
+            if let Some(error) =
+                self.guard
+                    .check(self.f_peak, None, (lane.kin_next.j * lane.state.vel).norm())
+            {
+                lane.failure = Some(Failure { time: t, error });
+                continue;
+            }
             lane.kin = zero_force_view(&lane.kin_next);
             let st = &mut lane.stats;
             lane.measure_next = robot.singularity_measure(&lane.kin_next.j);
@@ -376,6 +463,7 @@ where
             }
         }
         self.f_now = f_new;
+        self.f_peak = self.f_peak.max(f_new.norm());
         self.steps_done += 1;
     }
 

@@ -6,7 +6,7 @@
 //! stops alone, with the time and the reason. The robot and the gains are held once and shared
 //! by every model; a redundant arm runs with the null-space impedance of its config.
 
-use super::Failure;
+use super::{DivergenceGuard, Failure};
 use crate::force::ForceInput;
 use crate::integrate::{PhaseState, Solver};
 use crate::law::nullspace::NullSpaceGains;
@@ -106,6 +106,9 @@ pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> 
     h: f64,
     steps_done: u64,
     windows: Vec<(f64, f64)>,
+    guard: DivergenceGuard,
+    /// `max ‖w‖` at the step ends so far.
+    f_peak: f64,
 }
 
 impl<R, F, const N: usize> PoseComparison<R, F, N>
@@ -151,7 +154,10 @@ where
                 },
             });
         }
-        let cic = CicPoseLaw::new(cfg.gains, cfg.robot.forward_kinematics(&cfg.equilibrium));
+        let x0 = cfg.robot.forward_kinematics(&cfg.equilibrium);
+        let guard = DivergenceGuard::new(&cfg.gains, x0.position.norm());
+        let f_peak = force.force(0.0).norm();
+        let cic = CicPoseLaw::new(cfg.gains, x0);
         Ok(Self {
             robot: cfg.robot,
             gains: cfg.gains,
@@ -166,6 +172,8 @@ where
             h: cfg.step,
             steps_done: 0,
             windows: cfg.windows,
+            guard,
+            f_peak,
         })
     }
 
@@ -263,6 +271,13 @@ where
                     let e = CicPoseLaw::pose(&s).deviation_from(self.cic.equilibrium());
                     self.cic_peak_displacement = self.cic_peak_displacement.max(e.fixed_rows::<3>(0).norm());
                     self.cic_peak_rotation = self.cic_peak_rotation.max(e.fixed_rows::<3>(3).norm());
+                    let v = CicPoseLaw::twist(&s).norm();
+                    if let Some(error) = self
+                        .guard
+                        .check(self.f_peak, Some(e.fixed_rows::<3>(0).norm()), v)
+                    {
+                        self.cic_failure = Some(Failure { time: t, error });
+                    }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),
             }
@@ -292,10 +307,13 @@ where
                 }
             }
             let robot = &self.robot;
+            let j = robot.jacobian(&lane.state.pos);
+            if let Some(error) = self.guard.check(self.f_peak, None, (j * lane.state.vel).norm()) {
+                lane.failure = Some(Failure { time: t, error });
+                continue;
+            }
             let st = &mut lane.stats;
-            st.min_singularity_measure = st
-                .min_singularity_measure
-                .min(robot.singularity_measure(&robot.jacobian(&lane.state.pos)));
+            st.min_singularity_measure = st.min_singularity_measure.min(robot.singularity_measure(&j));
             if let Some(r) = &reference {
                 let x = robot.forward_kinematics(&lane.state.pos);
                 let (ep, er) = (x.position_distance(r), x.rotation_distance(r));
@@ -311,6 +329,7 @@ where
                 }
             }
         }
+        self.f_peak = self.f_peak.max(self.force.force(t_new).norm());
         self.steps_done += 1;
     }
 

@@ -23,6 +23,7 @@ mod controller_safety;
 mod controller_sensor;
 mod controller_static_equilibrium;
 mod custom_chain_pose_task;
+mod divergence_and_stability;
 mod gain_validation;
 mod ik_planar_round_trip;
 mod kinematics_derivatives;
