@@ -38,13 +38,22 @@ pub enum Command {
         /// Output folder [default: out/<scenario name>].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Run even when the step is so far beyond the solver's stability limit for the gains
+        /// that the run would diverge (it is refused otherwise); a diverging model then stops
+        /// with the reason.
+        #[arg(long)]
+        allow_unstable: bool,
     },
     /// Validate a scenario file without running it; prints a short summary when it is valid,
-    /// or the first error with its file, line and key.
+    /// or the first error with its file, line and key. Warns about a step beyond the solver's
+    /// stability limit and about pulses too short for the step.
     Check {
         /// The scenario file (TOML).
         #[arg(value_name = "FILE")]
         file: PathBuf,
+        /// Accept a step that would make the run diverge (reported as a warning instead).
+        #[arg(long)]
+        allow_unstable: bool,
     },
     /// Print the joint-space impedance (M_θ, D_θ, K_θ; LDMM: K'_θ) of every method at one
     /// state (θ, θ̇, F): of the planar arm of a scenario (--q1, --q2), or of a URDF chain

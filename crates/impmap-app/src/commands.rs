@@ -20,9 +20,13 @@ use std::time::Instant;
 ///
 /// `command` (`paper` or `simulate`) is recorded in the summary's provenance.
 ///
+/// Returns the exit code ([`crate::verdict::exit_code`]): 0, or 3 when a joint model stopped,
+/// 4 when the reference did.
+///
 /// # Errors
-/// Any write or figure error; a model failing is not an error (it is in the summary).
-pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> AppResult<()> {
+/// Any write or figure error; a model failing is not an error (it is in the summary and the
+/// exit code).
+pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> AppResult<u8> {
     check_target(out)?;
     let outcome = run::run(scn)?;
     let staged = Staged::new(out)?;
@@ -72,7 +76,10 @@ pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> 
         },
         if has_report { ", report.html" } else { "" }
     );
-    Ok(())
+    Ok(crate::verdict::exit_code(
+        outcome.cic_failure.is_some(),
+        outcome.models.iter().any(|m| m.failure.is_some()),
+    ))
 }
 
 /// Prints a one-paragraph summary of a valid scenario.

@@ -19,6 +19,7 @@ mod scenario;
 mod summary;
 mod table;
 mod toml_util;
+mod verdict;
 
 use chain::scenario::ChainScenario;
 use clap::Parser;
@@ -31,30 +32,50 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
+/// Prints the preflight's warnings of a scenario, or refuses it.
+fn preflight(p: &verdict::Preflight, allow_unstable: bool) -> AppResult<()> {
+    for w in verdict::preflight(p, allow_unstable)? {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
+/// Runs the command; returns its exit code (see [`verdict`]: 0, or 3 and 4 for runs whose
+/// models or reference stopped).
+fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
     match cli.command {
         Command::Paper { out } => {
             let scn = Scenario::canonical()?;
+            preflight(&scn.preflight(), false)?;
             commands::simulate("paper", &scn, &out, started)
         }
-        Command::Simulate { file, out } => {
+        Command::Simulate {
+            file,
+            out,
+            allow_unstable,
+        } => {
             if is_urdf_scenario(&file) {
                 let scn = ChainScenario::load(&file)?;
+                preflight(&scn.preflight(), allow_unstable)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
                 return chain::simulate("simulate", &scn, &out, started);
             }
             let scn = Scenario::load(&file)?;
+            preflight(&scn.preflight(), allow_unstable)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
             commands::simulate("simulate", &scn, &out, started)
         }
-        Command::Check { file } => {
+        Command::Check { file, allow_unstable } => {
             if is_urdf_scenario(&file) {
-                print!("{}", chain::check_summary(&ChainScenario::load(&file)?));
-                return Ok(());
+                let scn = ChainScenario::load(&file)?;
+                preflight(&scn.preflight(), allow_unstable)?;
+                print!("{}", chain::check_summary(&scn));
+                return Ok(verdict::EXIT_OK);
             }
             let scn = Scenario::load(&file)?;
+            preflight(&scn.preflight(), allow_unstable)?;
             print!("{}", commands::check_summary(&scn));
-            Ok(())
+            Ok(verdict::EXIT_OK)
         }
         Command::Map(args) => {
             if args.chain.urdf.is_some() {
@@ -62,11 +83,11 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             } else {
                 print!("{}", commands::map(&args)?);
             }
-            Ok(())
+            Ok(verdict::EXIT_OK)
         }
         Command::Kinematics(args) => {
             print!("{}", kinematics::kinematics(&args)?);
-            Ok(())
+            Ok(verdict::EXIT_OK)
         }
         Command::Experiment { file, out } => {
             let exp = match &file {
@@ -75,7 +96,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             };
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
             print!("{}", experiment::command(&exp, &out, started)?);
-            Ok(())
+            Ok(verdict::EXIT_OK)
         }
         Command::Replay(args) => {
             let exp = match &args.scenario {
@@ -103,7 +124,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
                 "{}",
                 experiment::replay::command(&exp, mode, &args.log, &out, started)?
             );
-            Ok(())
+            Ok(verdict::EXIT_OK)
         }
     }
 }
@@ -118,7 +139,7 @@ fn main() -> ExitCode {
     let started = Instant::now();
     let cli = Cli::parse();
     match dispatch(cli, started) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())

@@ -325,10 +325,13 @@ fn failure_text(f: &FailureRecord) -> String {
     format!("at t = {} s: {}", num(f.time), escape(&f.reason))
 }
 
-/// Scientific notation with four significant digits (`1.234e-3`), `0` for zero.
+/// Scientific notation with four significant digits (`1.234e-3`), `0` for zero, `n/a` for a
+/// value that is not there (not comparable, `NaN`).
 pub(crate) fn sci(v: f64) -> String {
     if v == 0.0 {
         "0".to_string()
+    } else if !v.is_finite() {
+        "n/a".to_string()
     } else {
         format!("{v:.3e}")
     }
@@ -419,6 +422,7 @@ mod tests {
             final_error_norm: fin,
             min_singularity_measure: sing,
             failure,
+            comparable: true,
         }
     }
 

@@ -129,9 +129,43 @@ pub struct Scenario {
     pub methods: Vec<Method>,
     /// Singularity threshold of the joint models (dimensionless).
     pub singularity_threshold: f64,
+    /// 1-based line of `simulation.step`, for the stability preflight's messages.
+    pub step_line: usize,
+    /// 1-based line of each force pulse's `duration` (empty for a force log).
+    pub pulse_lines: Vec<usize>,
 }
 
 impl Scenario {
+    /// What the stability and pulse preflight needs ([`crate::verdict::preflight`]).
+    #[must_use]
+    pub fn preflight(&self) -> crate::verdict::Preflight<'_> {
+        let (pulses, log_interval) = match &self.force {
+            ScenarioForce::Segments(p) => (
+                p.segments()
+                    .iter()
+                    .zip(&self.pulse_lines)
+                    .enumerate()
+                    .map(|(i, (seg, &line))| (i, line, seg.end() - seg.start()))
+                    .collect(),
+                None,
+            ),
+            ScenarioForce::Log { samples, .. } => (
+                Vec::new(),
+                samples.times().windows(2).map(|w| w[1] - w[0]).reduce(f64::min),
+            ),
+        };
+        crate::verdict::Preflight {
+            file: &self.file,
+            step_line: self.step_line,
+            solver: self.solver,
+            step: self.step,
+            steps: self.steps(),
+            stability: impmap::integrate::stability::check(self.solver, self.step, &self.gains),
+            pulses,
+            log_interval,
+        }
+    }
+
     /// The canonical scenario embedded in the binary.
     ///
     /// # Errors
@@ -230,7 +264,7 @@ struct RawSegment {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawSimulation {
     solver: Option<Spanned<String>>,
-    step: Spanned<f64>,
+    pub(crate) step: Spanned<f64>,
     end_time: Spanned<f64>,
     output_interval: Option<Spanned<f64>>,
     methods: Option<Spanned<Vec<Spanned<String>>>>,
@@ -266,6 +300,13 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario
         output_interval,
         methods,
         singularity_threshold: threshold,
+        step_line: loc.line(raw.simulation.step.span().start),
+        pulse_lines: raw
+            .force
+            .segments
+            .as_ref()
+            .map(|segs| segs.iter().map(|s| loc.line(s.duration.span().start)).collect())
+            .unwrap_or_default(),
     })
 }
 

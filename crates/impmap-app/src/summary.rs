@@ -46,6 +46,9 @@ pub struct ModelSummary {
     pub min_singularity_measure: f64,
     /// `None` (null) or when and why the model stopped.
     pub failure: Option<FailureRecord>,
+    /// `false` when the CIC reference stopped: nothing can be compared with it, so every
+    /// error above is `null`.
+    pub comparable: bool,
 }
 
 /// The `cic` entry.
@@ -122,6 +125,20 @@ pub struct Summary {
     pub timing: TimingSummary,
 }
 
+/// `m` with every error against the (failed) reference replaced by NaN, written as `null`.
+fn not_comparable(mut m: ModelSummary) -> ModelSummary {
+    m.max_error_norm = f64::NAN;
+    m.max_error_x = f64::NAN;
+    m.max_error_y = f64::NAN;
+    m.final_error_norm = f64::NAN;
+    for w in &mut m.windows {
+        w.max_error_norm = f64::NAN;
+        w.max_error_x = f64::NAN;
+        w.max_error_y = f64::NAN;
+    }
+    m
+}
+
 /// Builds the summary of `out`, a run of `scn` by `command` (`paper` or `simulate`); `total`
 /// is the wall time so far.
 #[must_use]
@@ -151,6 +168,12 @@ pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -
                 final_error_norm: s.final_error_norm,
                 min_singularity_measure: s.min_singularity_measure,
                 failure: m.failure.clone(),
+                comparable: out.cic_failure.is_none(),
+            };
+            let summary = if summary.comparable {
+                summary
+            } else {
+                not_comparable(summary)
             };
             (m.method.label().to_string(), summary)
         })

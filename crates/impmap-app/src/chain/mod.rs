@@ -29,9 +29,12 @@ use summary::ChainSummary;
 
 /// Runs `scn` and writes every output into `out`; prints the summary table.
 ///
+/// Returns the exit code ([`crate::verdict::exit_code`]).
+///
 /// # Errors
-/// Any write or figure error; a model failing is not an error (it is in the summary).
-pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant) -> AppResult<()> {
+/// Any write or figure error; a model failing is not an error (it is in the summary and the
+/// exit code).
+pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant) -> AppResult<u8> {
     check_target(out)?;
     let outcome = run::run(scn)?;
     let staged = Staged::new(out)?;
@@ -70,7 +73,10 @@ pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant
         out.display(),
         figures.len()
     );
-    Ok(())
+    Ok(crate::verdict::exit_code(
+        outcome.cic_failure.is_some(),
+        outcome.models.iter().any(|m| m.failure.is_some()),
+    ))
 }
 
 /// A one-paragraph description of a valid URDF scenario (for `impmap check`).

@@ -173,9 +173,40 @@ pub struct ChainScenario {
     pub methods: Vec<Method>,
     /// Singularity threshold of the joint models (dimensionless).
     pub singularity_threshold: f64,
+    /// 1-based line of `simulation.step`, for the stability preflight's messages.
+    pub step_line: usize,
+    /// 1-based line of each force pulse's `duration`.
+    pub pulse_lines: Vec<usize>,
 }
 
 impl ChainScenario {
+    /// What the stability and pulse preflight needs ([`crate::verdict::preflight`]).
+    #[must_use]
+    pub fn preflight(&self) -> crate::verdict::Preflight<'_> {
+        use impmap::integrate::stability::check;
+        let stability = match &self.gains {
+            TaskGains::Pose(g) => check(self.solver, self.step, g),
+            TaskGains::Position(g) => check(self.solver, self.step, g),
+            TaskGains::Planar(g) => check(self.solver, self.step, g),
+        };
+        crate::verdict::Preflight {
+            file: &self.file,
+            step_line: self.step_line,
+            solver: self.solver,
+            step: self.step,
+            steps: self.steps(),
+            stability,
+            pulses: self
+                .pulses
+                .iter()
+                .zip(&self.pulse_lines)
+                .enumerate()
+                .map(|(i, (p, &line))| (i, line, p.duration))
+                .collect(),
+            log_interval: None,
+        }
+    }
+
     /// Whether scenario text `src` describes a URDF robot (`[robot]` has a `urdf` key); such
     /// text is read by [`ChainScenario::parse`], the rest by the planar reader.
     #[must_use]
@@ -421,6 +452,13 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainSce
         output_interval,
         methods,
         singularity_threshold: threshold,
+        step_line: loc.line(raw.simulation.step.span().start),
+        pulse_lines: raw
+            .force
+            .segments
+            .as_ref()
+            .map(|segs| segs.iter().map(|s| loc.line(s.duration.span().start)).collect())
+            .unwrap_or_default(),
     })
 }
 

@@ -74,6 +74,8 @@ pub struct ChainModelSummary {
     pub min_singularity_measure: f64,
     /// `null`, or when and why the model stopped.
     pub failure: Option<FailureRecord>,
+    /// `false` when the CIC reference stopped: every error above is then `null`.
+    pub comparable: bool,
 }
 
 /// The `cic` entry.
@@ -175,6 +177,32 @@ pub fn build(command: &str, scn: &ChainScenario, out: &ChainOutcome, total: Dura
                 final_rotation_error: m.final_rotation_error,
                 min_singularity_measure: m.min_singularity_measure,
                 failure: m.failure.clone(),
+                comparable: out.cic_failure.is_none(),
+            };
+            let s = if s.comparable {
+                s
+            } else {
+                // Nothing is compared with a reference that stopped: the errors are null.
+                let nan = |v: Option<f64>| v.map(|_| f64::NAN);
+                let axes = |a: BTreeMap<String, f64>| a.into_keys().map(|k| (k, f64::NAN)).collect();
+                ChainModelSummary {
+                    max_error_norm: f64::NAN,
+                    max_rotation_error: nan(s.max_rotation_error),
+                    max_error_axes: axes(s.max_error_axes),
+                    windows: s
+                        .windows
+                        .into_iter()
+                        .map(|w| ChainWindowSummary {
+                            max_error_norm: f64::NAN,
+                            max_rotation_error: nan(w.max_rotation_error),
+                            max_error_axes: axes(w.max_error_axes),
+                            ..w
+                        })
+                        .collect(),
+                    final_error_norm: f64::NAN,
+                    final_rotation_error: nan(s.final_rotation_error),
+                    ..s
+                }
             };
             (m.method.label().to_string(), s)
         })

@@ -1,6 +1,8 @@
 //! A scenario that drives SMM and CCT into the stretched-out singularity while CIC (and so
 //! LDMM) stays well inside the workspace: both failures are recorded with their time and
-//! reason, the run still succeeds, and every other result is written.
+//! reason, the run writes every result and exits with code 3 (a model failed); a diverging
+//! reference is refused before the run, and with `--allow-unstable` it is stopped with the
+//! reason, its models are marked not comparable and the exit code is 4.
 
 use crate::common;
 use common::*;
@@ -20,9 +22,10 @@ fn smm_and_cct_fail_at_the_singularity_and_the_rest_is_written() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("fold.toml"), scenario()).unwrap();
     let o = impmap(dir.path(), &["simulate", "fold.toml", "--out", "res"]);
-    assert!(
-        o.status.success(),
-        "a model failure is not a command failure: {}",
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "a model failure is exit code 3, with every output written: {}",
         stderr(&o)
     );
     let out = dir.path().join("res");
@@ -79,22 +82,57 @@ fn smm_and_cct_fail_at_the_singularity_and_the_rest_is_written() {
 }
 
 #[test]
-fn a_diverging_reference_is_reported_and_the_run_still_writes() {
+fn a_diverging_reference_is_refused_or_stopped_and_not_compared() {
     // Euler with h = 0.5 s is unstable for these gains (D_x/M_x = 10 /s, so h·|λ| ≈ 4.4 > 2):
-    // every model, CIC included, blows up or runs into a singularity.
+    // `check` and `simulate` refuse it, naming the step's line; with --allow-unstable every
+    // model, CIC included, blows up or runs into a singularity, and stops saying so.
     let dir = tempfile::tempdir().unwrap();
     let t = replace_line(CANONICAL, "solver =", "solver = \"ode1\"");
     let t = replace_line(&t, "step =", "step = 0.5");
     let t = replace_line(&t, "end_time =", "end_time = 400.0");
     let t = replace_line(&t, "output_interval =", "output_interval = 0.5");
-    std::fs::write(dir.path().join("d.toml"), t).unwrap();
-    let o = impmap(dir.path(), &["simulate", "d.toml", "--out", "res"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(dir.path().join("d.toml"), &t).unwrap();
+    let line = line_of(&t, "step = 0.5");
+    for args in [
+        &["check", "d.toml"][..],
+        &["simulate", "d.toml", "--out", "res"][..],
+    ] {
+        let o = impmap(dir.path(), args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        let want = format!(
+            "error: d.toml:{line}: `simulation.step`: h = 0.5 s is beyond the linear stability limit of ode1"
+        );
+        assert!(
+            stderr(&o).contains(&want) && stderr(&o).contains("choose step <= 2.0e-1"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!dir.path().join("res").exists());
+    }
+    let o = impmap(
+        dir.path(),
+        &["simulate", "d.toml", "--out", "res", "--allow-unstable"],
+    );
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: d.toml:") && stderr(&o).contains("beyond the linear stability limit")
+    );
     let s = summary(&dir.path().join("res"));
     let f = &s["cic"]["failure"];
-    assert!(f["reason"].as_str().unwrap().contains("non-finite"), "{f}");
+    let reason = f["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("non-finite") || reason.contains("diverged"),
+        "{f}"
+    );
     for m in ["SMM", "CCT", "LDMM"] {
-        assert!(!s["models"][m]["failure"].is_null(), "{m} should have stopped");
+        let model = &s["models"][m];
+        assert!(!model["failure"].is_null(), "{m} should have stopped");
+        // Nothing is compared with a reference that stopped.
+        assert_eq!(model["comparable"], false);
+        assert!(
+            model["max_error_norm"].is_null() && model["windows"][0]["max_error_x"].is_null(),
+            "{model}"
+        );
     }
     assert!(stderr(&o).contains("warning: the CIC reference stopped"));
     // After the reference failed, its cells are empty.
@@ -102,4 +140,67 @@ fn a_diverging_reference_is_reported_and_the_run_still_writes() {
     let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 801);
     assert!(rows[800][3].is_empty() && !rows[0][3].is_empty());
+}
+
+#[test]
+fn the_issue_stiff_scenario_no_longer_passes_as_a_result() {
+    // K = 1e5 N/m, ode4, h = 0.05 s: the reference used to reach 1.3e46 m with exit code 0.
+    let t = CANONICAL
+        .replace("stiffness = [100.0, 100.0]", "stiffness = [1e5, 1e5]")
+        .replace("solver = \"ode3\"", "solver = \"ode4\"");
+    let t = replace_line(&t, "step =", "step = 0.05");
+    let t = replace_line(&t, "end_time =", "end_time = 2.0");
+    let t = replace_line(&t, "output_interval =", "output_interval = 0.05");
+    let t = replace_line(&t, "methods =", "methods = [\"cct\"]");
+    let t = replace_line(&first_pulse_only(&t), "duration =", "duration = 1.0");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("k.toml"), &t).unwrap();
+    let o = impmap(dir.path(), &["check", "k.toml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let o = impmap(
+        dir.path(),
+        &["simulate", "k.toml", "--out", "res", "--allow-unstable"],
+    );
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let s = summary(&dir.path().join("res"));
+    assert!(
+        s["cic"]["failure"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("diverged"),
+        "{}",
+        s["cic"]
+    );
+    assert!(s["cic"]["peak_displacement"].as_f64().unwrap() < 1e6);
+    assert!(!s["models"]["CCT"]["failure"].is_null());
+    // Just beyond the limit (ode4's is 0.0291 s here) the run is only warned about.
+    let t = replace_line(&t, "step =", "step = 0.03");
+    let t = replace_line(&t, "end_time =", "end_time = 0.6");
+    let t = replace_line(&t, "output_interval =", "output_interval = 0.03");
+    std::fs::write(dir.path().join("w.toml"), &t).unwrap();
+    let o = impmap(dir.path(), &["check", "w.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: w.toml:") && stderr(&o).contains("beyond the linear stability limit"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_pulse_shorter_than_a_few_steps_is_warned_about() {
+    let t = replace_line(CANONICAL, "duration =", "duration = 0.0002");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.toml"), &t).unwrap();
+    let o = impmap(dir.path(), &["check", "p.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = format!(
+        "warning: p.toml:{}: `force.segments[0].duration`: 0.0002 s is 2.00 steps",
+        line_of(&t, "duration = 0.0002")
+    );
+    assert!(stderr(&o).contains(&want), "{}", stderr(&o));
+    // The canonical scenario is clean.
+    std::fs::write(dir.path().join("c.toml"), CANONICAL).unwrap();
+    let o = impmap(dir.path(), &["check", "c.toml"]);
+    assert!(o.status.success() && stderr(&o).is_empty(), "{}", stderr(&o));
 }
