@@ -27,10 +27,18 @@ use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
+use output::refuse_overwriting_inputs;
 use scenario::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// The fixed output files of `paper` and `simulate` (figures and the report aside).
+const SIMULATE_OUTPUTS: &[&str] = &["timeseries.csv", "summary.json", "scenario.toml"];
+/// The fixed output files of `experiment`.
+const EXPERIMENT_OUTPUTS: &[&str] = &["timeseries.csv", "summary.json", "experiment.toml"];
+/// The fixed output files of `replay`.
+const REPLAY_OUTPUTS: &[&str] = &["commands.csv", "summary.json", "timeseries.csv"];
 
 /// Prints the preflight's warnings of a scenario, or refuses it.
 fn preflight(p: &verdict::Preflight, allow_unstable: bool) -> AppResult<()> {
@@ -58,11 +66,17 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 let scn = ChainScenario::load(&file)?;
                 preflight(&scn.preflight(), allow_unstable)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+                refuse_overwriting_inputs(&out, SIMULATE_OUTPUTS, &[&file, &scn.urdf])?;
                 return chain::simulate("simulate", &scn, &out, started);
             }
             let scn = Scenario::load(&file)?;
             preflight(&scn.preflight(), allow_unstable)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+            let mut inputs: Vec<&std::path::Path> = vec![&file];
+            if let scenario::ScenarioForce::Log { path, .. } = &scn.force {
+                inputs.push(path);
+            }
+            refuse_overwriting_inputs(&out, SIMULATE_OUTPUTS, &inputs)?;
             commands::simulate("simulate", &scn, &out, started)
         }
         Command::Check { file, allow_unstable } => {
@@ -95,6 +109,9 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 None => experiment::config::Experiment::paper()?,
             };
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+            if let Some(f) = &file {
+                refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
+            }
             print!("{}", experiment::command(&exp, &out, started)?);
             Ok(verdict::EXIT_OK)
         }
@@ -120,6 +137,11 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     .map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
                 PathBuf::from("out").join(format!("replay-{stem}"))
             });
+            let mut inputs: Vec<&std::path::Path> = vec![&args.log];
+            if let Some(f) = &args.scenario {
+                inputs.push(f);
+            }
+            refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &inputs)?;
             print!(
                 "{}",
                 experiment::replay::command(&exp, mode, &args.log, &out, started)?

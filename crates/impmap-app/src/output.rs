@@ -48,6 +48,75 @@ pub fn check_target(target: &Path) -> AppResult<()> {
     }
 }
 
+/// The canonical form of `path`: itself when it exists, else its canonical parent joined with
+/// its name (an output that does not exist yet), else `path` as given.
+fn canonical(path: &Path) -> PathBuf {
+    if let Ok(c) = path.canonicalize() {
+        return c;
+    }
+    match (path.parent(), path.file_name()) {
+        (Some(parent), Some(name)) => {
+            let parent = if parent.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                parent
+            };
+            parent
+                .canonicalize()
+                .map_or_else(|_| path.to_path_buf(), |p| p.join(name))
+        }
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Whether a file called `name` may be among a command's outputs: one of `outputs`, or a
+/// figure (`.svg`, `.png`) or report (`.html`), whose names depend on the run.
+fn may_be_output(name: &std::ffi::OsStr, outputs: &[&str]) -> bool {
+    let name = name.to_string_lossy();
+    outputs.iter().any(|o| *o == name)
+        || [".svg", ".png", ".html"]
+            .iter()
+            .any(|ext| name.to_ascii_lowercase().ends_with(ext))
+}
+
+/// Refuses a run whose outputs in `out` would replace one of its `inputs` (the scenario, a
+/// force log, a recorded log): compared as canonical paths, so a symlink or `./` counts too.
+/// `outputs` names the command's fixed output files; figures and the report are covered by
+/// their extensions. Call it before the run, so nothing is computed in vain.
+///
+/// # Errors
+/// [`AppError::Usage`] naming the input and the output that would replace it.
+pub fn refuse_overwriting_inputs(out: &Path, outputs: &[&str], inputs: &[&Path]) -> AppResult<()> {
+    let out_dir = canonical(out);
+    for input in inputs {
+        let Ok(real) = input.canonicalize() else { continue };
+        // The input as named (its folder resolved) and the file it points to, if a symlink:
+        // either inside the output folder under an output's name is replaced by the run.
+        let named = match (input.parent(), input.file_name()) {
+            (Some(p), Some(n)) => canonical(if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            })
+            .join(n),
+            _ => real.clone(),
+        };
+        for candidate in [&named, &real] {
+            let (Some(parent), Some(name)) = (candidate.parent(), candidate.file_name()) else {
+                continue;
+            };
+            if parent == out_dir && may_be_output(name, outputs) {
+                return Err(AppError::Usage(format!(
+                    "{}: this input would be replaced by the output {}; choose another --out folder or move the input",
+                    input.display(),
+                    out.join(name).display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Staged {
     /// Creates the staging folder for the output folder `target`: inside `target` when it
     /// already exists (so the final renames never cross a file system, even when `target` is a

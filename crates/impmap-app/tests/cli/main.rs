@@ -13,6 +13,7 @@ mod experiment_bad_config;
 mod experiment_findings;
 mod force_log;
 mod output_folder;
+mod outputs_keep_inputs;
 mod paper_outputs;
 mod replay_log;
 mod results_schema;
