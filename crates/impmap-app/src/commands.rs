@@ -2,7 +2,7 @@
 
 use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
-use crate::output::{check_target, write_atomic, Staged};
+use crate::output::{write_atomic, Staged};
 use crate::record::rows;
 use crate::scenario::{Scenario, ScenarioForce};
 use crate::{export, plots, report, run, summary, table};
@@ -27,9 +27,9 @@ use std::time::Instant;
 /// Any write or figure error; a model failing is not an error (it is in the summary and the
 /// exit code).
 pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> AppResult<u8> {
-    check_target(out)?;
-    let outcome = run::run(scn)?;
+    // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
+    let outcome = run::run(scn)?;
     let dir = staged.dir();
     let csv = export::timeseries_csv(&outcome.record)?;
     write_atomic(&dir.join("timeseries.csv"), &csv)?;

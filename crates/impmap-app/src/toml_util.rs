@@ -364,6 +364,27 @@ pub(crate) fn file_name(loc: &Locator, name: &Option<Spanned<String>>, example: 
             format!("must be a non-empty name without path separators, e.g. \"{example}\""),
         ));
     }
+    // The name becomes the default output folder: it must be a valid file name everywhere.
+    if let Some(c) = s.chars().find(|c| c.is_control()) {
+        return Err(loc.err(
+            n.span(),
+            "name",
+            format!(
+                "contains the control character {:?}; it names the output folder, so use letters, digits, '-', '_' or spaces, e.g. \"{example}\"",
+                c
+            ),
+        ));
+    }
+    if s.len() > 255 {
+        return Err(loc.err(
+            n.span(),
+            "name",
+            format!(
+                "is {} bytes long; it names the output folder, which most file systems limit to 255 bytes",
+                s.len()
+            ),
+        ));
+    }
     Ok(s.to_string())
 }
 

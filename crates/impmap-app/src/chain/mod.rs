@@ -16,7 +16,7 @@ pub mod summary;
 
 use crate::error::{AppError, AppResult};
 use crate::export;
-use crate::output::{check_target, write_atomic, Staged};
+use crate::output::{write_atomic, Staged};
 use crate::plots::Figure;
 use crate::report::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,
@@ -35,9 +35,9 @@ use summary::ChainSummary;
 /// Any write or figure error; a model failing is not an error (it is in the summary and the
 /// exit code).
 pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant) -> AppResult<u8> {
-    check_target(out)?;
-    let outcome = run::run(scn)?;
+    // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
+    let outcome = run::run(scn)?;
     let dir = staged.dir();
     let csv = export::timeseries_csv(&outcome.record)?;
     write_atomic(&dir.join("timeseries.csv"), &csv)?;

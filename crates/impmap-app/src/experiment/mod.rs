@@ -22,7 +22,7 @@ pub mod run;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{check_target, write_atomic, Staged};
+use crate::output::{write_atomic, Staged};
 use crate::table::{render, sci};
 use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};
@@ -52,7 +52,8 @@ pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]
 /// # Errors
 /// Any write or figure error; a run that stops early is not an error (it is in the summary).
 pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<String> {
-    check_target(out)?;
+    // The staging folder first: an output folder that cannot be written fails before the run.
+    let staged = Staged::new(out)?;
     let runs = run::run_experiment(exp)?;
     let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
     let x0 = runs.first().map_or([0.0; 2], |r| r.x_twin[0]);
@@ -63,7 +64,6 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<Stri
     let imps = impedances(exp, &runs);
     let pairs: Vec<(&RunSeries, &[[[f64; 4]; 3]])> =
         runs.iter().zip(&imps).map(|(r, i)| (r, &i[..])).collect();
-    let staged = Staged::new(out)?;
     let dir = staged.dir();
     write_atomic(
         &dir.join("timeseries.csv"),

@@ -18,7 +18,7 @@ use super::run::{mode_label, run_mode, ForceSource, RunSeries};
 use super::summary::{experiment_input, model_step, plant_name, stats, RunStats};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
-use crate::output::{check_target, write_atomic, Staged};
+use crate::output::{write_atomic, Staged};
 use crate::provenance::{LogRecord, Provenance};
 use crate::scenario::read_force_rows;
 use crate::summary::TimingSummary;
@@ -341,10 +341,10 @@ pub fn command(
     out: &Path,
     started: Instant,
 ) -> AppResult<String> {
-    check_target(out)?;
+    // The staging folder first: an output folder that cannot be written fails before the run.
+    let staged = Staged::new(out)?;
     let log = read_log(log_path)?;
     let r = replay(exp, mode, &log)?;
-    let staged = Staged::new(out)?;
     write_atomic(&staged.dir().join("commands.csv"), &commands_csv(&r))?;
     let value = build_summary(exp, &r, &log, started.elapsed().as_secs_f64()).to_json();
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;

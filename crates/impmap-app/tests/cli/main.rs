@@ -9,6 +9,7 @@ mod common;
 
 mod bad_scenarios;
 mod check_and_map;
+mod early_failures;
 mod experiment_bad_config;
 mod experiment_findings;
 mod force_log;
