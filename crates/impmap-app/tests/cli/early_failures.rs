@@ -43,7 +43,7 @@ fn unsafe_names_are_refused_by_check_and_simulate() {
             &["check", "n.toml"][..],
             &["simulate", "n.toml", "--out", "res"][..],
         ] {
-            fails_at("n.toml", &t, args, &line, &format!("`name`: "));
+            fails_at("n.toml", &t, args, &line, "`name`: ");
             let dir = tempfile::tempdir().unwrap();
             std::fs::write(dir.path().join("n.toml"), &t).unwrap();
             let o = impmap(dir.path(), args);
