@@ -493,11 +493,12 @@ fn build_controller(
         None => 1,
         Some(s) => {
             let n = *s.get_ref();
-            if !(1..=1000).contains(&n) {
+            let max = impmap::control::MAX_SUBSTEPS;
+            if !(1..=max as i64).contains(&n) {
                 return Err(loc.err(
                     s.span(),
                     "controller.substeps",
-                    format!("{n} is not in 1..=1000; expected solver steps per control cycle"),
+                    format!("{n} is not in 1..={max}; expected solver steps per control cycle"),
                 ));
             }
             n as usize

@@ -29,6 +29,10 @@ pub const DEFAULT_MAX_DT: f64 = 0.05;
 /// its own task position when a CIC-mode controller is built.
 pub const IK_CHECK_TOL: f64 = 1e-9;
 
+/// Most solver steps per control cycle ([`ControllerConfig::substeps`]): beyond this one
+/// update no longer fits a real-time cycle (1e8 sub-steps took 11 s for one "1 kHz" update).
+pub const MAX_SUBSTEPS: usize = 1000;
+
 /// What the controller integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -60,7 +64,7 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     pub equilibrium: Vector<N>,
     /// Fixed-step solver for one cycle (default [`Solver::Ode3`], the paper's).
     pub solver: Solver,
-    /// Solver steps per cycle, `≥ 1` (default 1): each takes `dt / substeps`, with the
+    /// Solver steps per cycle, `1 ..= MAX_SUBSTEPS` (default 1): each takes `dt / substeps`, with the
     /// cycle's force held (zero-order hold).
     pub substeps: usize,
     /// Force sensor processing (default: none).
@@ -366,13 +370,18 @@ where
                 "joint positions must be finite [rad]".into(),
             ));
         }
-        if substeps == 0 {
-            return Err(invalid("substeps", "must be at least 1".into()));
+        if !(1..=MAX_SUBSTEPS).contains(&substeps) {
+            return Err(invalid(
+                "substeps",
+                format!("{substeps} is not in 1..={MAX_SUBSTEPS}; expected solver steps per control cycle"),
+            ));
         }
-        if !(stop.is_finite() && stop >= 0.0) {
+        if !(stop.is_finite() && (0.0..1.0).contains(&stop)) {
             return Err(invalid(
                 "singularity_threshold",
-                format!("{stop} is not a finite number >= 0"),
+                format!(
+                    "{stop} is not in [0, 1); the measure is 1 at the reference pose and 0 at a singularity"
+                ),
             ));
         }
         if !(warn.is_finite() && warn > stop) {

@@ -107,7 +107,7 @@ pub mod wrench;
 pub use blend::{GainBlend, BLEND_SNAP_TOL};
 pub use controller::{
     Controller, ControllerConfig, ControllerModel, ControllerState, Input, Mode, Output,
-    DEFAULT_GAIN_TIME_CONSTANT, DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL,
+    DEFAULT_GAIN_TIME_CONSTANT, DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL, MAX_SUBSTEPS,
 };
 pub use design::damping_from_ratio;
 pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};

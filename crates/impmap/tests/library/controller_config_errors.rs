@@ -32,6 +32,13 @@ where
 }
 
 #[test]
+fn the_largest_valid_substeps_is_accepted() {
+    let mut c = base(Mode::Joint(Method::Ldmm));
+    c.substeps = impmap::control::MAX_SUBSTEPS;
+    assert!(Controller::new(c).is_ok());
+}
+
+#[test]
 fn each_invalid_field_is_named() {
     let modify = |f: &dyn Fn(&mut Cfg)| {
         let mut c = base(Mode::Joint(Method::Ldmm));
@@ -39,6 +46,16 @@ fn each_invalid_field_is_named() {
         field_of(c)
     };
     assert_eq!(modify(&|c| c.substeps = 0), "substeps");
+    // The CLI's limit is the library's: 1e8 sub-steps made one "1 kHz" update take 11 s.
+    assert_eq!(modify(&|c| c.substeps = 100_000_000), "substeps");
+    assert_eq!(
+        modify(&|c| c.substeps = impmap::control::MAX_SUBSTEPS + 1),
+        "substeps"
+    );
+    assert_eq!(
+        modify(&|c| c.singularity_threshold = 1.0),
+        "singularity_threshold"
+    );
     assert_eq!(
         modify(&|c| c.singularity_threshold = -1e-3),
         "singularity_threshold"
