@@ -44,11 +44,12 @@ pub enum Command {
         #[arg(long)]
         allow_unstable: bool,
     },
-    /// Validate a scenario file without running it; prints a short summary when it is valid,
+    /// Validate an input without running it: a scenario (planar or URDF), an experiment file
+    /// or a force log, told apart by content. Prints what the run would do when it is valid,
     /// or the first error with its file, line and key. Warns about a step beyond the solver's
     /// stability limit and about pulses too short for the step.
     Check {
-        /// The scenario file (TOML).
+        /// The scenario, experiment (TOML) or force-log (CSV) file.
         #[arg(value_name = "FILE")]
         file: PathBuf,
         /// Accept a step that would make the run diverge (reported as a warning instead).

@@ -80,6 +80,28 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             commands::simulate("simulate", &scn, &out, started)
         }
         Command::Check { file, allow_unstable } => {
+            match input_kind(&file) {
+                InputKind::Experiment => {
+                    let exp = experiment::config::Experiment::load(&file)?;
+                    print!("{}", check_experiment(&exp));
+                    return Ok(verdict::EXIT_OK);
+                }
+                InputKind::ForceLog => {
+                    let log = experiment::replay::read_log(&file)?;
+                    let t = log.force.times();
+                    println!(
+                        "OK: {}: a force log (t,Fx,Fy) of {} samples over {:.6} s, from t = {} s (last row on line {}); `impmap replay {}` feeds it through the controller, or a scenario's force.csv names it",
+                        log.file,
+                        t.len(),
+                        t.last().copied().unwrap_or(0.0),
+                        log.t0,
+                        log.last_line,
+                        file.display()
+                    );
+                    return Ok(verdict::EXIT_OK);
+                }
+                InputKind::Scenario => {}
+            }
             if is_urdf_scenario(&file) {
                 let scn = ChainScenario::load(&file)?;
                 preflight(&scn.preflight(), allow_unstable)?;
@@ -149,6 +171,55 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             Ok(verdict::EXIT_OK)
         }
     }
+}
+
+/// What `impmap check` was given.
+enum InputKind {
+    /// A scenario (planar or URDF).
+    Scenario,
+    /// An experiment file (it has the experiment's `[controller]`, `[plant]` or `[operator]`).
+    Experiment,
+    /// A force log (CSV, not TOML, with a `t,Fx,Fy` header).
+    ForceLog,
+}
+
+/// The kind of the file at `path`, from its extension and content; a file that cannot be read
+/// is left to the scenario reader, whose error names it.
+fn input_kind(path: &std::path::Path) -> InputKind {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return InputKind::Scenario;
+    };
+    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    let header = text
+        .lines()
+        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .unwrap_or("");
+    if is_csv || header.replace(' ', "").eq_ignore_ascii_case("t,fx,fy") {
+        return InputKind::ForceLog;
+    }
+    match toml::from_str::<toml::Table>(&text) {
+        Ok(t)
+            if ["controller", "plant", "operator"]
+                .iter()
+                .any(|k| t.contains_key(*k)) =>
+        {
+            InputKind::Experiment
+        }
+        _ => InputKind::Scenario,
+    }
+}
+
+/// What `check` says about a valid experiment file.
+fn check_experiment(exp: &experiment::config::Experiment) -> String {
+    let methods: Vec<&str> = exp.methods.iter().map(|m| m.label()).collect();
+    format!(
+        "OK: {}: experiment `{}`: the admittance controller with {} on the simulated robot, each run beside its own CIC twin, {} s, output every {} s\n",
+        exp.file,
+        exp.name,
+        methods.join(", "),
+        exp.end_time,
+        exp.output_interval
+    )
 }
 
 /// Whether the scenario file at `path` names a URDF robot; an unreadable file is left to the
