@@ -125,6 +125,10 @@ pub struct ReplayArgs {
     /// Robot: the ideal plant, or the experiment file's own plant.
     #[arg(long, value_enum, default_value_t = ReplayPlant::Ideal)]
     pub plant: ReplayPlant,
+    /// Write every K-th control cycle to commands.csv (and the last); the summary still covers
+    /// every cycle. For long logs: a 1e7-cycle replay is 4 GB of CSV at K = 1.
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: u64,
 }
 
 /// The unit of joint angles on the command line.

@@ -30,7 +30,6 @@
 
 use crate::error::{AppError, AppResult};
 use crate::record::{MatrixKind, ModelSeries, RunRecord};
-use std::fmt::Write as _;
 
 /// Names of the `dim` task coordinates: `x`, `y` for a 2-D task, else `x1` … `x<dim>`.
 #[must_use]
@@ -114,20 +113,27 @@ fn model_values(s: &ModelSeries, i: usize, out: &mut Vec<f64>) {
     }
 }
 
-/// `timeseries.csv` of `rec` as bytes. Numbers are written in Rust's shortest round-trip form;
+/// `timeseries.csv` of `rec` as bytes (for small records and tests; the commands stream it
+/// with [`write_timeseries_csv`]). Numbers are written in their shortest round-trip form;
 /// non-finite values and samples after a model's failure are empty cells.
 ///
 /// # Errors
 /// [`AppError::Usage`] if the CSV encoder fails (it writes to memory, so only on a defect).
+#[cfg(test)]
 pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
+    let capacity = rec.t.len() * timeseries_header(rec).len() * 12;
+    timeseries_into(rec, Vec::with_capacity(capacity))
+}
+
+/// Streams `timeseries.csv` of `rec` into `w` (see [`numeric_csv_into`]).
+fn timeseries_into<W: std::io::Write>(rec: &RunRecord, w: W) -> AppResult<W> {
     let header = timeseries_header(rec);
     let widths: Vec<usize> = rec
         .models
         .iter()
         .map(|m| model_columns(&m.series, &rec.coordinates).len())
         .collect();
-    let capacity = rec.t.len() * header.len() * 12;
-    numeric_csv("timeseries.csv", &header, 0..rec.t.len(), capacity, |i, vals| {
+    numeric_csv_into(w, "timeseries.csv", &header, 0..rec.t.len(), |i, vals| {
         vals.push(rec.t[i]);
         vals.extend_from_slice(rec.force(i));
         vals.extend_from_slice(rec.cic_x(i));
@@ -142,8 +148,7 @@ pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
 }
 
 /// A CSV file of numbers, as bytes: the `header` row, then one row for each index of `rows`
-/// whose cells `fill` pushes (one per header column). Numbers are written in Rust's shortest
-/// round-trip form; a non-finite value is an empty cell. `capacity` presizes the buffer [bytes].
+/// whose cells `fill` pushes (one per header column). See [`numeric_csv_into`].
 ///
 /// # Errors
 /// [`AppError::Usage`] naming `name` if the CSV encoder fails (it writes to memory, so only on
@@ -153,25 +158,57 @@ pub(crate) fn numeric_csv(
     header: &[String],
     rows: impl Iterator<Item = usize>,
     capacity: usize,
-    mut fill: impl FnMut(usize, &mut Vec<f64>),
+    fill: impl FnMut(usize, &mut Vec<f64>),
 ) -> AppResult<Vec<u8>> {
-    let enc = |e: &dyn std::fmt::Display| AppError::Usage(format!("encoding {name}: {e}"));
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::with_capacity(capacity));
+    numeric_csv_into(Vec::with_capacity(capacity), name, header, rows, fill)
+}
+
+/// Streams a CSV file of numbers into `w`: the `header` row, then one row for each index of
+/// `rows` whose cells `fill` pushes. Numbers are written in their shortest round-trip form
+/// (`ryu`: `0.1`, `1e-7`, `20.0`); a non-finite value is an empty cell. Memory stays flat
+/// whatever the number of rows: only one row is held at a time.
+///
+/// # Errors
+/// [`AppError::Usage`] naming `name` when writing fails.
+pub(crate) fn numeric_csv_into<W: std::io::Write>(
+    w: W,
+    name: &str,
+    header: &[String],
+    rows: impl Iterator<Item = usize>,
+    mut fill: impl FnMut(usize, &mut Vec<f64>),
+) -> AppResult<W> {
+    let enc = |e: &dyn std::fmt::Display| AppError::Usage(format!("writing {name}: {e}"));
+    let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(w);
     w.write_record(header).map_err(|e| enc(&e))?;
     let mut vals: Vec<f64> = Vec::with_capacity(header.len());
-    let mut cell = String::with_capacity(32);
+    let mut fmt = ryu::Buffer::new();
     for i in rows {
         vals.clear();
         fill(i, &mut vals);
         for v in &vals {
-            cell.clear();
             if v.is_finite() {
-                // Writing into a String cannot fail.
-                let _ = write!(cell, "{v}");
+                w.write_field(fmt.format_finite(*v)).map_err(|e| enc(&e))?;
+            } else {
+                w.write_field(b"").map_err(|e| enc(&e))?;
             }
-            w.write_field(cell.as_bytes()).map_err(|e| enc(&e))?;
         }
         w.write_record(None::<&[u8]>).map_err(|e| enc(&e))?;
     }
     w.into_inner().map_err(|e| enc(&e))
+}
+
+/// Writes `timeseries.csv` of `rec` to `path`, streamed into a temporary file that is renamed
+/// into place (whole or not at all).
+///
+/// # Errors
+/// [`AppError::Io`] naming `path`.
+pub fn write_timeseries_csv(rec: &RunRecord, path: &std::path::Path) -> AppResult<()> {
+    crate::output::write_atomic_with(path, ".csv", |tmp| {
+        let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
+        let w = timeseries_into(rec, w)?;
+        w.into_inner().map(|_| ()).map_err(|e| AppError::Io {
+            path: path.to_path_buf(),
+            source: e.into_error(),
+        })
+    })
 }

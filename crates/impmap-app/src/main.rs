@@ -166,7 +166,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &inputs)?;
             print!(
                 "{}",
-                experiment::replay::command(&exp, mode, &args.log, &out, started)?
+                experiment::replay::command(&exp, mode, &args.log, &out, args.every as usize, started)?
             );
             Ok(verdict::EXIT_OK)
         }

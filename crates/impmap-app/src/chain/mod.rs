@@ -39,8 +39,7 @@ pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant
     let staged = Staged::new(out)?;
     let outcome = run::run(scn)?;
     let dir = staged.dir();
-    let csv = export::timeseries_csv(&outcome.record)?;
-    write_atomic(&dir.join("timeseries.csv"), &csv)?;
+    export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
     let figures = figures::write_figures(&outcome, dir)?;
     let summary = summary::build(command, scn, &outcome, started.elapsed());

@@ -137,23 +137,31 @@ pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
     })
 }
 
-/// `commands.csv` of a replay: one row per control cycle (see [`COMMAND_COLUMNS`]; `t` is the
-/// log's own time, `flags` the status names joined by `|`).
-#[must_use]
-pub fn commands_csv(r: &Replay) -> Vec<u8> {
+/// Streams `commands.csv` of a replay into `out`: one row per `every` control cycles, the
+/// last cycle always included (see [`COMMAND_COLUMNS`]; `t` is the log's own time, `flags` the
+/// status names joined by `|`). Numbers are in their shortest round-trip form (`ryu`), empty
+/// when not finite; one row is formatted at a time, so memory stays flat.
+///
+/// # Errors
+/// The writer's error.
+pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: W) -> std::io::Result<W> {
     let s = &r.series;
-    let mut out = String::with_capacity(s.len() * 260);
-    out.push_str(&COMMAND_COLUMNS.join(","));
-    out.push('\n');
-    let put = |out: &mut String, v: f64| {
-        if v.is_finite() {
-            let _ = write!(out, "{v},");
-        } else {
-            out.push(',');
-        }
-    };
-    for i in 0..s.len() {
-        put(&mut out, r.t0 + s.t[i]);
+    let every = every.max(1);
+    let mut line = String::with_capacity(512);
+    let mut fmt = ryu::Buffer::new();
+    line.push_str(&COMMAND_COLUMNS.join(","));
+    line.push('\n');
+    out.write_all(line.as_bytes())?;
+    let n = s.len();
+    for i in (0..n).filter(|&i| i % every == 0 || i + 1 == n) {
+        line.clear();
+        let mut put = |line: &mut String, v: f64| {
+            if v.is_finite() {
+                line.push_str(fmt.format_finite(v));
+            }
+            line.push(',');
+        };
+        put(&mut line, r.t0 + s.t[i]);
         for a in [
             s.force_raw[i],
             s.force[i],
@@ -163,25 +171,26 @@ pub fn commands_csv(r: &Replay) -> Vec<u8> {
             s.x_cmd[i],
             s.x_twin[i],
         ] {
-            put(&mut out, a[0]);
-            put(&mut out, a[1]);
+            put(&mut line, a[0]);
+            put(&mut line, a[1]);
         }
         for a in [s.command_error(i), s.q[i], s.error(i)] {
-            put(&mut out, a[0]);
-            put(&mut out, a[1]);
+            put(&mut line, a[0]);
+            put(&mut line, a[1]);
         }
         let bits = s.status[i];
         let status = status_of(bits);
-        let _ = write!(out, "{bits},{},", u8::from(status.is_held()));
-        for (k, n) in status.names().enumerate() {
+        let _ = write!(line, "{bits},{},", u8::from(status.is_held()));
+        for (k, name) in status.names().enumerate() {
             if k > 0 {
-                out.push('|');
+                line.push('|');
             }
-            out.push_str(n);
+            line.push_str(name);
         }
-        out.push('\n');
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
     }
-    out.into_bytes()
+    Ok(out)
 }
 
 /// The status with the given bits.
@@ -339,13 +348,24 @@ pub fn command(
     mode: Mode,
     log_path: &Path,
     out: &Path,
+    every: usize,
     started: Instant,
 ) -> AppResult<String> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
     let log = read_log(log_path)?;
     let r = replay(exp, mode, &log)?;
-    write_atomic(&staged.dir().join("commands.csv"), &commands_csv(&r))?;
+    let path = staged.dir().join("commands.csv");
+    crate::output::write_atomic_with(&path, ".csv", |tmp| {
+        let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
+        write_commands_csv(&r, every, w)
+            .and_then(|w| w.into_inner().map_err(std::io::IntoInnerError::into_error))
+            .map(|_| ())
+            .map_err(|source| AppError::Io {
+                path: path.clone(),
+                source,
+            })
+    })?;
     let value = build_summary(exp, &r, &log, started.elapsed().as_secs_f64()).to_json();
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');

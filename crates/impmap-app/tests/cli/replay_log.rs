@@ -142,3 +142,48 @@ fn a_rotated_sensor_frame_is_turned_into_the_base_frame() {
         last[col("y_cmd")]
     );
 }
+
+/// `--every K` writes every K-th cycle and the last, the same numbers as the full file at
+/// those cycles (shortest round-trip form), with the summary of every cycle; `--every 0` is a
+/// usage error.
+#[test]
+fn every_k_decimates_commands_csv_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, out_full) = replay(dir.path(), EXAMPLE, &[]);
+    assert!(full.status.success(), "{}", stderr(&full));
+    let all = std::fs::read_to_string(out_full.join("commands.csv")).unwrap();
+    let sum_full = summary(&out_full);
+    let d2 = tempfile::tempdir().unwrap();
+    let (o, out) = replay(d2.path(), EXAMPLE, &["--every", "7"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let some = std::fs::read_to_string(out.join("commands.csv")).unwrap();
+    let rows: Vec<&str> = all.lines().collect();
+    let kept: Vec<&str> = some.lines().collect();
+    assert_eq!(kept[0], rows[0], "header");
+    let n = rows.len() - 1;
+    assert_eq!(kept.len() - 1, n.div_ceil(7) + usize::from((n - 1) % 7 != 0));
+    for (k, line) in kept[1..kept.len() - 1].iter().enumerate() {
+        assert_eq!(*line, rows[1 + 7 * k], "row {k}");
+    }
+    assert_eq!(kept.last(), rows.last());
+    // Every number in the file reads back as written.
+    for cell in rows[1].split(',').take(20).filter(|c| !c.is_empty()) {
+        let v: f64 = cell.parse().unwrap();
+        assert_eq!(
+            ryu::Buffer::new().format(v),
+            cell,
+            "not shortest round-trip: {cell}"
+        );
+    }
+    let strip = |mut v: serde_json::Value| {
+        v["LDMM"].as_object_mut().unwrap().remove("integration_seconds");
+        v
+    };
+    assert_eq!(
+        strip(summary(&out)["models"].clone()),
+        strip(sum_full["models"].clone()),
+        "the summary covers every cycle"
+    );
+    let (bad, _) = replay(d2.path(), EXAMPLE, &["--every", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
