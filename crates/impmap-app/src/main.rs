@@ -1,29 +1,13 @@
 //! `impmap`: reproduce the paper's simulation and its hardware experiment, run scenario files,
 //! replay recorded force logs, and print the joint-space impedance of each mapping method.
-//! See `impmap --help`.
-
-mod cli;
-mod commands;
-mod error;
-mod experiment;
-mod export;
-mod kinematics;
-mod output;
-mod plots;
-mod provenance;
-mod record;
-mod report;
-mod run;
-mod scenario;
-mod summary;
-mod table;
-mod toml_util;
+//! See `impmap --help`. Everything but the dispatch lives in the library crate `impmap_app`.
 
 use clap::Parser;
 use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
+use impmap_app::{cli, commands, error, experiment, kinematics, scenario};
 use scenario::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
