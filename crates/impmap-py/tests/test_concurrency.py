@@ -54,10 +54,15 @@ def test_two_threads_are_faster_than_sequential():
         pytest.skip("needs two cores")
     impmap.simulate()  # warm up
     results = []
-    # The machine is shared: measure up to three times and require one clear win.
-    for _ in range(3):
+    # The machine may be shared with builds: measure up to five times and require one clear
+    # win (with the GIL held the ratio would be about 1; on two idle cores it is about 0.55).
+    for attempt in range(5):
         sequential, parallel = measure(3)
-        results.append((sequential, parallel))
+        results.append((round(sequential, 3), round(parallel, 3)))
         if parallel < 0.85 * sequential:
             return
-    raise AssertionError(f"two threads were not faster than sequential (s, s): {results}")
+        time.sleep(0.5 * (attempt + 1))
+    load = os.getloadavg()
+    raise AssertionError(
+        f"two threads were not faster than sequential ((sequential, parallel) s: {results}; load average {load})"
+    )
