@@ -403,6 +403,13 @@ pub(crate) fn one_state<const N: usize, const M: usize>(
     qd: Option<&Bound<'_, PyAny>>,
     wrench: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Vector<N>, Vector<N>, Vector<M>)> {
+    if let (Some(qv), Some(qdv), Some(wv)) = (
+        crate::arrays::fast_vec::<N>(q),
+        crate::arrays::fast_opt_vec::<N>(qd),
+        crate::arrays::fast_opt_vec::<M>(wrench),
+    ) {
+        return Ok((qv, qdv, wv));
+    }
     let one = |name: &str, k: usize| format!("`{name}` must have shape ({k},) here (one state)");
     let q = state_arg(q, "q", N)?;
     if q.batch.is_some() {
