@@ -49,6 +49,11 @@ n = 200_000
 times = timeit.repeat(lambda: arm.kinematics(q, qd, f), number=n, repeat=args.repeat)
 print(f"   kinematics median {statistics.median(times) / n * 1e6:.3f} us")
 
+ctrl = impmap.Controller(arm, "ldmm", impmap.CartesianGains([25.0, 25.0], [125.0, 125.0], [50.0, 50.0]), np.array([0.0, np.pi / 2]))
+w = np.array([0.0, -10.0])
+times = timeit.repeat(lambda: ctrl.update(w, 1e-3), number=n, repeat=args.repeat)
+print(f"   Controller.update (ldmm) median {statistics.median(times) / n * 1e6:.3f} us")
+
 print("\n2. map_to_joint, batch of 1e6 states (planar 2R), one call:")
 rng = np.random.default_rng(0)
 Q = rng.uniform(-np.pi, np.pi, (1_000_000, 2))

@@ -225,6 +225,35 @@ pub(crate) fn load<const K: usize>(rows: &ArrayView2<'_, f64>, i: usize) -> Vect
     Vector::<K>::from_fn(|j, _| rows[[r, j]])
 }
 
+/// The rows of a per-state argument for a hot loop: a plain row-major slice when the array is
+/// C-contiguous (most inputs), else the strided view.
+pub(crate) enum Rows<'a> {
+    Slice { data: &'a [f64], single: bool },
+    View(ArrayView2<'a, f64>),
+}
+
+impl<'a> Rows<'a> {
+    pub(crate) fn new(v: ArrayView2<'a, f64>) -> Self {
+        let single = v.nrows() == 1;
+        match v.to_slice() {
+            Some(data) => Rows::Slice { data, single },
+            None => Rows::View(v),
+        }
+    }
+
+    /// Row `i` (row 0 when there is a single row) as a vector.
+    #[inline(always)]
+    pub(crate) fn load<const K: usize>(&self, i: usize) -> Vector<K> {
+        match self {
+            Rows::Slice { data, single } => {
+                let r = if *single { 0 } else { i };
+                Vector::<K>::from_column_slice(&data[r * K..(r + 1) * K])
+            }
+            Rows::View(v) => load::<K>(v, i),
+        }
+    }
+}
+
 /// Reads a `rows × cols` matrix argument, checked finite.
 pub(crate) fn matrix_arg<const R: usize, const C: usize>(
     obj: &Bound<'_, PyAny>,

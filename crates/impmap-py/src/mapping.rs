@@ -1,5 +1,6 @@
 //! `map_to_joint` and `map_to_cartesian`, for one state or a batch of states in one call.
 
+use crate::arrays::Rows;
 use crate::arrays::{
     array_in, batch_len, check_finite, fast_opt_vec, fast_vec, load, matrix_out, new_array, opt_state_arg,
     shape_str, state_arg, write_row_major, StateArg,
@@ -172,23 +173,23 @@ where
                 "output arrays are not contiguous",
             ));
         };
-        let qr = q.rows();
-        let qdr = qd.map(StateArg::rows);
-        let wr = w.map(StateArg::rows);
+        let qr = Rows::new(q.rows());
+        let qdr = qd.map(|a| Rows::new(a.rows()));
+        let wr = w.map(|a| Rows::new(a.rows()));
         let mut work = move || {
             let mut kin = KinematicState::<N, M, R::Pose>::default();
-            for i in 0..count {
-                let qv = load::<N>(&qr, i);
-                let qdv = qdr.as_ref().map_or_else(Vector::zeros, |a| load::<N>(a, i));
-                let wv = wr.as_ref().map_or_else(Vector::zeros, |a| load::<M>(a, i));
+            let outs = sm
+                .chunks_exact_mut(N * N)
+                .zip(sd.chunks_exact_mut(N * N))
+                .zip(sk.chunks_exact_mut(N * kc))
+                .take(count);
+            for (i, ((om, od), ok)) in outs.enumerate() {
+                let qv = qr.load::<N>(i);
+                let qdv = qdr.as_ref().map_or_else(Vector::zeros, |a| a.load::<N>(i));
+                let wv = wr.as_ref().map_or_else(Vector::zeros, |a| a.load::<M>(i));
                 r.kinematic_state_into(&qv, &qdv, &wv, &mut kin);
                 let imp = impmap::mapping::map_to_joint(method, &kin, cart);
-                write_joint(
-                    &imp,
-                    &mut sm[i * N * N..(i + 1) * N * N],
-                    &mut sd[i * N * N..(i + 1) * N * N],
-                    &mut sk[i * N * kc..(i + 1) * N * kc],
-                );
+                write_joint(&imp, om, od, ok);
             }
         };
         if count >= 256 {

@@ -27,12 +27,14 @@ def test_python_runs_while_simulate_runs():
     assert ticks > 1000, ticks
 
 
-def measure(runs: int) -> tuple[float, float]:
+def sequential(runs: int) -> float:
     t0 = time.perf_counter()
     for _ in range(2 * runs):
         impmap.simulate()
-    sequential = time.perf_counter() - t0
+    return time.perf_counter() - t0
 
+
+def parallel(runs: int) -> float:
     def work():
         for _ in range(runs):
             impmap.simulate()
@@ -43,8 +45,7 @@ def measure(runs: int) -> tuple[float, float]:
         t.start()
     for t in threads:
         t.join()
-    parallel = time.perf_counter() - t0
-    return sequential, parallel
+    return time.perf_counter() - t0
 
 
 def test_two_threads_are_faster_than_sequential():
@@ -54,15 +55,21 @@ def test_two_threads_are_faster_than_sequential():
         pytest.skip("needs two cores")
     impmap.simulate()  # warm up
     results = []
-    # The machine may be shared with builds: measure up to five times and require one clear
-    # win (with the GIL held the ratio would be about 1; on two idle cores it is about 0.55).
+    # The machine may be shared with builds whose load comes and goes: each attempt measures in
+    # the order sequential, parallel, parallel, sequential, so that a load that changes
+    # steadily during the attempt weighs on both sides alike. With the GIL held the ratio would
+    # be about 1; on two idle cores it is about 0.55. Up to five attempts, one clear win needed.
     for attempt in range(5):
-        sequential, parallel = measure(3)
-        results.append((round(sequential, 3), round(parallel, 3)))
-        if parallel < 0.85 * sequential:
+        s1 = sequential(2)
+        p1 = parallel(2)
+        p2 = parallel(2)
+        s2 = sequential(2)
+        ratio = (p1 + p2) / (s1 + s2)
+        results.append(round(ratio, 3))
+        if ratio < 0.85:
             return
         time.sleep(0.5 * (attempt + 1))
-    load = os.getloadavg()
     raise AssertionError(
-        f"two threads were not faster than sequential ((sequential, parallel) s: {results}; load average {load})"
+        f"two threads were not faster than sequential (parallel/sequential per attempt: {results}; "
+        f"load average {os.getloadavg()})"
     )
