@@ -39,3 +39,11 @@ def test_ur5_example(root):
         assert "Pinocchio is not installed" in p.stdout
     else:
         assert "max |J_impmap - J_pinocchio|" in p.stdout
+
+
+def test_readme_python_example_runs(root):
+    text = (root / "README.md").read_text()
+    block = text.split("\n## Python\n", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    p = subprocess.run([sys.executable, "-c", block], cwd=root, capture_output=True, text=True, check=False)
+    assert p.returncode == 0, p.stderr
+    assert float(p.stdout.strip()) < 1e-12  # LDMM's error against CIC
