@@ -226,3 +226,42 @@ def test_urdf_position_task_and_dynamics(root):
 def test_damping_from_ratio_diagonal_case():
     d = impmap.damping_from_ratio([25.0, 4.0], [50.0, 9.0], 0.7)
     np.testing.assert_allclose(d, np.diag([2 * 0.7 * np.sqrt(25 * 50), 2 * 0.7 * np.sqrt(4 * 9)]), rtol=1e-12)
+
+
+def test_planar_mapping_agrees_with_the_binary_at_random_states(run_bin):
+    """The Rust library's own numbers (``impmap map --json``, the canonical gains) at random
+    states, bit for bit."""
+    arm = impmap.fum_scara()
+    gains = impmap.CartesianGains([10.0, 10.0], [100.0, 100.0], [100.0, 100.0])
+    for _ in range(15):
+        q = RNG.uniform(-np.pi, np.pi, 2)
+        qd = RNG.normal(size=2)
+        f = RNG.normal(scale=20.0, size=2)
+        p = run_bin(
+            "map", "--unit", "rad", "--json",
+            f"--q1={float(q[0])!r}", f"--q2={float(q[1])!r}", f"--qd1={float(qd[0])!r}", f"--qd2={float(qd[1])!r}",
+            f"--fx={float(f[0])!r}", f"--fy={float(f[1])!r}",
+        )
+        assert p.returncode == 0, p.stderr
+        want = json.loads(p.stdout)
+        assert np.array_equal(arm.kinematics(q).j, np.array(want["jacobian"]))
+        for method in ("smm", "cct", "ldmm"):
+            got = impmap.map_to_joint(method, arm, q, qd, f, gains)
+            w = want["models"][method.upper()]
+            for name in ("mass", "damping", "stiffness"):
+                assert np.array_equal(getattr(got, name), np.array(w[name])), (method, name)
+
+
+def test_urdf_batch_equals_per_state(root):
+    robot = impmap.Robot.from_urdf(root / "robots" / "ur5" / "ur5.urdf", tip="tool0")
+    gains = impmap.CartesianGains(*random_gains(6))
+    q = RNG.uniform(-np.pi, np.pi, (40, 6))
+    qd = RNG.normal(size=(40, 6))
+    w = RNG.normal(scale=10.0, size=(40, 6))
+    for method in ("smm", "cct", "ldmm"):
+        batch = impmap.map_to_joint(method, robot, q, qd, w, gains)
+        assert batch.stiffness.shape == ((40, 6, 6))
+        for i in range(0, 40, 7):
+            one = impmap.map_to_joint(method, robot, q[i], qd[i], w[i], gains)
+            for b, o in zip(batch, one):
+                assert np.array_equal(b[i], o)
