@@ -10,6 +10,7 @@
 // question; as library items they keep their interface unchanged.
 #![allow(clippy::len_without_is_empty)]
 
+pub mod chain;
 pub mod cli;
 pub mod commands;
 pub mod error;
@@ -29,6 +30,7 @@ pub mod toml_util;
 
 pub use error::{AppError, AppResult};
 
+use chain::scenario::ChainScenario;
 use scenario::Scenario;
 use std::path::Path;
 use std::time::Instant;
@@ -54,15 +56,15 @@ pub enum ScenarioSource<'a> {
     },
 }
 
-/// Everything a simulation produced: the validated scenario, the run and its summary.
+/// Everything a simulation produced: the sampled run and its summary.
 #[derive(Debug, Clone)]
 pub struct SimOutcome {
-    /// The validated scenario.
-    pub scenario: Scenario,
-    /// The samples at the output interval and the statistics of every step.
-    pub run: run::RunOutcome,
-    /// The summary as typed data.
-    pub summary: summary::Summary,
+    /// The scenario's name.
+    pub name: String,
+    /// The scenario text that ran.
+    pub scenario_toml: String,
+    /// The samples at the output interval (what `timeseries.csv` holds).
+    pub record: record::RunRecord,
     /// The summary as the JSON value `summary.json` holds, key for key and bit for bit (only
     /// `provenance.date` and `timing` differ from run to run).
     pub summary_json: serde_json::Value,
@@ -70,35 +72,76 @@ pub struct SimOutcome {
 
 /// Runs a scenario as `impmap simulate` (or, for [`ScenarioSource::Canonical`], `impmap
 /// paper`) does — parse, validate, run — and returns the results instead of writing them.
-/// The summary's `provenance.command` is `simulate` (`paper` for the canonical scenario).
+/// A scenario naming a URDF robot (`[robot] urdf = …`) runs as a chain scenario, any other as
+/// a planar one, exactly as the command decides. The summary's `provenance.command` is
+/// `simulate` (`paper` for the canonical scenario).
 ///
 /// # Errors
-/// [`AppError::Scenario`] / [`AppError::Csv`] / [`AppError::Io`] for a scenario that cannot be
-/// read or is invalid (file, line and key in the message); [`AppError::Core`] if the core
-/// refuses the run; [`AppError::Usage`] if the summary cannot be serialised.
+/// [`AppError::Scenario`] / [`AppError::Csv`] / [`AppError::Io`] / [`AppError::Urdf`] for a
+/// scenario that cannot be read or is invalid (file, line and key in the message);
+/// [`AppError::Core`] if the core refuses the run; [`AppError::Usage`] if the summary cannot
+/// be serialised.
 pub fn simulate_scenario(source: ScenarioSource<'_>) -> AppResult<SimOutcome> {
     let started = Instant::now();
-    let (scn, command) = match source {
-        ScenarioSource::Canonical => (Scenario::canonical()?, "paper"),
-        ScenarioSource::File(path) => (Scenario::load(path)?, "simulate"),
-        ScenarioSource::Text { text, file, base_dir } => {
-            let mut s = Scenario::parse(text, file, base_dir)?;
-            if s.name.is_empty() {
-                s.name = Path::new(file)
-                    .file_stem()
-                    .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
+    match source {
+        ScenarioSource::Canonical => planar(Scenario::canonical()?, "paper", started),
+        ScenarioSource::File(path) => {
+            let urdf = std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t));
+            if urdf {
+                chain_run(ChainScenario::load(path)?, started)
+            } else {
+                planar(Scenario::load(path)?, "simulate", started)
             }
-            (s, "simulate")
         }
-    };
+        ScenarioSource::Text {
+            text,
+            file,
+            base_dir,
+        } => {
+            let stem = || {
+                Path::new(file)
+                    .file_stem()
+                    .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned())
+            };
+            if ChainScenario::is_urdf_scenario(text) {
+                let mut s = ChainScenario::parse(text, file, base_dir)?;
+                if s.name.is_empty() {
+                    s.name = stem();
+                }
+                chain_run(s, started)
+            } else {
+                let mut s = Scenario::parse(text, file, base_dir)?;
+                if s.name.is_empty() {
+                    s.name = stem();
+                }
+                planar(s, "simulate", started)
+            }
+        }
+    }
+}
+
+fn to_json<T: serde::Serialize>(summary: &T) -> AppResult<serde_json::Value> {
+    serde_json::to_value(summary).map_err(|e| AppError::Usage(format!("summary: {e}")))
+}
+
+fn planar(scn: Scenario, command: &str, started: Instant) -> AppResult<SimOutcome> {
     let outcome = run::run(&scn)?;
     let summary = summary::build(command, &scn, &outcome, started.elapsed());
-    let summary_json =
-        serde_json::to_value(&summary).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     Ok(SimOutcome {
-        scenario: scn,
-        run: outcome,
-        summary,
-        summary_json,
+        summary_json: to_json(&summary)?,
+        name: scn.name,
+        scenario_toml: scn.toml,
+        record: outcome.record,
+    })
+}
+
+fn chain_run(scn: ChainScenario, started: Instant) -> AppResult<SimOutcome> {
+    let outcome = chain::run::run(&scn)?;
+    let summary = chain::summary::build("simulate", &scn, &outcome, started.elapsed());
+    Ok(SimOutcome {
+        summary_json: to_json(&summary)?,
+        name: scn.name,
+        scenario_toml: scn.toml,
+        record: outcome.record,
     })
 }

@@ -2,12 +2,13 @@
 //! replay recorded force logs, and print the joint-space impedance of each mapping method.
 //! See `impmap --help`. Everything but the dispatch lives in the library crate `impmap_app`.
 
+use chain::scenario::ChainScenario;
 use clap::Parser;
 use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
-use impmap_app::{cli, commands, error, experiment, kinematics, scenario};
+use impmap_app::{chain, cli, commands, error, experiment, kinematics, scenario};
 use scenario::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -20,11 +21,20 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             commands::simulate("paper", &scn, &out, started)
         }
         Command::Simulate { file, out } => {
+            if is_urdf_scenario(&file) {
+                let scn = ChainScenario::load(&file)?;
+                let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+                return chain::simulate("simulate", &scn, &out, started);
+            }
             let scn = Scenario::load(&file)?;
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
             commands::simulate("simulate", &scn, &out, started)
         }
         Command::Check { file } => {
+            if is_urdf_scenario(&file) {
+                print!("{}", chain::check_summary(&ChainScenario::load(&file)?));
+                return Ok(());
+            }
             let scn = Scenario::load(&file)?;
             print!("{}", commands::check_summary(&scn));
             Ok(())
@@ -79,6 +89,12 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             Ok(())
         }
     }
+}
+
+/// Whether the scenario file at `path` names a URDF robot; an unreadable file is left to the
+/// planar reader, whose error names it.
+fn is_urdf_scenario(path: &std::path::Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t))
 }
 
 fn main() -> ExitCode {

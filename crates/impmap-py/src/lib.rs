@@ -84,7 +84,7 @@ pub(crate) fn core_err(e: impmap::Error) -> PyErr {
         E::InvalidGain { .. } => GainError::new_err(msg),
         E::InvalidParameter { .. } | E::StiffnessKind { .. } => ImpmapValueError::new_err(msg),
         E::Singular { .. } | E::SingularJacobian | E::SingularMass => SingularityError::new_err(msg),
-        E::NonFinite { .. } => ImpmapRuntimeError::new_err(msg),
+        E::NonFinite { .. } | E::Diverged { .. } => ImpmapRuntimeError::new_err(msg),
     }
 }
 

@@ -131,8 +131,6 @@ pub(crate) struct PyModelSeries {
     /// `None`, or `{"time": s, "reason": str}` when the model stopped early.
     #[pyo3(get)]
     failure: Py<PyAny>,
-    /// The timeseries.csv column suffixes of this model, in order (for data frames).
-    columns: Vec<String>,
 }
 
 #[pymethods]
@@ -172,13 +170,16 @@ pub(crate) struct PySimResult {
     /// A pandas DataFrame of the time series when `simulate(..., dataframe=True)`, else `None`.
     #[pyo3(get)]
     dataframe: Py<PyAny>,
+    /// The columns of timeseries.csv (`t`, `Fx`, …, `cic_x`, …, `smm_q1`, …).
+    #[pyo3(get)]
+    header: Vec<String>,
 }
 
 #[pymethods]
 impl PySimResult {
-    /// The time series as a pandas DataFrame with the columns of `timeseries.csv` (`t`, `Fx`,
-    /// `Fy`, `cic_x`, `cic_y`, then `smm_q1`, …); a failed model's cells are NaN from its
-    /// failure on. Needs pandas.
+    /// The time series as a pandas DataFrame with the columns of `timeseries.csv` (`header`:
+    /// `t`, `Fx`, `Fy`, `cic_x`, `cic_y`, then `smm_q1`, …), in its order; a failed model's
+    /// cells are NaN from its failure on. Needs pandas.
     fn to_dataframe(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         dataframe(py, self)
     }
@@ -196,78 +197,59 @@ impl PySimResult {
 fn dataframe(py: Python<'_>, r: &PySimResult) -> PyResult<Py<PyAny>> {
     let pd = py.import("pandas")?;
     let np = py.import("numpy")?;
-    let cols = PyDict::new(py);
     let t = r.t.bind(py);
     let k = t.len()?;
-    cols.set_item("t", t)?;
-    let force = r.force.bind(py);
-    let cic = r.cic_x.bind(py);
-    let m = force.getattr("shape")?.get_item(1)?.extract::<usize>()?;
-    let coords = impmap_app::export::task_coordinate_names(m);
-    for (i, c) in coords.iter().enumerate() {
-        let fname = if m == 2 {
-            format!("F{c}")
-        } else {
-            format!("F{}", i + 1)
-        };
-        cols.set_item(fname, force.get_item((pyo3::types::PySlice::full(py), i))?)?;
-        cols.set_item(
-            format!("cic_{c}"),
-            cic.get_item((pyo3::types::PySlice::full(py), i))?,
-        )?;
-    }
+    // The columns of timeseries.csv, in its order: t, the force, CIC, then each model's block
+    // (NaN-padded after a failure).
+    let parts = PyList::empty(py);
+    parts.append(t.call_method1("reshape", ((k, 1usize),))?)?;
+    parts.append(r.force.bind(py))?;
+    parts.append(r.cic_x.bind(py))?;
     let models = r.models.bind(py).cast::<PyDict>()?.clone();
     for (_, s) in models.iter() {
         let s = s.cast::<PyModelSeries>()?.get();
-        // One (k_model, width) block per model, NaN-padded to k rows, in the column order.
-        let parts = PyList::empty(py);
+        let block = PyList::empty(py);
         for a in [&s.q, &s.qd, &s.x, &s.error] {
-            parts.append(a.bind(py))?;
+            block.append(a.bind(py))?;
         }
-        let sing = s.singularity.bind(py).call_method1("reshape", ((-1i64, 1i64),))?;
-        parts.append(sing)?;
+        block.append(s.singularity.bind(py).call_method1("reshape", ((-1i64, 1i64),))?)?;
         for a in [&s.mass, &s.damping, &s.stiffness] {
             let a = a.bind(py);
             let rows = a.len()?;
-            parts.append(a.call_method1("reshape", ((rows, -1i64),))?)?;
+            block.append(a.call_method1("reshape", ((rows, -1i64),))?)?;
         }
-        let block = np.call_method1("hstack", (parts,))?;
+        let block = np.call_method1("hstack", (block,))?;
         let rows = block.len()?;
-        let width = s.columns.len();
+        let width: usize = block.getattr("shape")?.get_item(1)?.extract()?;
         let full = np.call_method1("full", ((k, width), f64::NAN))?;
         full.set_item(pyo3::types::PySlice::new(py, 0, rows as isize, 1), block)?;
-        for (j, c) in s.columns.iter().enumerate() {
-            cols.set_item(
-                format!("{}_{c}", s.method),
-                full.get_item((pyo3::types::PySlice::full(py), j))?,
-            )?;
-        }
+        parts.append(full)?;
     }
-    Ok(pd.call_method1("DataFrame", (cols,))?.unbind())
+    let data = np.call_method1("hstack", (parts,))?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("columns", r.header.clone())?;
+    Ok(pd.getattr("DataFrame")?.call((data,), Some(&kwargs))?.unbind())
 }
 
 fn result_from(py: Python<'_>, out: impmap_app::SimOutcome, want_df: bool) -> PyResult<PySimResult> {
     let summary = json_to_py(py, &out.summary_json)?;
-    let scenario_toml = out.scenario.toml.clone();
+    let header = impmap_app::export::timeseries_header(&out.record);
     let RunRecord {
-        name,
         task_dim,
         t,
         force,
         cic_x,
         models,
         ..
-    } = out.run.record;
+    } = out.record;
     let k = t.len();
-    let t_all = t.clone();
     let md = PyDict::new(py);
     for rec in models {
         let s = rec.series;
         let n = s.n_joints;
         let m = s.task_dim;
         let kc = s.stiffness_cols;
-        let len = s.len();
-        let columns = impmap_app::export::model_columns(&s);
+        let len = s.len().min(k);
         let failure = match &rec.failure {
             None => py.None(),
             Some(f) => {
@@ -279,9 +261,7 @@ fn result_from(py: Python<'_>, out: impmap_app::SimOutcome, want_df: bool) -> Py
         };
         let series = PyModelSeries {
             method: rec.method.name(),
-            t: owned_out(py, t_all[..len.min(k)].to_vec(), &[len.min(k)])?
-                .into_any()
-                .unbind(),
+            t: owned_out(py, t[..len].to_vec(), &[len])?.into_any().unbind(),
             q: owned_out(py, s.q, &[len, n])?.into_any().unbind(),
             qd: owned_out(py, s.qd, &[len, n])?.into_any().unbind(),
             x: owned_out(py, s.x, &[len, m])?.into_any().unbind(),
@@ -291,19 +271,19 @@ fn result_from(py: Python<'_>, out: impmap_app::SimOutcome, want_df: bool) -> Py
             damping: owned_out(py, s.damping, &[len, n, n])?.into_any().unbind(),
             stiffness: owned_out(py, s.stiffness, &[len, n, kc])?.into_any().unbind(),
             failure,
-            columns,
         };
         md.set_item(rec.method.label(), Py::new(py, series)?)?;
     }
     let mut r = PySimResult {
-        name,
+        name: out.name,
         t: owned_out(py, t, &[k])?.into_any().unbind(),
         force: owned_out(py, force, &[k, task_dim])?.into_any().unbind(),
         cic_x: owned_out(py, cic_x, &[k, task_dim])?.into_any().unbind(),
         models: md.into_any().unbind(),
         summary,
-        scenario_toml,
+        scenario_toml: out.scenario_toml,
         dataframe: py.None(),
+        header,
     };
     if want_df {
         r.dataframe = dataframe(py, &r)?;

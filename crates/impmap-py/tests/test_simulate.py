@@ -128,6 +128,52 @@ def test_dict_scenario_errors_name_the_key(root):
         impmap.simulate(d)
 
 
+def test_urdf_scenario_equals_the_binary(tmp_path, root, run_bin, monkeypatch):
+    """A URDF scenario (the UR5's pose task, shortened to its first push) runs as the chain
+    pipeline of `impmap simulate`: the same summary.json and timeseries.csv, bit for bit."""
+    text = (root / "scenarios" / "ur5-pose.toml").read_text()
+    short = text.replace("end_time = 10.0", "end_time = 3.0")
+    assert short != text, "the UR5 scenario's end_time line changed; update this test"
+    lines, kept, skip = short.splitlines(keepends=True), [], False
+    # drop the second force segment (it starts after the shortened end)
+    seen = 0
+    for line in lines:
+        if line.startswith("[[force.segments]]"):
+            seen += 1
+            skip = seen == 2
+        elif line.startswith("[") and not line.startswith("[[force"):
+            skip = False
+        if not skip:
+            kept.append(line)
+    f = root / "scenarios" / "py-test-ur5-short.toml"
+    f.write_text("".join(kept))
+    try:
+        out = tmp_path / "ur5"
+        p = run_bin("simulate", str(f.relative_to(root)), "--out", str(out), cwd=root)
+        assert p.returncode == 0, p.stderr
+        want = json.loads((out / "summary.json").read_text())
+        monkeypatch.chdir(root)
+        r = impmap.simulate(f.relative_to(root))
+    finally:
+        f.unlink()
+    assert comparable(r.summary) == comparable(want)
+    assert r.summary["models"]["LDMM"]["max_error_norm"] < 1e-9
+    cols = read_csv(out / "timeseries.csv")
+    assert r.header == list(cols)
+    coords = [h[len("cic_"):] for h in r.header if h.startswith("cic_")]
+    assert coords == ["x", "y", "z", "rx", "ry", "rz"]
+    for j, c in enumerate(coords):
+        assert np.array_equal(r.cic_x[:, j], cols[f"cic_{c}"])
+    for label, m in r.models.items():
+        p_ = label.lower() + "_"
+        for i in range(6):
+            assert np.array_equal(m.q[:, i], cols[f"{p_}q{i + 1}"]), (label, i)
+        for j, c in enumerate(coords):
+            assert np.array_equal(m.x[:, j], cols[p_ + c]), (label, c)
+            assert np.array_equal(m.error[:, j], cols[p_ + "e" + c]), (label, c)
+        assert np.array_equal(m.stiffness[:, 5, 5], cols[p_ + "K66"])
+
+
 def test_canonical_scenario_text(root):
     assert impmap.canonical_scenario() == (root / SCENARIO).read_text()
 
@@ -139,3 +185,4 @@ def test_dataframe(py_run):
     assert len(df) == len(py_run.t)
     assert np.array_equal(df["ldmm_q1"].to_numpy(), py_run.models["LDMM"].q[:, 0])
     assert np.array_equal(df["cct_K12"].to_numpy(), py_run.models["CCT"].stiffness[:, 0, 1])
+    assert list(df.columns) == py_run.header

@@ -240,6 +240,9 @@ class SimResult:
     @property
     def scenario_toml(self) -> str: ...
     @property
+    def header(self) -> list[str]:
+        """The columns of timeseries.csv, in order."""
+    @property
     def dataframe(self) -> Any:
         """A pandas DataFrame with ``simulate(..., dataframe=True)``, else ``None``."""
     def to_dataframe(self) -> Any:
