@@ -145,17 +145,16 @@ def test_urdf_scenario_equals_the_binary(tmp_path, root, run_bin, monkeypatch):
             skip = False
         if not skip:
             kept.append(line)
-    f = root / "scenarios" / "py-test-ur5-short.toml"
-    f.write_text("".join(kept))
-    try:
-        out = tmp_path / "ur5"
-        p = run_bin("simulate", str(f.relative_to(root)), "--out", str(out), cwd=root)
-        assert p.returncode == 0, p.stderr
-        want = json.loads((out / "summary.json").read_text())
-        monkeypatch.chdir(root)
-        r = impmap.simulate(f.relative_to(root))
-    finally:
-        f.unlink()
+    urdf = 'urdf = "../robots/ur5/ur5.urdf"'
+    assert urdf in short, "the UR5 scenario's urdf line changed; update this test"
+    f = tmp_path / "ur5-short.toml"
+    f.write_text("".join(kept).replace(urdf, f'urdf = "{root / "robots" / "ur5" / "ur5.urdf"}"'))
+    out = tmp_path / "ur5"
+    p = run_bin("simulate", "ur5-short.toml", "--out", str(out), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    want = json.loads((out / "summary.json").read_text())
+    monkeypatch.chdir(tmp_path)
+    r = impmap.simulate("ur5-short.toml")
     assert comparable(r.summary) == comparable(want)
     assert r.summary["models"]["LDMM"]["max_error_norm"] < 1e-9
     cols = read_csv(out / "timeseries.csv")
