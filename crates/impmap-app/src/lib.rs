@@ -27,6 +27,7 @@ pub mod scenario;
 pub mod summary;
 pub mod table;
 pub mod toml_util;
+pub mod verdict;
 
 pub use error::{AppError, AppResult};
 
@@ -68,36 +69,36 @@ pub struct SimOutcome {
     /// The summary as the JSON value `summary.json` holds, key for key and bit for bit (only
     /// `provenance.date` and `timing` differ from run to run).
     pub summary_json: serde_json::Value,
+    /// The preflight's warnings (what the command prints as `warning: …` before the run).
+    pub warnings: Vec<String>,
 }
 
 /// Runs a scenario as `impmap simulate` (or, for [`ScenarioSource::Canonical`], `impmap
 /// paper`) does — parse, validate, run — and returns the results instead of writing them.
 /// A scenario naming a URDF robot (`[robot] urdf = …`) runs as a chain scenario, any other as
 /// a planar one, exactly as the command decides. The summary's `provenance.command` is
-/// `simulate` (`paper` for the canonical scenario).
+/// `simulate` (`paper` for the canonical scenario). Before the run, the command's preflight
+/// ([`verdict::preflight`]) refuses a step beyond the stability margin unless
+/// `allow_unstable` (the CLI's `--allow-unstable`), and its warnings are returned.
 ///
 /// # Errors
 /// [`AppError::Scenario`] / [`AppError::Csv`] / [`AppError::Io`] / [`AppError::Urdf`] for a
 /// scenario that cannot be read or is invalid (file, line and key in the message);
 /// [`AppError::Core`] if the core refuses the run; [`AppError::Usage`] if the summary cannot
 /// be serialised.
-pub fn simulate_scenario(source: ScenarioSource<'_>) -> AppResult<SimOutcome> {
+pub fn simulate_scenario(source: ScenarioSource<'_>, allow_unstable: bool) -> AppResult<SimOutcome> {
     let started = Instant::now();
     match source {
-        ScenarioSource::Canonical => planar(Scenario::canonical()?, "paper", started),
+        ScenarioSource::Canonical => planar(Scenario::canonical()?, "paper", false, started),
         ScenarioSource::File(path) => {
             let urdf = std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t));
             if urdf {
-                chain_run(ChainScenario::load(path)?, started)
+                chain_run(ChainScenario::load(path)?, allow_unstable, started)
             } else {
-                planar(Scenario::load(path)?, "simulate", started)
+                planar(Scenario::load(path)?, "simulate", allow_unstable, started)
             }
         }
-        ScenarioSource::Text {
-            text,
-            file,
-            base_dir,
-        } => {
+        ScenarioSource::Text { text, file, base_dir } => {
             let stem = || {
                 Path::new(file)
                     .file_stem()
@@ -108,13 +109,13 @@ pub fn simulate_scenario(source: ScenarioSource<'_>) -> AppResult<SimOutcome> {
                 if s.name.is_empty() {
                     s.name = stem();
                 }
-                chain_run(s, started)
+                chain_run(s, allow_unstable, started)
             } else {
                 let mut s = Scenario::parse(text, file, base_dir)?;
                 if s.name.is_empty() {
                     s.name = stem();
                 }
-                planar(s, "simulate", started)
+                planar(s, "simulate", allow_unstable, started)
             }
         }
     }
@@ -124,7 +125,8 @@ fn to_json<T: serde::Serialize>(summary: &T) -> AppResult<serde_json::Value> {
     serde_json::to_value(summary).map_err(|e| AppError::Usage(format!("summary: {e}")))
 }
 
-fn planar(scn: Scenario, command: &str, started: Instant) -> AppResult<SimOutcome> {
+fn planar(scn: Scenario, command: &str, allow_unstable: bool, started: Instant) -> AppResult<SimOutcome> {
+    let warnings = verdict::preflight(&scn.preflight(), allow_unstable)?;
     let outcome = run::run(&scn)?;
     let summary = summary::build(command, &scn, &outcome, started.elapsed());
     Ok(SimOutcome {
@@ -132,10 +134,12 @@ fn planar(scn: Scenario, command: &str, started: Instant) -> AppResult<SimOutcom
         name: scn.name,
         scenario_toml: scn.toml,
         record: outcome.record,
+        warnings,
     })
 }
 
-fn chain_run(scn: ChainScenario, started: Instant) -> AppResult<SimOutcome> {
+fn chain_run(scn: ChainScenario, allow_unstable: bool, started: Instant) -> AppResult<SimOutcome> {
+    let warnings = verdict::preflight(&scn.preflight(), allow_unstable)?;
     let outcome = chain::run::run(&scn)?;
     let summary = chain::summary::build("simulate", &scn, &outcome, started.elapsed());
     Ok(SimOutcome {
@@ -143,5 +147,6 @@ fn chain_run(scn: ChainScenario, started: Instant) -> AppResult<SimOutcome> {
         name: scn.name,
         scenario_toml: scn.toml,
         record: outcome.record,
+        warnings,
     })
 }

@@ -15,9 +15,10 @@
 //! | `UrdfError` | `ImpmapValueError` | a URDF that cannot be read or whose chain is refused |
 //! | `ImpmapRuntimeError` | `RuntimeError` | a failure of a valid computation (base of the one below) |
 //! | `SingularityError` | `ImpmapRuntimeError` | a singular Jacobian or joint mass matrix |
+//! | `ScenarioWarning` | `UserWarning` | a warning of the scenario preflight (issued, not raised) |
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
 mod arrays;
@@ -76,6 +77,13 @@ create_exception!(
     "The Jacobian or the joint-space mass matrix is singular at this state."
 );
 
+create_exception!(
+    impmap,
+    ScenarioWarning,
+    PyUserWarning,
+    "A warning of the scenario preflight (what the CLI prints as `warning: ...`)."
+);
+
 /// The Python exception of a core error, with the core's message.
 pub(crate) fn core_err(e: impmap::Error) -> PyErr {
     use impmap::Error as E;
@@ -118,6 +126,7 @@ fn _impmap(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UrdfError", py.get_type::<UrdfError>())?;
     m.add("ImpmapRuntimeError", py.get_type::<ImpmapRuntimeError>())?;
     m.add("SingularityError", py.get_type::<SingularityError>())?;
+    m.add("ScenarioWarning", py.get_type::<ScenarioWarning>())?;
     robot::register(m)?;
     gains::register(m)?;
     mapping::register(m)?;

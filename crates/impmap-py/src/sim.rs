@@ -3,7 +3,7 @@
 //! the dict `summary.json` holds.
 
 use crate::arrays::owned_out;
-use crate::{app_err, shape_err, ScenarioError};
+use crate::{app_err, shape_err, ScenarioError, ScenarioWarning};
 use impmap_app::record::RunRecord;
 use impmap_app::{simulate_scenario, ScenarioSource};
 use pyo3::prelude::*;
@@ -302,38 +302,51 @@ fn result_from(py: Python<'_>, out: impmap_app::SimOutcome, want_df: bool) -> Py
 /// directory). The GIL is released while the scenario runs, so threads simulate in parallel.
 ///
 /// Raises `ScenarioError` (a `ValueError`) for a scenario that cannot be read or is invalid,
-/// with the file, line and key, exactly as the CLI reports it.
+/// with the file, line and key, exactly as the CLI reports it — including a step beyond the
+/// solvers' stability margin, unless `allow_unstable=True` (the CLI's `--allow-unstable`).
+/// The preflight's warnings (a step beyond the stability limit, a pulse shorter than four
+/// steps, …) are issued as `ScenarioWarning`s, as the CLI prints them.
 #[pyfunction]
-#[pyo3(signature = (scenario=None, *, base_dir=None, dataframe=false))]
+#[pyo3(signature = (scenario=None, *, base_dir=None, dataframe=false, allow_unstable=false))]
 fn simulate(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
     base_dir: Option<PathBuf>,
     dataframe: bool,
+    allow_unstable: bool,
 ) -> PyResult<PySimResult> {
     let out = match scenario.filter(|s| !s.is_none()) {
-        None => py.detach(|| simulate_scenario(ScenarioSource::Canonical)),
+        None => py.detach(|| simulate_scenario(ScenarioSource::Canonical, false)),
         Some(s) if s.is_instance_of::<PyDict>() => {
             let v = py_to_toml(s, "")?;
             let text = toml::to_string(&v)
                 .map_err(|e| ScenarioError::new_err(format!("`scenario`: cannot be written as TOML: {e}")))?;
             let base = base_dir.clone();
             py.detach(move || {
-                simulate_scenario(ScenarioSource::Text {
-                    text: &text,
-                    file: "<dict>",
-                    base_dir: base.as_deref(),
-                })
+                simulate_scenario(
+                    ScenarioSource::Text {
+                        text: &text,
+                        file: "<dict>",
+                        base_dir: base.as_deref(),
+                    },
+                    allow_unstable,
+                )
             })
         }
         Some(s) => {
             let path: PathBuf = s
                 .extract()
                 .map_err(|_| shape_err("`scenario` must be a path (str or os.PathLike), a dict, or None"))?;
-            py.detach(move || simulate_scenario(ScenarioSource::File(&path)))
+            py.detach(move || simulate_scenario(ScenarioSource::File(&path), allow_unstable))
         }
     }
     .map_err(app_err)?;
+    if !out.warnings.is_empty() {
+        let warn = py.import("warnings")?;
+        for w in &out.warnings {
+            warn.call_method1("warn", (w.as_str(), py.get_type::<ScenarioWarning>(), 2))?;
+        }
+    }
     result_from(py, out, dataframe)
 }
 

@@ -173,6 +173,30 @@ def test_urdf_scenario_equals_the_binary(tmp_path, root, run_bin, monkeypatch):
         assert np.array_equal(m.stiffness[:, 5, 5], cols[p_ + "K66"])
 
 
+def test_an_unstable_step_is_refused_as_the_cli_refuses_it(root, tmp_path, run_bin):
+    d = tomllib.loads((root / SCENARIO).read_text())
+    d["simulation"].update(solver="ode1", step=0.5, end_time=400.0, output_interval=0.5)
+    with pytest.raises(impmap.ScenarioError, match="simulation.step") as e:
+        impmap.simulate(d)
+    with pytest.warns(impmap.ScenarioWarning):
+        r = impmap.simulate(d, allow_unstable=True)
+    assert r.summary["cic"]["failure"] is not None
+    # the binary refuses the same scenario with the same message
+    text = (root / SCENARIO).read_text()
+    for key, value in (("solver", '"ode1"'), ("step", "0.5"), ("end_time", "400.0"), ("output_interval", "0.5")):
+        lines = text.splitlines()
+        i = next(k for k, line in enumerate(lines) if line.startswith(f"{key} ="))
+        lines[i] = f"{key} = {value}"
+        text = "\n".join(lines) + "\n"
+    (tmp_path / "u.toml").write_text(text)
+    p = run_bin("check", "u.toml", cwd=tmp_path)
+    assert p.returncode != 0
+    cli = p.stderr.strip().removeprefix("error: ")
+    ours = str(e.value)
+    # same message after the location (file:line differ: <dict> vs u.toml)
+    assert cli.split(": ", 1)[1].split(": ", 1)[1] == ours.split(": ", 1)[1].split(": ", 1)[1], (cli, ours)
+
+
 def test_canonical_scenario_text(root):
     assert impmap.canonical_scenario() == (root / SCENARIO).read_text()
 

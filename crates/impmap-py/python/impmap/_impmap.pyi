@@ -32,6 +32,9 @@ class GainError(ImpmapValueError):
 class ScenarioError(ImpmapValueError):
     """A scenario that cannot be read or is invalid; file, line and key in the message."""
 
+class ScenarioWarning(UserWarning):
+    """A warning of the scenario preflight (what the CLI prints as ``warning: ...``)."""
+
 class UrdfError(ImpmapValueError):
     """A URDF that cannot be read, or whose chain is refused."""
 
@@ -253,6 +256,7 @@ def simulate(
     *,
     base_dir: Optional[Union[str, os.PathLike[str]]] = None,
     dataframe: bool = False,
+    allow_unstable: bool = False,
 ) -> SimResult:
     """Runs a scenario file, a dict of its schema, or (``None``) the canonical scenario; the
     GIL is released while it runs."""
