@@ -69,7 +69,16 @@ def test_two_threads_are_faster_than_sequential():
         if ratio < 0.85:
             return
         time.sleep(0.5 * (attempt + 1))
-    raise AssertionError(
+    load = os.getloadavg()[0]
+    message = (
         f"two threads were not faster than sequential (parallel/sequential per attempt: {results}; "
-        f"load average {os.getloadavg()})"
+        f"load average {load:.2f} on {os.cpu_count()} cores)"
     )
+    if load > (os.cpu_count() or 1) + 2.0:
+        # Other processes keep every core busy (our two threads add at most 2 to the load): no
+        # wall-clock speed-up can be measured. The GIL release itself is shown, independently
+        # of the load, by test_python_runs_while_simulate_runs.
+        import pytest
+
+        pytest.skip("machine saturated by other processes; " + message)
+    raise AssertionError(message)
