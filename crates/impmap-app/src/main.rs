@@ -1,25 +1,6 @@
 //! `impmap`: reproduce the paper's simulation and its hardware experiment, run scenario files,
 //! replay recorded force logs, and print the joint-space impedance of each mapping method.
-//! See `impmap --help`.
-
-mod chain;
-mod cli;
-mod commands;
-mod error;
-mod experiment;
-mod export;
-mod kinematics;
-mod output;
-mod plots;
-mod provenance;
-mod record;
-mod report;
-mod run;
-mod scenario;
-mod summary;
-mod table;
-mod toml_util;
-mod verdict;
+//! See `impmap --help`. Everything but the dispatch lives in the library crate `impmap_app`.
 
 use chain::scenario::ChainScenario;
 use clap::Parser;
@@ -27,6 +8,7 @@ use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
+use impmap_app::{chain, cli, commands, error, experiment, kinematics, output, scenario, verdict};
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;
 use std::path::PathBuf;
