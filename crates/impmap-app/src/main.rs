@@ -212,6 +212,7 @@ fn is_urdf_scenario(path: &std::path::Path) -> bool {
 
 fn main() -> ExitCode {
     let started = Instant::now();
+    output::install_signal_cleanup();
     let cli = Cli::parse();
     match dispatch(cli, started) {
         Ok(code) => ExitCode::from(code),

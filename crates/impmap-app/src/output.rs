@@ -1,4 +1,4 @@
-//! Writing outputs whole or not at all.
+//! Writing outputs whole or not at all, and output folders a user can trust.
 //!
 //! - One file: [`write_atomic`] writes a temporary file in the destination folder and renames
 //!   it into place.
@@ -6,6 +6,16 @@
 //!   only once every file is there moves them into the output folder, so a failure part-way
 //!   leaves that folder's contents exactly as they were. Files of the folder that the command
 //!   does not write (other runs' outputs, the user's own files) are kept.
+//! - The manifest: [`MANIFEST_FILE`] lists every output with its size and SHA-256 and is
+//!   written last, so a folder whose manifest is missing, or does not match its files, is
+//!   incomplete. A run removes the earlier outputs that the previous manifest lists, that it
+//!   does not produce again and that are unchanged since; it never touches a file no manifest
+//!   lists.
+//! - One writer at a time: [`Staged::new`] takes an advisory lock on the output folder
+//!   ([`LOCK_PREFIX`]); a second run on the same folder fails at once, saying so.
+//! - No debris: staging folders carry their process id; SIGINT and SIGTERM remove the
+//!   process's own ([`install_signal_cleanup`]), and the next run removes those of processes
+//!   that no longer exist.
 
 use crate::error::{AppError, AppResult};
 use std::ffi::OsString;
@@ -13,12 +23,110 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use tempfile::{NamedTempFile, TempDir};
 
-/// Prefix of the staging folders [`Staged`] creates (and removes) beside an output folder.
+/// Prefix of the staging folders [`Staged`] creates (and removes) beside an output folder,
+/// followed by the process id and a random part (`.impmap-staging-1234-Ab3xYz`).
 pub const STAGING_PREFIX: &str = ".impmap-staging-";
 
-/// File that [`Staged::commit`] moves last: every command writes it, and its presence in an
-/// output folder marks a complete set.
+/// File of the command's outputs that [`Staged::commit`] moves last (before the manifest):
+/// every command writes it.
 pub const LAST_FILE: &str = "summary.json";
+
+/// The manifest of an output folder, written after every output is in place.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// Prefix of the lock file of an output folder: `.impmap-lock` inside it, or
+/// `.impmap-lock-<name>` beside a folder that does not exist yet.
+pub const LOCK_PREFIX: &str = ".impmap-lock";
+
+/// Staging folders and lock files of this process, for [`install_signal_cleanup`].
+static ACTIVE_STAGING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes this process's staging folders and lock files on SIGINT (Ctrl-C) and SIGTERM,
+/// then exits with code 130, so an interrupted run leaves its output folder as it was. Call
+/// once, at start.
+pub fn install_signal_cleanup() {
+    // A second installation (a library user's own handler) is not an error worth failing on.
+    let _ = ctrlc::set_handler(|| {
+        if let Ok(dirs) = ACTIVE_STAGING.lock() {
+            for d in dirs.iter() {
+                let _ = if d.is_dir() {
+                    std::fs::remove_dir_all(d)
+                } else {
+                    std::fs::remove_file(d)
+                };
+            }
+        }
+        eprintln!("interrupted: no output was written");
+        std::process::exit(130);
+    });
+}
+
+/// Whether the process `pid` is alive (Linux: `/proc/<pid>` exists; elsewhere assumed so).
+fn process_alive(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// Removes the staging folders in `home` left by processes that no longer exist.
+fn remove_stale_staging(home: &Path) {
+    let Ok(entries) = std::fs::read_dir(home) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(STAGING_PREFIX)) else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        if pid.is_some_and(|p| p != std::process::id() && !process_alive(p)) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
+/// One output in the manifest.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ManifestEntry {
+    /// File name inside the output folder.
+    pub name: String,
+    /// Size [bytes].
+    pub bytes: u64,
+    /// SHA-256, lower-case hex.
+    pub sha256: String,
+}
+
+/// `manifest.json`: every output of the run that wrote the folder.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Manifest {
+    /// impmap's version.
+    pub impmap_version: String,
+    /// When the outputs were moved into place, UTC, RFC 3339.
+    pub date: String,
+    /// The outputs, by name.
+    pub files: Vec<ManifestEntry>,
+}
+
+impl Manifest {
+    /// Reads the manifest of `dir`, if there is a valid one.
+    #[must_use]
+    pub fn read(dir: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(dir.join(MANIFEST_FILE)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Whether every file the manifest lists is in `dir` with its size and SHA-256: `false`
+    /// for a folder a run left incomplete (or that was changed since).
+    #[must_use]
+    pub fn matches(&self, dir: &Path) -> bool {
+        self.files.iter().all(|f| {
+            crate::provenance::sha256_file(&dir.join(&f.name))
+                .is_ok_and(|(sha, bytes)| sha == f.sha256 && bytes == f.bytes)
+        })
+    }
+}
 
 /// The outputs of one command, staged before they reach their folder.
 ///
@@ -32,6 +140,77 @@ pub const LAST_FILE: &str = "summary.json";
 pub struct Staged {
     target: PathBuf,
     staging: TempDir,
+    /// The advisory lock on the output folder and its file, held until `self` is dropped.
+    lock: Option<(std::fs::File, PathBuf)>,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        let lock_path = self.lock.as_ref().map(|(_, p)| p.clone());
+        if let Ok(mut dirs) = ACTIVE_STAGING.lock() {
+            dirs.retain(|d| d != self.staging.path() && Some(d) != lock_path.as_ref());
+        }
+        // Unlinked while still held: a run that opened it meanwhile sees a stale file and
+        // retries ([`take_lock`]).
+        if let Some((file, path)) = self.lock.take() {
+            let _ = std::fs::remove_file(&path);
+            drop(file);
+        }
+    }
+}
+
+/// Takes the advisory lock `path` of the output folder `target`, failing at once when another
+/// run holds it. The lock file is removed by its holder when done; a lock taken on a file that
+/// was removed meanwhile is retried on the new one.
+fn take_lock(path: &Path, target: &Path) -> AppResult<std::fs::File> {
+    let io = |source| AppError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    for _ in 0..100 {
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(path)
+            .map_err(io)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(AppError::Usage(format!(
+                    "{}: another impmap run is writing this output folder (it holds {}); wait for it to finish or choose another --out",
+                    target.display(),
+                    path.display()
+                )))
+            }
+            Err(std::fs::TryLockError::Error(source)) => return Err(io(source)),
+        }
+        if same_file(&file, path) {
+            return Ok(file);
+        }
+    }
+    Err(AppError::Usage(format!(
+        "{}: could not take the lock {} (it kept being replaced)",
+        target.display(),
+        path.display()
+    )))
+}
+
+/// Whether the open `file` is still the one at `path`.
+fn same_file(file: &std::fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::metadata(path)) {
+            (Ok(a), Ok(b)) => a.ino() == b.ino() && a.dev() == b.dev(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (file, path);
+        true
+    }
 }
 
 /// Checks that `target` can be an output folder: absent, or an existing folder.
@@ -136,12 +315,33 @@ impl Staged {
                 _ => PathBuf::from("."),
             }
         };
-        let staging = std::fs::create_dir_all(&home)
-            .and_then(|()| tempfile::Builder::new().prefix(STAGING_PREFIX).tempdir_in(&home))
+        std::fs::create_dir_all(&home).map_err(|source| AppError::Io {
+            path: home.clone(),
+            source,
+        })?;
+        let lock_path = if home == target {
+            home.join(LOCK_PREFIX)
+        } else {
+            let name = target
+                .file_name()
+                .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+            home.join(format!("{LOCK_PREFIX}-{name}"))
+        };
+        let lock = take_lock(&lock_path, target)?;
+        remove_stale_staging(&home);
+        let prefix = format!("{STAGING_PREFIX}{}-", std::process::id());
+        let staging = tempfile::Builder::new()
+            .prefix(&prefix)
+            .tempdir_in(&home)
             .map_err(|source| AppError::Io { path: home, source })?;
+        if let Ok(mut dirs) = ACTIVE_STAGING.lock() {
+            dirs.push(staging.path().to_path_buf());
+            dirs.push(lock_path.clone());
+        }
         Ok(Self {
             target: target.to_path_buf(),
             staging,
+            lock: Some((lock, lock_path)),
         })
     }
 
@@ -152,7 +352,9 @@ impl Staged {
     }
 
     /// Moves every staged file into the output folder (created if needed), in name order with
-    /// [`LAST_FILE`] last, then removes the staging folder.
+    /// [`LAST_FILE`] last; removes the outputs of the previous run that its manifest lists,
+    /// this run does not produce and nobody changed since; writes [`MANIFEST_FILE`] last of
+    /// all; then removes the staging folder.
     ///
     /// Before anything is created or moved, every destination is checked: an existing folder
     /// where a staged file should go is an error, and the output folder is left untouched.
@@ -184,11 +386,52 @@ impl Staged {
                 )));
             }
         }
+        // The manifest of what is about to land, from the staged files.
+        let mut files = Vec::with_capacity(names.len());
+        for name in &names {
+            let path = self.dir().join(name);
+            let (sha256, bytes) = crate::provenance::sha256_file(&path).map_err(io(&path))?;
+            files.push(ManifestEntry {
+                name: name.to_string_lossy().into_owned(),
+                bytes,
+                sha256,
+            });
+        }
+        let previous = Manifest::read(&self.target);
         std::fs::create_dir_all(&self.target).map_err(io(&self.target))?;
+        // Without a manifest the folder is incomplete until the last move.
+        let manifest_path = self.target.join(MANIFEST_FILE);
+        if manifest_path.is_file() {
+            std::fs::remove_file(&manifest_path).map_err(io(&manifest_path))?;
+        }
         for name in &names {
             let dest = self.target.join(name);
             std::fs::rename(self.dir().join(name), &dest).map_err(io(&dest))?;
         }
+        // The previous run's own outputs that this run does not produce, if unchanged.
+        if let Some(prev) = previous {
+            for old in prev
+                .files
+                .iter()
+                .filter(|o| !files.iter().any(|f| f.name == o.name))
+            {
+                let path = self.target.join(&old.name);
+                if crate::provenance::sha256_file(&path)
+                    .is_ok_and(|(sha, bytes)| sha == old.sha256 && bytes == old.bytes)
+                {
+                    std::fs::remove_file(&path).map_err(io(&path))?;
+                }
+            }
+        }
+        let manifest = Manifest {
+            impmap_version: crate::provenance::VERSION.to_string(),
+            date: crate::provenance::rfc3339(std::time::SystemTime::now()),
+            files,
+        };
+        let mut json =
+            serde_json::to_vec_pretty(&manifest).map_err(|e| AppError::Usage(format!("manifest: {e}")))?;
+        json.push(b'\n');
+        write_atomic(&manifest_path, &json)?;
         Ok(())
     }
 }
@@ -270,7 +513,10 @@ mod tests {
         assert_eq!(staged.dir().parent(), Some(existing.as_path()));
         std::fs::write(staged.dir().join(LAST_FILE), "{}").unwrap();
         staged.commit().unwrap();
-        assert_eq!(names(&existing), vec![LAST_FILE.to_string()]);
+        assert_eq!(
+            names(&existing),
+            vec![MANIFEST_FILE.to_string(), LAST_FILE.to_string()]
+        );
 
         let fresh = root.path().join("fresh");
         let staged = Staged::new(&fresh).unwrap();
@@ -302,7 +548,7 @@ mod tests {
         write_atomic(&staged.dir().join("a.csv"), b"new").unwrap();
         write_atomic(&staged.dir().join(LAST_FILE), b"{}").unwrap();
         staged.commit().unwrap();
-        assert_eq!(names(&target), ["a.csv", "notes.txt", LAST_FILE]);
+        assert_eq!(names(&target), ["a.csv", MANIFEST_FILE, "notes.txt", LAST_FILE]);
         assert_eq!(std::fs::read(target.join("a.csv")).unwrap(), b"new");
         assert_eq!(std::fs::read(target.join("notes.txt")).unwrap(), b"mine");
         assert_eq!(names(root.path()), ["out"]);

@@ -153,7 +153,7 @@ pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: 
     line.push('\n');
     out.write_all(line.as_bytes())?;
     let n = s.len();
-    for i in (0..n).filter(|&i| i % every == 0 || i + 1 == n) {
+    for i in (0..n).filter(|&i| i.is_multiple_of(every) || i + 1 == n) {
         line.clear();
         let mut put = |line: &mut String, v: f64| {
             if v.is_finite() {

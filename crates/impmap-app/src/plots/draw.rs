@@ -331,7 +331,7 @@ pub fn stride(n: usize, max_points: usize) -> usize {
 /// Indices `0, s, 2s, …` of `n` samples with stride `s`, always ending with `n − 1`.
 pub fn sample_indices(n: usize, s: usize) -> impl Iterator<Item = usize> {
     let s = s.max(1);
-    let last_on_grid = n > 0 && (n - 1) % s == 0;
+    let last_on_grid = n > 0 && (n - 1).is_multiple_of(s);
     (0..n).step_by(s).chain((n > 0 && !last_on_grid).then(|| n - 1))
 }
 

@@ -13,6 +13,7 @@ mod early_failures;
 mod experiment_bad_config;
 mod experiment_findings;
 mod force_log;
+mod manifest_and_lock;
 mod output_folder;
 mod outputs_keep_inputs;
 mod paper_outputs;

@@ -83,7 +83,7 @@ fn a_fresh_nested_target_is_created_with_no_staging_left() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         listing(&dir.path().join("a/b/res")),
-        ["commands.csv", "summary.json"]
+        ["commands.csv", "manifest.json", "summary.json"]
     );
     assert_eq!(listing(&dir.path().join("a/b")), ["res"]);
 }

@@ -161,7 +161,10 @@ fn every_k_decimates_commands_csv_only() {
     let kept: Vec<&str> = some.lines().collect();
     assert_eq!(kept[0], rows[0], "header");
     let n = rows.len() - 1;
-    assert_eq!(kept.len() - 1, n.div_ceil(7) + usize::from((n - 1) % 7 != 0));
+    assert_eq!(
+        kept.len() - 1,
+        n.div_ceil(7) + usize::from(!(n - 1).is_multiple_of(7))
+    );
     for (k, line) in kept[1..kept.len() - 1].iter().enumerate() {
         assert_eq!(*line, rows[1 + 7 * k], "row {k}");
     }

@@ -1,0 +1,137 @@
+//! Output folders a user can trust: `manifest.json` lists every output with its size and
+//! SHA-256; a run removes the previous run's own outputs it does not produce again (unless
+//! changed since) and never a file no manifest lists; a second run on a locked folder fails at
+//! once; staging folders of dead processes are removed by the next run; SIGTERM removes the
+//! run's own staging folder.
+
+use crate::common;
+use common::*;
+use std::path::Path;
+
+fn short(methods: &str) -> String {
+    let t = replace_line(&first_pulse_only(CANONICAL), "end_time =", "end_time = 1.0");
+    replace_line(&t, "methods =", &format!("methods = {methods}"))
+}
+
+fn sha(path: &Path) -> String {
+    use sha2::Digest;
+    let bytes = std::fs::read(path).unwrap();
+    sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+#[test]
+fn the_manifest_lists_every_output_and_stale_outputs_go() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"smm\", \"cct\", \"ldmm\"]")).unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let res = dir.path().join("res");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("manifest.json")).unwrap()).unwrap();
+    let files = m["files"].as_array().unwrap();
+    let mut listed: Vec<String> = files
+        .iter()
+        .map(|f| f["name"].as_str().unwrap().to_string())
+        .collect();
+    listed.sort();
+    let mut on_disk: Vec<String> = listing(&res)
+        .into_iter()
+        .filter(|n| n != "manifest.json")
+        .collect();
+    on_disk.sort();
+    assert_eq!(listed, on_disk);
+    for f in files {
+        let p = res.join(f["name"].as_str().unwrap());
+        assert_eq!(f["bytes"].as_u64().unwrap(), std::fs::metadata(&p).unwrap().len());
+        assert_eq!(f["sha256"].as_str().unwrap(), sha(&p), "{p:?}");
+    }
+    // A user's file, and a former output the user edited, survive the next run; the former
+    // outputs of SMM and CCT, unchanged, go.
+    std::fs::write(res.join("notes.txt"), "mine").unwrap();
+    std::fs::write(res.join("cct_mass.svg"), "edited").unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"ldmm\"]")).unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let now = listing(&res);
+    assert!(
+        now.contains(&"notes.txt".to_string()) && now.contains(&"cct_mass.svg".to_string()),
+        "{now:?}"
+    );
+    assert!(
+        !now.iter().any(|n| n.starts_with("smm_") || n == "cct_mass.png"),
+        "{now:?}"
+    );
+    assert!(now.contains(&"ldmm_mass.svg".to_string()));
+    assert!(!now.iter().any(|n| n.starts_with(".impmap-")), "{now:?}");
+}
+
+#[test]
+fn a_locked_folder_is_refused_and_dead_staging_is_removed() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"ldmm\"]")).unwrap();
+    let res = dir.path().join("res");
+    std::fs::create_dir(&res).unwrap();
+    // Debris of a process that no longer exists, and of this (live) process.
+    let dead = res.join(".impmap-staging-999999999-abc");
+    std::fs::create_dir(&dead).unwrap();
+    std::fs::write(dead.join("timeseries.csv"), "x").unwrap();
+    let live = res.join(format!(".impmap-staging-{}-abc", std::process::id()));
+    std::fs::create_dir(&live).unwrap();
+    // Another writer holds the folder's lock.
+    let lock = std::fs::File::create(res.join(".impmap-lock")).unwrap();
+    lock.lock().unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another impmap run is writing this output folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!res.join("summary.json").exists());
+    lock.unlock().unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dead.exists(), "the dead process's staging folder is left");
+    assert!(live.exists(), "a live process's staging folder was removed");
+    assert!(res.join("summary.json").is_file());
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_removes_the_runs_staging_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = replace_line(&first_pulse_only(CANONICAL), "end_time =", "end_time = 5000.0");
+    let t = replace_line(&t, "output_interval =", "output_interval = 10.0");
+    std::fs::write(dir.path().join("long.toml"), t).unwrap();
+    let res = dir.path().join("res");
+    std::fs::create_dir(&res).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_impmap"))
+        .current_dir(dir.path())
+        .args(["simulate", "long.toml", "--out", "res"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let staging = || {
+        listing(&res)
+            .into_iter()
+            .filter(|n| n.starts_with(".impmap-staging-"))
+            .count()
+    };
+    let started = std::time::Instant::now();
+    while staging() == 0 && started.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert_eq!(staging(), 1, "the run's staging folder never appeared");
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert_eq!(staging(), 0, "staging left: {:?}", listing(&res));
+    assert!(listing(&res).is_empty(), "{:?}", listing(&res));
+}
