@@ -1,0 +1,102 @@
+//! The explorer's engine on the host: the canonical state runs the canonical scenario, bad
+//! states come back as messages naming the control, and the exported TOML reads back to the
+//! same state.
+
+use impmap_wasm::state::{validate, State};
+use impmap_wasm::{run, toml, Explorer};
+
+#[test]
+fn canonical_state_runs_the_canonical_scenario() {
+    let setup = validate(&State::canonical()).expect("valid");
+    assert_eq!(setup.steps, 200_000);
+    assert_eq!(setup.stride, 100);
+    let out = run::run(&setup).expect("runs");
+    assert_eq!(out.summary.samples, 2001);
+    let ldmm = &out.summary.models["LDMM"];
+    let smm = &out.summary.models["SMM"];
+    assert!(ldmm.max_error_norm < 1e-9, "{}", ldmm.max_error_norm);
+    assert!(smm.max_error_norm > 1e-3, "{}", smm.max_error_norm);
+    assert_eq!(ldmm.windows.len(), 2);
+    assert!(out.series.columns.iter().all(|c| c.len() == 2001));
+}
+
+#[test]
+fn bad_states_name_the_control_and_keep_the_previous_run() {
+    let mut ex = Explorer::new();
+    let ok = ex.run_state(&State::canonical().to_json()).expect("runs");
+    assert!(ok.starts_with(r#"{"ok":true"#));
+    let before = ex.data();
+
+    let mut s = State::canonical();
+    s.gains.mass[0][0] = -1.0;
+    let e = ex.run_state(&s.to_json()).unwrap_err();
+    assert_eq!(e.field, "gains.mass");
+    assert!(e.message.contains("positive definite"), "{}", e.message);
+    assert_eq!(ex.data(), before, "the previous run is kept");
+
+    let e = ex.run_state("{\"robot\": 3").unwrap_err();
+    assert_eq!(e.field, "state");
+    let reply = ex.run("not json");
+    assert!(reply.starts_with(r#"{"ok":false"#), "{reply}");
+
+    let mut s = State::canonical();
+    s.equilibrium_deg = [0.0, 0.0];
+    assert_eq!(validate(&s).unwrap_err().field, "equilibrium_deg");
+    let mut s = State::canonical();
+    s.step = 1e-7;
+    assert_eq!(validate(&s).unwrap_err().field, "step");
+    let mut s = State::canonical();
+    s.force[1].start = 30.0;
+    assert_eq!(validate(&s).unwrap_err().field, "force[1].start");
+    let mut s = State::canonical();
+    s.solver = "rk45".into();
+    assert_eq!(validate(&s).unwrap_err().field, "solver");
+}
+
+#[test]
+fn exported_toml_holds_the_state_exactly() {
+    let mut s = State::canonical();
+    s.robot.kind = "planar-2r".into();
+    s.robot.link_lengths = Some([0.45, 0.3333333333333333]);
+    s.equilibrium_deg = [12.345678901234567, 77.0];
+    s.gains.stiffness = [[150.0, 20.5], [20.5, 80.0]];
+    s.gains.damping_ratio = Some(0.7);
+    s.force[0].shape = "trapezoid".into();
+    s.force[0].rise = Some(0.5);
+    s.force[0].direction = [0.1, -0.9];
+    s.force[1].amplitude = 1e-7;
+    s.step = 2.5e-4;
+    s.end_time = 19.99;
+    let text = toml::scenario_toml(&s).expect("valid");
+    let v: ::toml::Value = ::toml::from_str(&text).expect("TOML");
+    let f = |p: &str| -> f64 {
+        let mut cur = &v;
+        for k in p.split('.') {
+            cur = match k.parse::<usize>() {
+                Ok(i) => &cur[i],
+                Err(_) => &cur[k],
+            };
+        }
+        cur.as_float().unwrap_or_else(|| panic!("{p}: {cur:?}"))
+    };
+    assert_eq!(f("robot.link_lengths.1"), 0.3333333333333333);
+    assert_eq!(f("equilibrium.joints.0"), 12.345678901234567);
+    assert_eq!(f("gains.stiffness.0.1"), 20.5);
+    assert_eq!(f("force.segments.0.rise"), 0.5);
+    assert_eq!(f("force.segments.1.amplitude"), 1e-7);
+    assert_eq!(f("simulation.step"), 2.5e-4);
+    assert_eq!(f("simulation.end_time"), 19.99);
+    // D_x from ζ is written as the matrix the run used.
+    let g = impmap_wasm::state::effective_gains(&s.gains).unwrap();
+    assert_eq!(f("gains.damping.0.1"), g.damping()[(0, 1)]);
+    assert_eq!(f("gains.damping.1.1"), g.damping()[(1, 1)]);
+}
+
+#[test]
+fn numbers_read_back_exactly() {
+    for x in [0.0, -0.0, 1.0, 20.0, 1e-4, 0.1 + 0.2, 1e-300, 1.7976931348623157e308, -3.5e-6, 123456.789, 1e15, 5e-324] {
+        let s = toml::number(x);
+        let v: ::toml::Value = ::toml::from_str(&format!("x = {s}")).unwrap_or_else(|e| panic!("{s}: {e}"));
+        assert_eq!(v["x"].as_float(), Some(x), "{s}");
+    }
+}
