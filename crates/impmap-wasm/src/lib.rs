@@ -5,11 +5,13 @@
 //!
 //! - [`state`]: the page's state (kept in its URL) and its validation;
 //! - [`run`]: one run: sampled series and the summary with the keys of `summary.json`;
+//! - [`geometry`]: the arm's points and the pose for a dragged tip, for drawing;
 //! - [`toml`]: the state as a scenario file `impmap simulate` reproduces exactly.
 //!
 //! No entry point panics on user input: every problem comes back as `{"ok": false, "field",
 //! "message"}` for the page to show.
 
+pub mod geometry;
 pub mod run;
 pub mod state;
 pub mod toml;
@@ -32,6 +34,8 @@ struct RunReply<'a> {
     q0: [f64; 2],
     /// Outer and inner reach of the arm \[m\].
     reach: [f64; 2],
+    /// Base, elbow and tip of the arm at θ₀ \[m\].
+    arm0: Vec<[f64; 2]>,
 }
 
 #[derive(Serialize)]
@@ -105,6 +109,7 @@ impl Explorer {
             x0: outcome.x0,
             q0: [setup.equilibrium[0], setup.equilibrium[1]],
             reach: [setup.arm.reach(), setup.arm.inner_reach()],
+            arm0: setup.arm.joint_positions(&setup.equilibrium),
         };
         let json = serde_json::to_string(&reply).map_err(|e| StateError {
             field: "state".into(),
@@ -182,4 +187,26 @@ fn json_number(x: f64) -> String {
 #[must_use]
 pub fn version() -> String {
     env!("CARGO_PKG_VERSION").into()
+}
+
+/// Base, elbow and tip \[m\] of the state's arm at `(q1, q2)` \[deg\]: `{"ok": true,
+/// "points": [[x, y], …]}` or an error reply.
+#[wasm_bindgen]
+#[must_use]
+pub fn arm_points(state_json: &str, q1_deg: f64, q2_deg: f64) -> String {
+    match State::from_json(state_json).and_then(|s| geometry::arm_points(&s, [q1_deg, q2_deg])) {
+        Ok(p) => serde_json::to_string(&serde_json::json!({"ok": true, "points": p})).unwrap_or_default(),
+        Err(e) => error_json(&e),
+    }
+}
+
+/// The equilibrium \[deg\] that puts the tip of the state's arm at `(x, y)` \[m\] (on the
+/// current elbow branch): `{"ok": true, "joints_deg": [q1, q2]}` or an error reply.
+#[wasm_bindgen]
+#[must_use]
+pub fn equilibrium_for_tip(state_json: &str, x: f64, y: f64) -> String {
+    match State::from_json(state_json).and_then(|s| geometry::equilibrium_for_tip(&s, [x, y])) {
+        Ok(q) => serde_json::to_string(&serde_json::json!({"ok": true, "joints_deg": q})).unwrap_or_default(),
+        Err(e) => error_json(&e),
+    }
 }

@@ -113,7 +113,7 @@ pub struct Summary {
 #[derive(Debug, Clone, Default)]
 pub struct Series {
     /// Column names, in order: `t`, `Fx`, `Fy`, `cic_x`, `cic_y`, then per model `m` (`smm`,
-    /// `cct`, `ldmm`): `m_x`, `m_y`, `m_ex`, `m_ey`, `m_q1`, `m_q2`, `m_sing`, `m_M11` …
+    /// `cct`, `ldmm`): `m_x`, `m_y`, `m_elbow_x`, `m_elbow_y` (the elbow joint), `m_ex`, `m_ey`, `m_q1`, `m_q2`, `m_sing`, `m_M11` …
     /// `m_M22`, `m_D11` … `m_D22`, `m_K11` … `m_K22` (the names of `timeseries.csv`).
     pub names: Vec<String>,
     /// The columns, each `samples` long, in the order of `names`.
@@ -121,9 +121,9 @@ pub struct Series {
 }
 
 /// Per-model quantities in the order of [`Series::names`].
-const MODEL_COLUMNS: [&str; 19] = [
-    "x", "y", "ex", "ey", "q1", "q2", "sing", "M11", "M12", "M21", "M22", "D11", "D12", "D21", "D22", "K11",
-    "K12", "K21", "K22",
+const MODEL_COLUMNS: [&str; 21] = [
+    "x", "y", "elbow_x", "elbow_y", "ex", "ey", "q1", "q2", "sing", "M11", "M12", "M21", "M22", "D11", "D12",
+    "D21", "D22", "K11", "K12", "K21", "K22",
 ];
 
 /// A run's outcome.
@@ -248,7 +248,13 @@ fn sample(
     let f = sim.force().force(t);
     let x_cic = sim.cic_failure().is_none().then(|| sim.cic_position());
     let nan = f64::NAN;
-    let reference = [t, f[0], f[1], x_cic.map_or(nan, |x| x[0]), x_cic.map_or(nan, |x| x[1])];
+    let reference = [
+        t,
+        f[0],
+        f[1],
+        x_cic.map_or(nan, |x| x[0]),
+        x_cic.map_or(nan, |x| x[1]),
+    ];
     for (c, v) in cols.iter_mut().zip(reference) {
         c.push(v);
     }
@@ -269,9 +275,12 @@ fn sample(
         // `as_slice` is column-major (nalgebra); the columns are row-major like the CSV's.
         let m = &imp.mass;
         let d = &imp.damping;
+        let elbow = robot.joint_positions(&st.pos)[1];
         let values = [
             kin.x[0],
             kin.x[1],
+            elbow[0],
+            elbow[1],
             e[0],
             e[1],
             st.pos[0],

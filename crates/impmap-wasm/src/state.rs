@@ -156,7 +156,8 @@ pub struct StateError {
 }
 
 impl StateError {
-    fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+    /// An error on `field`.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),
             message: message.into(),
@@ -223,7 +224,11 @@ impl Setup {
     /// Error windows: one per pulse, `[start, end]` \[s\].
     #[must_use]
     pub fn windows(&self) -> Vec<(f64, f64)> {
-        self.force.segments().iter().map(|s| (s.start(), s.end())).collect()
+        self.force
+            .segments()
+            .iter()
+            .map(|s| (s.start(), s.end()))
+            .collect()
     }
 }
 
@@ -231,7 +236,10 @@ fn finite(field: &str, x: f64, what: &str) -> Result<f64, StateError> {
     if x.is_finite() {
         Ok(x)
     } else {
-        Err(StateError::new(field, format!("{x} is not a finite number; expected {what}")))
+        Err(StateError::new(
+            field,
+            format!("{x} is not a finite number; expected {what}"),
+        ))
     }
 }
 
@@ -304,7 +312,11 @@ fn gain_need(field: &str) -> &'static str {
 /// # Errors
 /// On the offending gain, as the scenario reader words it.
 pub fn effective_gains(g: &GainsState) -> Result<CartesianGains<2>, StateError> {
-    for (key, m) in [("mass", &g.mass), ("damping", &g.damping), ("stiffness", &g.stiffness)] {
+    for (key, m) in [
+        ("mass", &g.mass),
+        ("damping", &g.damping),
+        ("stiffness", &g.stiffness),
+    ] {
         if m.iter().flatten().any(|x| !x.is_finite()) {
             return Err(StateError::new(
                 format!("gains.{key}"),
@@ -334,15 +346,22 @@ pub fn effective_gains(g: &GainsState) -> Result<CartesianGains<2>, StateError> 
 ///
 /// # Errors
 /// The first offending value.
-pub fn validate(s: &State) -> Result<Setup, StateError> {
-    let (robot_kind, arm) = match (s.robot.kind.as_str(), s.robot.link_lengths) {
+/// The robot of `s`.
+///
+/// # Errors
+/// On `robot.kind` or `robot.link_lengths`.
+pub fn validate_robot(s: &State) -> Result<(RobotKind, PlanarArm<2>), StateError> {
+    Ok(match (s.robot.kind.as_str(), s.robot.link_lengths) {
         ("fum-scara", _) => (RobotKind::FumScara, PlanarArm::fum_scara()),
         ("planar-2r", Some(ls)) => {
             for (i, &l) in ls.iter().enumerate() {
                 if !(l.is_finite() && l > 0.0) {
                     return Err(StateError::new(
                         "robot.link_lengths",
-                        format!("link {} has length {l}; every length must be finite and > 0 [m]", i + 1),
+                        format!(
+                            "link {} has length {l}; every length must be finite and > 0 [m]",
+                            i + 1
+                        ),
                     ));
                 }
             }
@@ -361,7 +380,11 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
                 format!("unknown robot `{other}`; valid kinds: fum-scara, planar-2r"),
             ))
         }
-    };
+    })
+}
+
+pub fn validate(s: &State) -> Result<Setup, StateError> {
+    let (robot_kind, arm) = validate_robot(s)?;
     let gains = effective_gains(&s.gains)?;
     let solver = solver_named(&s.solver)?;
 
@@ -374,7 +397,10 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
     }
     let step = finite("step", s.step, "a step size [s] > 0")?;
     if step <= 0.0 {
-        return Err(StateError::new("step", format!("{step} is not > 0; expected a step size h [s] with 0 < h <= end time")));
+        return Err(StateError::new(
+            "step",
+            format!("{step} is not > 0; expected a step size h [s] with 0 < h <= end time"),
+        ));
     }
     if step > end {
         return Err(StateError::new(
@@ -399,7 +425,11 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
     let output_interval = (DEFAULT_OUTPUT_INTERVAL / step).round().max(1.0) * step;
     let stride = ((output_interval / step).round() as u64).max(1);
 
-    let th = finite("singularity_threshold", s.singularity_threshold, "a number in [0, 1)")?;
+    let th = finite(
+        "singularity_threshold",
+        s.singularity_threshold,
+        "a number in [0, 1)",
+    )?;
     if !(0.0..1.0).contains(&th) {
         return Err(StateError::new(
             "singularity_threshold",
@@ -425,7 +455,10 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
     if s.force.len() > MAX_PULSES {
         return Err(StateError::new(
             "force",
-            format!("{} pulses; the explorer edits at most {MAX_PULSES}", s.force.len()),
+            format!(
+                "{} pulses; the explorer edits at most {MAX_PULSES}",
+                s.force.len()
+            ),
         ));
     }
     let mut segments = Vec::with_capacity(s.force.len());
@@ -440,7 +473,9 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
             Vector::<2>::new(p.direction[0], p.direction[1]),
         )
         .map_err(|e| match e {
-            impmap::Error::InvalidParameter { field, reason } => StateError::new(format!("{key}.{field}"), reason),
+            impmap::Error::InvalidParameter { field, reason } => {
+                StateError::new(format!("{key}.{field}"), reason)
+            }
             other => StateError::new(key.clone(), other.to_string()),
         })?;
         if !(seg.end() > 0.0 && seg.start() < end_time) {

@@ -45,8 +45,14 @@ pub fn scenario_toml(state: &State) -> Result<String, StateError> {
     let mut t = String::new();
     let w = &mut t;
     // `write!` to a String cannot fail.
-    let _ = writeln!(w, "# A scenario from the impmap explorer: `impmap simulate FILE` runs the page's four models");
-    let _ = writeln!(w, "# and reproduces its summary. Every key is described in scenarios/paper-simulation.toml.");
+    let _ = writeln!(
+        w,
+        "# A scenario from the impmap explorer: `impmap simulate FILE` runs the page's four models"
+    );
+    let _ = writeln!(
+        w,
+        "# and reproduces its summary. Every key is described in scenarios/paper-simulation.toml."
+    );
     let _ = writeln!(w, "name = {}", quoted(crate::run::SCENARIO_NAME));
     let _ = writeln!(w, "description = \"Exported from the impmap explorer.\"\n");
     let _ = writeln!(w, "[robot]");
@@ -56,7 +62,11 @@ pub fn scenario_toml(state: &State) -> Result<String, StateError> {
             let _ = writeln!(w, "link_lengths = {}", pair(ls));
         }
     }
-    let _ = writeln!(w, "\n[equilibrium]\nunit = \"deg\"\njoints = {}\n", pair(state.equilibrium_deg));
+    let _ = writeln!(
+        w,
+        "\n[equilibrium]\nunit = \"deg\"\njoints = {}\n",
+        pair(state.equilibrium_deg)
+    );
     let _ = writeln!(w, "[gains]");
     let _ = writeln!(w, "mass = {}", gain(&state.gains.mass));
     match state.gains.damping_ratio {
@@ -94,8 +104,15 @@ pub fn scenario_toml(state: &State) -> Result<String, StateError> {
     let _ = writeln!(w, "solver = {}", quoted(&state.solver));
     let _ = writeln!(w, "step = {}", number(state.step));
     let _ = writeln!(w, "end_time = {}", number(state.end_time));
-    let _ = writeln!(w, "# output_interval: the default, 0.01 s rounded to a whole number of steps");
+    let _ = writeln!(
+        w,
+        "# output_interval: the default, 0.01 s rounded to a whole number of steps"
+    );
     let _ = writeln!(w, "methods = [\"smm\", \"cct\", \"ldmm\"]");
-    let _ = writeln!(w, "singularity_threshold = {}", number(state.singularity_threshold));
+    let _ = writeln!(
+        w,
+        "singularity_threshold = {}",
+        number(state.singularity_threshold)
+    );
     Ok(t)
 }

@@ -94,7 +94,20 @@ fn exported_toml_holds_the_state_exactly() {
 
 #[test]
 fn numbers_read_back_exactly() {
-    for x in [0.0, -0.0, 1.0, 20.0, 1e-4, 0.1 + 0.2, 1e-300, 1.7976931348623157e308, -3.5e-6, 123456.789, 1e15, 5e-324] {
+    for x in [
+        0.0,
+        -0.0,
+        1.0,
+        20.0,
+        1e-4,
+        0.1 + 0.2,
+        1e-300,
+        1.7976931348623157e308,
+        -3.5e-6,
+        123456.789,
+        1e15,
+        5e-324,
+    ] {
         let s = toml::number(x);
         let v: ::toml::Value = ::toml::from_str(&format!("x = {s}")).unwrap_or_else(|e| panic!("{s}: {e}"));
         assert_eq!(v["x"].as_float(), Some(x), "{s}");
