@@ -72,6 +72,17 @@ pub enum Command {
     /// admittance controller and write the joint commands it would have sent (commands.csv)
     /// and their error against the CIC response to the same processed force (summary.json).
     Replay(ReplayArgs),
+    /// Serve the interactive explorer (the four models in the browser, the core compiled to
+    /// WebAssembly) on 127.0.0.1 and print its address. Build the page first with
+    /// `tools/build-explorer`.
+    Explore {
+        /// The built explorer folder [default: target/explorer].
+        #[arg(long, value_name = "DIR")]
+        dir: Option<PathBuf>,
+        /// Port on 127.0.0.1 (0 picks a free one).
+        #[arg(long, value_name = "PORT", default_value_t = 8765)]
+        port: u16,
+    },
 }
 
 /// Controller mode of `impmap replay`.

@@ -6,6 +6,7 @@ mod cli;
 mod commands;
 mod error;
 mod experiment;
+mod explore;
 mod export;
 mod kinematics;
 mod output;
@@ -66,6 +67,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<()> {
             print!("{}", experiment::command(&exp, &out, started)?);
             Ok(())
         }
+        Command::Explore { dir, port } => explore::command(dir.as_deref(), port),
         Command::Replay(args) => {
             let exp = match &args.scenario {
                 Some(f) => experiment::config::Experiment::load(f)?,

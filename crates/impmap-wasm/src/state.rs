@@ -342,10 +342,6 @@ pub fn effective_gains(g: &GainsState) -> Result<CartesianGains<2>, StateError> 
     })
 }
 
-/// Validates `s` as the scenario reader validates a file, plus the explorer's bounds.
-///
-/// # Errors
-/// The first offending value.
 /// The robot of `s`.
 ///
 /// # Errors
@@ -383,6 +379,12 @@ pub fn validate_robot(s: &State) -> Result<(RobotKind, PlanarArm<2>), StateError
     })
 }
 
+/// Validates `s` as the scenario reader validates a file, plus the explorer's bounds.
+///
+/// # Errors
+/// The first offending value.
+// `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn validate(s: &State) -> Result<Setup, StateError> {
     let (robot_kind, arm) = validate_robot(s)?;
     let gains = effective_gains(&s.gains)?;

@@ -1,0 +1,238 @@
+// The explorer in a real browser: Debian's Chromium steered by playwright-core (no browser
+// download). tools/test-suites/browser.sh builds the page, starts `impmap explore` and sets:
+//   EXPLORER_URL  the served page, e.g. http://127.0.0.1:40123/
+//   IMPMAP_BIN    the impmap binary (to run the scenario the page downloads)
+//   OUT_DIR       where screenshots, downloads and timings go (CI artefacts)
+//   CHROMIUM      the browser [default /usr/bin/chromium]
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+
+const URL_ = process.env.EXPLORER_URL;
+const BIN = process.env.IMPMAP_BIN;
+const OUT = process.env.OUT_DIR ?? 'target/browser-test';
+assert.ok(URL_, 'EXPLORER_URL must name the served explorer');
+assert.ok(BIN, 'IMPMAP_BIN must name the impmap binary');
+fs.mkdirSync(OUT, { recursive: true });
+
+let browser;
+before(async () => {
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+});
+after(async () => {
+  await browser?.close();
+});
+
+async function open(hash = '', viewport = { width: 1280, height: 800 }) {
+  const context = await browser.newContext({ viewport, acceptDownloads: true });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  await page.goto(URL_ + hash);
+  await waitForRuns(page, 1);
+  return { page, context, errors };
+}
+
+const runs = (page) => page.evaluate(() => Number(document.body.dataset.runs ?? 0));
+
+async function waitForRuns(page, n) {
+  await page.waitForFunction((k) => Number(document.body.dataset.runs ?? 0) >= k, n, { timeout: 60_000 });
+}
+
+/// Waits until the page has answered every change (no run in flight or queued).
+async function settle(page) {
+  await page.waitForFunction(() => !window.explorer.inFlight && !window.explorer.pending, null, { timeout: 60_000 });
+}
+
+const pageSummary = async (page) => JSON.parse(await page.textContent('#summary-json'));
+
+/// Rust's `{:.3e}`, as the page and the command line's table print a length.
+const sci = (v) => v.toExponential(3).replace('e+', 'e');
+
+test('the summary of the canonical scenario equals the command line\'s summary.json', async () => {
+  const { page, context, errors } = await open();
+  const shown = await pageSummary(page);
+  // The scenario the page downloads, run by `impmap simulate`.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download-toml')]);
+  const toml = path.join(OUT, 'explorer.toml');
+  await download.saveAs(toml);
+  const simOut = path.join(OUT, 'simulate');
+  execFileSync(BIN, ['simulate', toml, '--out', simOut], { stdio: 'pipe' });
+  const cli = JSON.parse(fs.readFileSync(path.join(simOut, 'summary.json'), 'utf8'));
+  // The canonical scenario embedded in the binary (`impmap paper`).
+  const paperOut = path.join(OUT, 'paper');
+  execFileSync(BIN, ['paper', '--out', paperOut], { stdio: 'pipe' });
+  const paper = JSON.parse(fs.readFileSync(path.join(paperOut, 'summary.json'), 'utf8'));
+  // Every number agrees to its last printed digit, and to within 1e-12 relative in full: the
+  // browser's sin and cos (Rust's libm, compiled in) may differ from the native C library's in
+  // the last bit, which moves a few results by an ulp or two (see BENCHMARKS.md, section 8).
+  let worst = 0;
+  const close = (a, b, where) => {
+    if (typeof a === 'number' && typeof b === 'number') {
+      assert.equal(sci(a), sci(b), where);
+      const rel = a === b ? 0 : Math.abs(a - b) / Math.max(Math.abs(a), Math.abs(b));
+      worst = Math.max(worst, rel);
+      assert.ok(rel <= 1e-12, `${where}: ${a} vs ${b}`);
+    } else if (a && typeof a === 'object') {
+      assert.deepEqual(Object.keys(a).sort(), Object.keys(b ?? {}).sort(), where);
+      for (const k of Object.keys(a)) close(a[k], b[k], `${where}.${k}`);
+    } else {
+      assert.deepEqual(a, b, where);
+    }
+  };
+  for (const reference of [cli, paper]) {
+    close(shown.models, reference.models, 'models');
+    close(shown.cic, reference.cic, 'cic');
+    for (const k of ['steps', 'end_time', 'step', 'solver', 'robot', 'link_lengths', 'output_interval', 'samples', 'gains']) {
+      close(shown[k], reference[k], k);
+    }
+  }
+  fs.writeFileSync(path.join(OUT, 'summary-agreement.json'), `${JSON.stringify({ worst_relative_difference: worst }, null, 2)}\n`);
+  console.log(`page vs command line: largest relative difference ${worst.toExponential(2)}`);
+  // The table prints the same digits as the command line's table.
+  for (const [label, m] of Object.entries(cli.models)) {
+    for (const key of ['max_error_norm', 'max_error_x', 'max_error_y', 'final_error_norm']) {
+      const cell = await page.textContent(`#summary tr[data-model="${label}"] td[data-key="${key}"]`);
+      assert.equal(cell, sci(m[key]), `${label}.${key}`);
+    }
+    const sing = await page.textContent(`#summary tr[data-model="${label}"] td[data-key="min_singularity_measure"]`);
+    assert.equal(sing, m.min_singularity_measure.toFixed(4));
+  }
+  assert.ok(cli.models.LDMM.max_error_norm < 1e-9);
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test('the amplitude slider: SMM\'s error grows, LDMM\'s stays below 1e-9; updates are timed', async () => {
+  const { page, context, errors } = await open();
+  const before20 = await pageSummary(page);
+  const slider = page.locator('#pulse-0-amplitude-range');
+  await slider.focus();
+  // Keyboard-operable: 20 presses of 0.5 N take the first pulse from 20 N to 30 N.
+  for (let k = 0; k < 20; k += 1) await page.keyboard.press('ArrowRight');
+  await settle(page);
+  assert.equal(await page.inputValue('#pulse-0-amplitude'), '30');
+  const after30 = await pageSummary(page);
+  assert.ok(after30.models.SMM.max_error_norm > before20.models.SMM.max_error_norm * 1.2,
+    `SMM ${before20.models.SMM.max_error_norm} -> ${after30.models.SMM.max_error_norm}`);
+  assert.ok(after30.models.LDMM.max_error_norm < 1e-9, `LDMM ${after30.models.LDMM.max_error_norm}`);
+  // Time from one control change to the updated page, several times (recorded, not asserted).
+  const samples = [];
+  for (let k = 0; k < 7; k += 1) {
+    const n = await runs(page);
+    await page.keyboard.press(k % 2 ? 'ArrowLeft' : 'ArrowRight');
+    await waitForRuns(page, n + 1);
+    await settle(page);
+    samples.push(await page.evaluate(() => ({
+      update: Number(document.body.dataset.updateMs), run: Number(document.body.dataset.runMs),
+    })));
+  }
+  const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
+  const timing = {
+    scenario: 'canonical, first pulse at 30 N, 200,000 ode3 steps',
+    update_ms_median: median(samples.map((s) => s.update)),
+    run_ms_median: median(samples.map((s) => s.run)),
+    samples,
+  };
+  fs.writeFileSync(path.join(OUT, 'timing.json'), `${JSON.stringify(timing, null, 2)}\n`);
+  console.log(`explorer update after a change: median ${timing.update_ms_median} ms (wasm run ${timing.run_ms_median} ms)`);
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test('screenshots at desktop and phone width, readable without horizontal scrolling', async () => {
+  const desktop = await open('', { width: 1280, height: 800 });
+  await desktop.page.screenshot({ path: path.join(OUT, 'explorer-desktop.png') });
+  await desktop.context.close();
+  const phone = await open('', { width: 390, height: 844 });
+  const overflow = await phone.page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+  assert.ok(overflow <= 0, `the page is ${overflow} px wider than a phone's screen`);
+  await phone.page.screenshot({ path: path.join(OUT, 'explorer-phone.png'), fullPage: true });
+  // Every control has a label.
+  const unlabelled = await phone.page.evaluate(() => [...document.querySelectorAll('input, select, button')]
+    .filter((el) => !(el.labels?.length || el.getAttribute('aria-label') || el.textContent.trim()))
+    .map((el) => el.id || el.outerHTML));
+  assert.deepEqual(unlabelled, []);
+  await phone.context.close();
+});
+
+test('a malformed state in the URL gets a clear message, and the canonical scenario runs', async () => {
+  for (const [hash, expected] of [
+    ['#state=%7Bnot-json', 'not valid JSON'],
+    ['#state=%E0%A4%A', 'percent-encoding'],
+    [`#state=${encodeURIComponent(JSON.stringify({ robot: { kind: 'fum-scara' }, colour: 3 }))}`, 'cannot be read'],
+    ['#nonsense', 'no “#state=…” part'],
+  ]) {
+    const { page, context, errors } = await open(hash);
+    const message = page.locator('#message');
+    await message.waitFor({ state: 'visible' });
+    const text = await message.textContent();
+    assert.match(text, /This link's state cannot be used/, hash);
+    assert.ok(text.includes(expected), `${hash}: ${text}`);
+    assert.match(text, /canonical scenario instead/);
+    const shown = await pageSummary(page);
+    assert.ok(shown.models.LDMM.max_error_norm < 1e-9, 'the canonical scenario ran');
+    assert.deepEqual(errors, []);
+    await context.close();
+  }
+});
+
+test('gains that are not positive definite are explained and the previous result stays', async () => {
+  const { page, context, errors } = await open();
+  const before = await page.textContent('#summary-json');
+  const beforeTable = await page.textContent('#summary');
+  const n = await runs(page);
+  await page.fill('#mass-xx', '-1');
+  const message = page.locator('#message');
+  await message.waitFor({ state: 'visible' });
+  const text = await message.textContent();
+  assert.match(text, /gains\.mass/);
+  assert.match(text, /not positive definite/);
+  assert.match(text, /previous result/);
+  assert.equal(await page.getAttribute('#mass-xx', 'aria-invalid'), 'true');
+  await settle(page);
+  assert.equal(await runs(page), n, 'no new result');
+  assert.equal(await page.textContent('#summary-json'), before);
+  assert.equal(await page.textContent('#summary'), beforeTable);
+  // An indefinite stiffness too.
+  await page.fill('#mass-xx', '10');
+  await waitForRuns(page, n + 1);
+  await page.fill('#stiffness-xy', '500');
+  await message.waitFor({ state: 'visible' });
+  assert.match(await message.textContent(), /gains\.stiffness.*indefinite/);
+  await page.fill('#stiffness-xy', '0');
+  await waitForRuns(page, n + 2);
+  await settle(page);
+  assert.equal(await message.isVisible(), false);
+  assert.equal(await page.textContent('#summary-json'), before, 'back to the canonical result');
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test('a model that reaches a singularity is shown stopping, where and when', async () => {
+  const state = {
+    robot: { kind: 'fum-scara', link_lengths: null },
+    equilibrium_deg: [0, 30],
+    gains: { mass: [[10, 0], [0, 10]], damping: [[100, 0], [0, 100]], stiffness: [[100, 0], [0, 100]], damping_ratio: null },
+    force: [{ shape: 'sin2', start: 0, duration: 5, amplitude: 60, direction: [1, 0.2], rise: null }],
+    solver: 'ode3', step: 1e-4, end_time: 8, singularity_threshold: 0.01,
+  };
+  const { page, context, errors } = await open(`#state=${encodeURIComponent(JSON.stringify(state))}`);
+  const shown = await pageSummary(page);
+  const failed = Object.entries(shown.models).filter(([, m]) => m.failure);
+  assert.ok(failed.length > 0, JSON.stringify(shown.models));
+  for (const [label, m] of failed) {
+    const cell = await page.textContent(`#summary tr[data-model="${label}"] td[data-key="failure"]`);
+    assert.ok(cell.startsWith(`stopped at t = ${m.failure.time.toFixed(4)} s: singular configuration`), cell);
+  }
+  await page.screenshot({ path: path.join(OUT, 'explorer-singularity.png') });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
