@@ -26,6 +26,7 @@ const page = {
   inFlight: false,
   pending: null,
   changedAt: null, // performance.now() of the control change the next reply answers
+  firstShownMs: null, // when its first result (preview or full) was drawn, after the change
   lastUpdateMs: null,
   drag: null,
   view: null, // frozen workspace view while dragging
@@ -217,65 +218,145 @@ function stateFromUrl() {
 // ---------------------------------------------------------------------------------------------
 // Running
 
-const worker = new Worker(new URL('./explorer-worker.js', import.meta.url), { type: 'module' });
+// Two workers: one runs the state as given (the result the summary shows), the other, for a
+// long run, the same state with a 10× coarser step (a preview, drawn within a few tens of
+// milliseconds while the full run is still going). Each keeps only the latest state waiting.
+const PREVIEW_FACTOR = 10;
+const PREVIEW_MIN_STEPS = 40_000;
+
+function lane(kind) {
+  const w = new Worker(new URL('./explorer-worker.js', import.meta.url), { type: 'module' });
+  const l = { kind, worker: w, inFlight: false, pending: null };
+  w.onmessage = (event) => onReply(l, event.data);
+  return l;
+}
+const lanes = { full: lane('full'), preview: lane('preview') };
+
+/// The preview of `state`: its step ×10, or null when the run is short anyway.
+function previewOf(state) {
+  if (!(state.step > 0) || state.end_time / state.step < PREVIEW_MIN_STEPS) return null;
+  return { ...state, step: state.step * PREVIEW_FACTOR };
+}
+
+function post(l, job) {
+  if (l.inFlight) {
+    l.pending = job;
+    return;
+  }
+  l.inFlight = true;
+  l.worker.postMessage({ id: job.id, state: JSON.stringify(job.state) });
+}
 
 function request(state) {
   page.state = state;
   history.replaceState(null, '', stateToHash(state));
-  if (page.inFlight) {
-    page.pending = state;
-    return;
-  }
-  page.inFlight = true;
   page.requested += 1;
+  const id = page.requested;
+  page.shownFor = null; // which request's result is on screen: { id, kind }
   $('status').textContent = 'Running…';
-  worker.postMessage({ id: page.requested, state: JSON.stringify(state) });
+  post(lanes.full, { id, state });
+  const preview = previewOf(state);
+  if (preview) post(lanes.preview, { id, state: preview });
+  page.inFlight = true;
 }
 
-worker.onmessage = (event) => {
-  const { reply, runMs, data } = event.data;
-  page.inFlight = false;
-  const superseded = page.pending !== null;
-  if (superseded) {
-    const s = page.pending;
-    page.pending = null;
-    request(s);
+function onReply(l, { id, reply, runMs, data }) {
+  l.inFlight = false;
+  if (l.pending) {
+    const job = l.pending;
+    l.pending = null;
+    post(l, job);
   }
+  page.inFlight = lanes.full.inFlight;
+  page.pending = lanes.full.pending;
+  const current = id === page.requested;
+  if (l.kind === 'preview') {
+    // A preview is drawn only while the full run of the same state is still out.
+    if (!current || !reply.ok || page.shownFor?.id === id) return;
+    show(reply, data, runMs, 'preview');
+    page.shownFor = { id, kind: 'preview' };
+    return;
+  }
+  if (!current) return; // superseded: a newer state is on its way
   if (!reply.ok) {
     showMessage(
       `Not run — \`${reply.field}\`: ${reply.message}. The figures and the summary still show the previous result.`,
       controlsOf(reply.field),
     );
+    if (page.previewShown) {
+      // Put the last full result back in place of a preview of the invalid state.
+      show(page.lastFull.reply, null, page.lastFull.runMs, 'full', page.lastFull.columns);
+    }
     $('status').textContent = page.run ? 'Showing the previous result.' : 'No result yet.';
-    document.body.dataset.runs = String(Number(document.body.dataset.runs ?? 0));
     document.body.dataset.lastReply = 'error';
+    page.changedAt = null;
     return;
   }
-  showMessage('');
-  const columns = {};
-  reply.columns.forEach((name, k) => {
-    columns[name] = data.subarray(k * reply.samples, (k + 1) * reply.samples);
-  });
+  const preview = page.run?.kind === 'preview' && page.shownFor?.id === id ? page.run : null;
+  show(reply, data, runMs, 'full');
+  page.shownFor = { id, kind: 'full' };
+  const s = reply.summary;
+  let accuracy = '';
+  if (preview) {
+    // How far the coarse preview was from this run: the largest difference of any position.
+    let worst = 0;
+    const c = page.run.columns;
+    if (preview.reply.samples === reply.samples) {
+      for (const name of ['cic_x', 'cic_y', ...MODELS.flatMap((m) => [`${m.key}_x`, `${m.key}_y`])]) {
+        const a = preview.columns[name];
+        const b = c[name];
+        for (let k = 0; k < b.length; k += 1) {
+          const d = Math.abs(a[k] - b[k]);
+          if (d > worst) worst = d;
+        }
+      }
+      accuracy = ` The preview at h = ${preview.reply.summary.step} s (${preview.runMs.toFixed(0)} ms) was within ${sci(worst)} m of it.`;
+      document.body.dataset.previewError = String(worst);
+    }
+  }
+  const fullMs = page.changedAt === null ? null : performance.now() - page.changedAt;
+  $('status').textContent = `${s.steps.toLocaleString('en')} steps of ${s.solver} with h = ${s.step} s in ${runMs.toFixed(0)} ms`
+    + (fullMs === null ? '' : `; shown ${fullMs.toFixed(0)} ms after the change`
+      + (page.firstShownMs !== null && preview ? ` (its preview after ${page.firstShownMs.toFixed(0)} ms)` : ''))
+    + `.${accuracy}`;
+  document.body.dataset.runs = String(Number(document.body.dataset.runs ?? 0) + 1);
+  document.body.dataset.lastReply = 'ok';
+  document.body.dataset.runMs = runMs.toFixed(1);
+  if (fullMs !== null) {
+    document.body.dataset.fullMs = fullMs.toFixed(1);
+    document.body.dataset.updateMs = (preview && page.firstShownMs !== null ? page.firstShownMs : fullMs).toFixed(1);
+  }
+  page.changedAt = null;
+  page.firstShownMs = null;
+}
+
+/// Puts a result on the page: `kind` is 'full' (the state as given) or 'preview'.
+function show(reply, data, runMs, kind, columnsGiven = null) {
+  if (kind === 'full') showMessage('');
+  let columns = columnsGiven;
+  if (!columns) {
+    columns = {};
+    reply.columns.forEach((name, k) => {
+      columns[name] = data.subarray(k * reply.samples, (k + 1) * reply.samples);
+    });
+  }
   const keepFraction = page.run ? page.index / Math.max(1, page.run.reply.samples - 1) : 1;
-  page.run = { reply, columns, runMs };
+  page.run = { reply, columns, runMs, kind };
+  if (kind === 'full') page.lastFull = page.run;
+  page.previewShown = kind === 'preview';
   const n = reply.samples;
   $('time').max = String(n - 1);
   page.index = page.playing ? Math.round(keepFraction * (n - 1)) : n - 1;
   $('time').value = String(page.index);
   if (!page.drag) page.view = null;
   renderAll();
-  // The time from a control change to the page showing its result (not for a superseded run).
-  const updateMs = page.changedAt === null || superseded ? null : performance.now() - page.changedAt;
-  if (!superseded) page.changedAt = null;
-  page.lastUpdateMs = updateMs;
-  const s = reply.summary;
-  $('status').textContent = `${s.steps.toLocaleString('en')} steps of ${s.solver} with h = ${s.step} s in ${runMs.toFixed(0)} ms`
-    + (updateMs === null ? '' : `; page updated ${updateMs.toFixed(0)} ms after the change`) + '.';
-  document.body.dataset.runs = String(Number(document.body.dataset.runs ?? 0) + 1);
-  document.body.dataset.lastReply = 'ok';
-  document.body.dataset.runMs = runMs.toFixed(1);
-  if (updateMs !== null) document.body.dataset.updateMs = updateMs.toFixed(1);
-};
+  document.body.classList.toggle('preview', kind === 'preview');
+  if (kind === 'preview') {
+    document.body.dataset.previews = String(Number(document.body.dataset.previews ?? 0) + 1);
+    $('status').textContent = `Preview at h = ${reply.summary.step} s (${runMs.toFixed(0)} ms); the run at h = ${page.state.step} s follows…`;
+  }
+  if (page.changedAt !== null && (page.firstShownMs ?? null) === null) page.firstShownMs = performance.now() - page.changedAt;
+}
 
 function onControlChange() {
   let s;
@@ -919,20 +1000,23 @@ async function main() {
   if (!s) s = JSON.parse(core.canonical_state());
   toControls(s);
   const keepMessage = fromUrl.error;
-  page.state = s;
-  page.inFlight = true;
-  page.requested += 1;
-  worker.postMessage({ id: page.requested, state: JSON.stringify(s) });
   if (keepMessage) {
-    // The first reply clears messages; show the URL problem again after it.
-    const original = worker.onmessage;
-    worker.onmessage = (ev) => {
+    // The first full result clears messages; show the URL problem again after it (the
+    // address keeps the link's text until a control changes).
+    page.state = s;
+    page.requested += 1;
+    const id = page.requested;
+    post(lanes.full, { id, state: s });
+    page.inFlight = true;
+    const l = lanes.full;
+    const original = l.worker.onmessage;
+    l.worker.onmessage = (ev) => {
       original(ev);
-      worker.onmessage = original;
+      l.worker.onmessage = original;
       showMessage(`This link's state cannot be used — ${fromUrl.error}. Showing the canonical scenario instead.`);
     };
   } else {
-    history.replaceState(null, '', stateToHash(s));
+    request(s);
   }
 }
 

@@ -131,30 +131,40 @@ test('the amplitude slider: SMM\'s error grows, LDMM\'s stays below 1e-9; update
     await waitForRuns(page, n + 1);
     await settle(page);
     samples.push(await page.evaluate(() => ({
-      update: Number(document.body.dataset.updateMs), run: Number(document.body.dataset.runMs),
+      first_update: Number(document.body.dataset.updateMs),
+      full_update: Number(document.body.dataset.fullMs),
+      full_run: Number(document.body.dataset.runMs),
+      preview_error_m: Number(document.body.dataset.previewError),
     })));
   }
   const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
   const timing = {
-    scenario: 'canonical, first pulse at 30 N, 200,000 ode3 steps',
-    update_ms_median: median(samples.map((s) => s.update)),
-    run_ms_median: median(samples.map((s) => s.run)),
+    scenario: 'canonical, first pulse at 30 N, 200,000 ode3 steps (preview: 20,000 steps of 1 ms)',
+    first_update_ms_median: median(samples.map((s) => s.first_update)),
+    full_update_ms_median: median(samples.map((s) => s.full_update)),
+    full_run_ms_median: median(samples.map((s) => s.full_run)),
+    preview_error_m_max: Math.max(...samples.map((s) => s.preview_error_m)),
     samples,
   };
   fs.writeFileSync(path.join(OUT, 'timing.json'), `${JSON.stringify(timing, null, 2)}\n`);
-  console.log(`explorer update after a change: median ${timing.update_ms_median} ms (wasm run ${timing.run_ms_median} ms)`);
+  console.log(`explorer update after a change: preview drawn after ${timing.first_update_ms_median} ms, full run drawn after ${timing.full_update_ms_median} ms (its wasm run ${timing.full_run_ms_median} ms); preview within ${timing.preview_error_m_max} m`);
   assert.deepEqual(errors, []);
   await context.close();
 });
 
 test('screenshots at desktop and phone width, readable without horizontal scrolling', async () => {
   const desktop = await open('', { width: 1280, height: 800 });
+  await settle(desktop.page);
+  // Scrub the animation to the middle of the second pulse, where the arms part.
+  await desktop.page.fill('#time', '1250');
+  assert.equal(await desktop.page.textContent('#time-value'), '12.50 s');
   await desktop.page.screenshot({ path: path.join(OUT, 'explorer-desktop.png') });
   await desktop.context.close();
   const phone = await open('', { width: 390, height: 844 });
   const overflow = await phone.page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
   assert.ok(overflow <= 0, `the page is ${overflow} px wider than a phone's screen`);
-  await phone.page.screenshot({ path: path.join(OUT, 'explorer-phone.png'), fullPage: true });
+  await phone.page.screenshot({ path: path.join(OUT, 'explorer-phone.png') });
+  await phone.page.screenshot({ path: path.join(OUT, 'explorer-phone-full.png'), fullPage: true });
   // Every control has a label.
   const unlabelled = await phone.page.evaluate(() => [...document.querySelectorAll('input, select, button')]
     .filter((el) => !(el.labels?.length || el.getAttribute('aria-label') || el.textContent.trim()))
