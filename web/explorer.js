@@ -90,6 +90,17 @@ function directionOf(deg) {
   return [Math.cos(r), Math.sin(r)];
 }
 
+/// Puts pulse `i`'s amplitude and direction into its existing controls (no re-layout, so a
+/// drag on the canvas does not move the page under the pointer).
+function setPulseControls(i, p) {
+  const angle = round(Math.atan2(p.direction[1], p.direction[0]) * 180 / Math.PI, 6);
+  for (const id of [`pulse-${i}-amplitude`, `pulse-${i}-amplitude-range`]) $(id).value = p.amplitude;
+  for (const id of [`pulse-${i}-angle`, `pulse-${i}-angle-range`]) $(id).value = angle;
+  const div = $('pulses').querySelector(`.pulse[data-index="${i}"]`);
+  div.dataset.direction = JSON.stringify(p.direction);
+  div.dataset.angle = String(angle);
+}
+
 function toControls(s) {
   $('robot-kind').value = s.robot.kind;
   const ls = s.robot.link_lengths ?? [0.4, 0.3];
@@ -759,10 +770,20 @@ function renderAll() {
 // ---------------------------------------------------------------------------------------------
 // Interaction
 
+/// The drawing's coordinates of a pointer event: relative to the canvas's content box.
 function canvasPoint(ev) {
-  const r = $('workspace').getBoundingClientRect();
-  return page.toWorld(ev.clientX - r.left, ev.clientY - r.top);
+  const cv = $('workspace');
+  const r = cv.getBoundingClientRect();
+  return page.toWorld(ev.clientX - r.left - cv.clientLeft, ev.clientY - r.top - cv.clientTop);
 }
+
+/// Client (window) coordinates of the world point (x, y) [m] on the workspace.
+page.toClient = (x, y) => {
+  const cv = $('workspace');
+  const r = cv.getBoundingClientRect();
+  const [sx, sy] = page.toScreen(x, y);
+  return [r.left + cv.clientLeft + sx, r.top + cv.clientTop + sy];
+};
 
 function setupWorkspaceDrag() {
   const cv = $('workspace');
@@ -772,7 +793,7 @@ function setupWorkspaceDrag() {
     const tip = (page.dragArm ?? page.run.reply.arm0)[2];
     const [sx, sy] = page.toScreen(tip[0], tip[1]);
     const r = cv.getBoundingClientRect();
-    const near = Math.hypot(ev.clientX - r.left - sx, ev.clientY - r.top - sy) < 24;
+    const near = Math.hypot(ev.clientX - r.left - cv.clientLeft - sx, ev.clientY - r.top - cv.clientTop - sy) < 24;
     if ($('push').checked) {
       page.drag = { kind: 'push', from: [page.run.reply.x0[0], page.run.reply.x0[1]], to: p };
     } else if (near) {
@@ -827,7 +848,8 @@ function applyPush(final) {
   if (s.force.length === 0) s.force.push({ shape: 'sin2', start: 0, duration: 5, amplitude: 20, direction: [0, -1], rise: null });
   s.force[0].direction = [dx / len, dy / len];
   s.force[0].amplitude = round(len * PUSH_N_PER_M, 2);
-  toControls(s);
+  if ($('pulse-0-amplitude')) setPulseControls(0, s.force[0]);
+  else toControls(s);
   page.changedAt = performance.now();
   request(s);
   if (final) $('status').textContent += ' Pushed.';

@@ -246,3 +246,68 @@ test('a model that reaches a singularity is shown stopping, where and when', asy
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+test('dragging the arm\'s tip moves the equilibrium; pushing with the mouse sets the first pulse', async () => {
+  const { page, context, errors } = await open();
+  await settle(page);
+  const tip = await page.evaluate(() => window.explorer.toClient(...window.explorer.run.reply.arm0[2]));
+  // Drag the tip 40 px to the left: a new equilibrium, still on the elbow-up branch.
+  const n = await runs(page);
+  await page.mouse.move(tip[0], tip[1]);
+  await page.mouse.down();
+  for (let k = 1; k <= 4; k += 1) await page.mouse.move(tip[0] - 10 * k, tip[1]);
+  await page.mouse.up();
+  await waitForRuns(page, n + 1);
+  await settle(page);
+  const q = await page.evaluate(() => window.explorer.state.equilibrium_deg);
+  assert.ok(q[0] !== 0 || q[1] !== 90, `θ₀ = ${q}`);
+  assert.ok(q[1] > 90 && q[1] < 180, `θ₂ = ${q[1]} stays on its branch and bends further`);
+  const x0 = await page.evaluate(() => window.explorer.run.reply.x0);
+  assert.ok(x0[0] < 0.4 && Math.abs(x0[1] - 0.3) < 0.01, `X₀ = ${x0}`);
+
+  // Push with the mouse: a drag of 0.05 m along -x is a 10 N pulse along -x.
+  await page.check('#push'); // scrolls the page: measure the canvas again
+  await page.locator('#workspace').scrollIntoViewIfNeeded();
+  const from = await page.evaluate(() => window.explorer.toClient(...window.explorer.run.reply.x0));
+  const scale = await page.evaluate(() => window.explorer.view.scale);
+  const m = await runs(page);
+  await page.mouse.move(from[0], from[1]);
+  await page.mouse.down();
+  await page.mouse.move(from[0] - 0.025 * scale, from[1]);
+  await page.mouse.move(from[0] - 0.05 * scale, from[1]);
+  await page.mouse.up();
+  await waitForRuns(page, m + 1);
+  await settle(page);
+  const pulse = await page.evaluate(() => window.explorer.state.force[0]);
+  assert.ok(Math.abs(pulse.amplitude - 10) < 0.3, `amplitude ${pulse.amplitude}`);
+  assert.ok(pulse.direction[0] < -0.999, `direction ${pulse.direction}`);
+  assert.equal(await page.inputValue('#pulse-0-amplitude'), String(pulse.amplitude));
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test('the figure downloads as SVG and PNG, and the link reopens the same view', async () => {
+  const { page, context, errors } = await open();
+  await page.fill('#pulse-0-amplitude', '25');
+  await settle(page);
+  const [svg] = await Promise.all([page.waitForEvent('download'), page.click('#download-svg')]);
+  const svgPath = path.join(OUT, 'explorer-paths.svg');
+  await svg.saveAs(svgPath);
+  const text = fs.readFileSync(svgPath, 'utf8');
+  assert.match(text, /^<svg xmlns="http:\/\/www.w3.org\/2000\/svg"/);
+  assert.match(text, /stroke="rgb\(30,160,60\)"/, 'LDMM green');
+  const [png] = await Promise.all([page.waitForEvent('download'), page.click('#download-png')]);
+  const pngPath = path.join(OUT, 'explorer-paths.png');
+  await png.saveAs(pngPath);
+  assert.deepEqual([...fs.readFileSync(pngPath).subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47]);
+  // The address holds the state: a new page on it shows the same summary.
+  const link = page.url();
+  const shown = await page.textContent('#summary-json');
+  const again = await context.newPage();
+  await again.goto(link);
+  await waitForRuns(again, 1);
+  assert.equal(await again.inputValue('#pulse-0-amplitude'), '25');
+  assert.equal(await again.textContent('#summary-json'), shown);
+  assert.deepEqual(errors, []);
+  await context.close();
+});

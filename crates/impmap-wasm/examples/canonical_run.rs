@@ -23,5 +23,9 @@ fn main() {
         times.push(ms);
     }
     times.sort_by(f64::total_cmp);
-    println!("native median: {:.1} ms (fastest {:.1} ms)", times[times.len() / 2], times[0]);
+    println!(
+        "native median: {:.1} ms (fastest {:.1} ms)",
+        times[times.len() / 2],
+        times[0]
+    );
 }

@@ -8,6 +8,12 @@
 //! - [`geometry`]: the arm's points and the pose for a dragged tip, for drawing;
 //! - [`toml`]: the state as a scenario file `impmap simulate` reproduces exactly.
 //!
+//! On one platform the engine and `impmap simulate` on the exported file agree bit for bit
+//! (`crates/impmap-app/tests/explorer_export.rs`). In a browser, `sin` and `cos` come from
+//! Rust's own libm compiled into the module rather than the native C library, which may round
+//! a few of them differently in the last bit: a handful of summary numbers then differ by an
+//! ulp or two (relative 1e-15), never in a printed digit (the browser test checks both).
+//!
 //! No entry point panics on user input: every problem comes back as `{"ok": false, "field",
 //! "message"}` for the page to show.
 

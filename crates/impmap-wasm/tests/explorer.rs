@@ -113,3 +113,57 @@ fn numbers_read_back_exactly() {
         assert_eq!(v["x"].as_float(), Some(x), "{s}");
     }
 }
+
+#[test]
+fn extreme_values_come_back_as_results_or_messages() {
+    use impmap_wasm::state::RobotState;
+    let mut ex = Explorer::new();
+    let planar = |link_lengths| RobotState {
+        kind: "planar-2r".into(),
+        link_lengths,
+    };
+    let cases: Vec<fn(&mut State)> = vec![
+        |s| s.force[0].amplitude = 1e300,
+        |s| s.gains.stiffness = [[1e300, 0.0], [0.0, 1e300]],
+        |s| s.gains.mass = [[1e-300, 0.0], [0.0, 1e-300]],
+        |s| s.step = s.end_time,
+        |s| s.end_time = 1e-300,
+        |s| s.gains.damping_ratio = Some(-1.0),
+        |s| s.gains.damping_ratio = Some(1e300),
+        |s| s.force[0].direction = [0.0, 0.0],
+        |s| s.force[0].shape = "trapezoid".into(),
+        |s| s.equilibrium_deg = [1e300, 90.0],
+        |s| s.singularity_threshold = 1.0,
+        |s| s.force.clear(),
+    ];
+    let mut states: Vec<State> = cases
+        .iter()
+        .map(|change| {
+            let mut s = State::canonical();
+            s.end_time = 2.0;
+            s.force.truncate(1);
+            s.force[0].duration = 1.0;
+            change(&mut s);
+            s
+        })
+        .collect();
+    for ls in [Some([1e-300, 1e300]), None] {
+        let mut s = State::canonical();
+        s.robot = planar(ls);
+        states.push(s);
+    }
+    for (k, s) in states.iter().enumerate() {
+        let reply = ex.run(&s.to_json());
+        assert!(reply.starts_with(r#"{"ok":"#), "case {k}: {reply}");
+    }
+    for text in [
+        "",
+        "null",
+        "[]",
+        "{}",
+        r#"{"robot":{"kind":"fum-scara"}}"#,
+        "1e999",
+    ] {
+        assert!(ex.run(text).starts_with(r#"{"ok":false"#), "{text}");
+    }
+}
