@@ -353,7 +353,16 @@ function show(reply, data, runMs, kind, columnsGiven = null) {
   }
   const keepFraction = page.run ? page.index / Math.max(1, page.run.reply.samples - 1) : 1;
   page.run = { reply, columns, runMs, kind };
-  if (kind === 'full') page.lastFull = page.run;
+  if (kind === 'full') {
+    page.lastFull = page.run;
+    if (page.state.gains.damping_ratio !== null && page.state.gains.damping_ratio !== undefined) {
+      // Show the D_x the core designed for the ratio in the (disabled) damping boxes.
+      const d = reply.summary.gains.damping;
+      $('damping-xx').value = Number(d[0][0].toPrecision(6));
+      $('damping-xy').value = Number(d[0][1].toPrecision(6));
+      $('damping-yy').value = Number(d[1][1].toPrecision(6));
+    }
+  }
   page.previewShown = kind === 'preview';
   const n = reply.samples;
   $('time').max = String(n - 1);
@@ -698,7 +707,7 @@ function drawMatrices(b) {
   const { columns: c } = page.run;
   const t = c.t;
   const cur = t[page.index];
-  const kinds = [['K', 'K_θ (LDMM: K′_θ)', 'N·m/rad (LDMM: N)'], ['D', 'D_θ', 'N·m·s/rad'], ['M', 'M_θ', 'kg·m²']];
+  const kinds = [['K', 'K_θ', 'N·m/rad; LDMM N'], ['D', 'D_θ', 'N·m·s/rad'], ['M', 'M_θ', 'kg·m²']];
   const els = ['11', '12', '21', '22'];
   const narrow = b.w < 600;
   const cols = narrow ? 2 : 4;
@@ -713,7 +722,7 @@ function drawMatrices(b) {
       const row = Math.floor(k / cols);
       const box = { x: col * cw + 58, y: row * rh + 24, w: cw - 70, h: rh - 50 };
       const lines = MODELS.map((m) => ({ ys: c[`${m.key}_${kind}${e}`], color: m.color, width: 1.8, dash: m.dash }));
-      panel(b, box, t, lines, { title: `${name} ${e}`, ylabel: k === 0 ? unit : (e === '11' ? unit : ''), cursor: cur, markers });
+      panel(b, box, t, lines, { title: `${name} ${e}`, ylabel: e === '11' ? unit : '', cursor: cur, markers });
       k += 1;
     }
   }

@@ -311,3 +311,32 @@ test('the figure downloads as SVG and PNG, and the link reopens the same view', 
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+test('D_x from a damping ratio: designed by the core, shown, and written into the scenario', async () => {
+  const { page, context, errors } = await open();
+  const n = await runs(page);
+  await page.check('#use-zeta');
+  await page.fill('#zeta', '0.7');
+  await waitForRuns(page, n + 1);
+  await settle(page);
+  const shown = await pageSummary(page);
+  const expected = 2 * 0.7 * Math.sqrt(10 * 100); // diagonal M_x, K_x: 2ζ√(mk) per axis
+  assert.ok(Math.abs(shown.gains.damping[0][0] - expected) < 1e-9, JSON.stringify(shown.gains));
+  assert.ok(Math.abs(shown.gains.damping[1][1] - expected) < 1e-9);
+  assert.equal(await page.inputValue('#damping-xx'), String(Number(shown.gains.damping[0][0].toPrecision(6))));
+  assert.equal(await page.isDisabled('#damping-xx'), true);
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download-toml')]);
+  const toml = path.join(OUT, 'explorer-zeta.toml');
+  await download.saveAs(toml);
+  const text = fs.readFileSync(toml, 'utf8');
+  assert.match(text, /# D_x gives every mode of M_x, K_x the damping ratio ζ = 0\.7/);
+  const out = path.join(OUT, 'simulate-zeta');
+  execFileSync(BIN, ['simulate', toml, '--out', out], { stdio: 'pipe' });
+  const cli = JSON.parse(fs.readFileSync(path.join(out, 'summary.json'), 'utf8'));
+  assert.deepEqual(cli.gains.damping, shown.gains.damping, 'the file holds the designed D_x exactly');
+  for (const [label, m] of Object.entries(cli.models)) {
+    assert.equal(sci(shown.models[label].max_error_norm), sci(m.max_error_norm), label);
+  }
+  assert.deepEqual(errors, []);
+  await context.close();
+});
