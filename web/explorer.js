@@ -1,8 +1,8 @@
 // The impmap explorer page. Every number it shows comes from the Rust core compiled to
-// WebAssembly (crates/impmap-wasm): the run and its summary from a worker, the geometry of the
-// arm (its points, the pose for a dragged tip), the damping for a ratio and the scenario TOML
-// from the same module on this thread. This file only reads the controls, keeps the state in
-// the URL and draws.
+// WebAssembly (crates/impmap-wasm): the runs and their summaries from two workers; the arm's
+// geometry (its points, the pose for a dragged tip), the check of a state from a link and the
+// scenario TOML from the same module on this thread. This file reads the controls, keeps the
+// state in the URL and draws.
 import init, * as core from './pkg/impmap_wasm.js';
 
 // Model colours and strokes of the command line's figures (crates/impmap-app/src/plots.rs).
@@ -27,7 +27,6 @@ const page = {
   pending: null,
   changedAt: null, // performance.now() of the control change the next reply answers
   firstShownMs: null, // when its first result (preview or full) was drawn, after the change
-  lastUpdateMs: null,
   drag: null,
   view: null, // frozen workspace view while dragging
   zoom: 'paths',
@@ -876,7 +875,11 @@ function download(name, type, text) {
 
 function figureSvg() {
   const b = new SvgBackend(900, 700);
+  // The SVG gets its own view; the canvas's mapping (for the pointer) is kept.
+  const saved = { view: page.view, toWorld: page.toWorld, toScreen: page.toScreen };
+  page.view = null;
   drawWorkspace(b);
+  Object.assign(page, saved);
   // Legend.
   const items = [[CIC.label, CIC.color, []], ...MODELS.map((m) => [m.label, m.color, m.dash])];
   items.forEach(([label, color, dash], k) => {
