@@ -328,7 +328,8 @@ function onReply(l, { id, reply, runMs, data }) {
   $('status').textContent = `${s.steps.toLocaleString('en')} steps of ${s.solver} with h = ${s.step} s in ${runMs.toFixed(0)} ms`
     + (fullMs === null ? '' : `; shown ${fullMs.toFixed(0)} ms after the change`
       + (page.firstShownMs !== null && preview ? ` (its preview after ${page.firstShownMs.toFixed(0)} ms)` : ''))
-    + `.${accuracy}`;
+    + `.${accuracy}`
+    + (reply.warnings.length ? ` Warning: ${reply.warnings.join('; ')}.` : '');
   document.body.dataset.runs = String(Number(document.body.dataset.runs ?? 0) + 1);
   document.body.dataset.lastReply = 'ok';
   document.body.dataset.runMs = runMs.toFixed(1);

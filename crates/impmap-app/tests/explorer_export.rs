@@ -62,8 +62,23 @@ fn exported_scenarios_reproduce_the_explorers_summary() {
             .arg(&out)
             .output()
             .expect("impmap runs");
-        assert!(
-            status.status.success(),
+        // Exit code 3 when a joint model stopped (4 when the reference did); the summary is
+        // written either way.
+        let stopped = engine["models"]
+            .as_object()
+            .expect("models")
+            .values()
+            .any(|m| m["failure"].is_object());
+        let expected = if engine["cic"]["failure"].is_object() {
+            4
+        } else if stopped {
+            3
+        } else {
+            0
+        };
+        assert_eq!(
+            status.status.code(),
+            Some(expected),
             "{name}: {}",
             String::from_utf8_lossy(&status.stderr)
         );

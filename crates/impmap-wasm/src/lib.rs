@@ -42,6 +42,8 @@ struct RunReply<'a> {
     reach: [f64; 2],
     /// Base, elbow and tip of the arm at θ₀ \[m\].
     arm0: Vec<[f64; 2]>,
+    /// What `impmap check` would warn about.
+    warnings: &'a [String],
 }
 
 #[derive(Serialize)]
@@ -116,6 +118,7 @@ impl Explorer {
             q0: [setup.equilibrium[0], setup.equilibrium[1]],
             reach: [setup.arm.reach(), setup.arm.inner_reach()],
             arm0: setup.arm.joint_positions(&setup.equilibrium),
+            warnings: &setup.warnings,
         };
         let json = serde_json::to_string(&reply).map_err(|e| StateError {
             field: "state".into(),

@@ -56,6 +56,9 @@ pub struct ModelSummary {
     pub min_singularity_measure: f64,
     /// `null`, or when and why the model stopped.
     pub failure: Option<FailureSummary>,
+    /// `false` when the CIC reference stopped: nothing can be compared with it, so every error
+    /// above is `null` (NaN).
+    pub comparable: bool,
 }
 
 /// The `cic` entry.
@@ -204,6 +207,12 @@ pub fn run(setup: &Setup) -> impmap::Result<Outcome> {
                 final_error_norm: s.final_error_norm,
                 min_singularity_measure: s.min_singularity_measure,
                 failure: lane.failure().map(failure),
+                comparable: sim.cic_failure().is_none(),
+            };
+            let summary = if summary.comparable {
+                summary
+            } else {
+                not_comparable(summary)
             };
             (lane.method().label().to_string(), summary)
         })
@@ -236,6 +245,21 @@ pub fn run(setup: &Setup) -> impmap::Result<Outcome> {
         series: Series { names, columns },
         x0: [x0[0], x0[1]],
     })
+}
+
+/// `m` with every error against the (failed) reference replaced by NaN (`null` in JSON), as
+/// `summary.json` has it.
+fn not_comparable(mut m: ModelSummary) -> ModelSummary {
+    m.max_error_norm = f64::NAN;
+    m.max_error_x = f64::NAN;
+    m.max_error_y = f64::NAN;
+    m.final_error_norm = f64::NAN;
+    for w in &mut m.windows {
+        w.max_error_norm = f64::NAN;
+        w.max_error_x = f64::NAN;
+        w.max_error_y = f64::NAN;
+    }
+    m
 }
 
 /// Appends one sample at the comparison's current time (as `impmap simulate` records one).

@@ -218,6 +218,9 @@ pub struct Setup {
     pub stride: u64,
     /// Singularity threshold.
     pub singularity_threshold: f64,
+    /// What `impmap check` would warn about (a step beyond the stability limit whose growth
+    /// stays small, a pulse shorter than four steps).
+    pub warnings: Vec<String>,
 }
 
 impl Setup {
@@ -493,6 +496,8 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
         segments.push(seg);
     }
 
+    let warnings = preflight(solver, step, steps, &gains, &segments)?;
+
     Ok(Setup {
         robot_kind,
         arm,
@@ -506,5 +511,63 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
         output_interval,
         stride,
         singularity_threshold: th,
+        warnings,
     })
+}
+
+/// Growth of the fastest mode over the run above which a step is refused (as `impmap check`
+/// refuses it without `--allow-unstable`).
+pub const GROWTH_LIMIT: f64 = 1e3;
+
+/// Shortest pulse, in steps, that is not warned about.
+pub const MIN_PULSE_STEPS: f64 = 4.0;
+
+/// The scenario reader's run-time checks (`impmap check`): a step that would let the fastest
+/// impedance mode grow more than [`GROWTH_LIMIT`]-fold is refused, a smaller excess and a pulse
+/// shorter than [`MIN_PULSE_STEPS`] steps are warnings.
+fn preflight(
+    solver: Solver,
+    step: f64,
+    steps: u64,
+    gains: &CartesianGains<2>,
+    segments: &[ForceSegment<2>],
+) -> Result<Vec<String>, StateError> {
+    let mut warnings = Vec::new();
+    let s = impmap::integrate::stability::check(solver, step, gains);
+    if !s.is_stable() {
+        let growth = s.growth_over(steps);
+        let (re, im) = s.limiting_mode;
+        let limit = if s.step_limit > 1e-9 {
+            format!(
+                "h ≤ {:.3e} s (the stiffest mode λ = {re:.3e} ± {:.3e}i 1/s)",
+                s.step_limit,
+                im.abs()
+            )
+        } else {
+            format!(
+                "which has no stable step for the undamped mode λ = {re:.3e} ± {:.3e}i 1/s; add damping or choose ode3, ode4 or ode5",
+                im.abs()
+            )
+        };
+        let text = format!(
+            "h = {step} s is beyond the linear stability limit of {} for these gains, {limit}: each step amplifies that mode {:.3}-fold, {growth:.2e}-fold over the {steps} steps",
+            solver.name(),
+            s.amplification
+        );
+        if growth > GROWTH_LIMIT {
+            return Err(StateError::new("step", format!("{text}; the run would diverge")));
+        }
+        warnings.push(text);
+    }
+    for (i, seg) in segments.iter().enumerate() {
+        let duration = seg.end() - seg.start();
+        if duration < MIN_PULSE_STEPS * step {
+            warnings.push(format!(
+                "pulse {}: {duration} s is {:.2} steps of h = {step} s; a pulse shorter than {MIN_PULSE_STEPS} steps is sampled coarsely or missed",
+                i + 1,
+                duration / step
+            ));
+        }
+    }
+    Ok(warnings)
 }

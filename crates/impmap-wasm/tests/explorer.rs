@@ -51,6 +51,23 @@ fn bad_states_name_the_control_and_keep_the_previous_run() {
     let mut s = State::canonical();
     s.solver = "rk45".into();
     assert_eq!(validate(&s).unwrap_err().field, "solver");
+    // A step that would let the stiffest mode grow a thousandfold is refused, as by `impmap
+    // check`; a milder excess is a warning.
+    let mut s = State::canonical();
+    s.gains.stiffness = [[1e5, 0.0], [0.0, 1e5]];
+    s.solver = "ode4".into();
+    s.step = 0.05;
+    let e = validate(&s).unwrap_err();
+    assert_eq!(e.field, "step");
+    assert!(e.message.contains("stability limit"), "{}", e.message);
+    let mut s = State::canonical();
+    s.force[0].duration = 2e-4;
+    let setup = validate(&s).expect("a short pulse is a warning");
+    assert!(
+        setup.warnings.iter().any(|w| w.contains("pulse 1")),
+        "{:?}",
+        setup.warnings
+    );
 }
 
 #[test]
