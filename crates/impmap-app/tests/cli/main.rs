@@ -9,10 +9,12 @@ mod common;
 
 mod bad_scenarios;
 mod check_and_map;
+mod early_failures;
 mod experiment_bad_config;
 mod experiment_findings;
 mod force_log;
 mod output_folder;
+mod outputs_keep_inputs;
 mod paper_outputs;
 mod replay_log;
 mod results_schema;
