@@ -15,6 +15,7 @@ pub mod cli;
 pub mod commands;
 pub mod error;
 pub mod experiment;
+pub mod explore;
 pub mod export;
 pub mod kinematics;
 pub mod output;

@@ -8,7 +8,7 @@ use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
-use impmap_app::{chain, cli, commands, error, experiment, kinematics, output, scenario, verdict};
+use impmap_app::{chain, cli, commands, error, experiment, explore, kinematics, output, scenario, verdict};
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;
 use std::path::PathBuf;
@@ -117,6 +117,10 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
             }
             print!("{}", experiment::command(&exp, &out, started)?);
+            Ok(verdict::EXIT_OK)
+        }
+        Command::Explore { dir, port } => {
+            explore::command(dir.as_deref(), port)?;
             Ok(verdict::EXIT_OK)
         }
         Command::Replay(args) => {
