@@ -26,10 +26,13 @@ use std::time::Instant;
 /// # Errors
 /// Any write or figure error; a model failing is not an error (it is in the summary and the
 /// exit code).
-pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant) -> AppResult<u8> {
+pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant, quiet: bool) -> AppResult<u8> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let outcome = run::run(scn)?;
+    let bar = crate::progress::Progress::new(scn.steps(), &scn.name, !quiet);
+    let outcome = run::run_observed(scn, &mut |done| bar.set(done));
+    bar.finish();
+    let outcome = outcome?;
     let dir = staged.dir();
     export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
@@ -106,6 +109,11 @@ pub fn check_summary(scn: &Scenario) -> String {
         scn.steps(),
         scn.output_interval,
         methods.join(", ")
+    ) + &format!(
+        "    estimated run time ≈ {:.2} s ({} steps × {} models)\n",
+        crate::progress::estimate_seconds(scn.steps(), scn.methods.len() + 1, crate::progress::PLANAR_MODEL_STEP),
+        scn.steps(),
+        scn.methods.len() + 1
     ) + &if scn.description.is_empty() {
         String::new()
     } else {

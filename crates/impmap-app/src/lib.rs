@@ -20,6 +20,7 @@ pub mod export;
 pub mod kinematics;
 pub mod output;
 pub mod plots;
+pub mod progress;
 pub mod provenance;
 pub mod record;
 pub mod report;

@@ -33,11 +33,12 @@ fn preflight(p: &verdict::Preflight, allow_unstable: bool) -> AppResult<()> {
 /// Runs the command; returns its exit code (see [`verdict`]: 0, or 3 and 4 for runs whose
 /// models or reference stopped).
 fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
+    let quiet = cli.quiet;
     match cli.command {
         Command::Paper { out } => {
             let scn = Scenario::canonical()?;
             preflight(&scn.preflight(), false)?;
-            commands::simulate("paper", &scn, &out, started)
+            commands::simulate("paper", &scn, &out, started, quiet)
         }
         Command::Simulate {
             file,
@@ -49,7 +50,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 preflight(&scn.preflight(), allow_unstable)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
                 refuse_overwriting_inputs(&out, SIMULATE_OUTPUTS, &[&file, &scn.urdf])?;
-                return chain::simulate("simulate", &scn, &out, started);
+                return chain::simulate("simulate", &scn, &out, started, quiet);
             }
             let scn = Scenario::load(&file)?;
             preflight(&scn.preflight(), allow_unstable)?;
@@ -59,7 +60,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 inputs.push(path);
             }
             refuse_overwriting_inputs(&out, SIMULATE_OUTPUTS, &inputs)?;
-            commands::simulate("simulate", &scn, &out, started)
+            commands::simulate("simulate", &scn, &out, started, quiet)
         }
         Command::Check { file, allow_unstable } => {
             match input_kind(&file) {

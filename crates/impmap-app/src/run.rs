@@ -51,9 +51,17 @@ pub struct RunOutcome {
 /// [`crate::error::AppError::Core`] when the comparison cannot be built (only for a scenario
 /// that bypassed validation).
 pub fn run(scn: &Scenario) -> AppResult<RunOutcome> {
+    run_observed(scn, &mut |_| {})
+}
+
+/// [`run`], calling `progress(steps done)` after every output sample.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_observed(scn: &Scenario, progress: &mut dyn FnMut(u64)) -> AppResult<RunOutcome> {
     match &scn.force {
-        ScenarioForce::Segments(p) => run_with(scn, p.clone()),
-        ScenarioForce::Log { samples, .. } => run_with(scn, samples.clone()),
+        ScenarioForce::Segments(p) => run_with(scn, p.clone(), progress),
+        ScenarioForce::Log { samples, .. } => run_with(scn, samples.clone(), progress),
     }
 }
 
@@ -64,7 +72,11 @@ fn failure_record(f: &impmap::sim::Failure) -> FailureRecord {
     }
 }
 
-fn run_with<F: ForceInput<2>>(scn: &Scenario, force: F) -> AppResult<RunOutcome> {
+fn run_with<F: ForceInput<2>>(
+    scn: &Scenario,
+    force: F,
+    progress: &mut dyn FnMut(u64),
+) -> AppResult<RunOutcome> {
     let windows = scn.windows();
     let cfg = ComparisonConfig {
         robot: scn.robot,
@@ -106,6 +118,7 @@ fn run_with<F: ForceInput<2>>(scn: &Scenario, force: F) -> AppResult<RunOutcome>
         if done % stride == 0 {
             sample(&sim, &mut record, &mut kin);
         }
+        progress(done);
     }
 
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {

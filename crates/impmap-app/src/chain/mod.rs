@@ -34,10 +34,19 @@ use summary::ChainSummary;
 /// # Errors
 /// Any write or figure error; a model failing is not an error (it is in the summary and the
 /// exit code).
-pub fn simulate(command: &str, scn: &ChainScenario, out: &Path, started: Instant) -> AppResult<u8> {
+pub fn simulate(
+    command: &str,
+    scn: &ChainScenario,
+    out: &Path,
+    started: Instant,
+    quiet: bool,
+) -> AppResult<u8> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let outcome = run::run(scn)?;
+    let bar = crate::progress::Progress::new(scn.steps(), &scn.name, !quiet);
+    let outcome = run::run_observed(scn, &mut |done| bar.set(done));
+    bar.finish();
+    let outcome = outcome?;
     let dir = staged.dir();
     export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
@@ -99,6 +108,13 @@ pub fn check_summary(scn: &ChainScenario) -> String {
         scn.steps(),
         scn.output_interval,
         methods.join(", ")
+    );
+    let models = scn.methods.len() + 1;
+    let _ = writeln!(
+        s,
+        "    estimated run time ≈ {:.2} s ({} steps × {models} models)",
+        crate::progress::estimate_seconds(scn.steps(), models, crate::progress::CHAIN_MODEL_STEP),
+        scn.steps()
     );
     if !scn.description.is_empty() {
         let _ = writeln!(s, "    {}", scn.description);

@@ -78,10 +78,22 @@ fn failure_record(f: &Failure) -> FailureRecord {
 /// [`AppError::Core`] when the comparison cannot be built (a scenario that bypassed
 /// validation, or gains of the wrong size).
 pub fn run(scn: &ChainScenario) -> AppResult<ChainOutcome> {
-    with_chain!(&scn.chain, c, N => run_n::<N>(scn, c))
+    run_observed(scn, &mut |_| {})
 }
 
-fn run_n<const N: usize>(scn: &ChainScenario, c: &Chain<N>) -> AppResult<ChainOutcome> {
+/// [`run`], calling `progress(steps done)` after every output sample.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_observed(scn: &ChainScenario, progress: &mut dyn FnMut(u64)) -> AppResult<ChainOutcome> {
+    with_chain!(&scn.chain, c, N => run_n::<N>(scn, c, progress))
+}
+
+fn run_n<const N: usize>(
+    scn: &ChainScenario,
+    c: &Chain<N>,
+    progress: &mut dyn FnMut(u64),
+) -> AppResult<ChainOutcome> {
     let q0 = Vector::<N>::from_column_slice(&scn.equilibrium);
     let arm = arm_points(c, &q0);
     let ns = match &scn.nullspace {
@@ -89,12 +101,14 @@ fn run_n<const N: usize>(scn: &ChainScenario, c: &Chain<N>) -> AppResult<ChainOu
         None => None,
     };
     let mut out = match (scn.task, scn.gains) {
-        (TaskKind::Pose, TaskGains::Pose(g)) => run_pose(scn, c, g, q0, ns)?,
-        (TaskKind::Position, TaskGains::Position(g)) => run_vector::<_, N, 3>(scn, c, g, q0, ns, Vec::new())?,
+        (TaskKind::Pose, TaskGains::Pose(g)) => run_pose(scn, c, g, q0, ns, progress)?,
+        (TaskKind::Position, TaskGains::Position(g)) => {
+            run_vector::<_, N, 3>(scn, c, g, q0, ns, Vec::new(), progress)?
+        }
         (TaskKind::Planar, TaskGains::Planar(g)) => {
             let task = super::scenario::planar_task(c)?;
             let ls = task.link_lengths().to_vec();
-            run_vector::<_, N, 2>(scn, task, g, q0, ns, ls)?
+            run_vector::<_, N, 2>(scn, task, g, q0, ns, ls, progress)?
         }
         _ => {
             return Err(AppError::Usage(format!(
@@ -125,6 +139,7 @@ fn run_vector<R, const N: usize, const M: usize>(
     q0: Vector<N>,
     ns: Option<impmap::law::nullspace::NullSpaceGains<N>>,
     link_lengths: Vec<f64>,
+    progress: &mut dyn FnMut(u64),
 ) -> AppResult<ChainOutcome>
 where
     R: SerialChain<N, M, Pose = Vector<M>>,
@@ -158,9 +173,14 @@ where
     .with_coordinates(scn.task.coordinates());
     let mut kin = KinematicState::default();
     sample(&sim, &mut record, &mut kin);
-    let integration = drive(&mut sim, steps, stride, Comparison::step, |s| {
-        sample(s, &mut record, &mut kin)
-    });
+    let integration = drive(
+        &mut sim,
+        steps,
+        stride,
+        Comparison::step,
+        |s| sample(s, &mut record, &mut kin),
+        progress,
+    );
     let models = sim
         .lanes()
         .iter()
@@ -207,6 +227,7 @@ fn drive<S>(
     stride: u64,
     step: impl Fn(&mut S),
     mut sample: impl FnMut(&S),
+    progress: &mut dyn FnMut(u64),
 ) -> Duration {
     let mut integration = Duration::ZERO;
     let mut done = 0;
@@ -221,6 +242,7 @@ fn drive<S>(
         if done % stride == 0 {
             sample(sim);
         }
+        progress(done);
     }
     integration
 }
@@ -232,6 +254,7 @@ fn run_pose<const N: usize>(
     gains: CartesianGains<6>,
     q0: Vector<N>,
     ns: Option<impmap::law::nullspace::NullSpaceGains<N>>,
+    progress: &mut dyn FnMut(u64),
 ) -> AppResult<ChainOutcome> {
     let windows = scn.windows();
     let force: ForceProfile<6> = scn.force_profile()?;
@@ -260,9 +283,14 @@ fn run_pose<const N: usize>(
     .with_coordinates(scn.task.coordinates());
     let mut kin = KinematicState::default();
     sample_pose(&sim, &mut record, &mut kin);
-    let integration = drive(&mut sim, steps, stride, PoseComparison::step, |s| {
-        sample_pose(s, &mut record, &mut kin)
-    });
+    let integration = drive(
+        &mut sim,
+        steps,
+        stride,
+        PoseComparison::step,
+        |s| sample_pose(s, &mut record, &mut kin),
+        progress,
+    );
     let models = sim
         .lanes()
         .iter()

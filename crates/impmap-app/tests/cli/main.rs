@@ -17,6 +17,7 @@ mod manifest_and_lock;
 mod output_folder;
 mod outputs_keep_inputs;
 mod paper_outputs;
+mod progress_bar;
 mod replay_log;
 mod results_schema;
 mod singular_run;
