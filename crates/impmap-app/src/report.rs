@@ -466,6 +466,7 @@ mod tests {
             cic: CicSummary {
                 peak_displacement: 0.19996,
                 failure: None,
+                left_workspace_at: None,
             },
             models: BTreeMap::new(),
             timing: TimingSummary {

@@ -37,6 +37,8 @@ pub struct RunOutcome {
     pub cic_peak_displacement: f64,
     /// `Some` when the CIC reference itself diverged (a step too large for the gains).
     pub cic_failure: Option<FailureRecord>,
+    /// When the CIC reference first left the robot's reachable workspace [s], if it did.
+    pub cic_left_workspace: Option<f64>,
     /// Error windows `[start, end]` [s], in the order of [`ErrorStats::window_max`].
     pub windows: Vec<(f64, f64)>,
     /// Integration steps taken.
@@ -69,6 +71,15 @@ fn failure_record(f: &impmap::sim::Failure) -> FailureRecord {
     FailureRecord {
         time: f.time,
         reason: f.error.to_string(),
+    }
+}
+
+/// The failure record of a joint model, its reason pointing at the reference when the model
+/// failed after the reference left the workspace at `left` [s] ([`impmap::sim::Failure::reason`]).
+pub(crate) fn model_failure_record(f: &impmap::sim::Failure, left: Option<f64>) -> FailureRecord {
+    FailureRecord {
+        time: f.time,
+        reason: f.reason(left),
     }
 }
 
@@ -121,8 +132,9 @@ fn run_with<F: ForceInput<2>>(
         progress(done);
     }
 
+    let left = sim.cic_left_workspace();
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {
-        rec.failure = lane.failure().map(failure_record);
+        rec.failure = lane.failure().map(|f| model_failure_record(f, left));
     }
     let models = sim
         .lanes()
@@ -130,13 +142,14 @@ fn run_with<F: ForceInput<2>>(
         .map(|lane| ModelOutcome {
             method: lane.method(),
             stats: lane.stats().clone(),
-            failure: lane.failure().map(failure_record),
+            failure: lane.failure().map(|f| model_failure_record(f, left)),
         })
         .collect();
     Ok(RunOutcome {
         record,
         models,
         cic_peak_displacement: sim.cic_peak_displacement(),
+        cic_left_workspace: left,
         cic_failure: sim.cic_failure().map(failure_record),
         windows,
         steps: sim.steps_done(),

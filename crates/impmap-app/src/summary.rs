@@ -58,6 +58,9 @@ pub struct CicSummary {
     pub peak_displacement: f64,
     /// `None` (null) unless the reference diverged.
     pub failure: Option<FailureRecord>,
+    /// When the reference first left the robot's reachable workspace [s], else `null`: from
+    /// then on no joint model can follow it.
+    pub left_workspace_at: Option<f64>,
 }
 
 /// The `gains` entry: the Cartesian impedance `M_x`, `D_x`, `K_x`, each as rows.
@@ -204,6 +207,7 @@ pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -
         cic: CicSummary {
             peak_displacement: out.cic_peak_displacement,
             failure: out.cic_failure.clone(),
+            left_workspace_at: out.cic_left_workspace,
         },
         models,
         timing: TimingSummary {

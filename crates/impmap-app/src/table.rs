@@ -91,6 +91,11 @@ pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::
             f.time, f.reason
         ))
     ));
+    if let Some(t) = s.cic.left_workspace_at {
+        out.push_str(&format!(
+            "the CIC reference left the robot's reachable workspace at t = {t:.4} s: no joint model can follow it from then on\n"
+        ));
+    }
     out.push_str(&format!(
         "wall time: integration {:.3} s, total {:.3} s\n",
         s.timing.integration_seconds, total_seconds

@@ -68,6 +68,8 @@ pub struct CicSummary {
     pub peak_displacement: f64,
     /// `null` unless the reference diverged.
     pub failure: Option<FailureSummary>,
+    /// When the reference first left the arm's reachable workspace \[s\], else `null`.
+    pub left_workspace_at: Option<f64>,
 }
 
 /// The gains, as rows.
@@ -206,7 +208,10 @@ pub fn run(setup: &Setup) -> impmap::Result<Outcome> {
                     .collect(),
                 final_error_norm: s.final_error_norm,
                 min_singularity_measure: s.min_singularity_measure,
-                failure: lane.failure().map(failure),
+                failure: lane.failure().map(|f| FailureSummary {
+                    time: f.time,
+                    reason: f.reason(sim.cic_left_workspace()),
+                }),
                 comparable: sim.cic_failure().is_none(),
             };
             let summary = if summary.comparable {
@@ -237,6 +242,7 @@ pub fn run(setup: &Setup) -> impmap::Result<Outcome> {
         cic: CicSummary {
             peak_displacement: sim.cic_peak_displacement(),
             failure: sim.cic_failure().map(failure),
+            left_workspace_at: sim.cic_left_workspace(),
         },
         models,
     };

@@ -30,6 +30,23 @@ pub struct Failure {
     pub error: Error,
 }
 
+impl Failure {
+    /// The reason of a joint model's failure as reported to users: the error, or, when the
+    /// model stopped at or after the time `reference_left` \[s\] at which the Cartesian
+    /// reference left the robot's reachable workspace ([`Comparison::cic_left_workspace`]),
+    /// that cause first — no configuration could follow the reference, whatever the error.
+    #[must_use]
+    pub fn reason(&self, reference_left: Option<f64>) -> String {
+        match reference_left.filter(|&t| self.time >= t - 1e-9) {
+            Some(t) => format!(
+                "the CIC reference left the robot's reachable workspace at t = {t:.4} s, so no joint configuration can follow it ({})",
+                self.error
+            ),
+            None => self.error.to_string(),
+        }
+    }
+}
+
 /// Running error statistics of one joint model against CIC; `e = X_model − X_CIC` \[m\].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorStats<const M: usize> {
@@ -124,6 +141,8 @@ pub struct Comparison<R: SerialChain<N, M>, F, const N: usize, const M: usize> {
     guard: DivergenceGuard,
     /// `max ‖F‖` at the step ends so far \[N\].
     f_peak: f64,
+    /// When CIC first left the robot's reachable workspace \[s\], if it did.
+    cic_left_workspace: Option<f64>,
 }
 
 /// How many times what the scenario can produce a model may reach before it counts as
@@ -288,6 +307,7 @@ where
             f_peak: f_now.norm(),
             f_now,
             guard,
+            cic_left_workspace: None,
         })
     }
 
@@ -331,6 +351,13 @@ where
     #[must_use]
     pub fn cic_failure(&self) -> Option<&Failure> {
         self.cic_failure.as_ref()
+    }
+    /// When the CIC reference first left the robot's reachable workspace \[s\] (`None` if it
+    /// never did, or the chain does not know its workspace, [`SerialChain::reachable`]). A
+    /// joint model that fails after it fails because no configuration reaches the reference.
+    #[must_use]
+    pub fn cic_left_workspace(&self) -> Option<f64> {
+        self.cic_left_workspace
     }
     /// `max ‖X_CIC − X₀‖` over every step so far \[m\].
     #[must_use]
@@ -387,6 +414,11 @@ where
                     self.cic_peak = self.cic_peak.max(s.pos.norm());
                     if let Some(error) = self.guard.check(self.f_peak, Some(s.pos.norm()), s.vel.norm()) {
                         self.cic_failure = Some(Failure { time: t, error });
+                    }
+                    if self.cic_left_workspace.is_none()
+                        && self.robot.reachable(&self.robot.task_compose(&self.x0, &s.pos)) == Some(false)
+                    {
+                        self.cic_left_workspace = Some(t_new);
                     }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),

@@ -199,12 +199,16 @@ where
                 final_position_error: s.final_error_norm,
                 final_rotation_error: None,
                 min_singularity_measure: s.min_singularity_measure,
-                failure: lane.failure().map(failure_record),
+                failure: lane
+                    .failure()
+                    .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace())),
             }
         })
         .collect();
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {
-        rec.failure = lane.failure().map(failure_record);
+        rec.failure = lane
+            .failure()
+            .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace()));
     }
     Ok(ChainOutcome {
         record,

@@ -204,3 +204,50 @@ fn a_pulse_shorter_than_a_few_steps_is_warned_about() {
     let o = impmap(dir.path(), &["check", "c.toml"]);
     assert!(o.status.success() && stderr(&o).is_empty(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_reference_beyond_reach_is_named_as_the_cause() {
+    // 60 N along +x from X₀ = (0.4, 0.3) m with K = 100 N/m asks for |X| ≈ 0.95 m, beyond the
+    // FUM SCARA's 0.7 m reach: the reference leaves the workspace, and the joint models that
+    // stop afterwards say that is why.
+    let t = replace_line(CANONICAL, "amplitude =", "amplitude = 60.0");
+    let t = replace_line(&t, "direction =", "direction = [1.0, 0.0]");
+    let t = replace_line(&first_pulse_only(&t), "end_time =", "end_time = 6.0");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("far.toml"), t).unwrap();
+    let o = impmap(dir.path(), &["simulate", "far.toml", "--out", "res"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("left the robot's reachable workspace at t = "),
+        "{}",
+        stdout(&o)
+    );
+    let s = summary(&dir.path().join("res"));
+    let left = s["cic"]["left_workspace_at"]
+        .as_f64()
+        .expect("the reference left the workspace");
+    assert!(left > 0.0 && left < 5.0, "{left}");
+    let mut failed = 0;
+    for m in ["SMM", "CCT", "LDMM"] {
+        let f = &s["models"][m]["failure"];
+        if f.is_null() {
+            continue;
+        }
+        failed += 1;
+        if f["time"].as_f64().unwrap() >= left {
+            assert!(
+                f["reason"]
+                    .as_str()
+                    .unwrap()
+                    .contains("left the robot's reachable workspace"),
+                "{m}: {f}"
+            );
+        }
+    }
+    // LDMM follows CIC exactly, so it must stop once CIC is out of reach.
+    assert!(!s["models"]["LDMM"]["failure"].is_null() && failed >= 1);
+    // The canonical run stays inside.
+    let o = impmap(dir.path(), &["paper", "--out", "p"]);
+    assert!(o.status.success());
+    assert!(summary(&dir.path().join("p"))["cic"]["left_workspace_at"].is_null());
+}

@@ -175,6 +175,17 @@ pub trait SerialChain<const N: usize, const M: usize> {
         self.singularity_measure(j)
     }
 
+    /// Whether the task pose `x` lies inside the robot's reachable workspace: `Some(false)`
+    /// when no joint configuration reaches it, `None` (the default) when the chain does not
+    /// know its workspace. The planar arms answer from their annulus
+    /// `inner reach ≤ |X| ≤ Σ lᵢ`; a comparison uses it to say when the Cartesian reference
+    /// left the workspace, which the joint models then cannot follow.
+    #[inline]
+    fn reachable(&self, x: &Self::Pose) -> Option<bool> {
+        let _ = x;
+        None
+    }
+
     /// A quantity whose sign changes only when a configuration crosses a singularity onto
     /// another solution branch, at the Jacobian `j`; `None` (the default) when the chain does
     /// not track branches. The planar 2R arm answers `det J` (its elbow branch); the
@@ -250,6 +261,10 @@ macro_rules! forward_serial_chain {
             #[inline(always)]
             fn singularity_measure_above(&self, j: &Matrix<M, N>, floor: f64) -> f64 {
                 (**self).singularity_measure_above(j, floor)
+            }
+            #[inline(always)]
+            fn reachable(&self, x: &Self::Pose) -> Option<bool> {
+                (**self).reachable(x)
             }
             #[inline(always)]
             fn branch_indicator(&self, j: &Matrix<M, N>) -> Option<f64> {

@@ -137,6 +137,13 @@ impl<const N: usize> SerialChain<N, 2> for PlanarArm<N> {
         }
     }
 
+    /// `inner_reach ≤ |X| ≤ reach`, to a relative `1e-12`.
+    fn reachable(&self, x: &Vector<2>) -> Option<bool> {
+        let r = x.norm();
+        let tol = 1e-12 * self.reach();
+        Some(r <= self.reach() + tol && r + tol >= self.inner_reach())
+    }
+
     fn manipulability_scale(&self) -> f64 {
         if N == 2 {
             self.link_lengths[0] * self.link_lengths[1]

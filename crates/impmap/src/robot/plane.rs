@@ -96,6 +96,18 @@ impl<const N: usize> SerialChain<N, 2> for PlanarChain<N> {
             d.copy_from(&s.fixed_rows::<2>(0));
         }
     }
+    /// `inner reach ≤ |(x, y) − base axis| ≤ Σ lᵢ`, as for [`PlanarArm`](super::PlanarArm),
+    /// about the first joint's axis.
+    fn reachable(&self, x: &Vector<2>) -> Option<bool> {
+        let (o, _) = self.chain.joint_frames(self.chain.reference());
+        let r = (x - o[0].fixed_rows::<2>(0)).norm();
+        let reach: f64 = self.link_lengths.iter().sum();
+        let max = self.link_lengths.iter().copied().fold(0.0, f64::max);
+        let inner = (2.0 * max - reach).max(0.0);
+        let tol = 1e-12 * reach;
+        Some(r <= reach + tol && r + tol >= inner)
+    }
+
     /// `l₁ l₂` for two joints, else `(Σ lᵢ)² / 4`, as for [`PlanarArm`](super::PlanarArm).
     fn manipulability_scale(&self) -> f64 {
         if N == 2 {
