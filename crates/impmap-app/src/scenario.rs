@@ -457,6 +457,12 @@ pub(crate) fn pulse_shape(
     })
 }
 
+/// `v` rounded to 12 significant digits (`3 × 1e-4` reads `0.0003`, not
+/// `0.00030000000000000003`), for suggested values in messages.
+pub(crate) fn tidy(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
 /// `(solver, step, end time, output interval, methods, singularity threshold)`.
 pub(crate) type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
 
@@ -527,8 +533,14 @@ pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<Si
                     v.span(),
                     "simulation.output_interval",
                     format!(
-                        "{dt} s is not a whole multiple of the step h = {step} s; try {}",
-                        k.max(1.0) * step
+                        "{dt:?} s is not a whole multiple of the step h = {step:?} s; try {:?}",
+                        // The nearest multiple that also keeps timeseries.csv within its cap.
+                        tidy(
+                            (k.max(1.0)
+                                .max(((end_time / step).round() / (MAX_OUTPUT_ROWS - 1.0)).ceil())
+                                * step)
+                                .min((end_time / step).round() * step)
+                        )
                     ),
                 ));
             }
@@ -554,8 +566,9 @@ pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<Si
             span,
             "simulation.output_interval",
             format!(
-                "an output every {output_interval} s over {end_time} s is {rows:.3e} rows of timeseries.csv; at most {MAX_OUTPUT_ROWS:.0e}: choose output_interval >= {} s",
-                end_time / (MAX_OUTPUT_ROWS - 1.0)
+                "an output every {output_interval:?} s over {end_time:?} s is {rows:.3e} rows of timeseries.csv; at most {MAX_OUTPUT_ROWS:.0e}: choose output_interval >= {:?} s",
+                // A whole multiple of h, so the suggestion is itself valid.
+                tidy(((end_time / step).round() / (MAX_OUTPUT_ROWS - 1.0)).ceil() * step)
             ),
         ));
     }

@@ -41,6 +41,26 @@ pub fn render(rows: &[Vec<String>], left: usize) -> String {
     out
 }
 
+/// Six significant digits: fixed notation for magnitudes in `[1e-3, 1e6)` (`2.500000`,
+/// `0.00123457`), scientific otherwise (`1.00000e-7`), `0` for zero. For tables of matrices
+/// whose entries span decades: a small gain never prints as `0.000000`.
+#[must_use]
+pub fn sig6(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs();
+    if (1e-3..1e6).contains(&mag) {
+        let digits = (5 - mag.log10().floor() as i32).clamp(0, 8) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
 /// A length in metres in scientific notation, e.g. `1.234e-2`.
 #[must_use]
 pub fn sci(v: f64) -> String {
@@ -106,6 +126,16 @@ pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sig6_keeps_six_significant_digits_at_any_magnitude() {
+        assert_eq!(sig6(2.5), "2.50000");
+        assert_eq!(sig6(1e-7), "1.00000e-7");
+        assert_eq!(sig6(0.00123456789), "0.00123457");
+        assert_eq!(sig6(-123456.0), "-123456");
+        assert_eq!(sig6(3e9), "3.00000e9");
+        assert_eq!(sig6(0.0), "0");
+    }
 
     #[test]
     fn columns_align_by_characters() {

@@ -137,10 +137,25 @@ fn map_table_names_every_method_and_matrix() {
     assert!(o.status.success());
     let out = stdout(&o);
     for w in [
-        "SMM", "CCT", "LDMM", "M_θ", "D_θ", "K_θ", "K'_θ", "2.500000", "0.900000",
+        "SMM", "CCT", "LDMM", "M_θ", "D_θ", "K_θ", "K'_θ", "2.50000", "0.900000",
     ] {
         assert!(out.contains(w), "{w} not in {out}");
     }
+    // Small gains keep six significant digits instead of printing as 0.000000.
+    let t = CANONICAL
+        .replace("mass = [10.0, 10.0]", "mass = [1e-7, 1e-7]")
+        .replace("damping = [100.0, 100.0]", "damping = [1e-6, 1e-6]");
+    std::fs::write(dir.path().join("small.toml"), t).unwrap();
+    let o = impmap(
+        dir.path(),
+        &["map", "--q1", "0", "--q2", "90", "--scenario", "small.toml"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("2.50000e-8") && out.contains("9.00000e-8") && !out.contains("0.000000"),
+        "{out}"
+    );
 }
 
 #[test]

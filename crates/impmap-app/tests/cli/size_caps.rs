@@ -62,7 +62,7 @@ fn too_many_simulation_rows_name_the_output_interval() {
         &text,
         &["check", "s.toml"],
         "output_interval = 1e-4",
-        "`simulation.output_interval`: an output every 0.0001 s over 200 s is 2.000e6 rows",
+        "`simulation.output_interval`: an output every 0.0001 s over 200.0 s is 2.000e6 rows",
     );
     // Without the key, the default interval (0.01 s) is what is too fine: located at end_time.
     let long = replace_line(CANONICAL, "end_time = 20.0", "end_time = 20000.0");
@@ -73,7 +73,7 @@ fn too_many_simulation_rows_name_the_output_interval() {
         &text,
         &["check", "s.toml"],
         "end_time = 20000.0",
-        "`simulation.output_interval`: an output every 0.01 s over 20000 s is 2.000e6 rows",
+        "`simulation.output_interval`: an output every 0.01 s over 20000.0 s is 2.000e6 rows",
     );
 }
 
@@ -87,4 +87,61 @@ fn just_inside_the_limits_is_accepted() {
     let o = impmap(dir.path(), &["check", "s.toml"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("(999999 steps)"), "{}", stdout(&o));
+}
+
+/// The value a message suggests, written in place of the refused one.
+fn suggested(err: &str, after: &str) -> String {
+    let rest = &err[err.find(after).unwrap_or_else(|| panic!("no {after:?} in {err}")) + after.len()..];
+    rest.split_whitespace()
+        .next()
+        .unwrap()
+        .trim_end_matches([',', ';'])
+        .to_string()
+}
+
+/// Every value a message suggests is itself accepted: the plant step, the simulation's and
+/// the experiment's output intervals.
+#[test]
+fn suggested_values_are_valid() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |file: &str, text: &str, args: &[&str]| {
+        std::fs::write(dir.path().join(file), text).unwrap();
+        impmap(dir.path(), args)
+    };
+    // The plant step: 2e10 plant steps refused, the suggestion divides the control period.
+    let bad = replace_line(EXPERIMENT, "plant_step = 1e-4", "plant_step = 1e-9");
+    let o = run("e.toml", &bad, &["check", "e.toml"]);
+    let h = suggested(&stderr(&o), "choose plant_step = ");
+    let ok = replace_line(EXPERIMENT, "plant_step = 1e-4", &format!("plant_step = {h}"));
+    let o = run("e.toml", &ok, &["check", "e.toml"]);
+    assert!(o.status.success(), "suggested plant_step = {h}: {}", stderr(&o));
+    // The simulation's output interval, for too many rows and for a non-multiple of h.
+    for (line, after) in [
+        ("output_interval = 1e-4", "choose output_interval >= "),
+        ("output_interval = 0.00015", "try "),
+    ] {
+        let t = replace_line(CANONICAL, "end_time =", "end_time = 200.0");
+        let t = replace_line(&t, "output_interval =", line);
+        let o = run("s.toml", &t, &["check", "s.toml"]);
+        assert!(!o.status.success(), "{line} accepted");
+        let v = suggested(&stderr(&o), after);
+        let t = replace_line(&t, "output_interval =", &format!("output_interval = {v}"));
+        let o = run("s.toml", &t, &["check", "s.toml"]);
+        assert!(
+            o.status.success(),
+            "suggested output_interval = {v}: {}",
+            stderr(&o)
+        );
+    }
+    // The experiment's output interval.
+    let t = replace_line(EXPERIMENT, "output_interval =", "output_interval = 0.0015");
+    let o = run("e.toml", &t, &["check", "e.toml"]);
+    let v = suggested(&stderr(&o), "try ");
+    let t = replace_line(EXPERIMENT, "output_interval =", &format!("output_interval = {v}"));
+    let o = run("e.toml", &t, &["check", "e.toml"]);
+    assert!(
+        o.status.success(),
+        "suggested output_interval = {v}: {}",
+        stderr(&o)
+    );
 }
