@@ -180,18 +180,7 @@ impl Scenario {
     /// # Errors
     /// [`AppError::Io`] when the file cannot be read; see [`Scenario::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let base = path.parent().map(Path::to_path_buf);
-        let mut s = Self::parse(&text, &path.display().to_string(), base.as_deref())?;
-        if s.name.is_empty() {
-            s.name = path
-                .file_stem()
-                .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
-        }
-        Ok(s)
+        crate::toml_util::load_named(path, Self::parse, |s| &mut s.name)
     }
 
     /// Parses and validates scenario text `src`; `file` labels messages, `base_dir` resolves a

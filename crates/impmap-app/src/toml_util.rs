@@ -29,6 +29,31 @@ pub(crate) const MAX_OUTPUT_ROWS: f64 = 1e6;
 /// A spanned list that must hold two numbers (`[a, b]`).
 pub(crate) type SPair = Spanned<Vec<Spanned<f64>>>;
 
+/// Reads the input file at `path` and parses it with `parse(text, file label, its folder)`;
+/// a parsed input without a `name` (`name_of` gives its slot) is named after the file's stem.
+/// Shared by every file format, so each reads, labels and names its file alike.
+///
+/// # Errors
+/// [`AppError::Io`] when the file cannot be read; the errors of `parse`.
+pub(crate) fn load_named<T>(
+    path: &std::path::Path,
+    parse: impl FnOnce(&str, &str, Option<&std::path::Path>) -> AppResult<T>,
+    name_of: impl FnOnce(&mut T) -> &mut String,
+) -> AppResult<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut v = parse(&text, &path.display().to_string(), path.parent())?;
+    let name = name_of(&mut v);
+    if name.is_empty() {
+        *name = path
+            .file_stem()
+            .map_or_else(|| "scenario".into(), |n| n.to_string_lossy().into_owned());
+    }
+    Ok(v)
+}
+
 // ---------------------------------------------------------------------------------------------
 // Locations
 
