@@ -222,7 +222,7 @@ fn main() -> ExitCode {
     match dispatch(cli, started) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", impmap_app::table::tidy_numbers(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }

@@ -61,6 +61,35 @@ pub fn sig6(v: f64) -> String {
     }
 }
 
+/// `text` with every number longer than 24 characters (Rust prints `1e-300` in full as a
+/// 300-digit decimal) rewritten in its shortest round-trip form (`1e-300`): messages quote
+/// user values, and a value must never turn into a wall of digits.
+#[must_use]
+pub fn tidy_numbers(text: &str) -> String {
+    let is_num = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E');
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '-' || c == '.') {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let len = tail.find(|c: char| !is_num(c)).unwrap_or(tail.len());
+        let token = &tail[..len];
+        match token.parse::<f64>() {
+            Ok(v) if token.len() > 24 => out.push_str(&format!("{v:?}")),
+            _ => out.push_str(token),
+        }
+        rest = &tail[len..];
+        if len == 0 {
+            // A lone character that starts no number: keep it and move on.
+            let c = rest.chars().next().map_or(0, char::len_utf8);
+            out.push_str(&rest[..c]);
+            rest = &rest[c..];
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// A length in metres in scientific notation, e.g. `1.234e-2`.
 #[must_use]
 pub fn sci(v: f64) -> String {
@@ -126,6 +155,20 @@ pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_numbers_in_messages_are_shortened() {
+        let tiny = format!("h = {} s is too small", 1e-300);
+        assert!(tiny.len() > 300);
+        assert_eq!(tidy_numbers(&tiny), "h = 1e-300 s is too small");
+        let huge = format!("end_time = {}; at most 1e9 steps (line 12)", 1e300);
+        assert_eq!(
+            tidy_numbers(&huge),
+            "end_time = 1e300; at most 1e9 steps (line 12)"
+        );
+        let plain = "0.0001 s is not a whole multiple of h = 3e-5 s; try 0.00009 – `gains.mass`";
+        assert_eq!(tidy_numbers(plain), plain);
+    }
 
     #[test]
     fn sig6_keeps_six_significant_digits_at_any_magnitude() {

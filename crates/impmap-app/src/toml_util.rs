@@ -78,7 +78,7 @@ impl Locator<'_> {
             file: self.file.to_string(),
             line: self.line(span.start),
             key: key.to_string(),
-            message: message.into(),
+            message: crate::table::tidy_numbers(&message.into()),
         }
     }
 
@@ -93,7 +93,7 @@ impl Locator<'_> {
             file: self.file.to_string(),
             line,
             key: table.to_string(),
-            message: message.into(),
+            message: crate::table::tidy_numbers(&message.into()),
         }
     }
 

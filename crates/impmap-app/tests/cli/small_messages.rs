@@ -87,3 +87,21 @@ fn a_bad_row_after_comment_lines_is_located_at_its_own_line() {
         assert!(stderr(&o).contains(&want), "expected {want:?} in {}", stderr(&o));
     }
 }
+
+/// Extreme values are quoted in shortest form: Rust would print `1e-300` as a 300-digit
+/// decimal.
+#[test]
+fn extreme_values_in_messages_stay_short() {
+    let t = replace_line(CANONICAL, "step =", "step = 1e-299");
+    let t = replace_line(&t, "end_time =", "end_time = 1e-300");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("x.toml"), &t).unwrap();
+    let o = impmap(dir.path(), &["check", "x.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains("h = 1e-299 s is larger than end_time = 1e-300 s"),
+        "{err}"
+    );
+    assert!(err.len() < 300, "{} bytes: {err}", err.len());
+}
