@@ -238,10 +238,16 @@ test('a model that reaches a singularity is shown stopping, where and when', asy
   const shown = await pageSummary(page);
   const failed = Object.entries(shown.models).filter(([, m]) => m.failure);
   assert.ok(failed.length > 0, JSON.stringify(shown.models));
+  let blamedOnReach = 0;
   for (const [label, m] of failed) {
     const cell = await page.textContent(`#summary tr[data-model="${label}"] td[data-key="failure"]`);
-    assert.ok(cell.startsWith(`stopped at t = ${m.failure.time.toFixed(4)} s: singular configuration`), cell);
+    assert.ok(cell.startsWith(`stopped at t = ${m.failure.time.toFixed(4)} s: `), cell);
+    assert.ok(cell.includes('singular configuration'), cell);
+    if (cell.includes("left the robot's reachable workspace")) blamedOnReach += 1;
   }
+  // The 60 N push carries the reference beyond the arm's reach: a model stopping after that
+  // (LDMM, which follows it exactly) names it as the cause.
+  assert.ok(blamedOnReach > 0, JSON.stringify(shown.models));
   await page.screenshot({ path: path.join(OUT, 'explorer-singularity.png') });
   assert.deepEqual(errors, []);
   await context.close();
