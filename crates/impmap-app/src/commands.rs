@@ -29,10 +29,7 @@ use std::time::Instant;
 pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant, quiet: bool) -> AppResult<u8> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let bar = crate::progress::Progress::new(scn.steps(), &scn.name, !quiet);
-    let outcome = run::run_observed(scn, &mut |done| bar.set(done));
-    bar.finish();
-    let outcome = outcome?;
+    let outcome = crate::progress::with_bar(scn.steps(), &scn.name, !quiet, |p| run::run_observed(scn, p))?;
     let dir = staged.dir();
     export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;

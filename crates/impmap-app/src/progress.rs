@@ -48,6 +48,15 @@ impl Progress {
     }
 }
 
+/// Runs `run` with a progress callback over `total` steps, shown as a bar labelled `what`
+/// when `enabled` and stdout is a terminal (see [`Progress::new`]); the bar is cleared after.
+pub fn with_bar<T>(total: u64, what: &str, enabled: bool, run: impl FnOnce(&mut dyn FnMut(u64)) -> T) -> T {
+    let bar = Progress::new(total, what, enabled);
+    let out = run(&mut |done| bar.set(done));
+    bar.finish();
+    out
+}
+
 /// A rough run-time estimate [s] of `steps` steps of `models` models (CIC included), from the
 /// benchmark figures (BENCHMARKS.md §1 and §8): about 0.1 µs per model-step on the planar arm,
 /// 3 µs on a 6- or 7-joint chain with a pose task.

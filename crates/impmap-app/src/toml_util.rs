@@ -262,18 +262,29 @@ pub(crate) fn non_negative(loc: &Locator, v: &Spanned<f64>, key: &str, what: &st
 
 /// Two finite numbers.
 pub(crate) fn pair(loc: &Locator, v: &SPair, key: &str, what: &str) -> AppResult<[f64; 2]> {
+    numbers(loc, v, key, what)
+}
+
+/// Exactly `K` finite numbers (`[a, b]`, `[x, y, z]`).
+pub(crate) fn numbers<const K: usize>(
+    loc: &Locator,
+    v: &Spanned<Vec<Spanned<f64>>>,
+    key: &str,
+    what: &str,
+) -> AppResult<[f64; K]> {
     let items = v.get_ref();
-    if items.len() != 2 {
+    if items.len() != K {
         return Err(loc.err(
             v.span(),
             key,
-            format!("has {} entries; expected 2 ({what})", items.len()),
+            format!("has {} entries; expected {K} ({what})", items.len()),
         ));
     }
-    Ok([
-        finite(loc, &items[0], key, what)?,
-        finite(loc, &items[1], key, what)?,
-    ])
+    let mut out = [0.0; K];
+    for (o, item) in out.iter_mut().zip(items) {
+        *o = finite(loc, item, key, what)?;
+    }
+    Ok(out)
 }
 
 /// A check of one number: [`finite`], [`positive`] or [`non_negative`].

@@ -11,7 +11,7 @@
 use crate::error::{AppError, AppResult};
 use crate::provenance::LogRecord;
 use crate::scenario::{build_simulation, pulse_shape, RawSimulation};
-use crate::toml_util::{core_reason, file_name, finite, Locator};
+use crate::toml_util::{core_reason, file_name, finite, numbers, Locator};
 use impmap::control::damping_from_ratio;
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;
@@ -787,23 +787,6 @@ fn square(loc: &Locator, v: &Spanned<toml::Value>, key: &str, d: usize, scalar: 
     Ok(out)
 }
 
-/// Three finite numbers at `key`.
-fn triple(loc: &Locator, v: &SList, key: &str, what: &str) -> AppResult<[f64; 3]> {
-    let items = v.get_ref();
-    if items.len() != 3 {
-        return Err(loc.err(
-            v.span(),
-            key,
-            format!("has {} values; expected {what}", items.len()),
-        ));
-    }
-    Ok([
-        finite(loc, &items[0], key, what)?,
-        finite(loc, &items[1], key, what)?,
-        finite(loc, &items[2], key, what)?,
-    ])
-}
-
 fn build_pulses(loc: &Locator, f: &RawForce, task: TaskKind, end_time: f64) -> AppResult<Vec<WrenchPulse>> {
     let Some(segs) = &f.segments else {
         return Err(loc.table_err(
@@ -820,7 +803,7 @@ fn build_pulses(loc: &Locator, f: &RawForce, task: TaskKind, end_time: f64) -> A
         let mut w = [0.0; 6];
         match (&s.force, &s.amplitude, &s.direction) {
             (Some(fv), None, None) => {
-                let f = triple(loc, fv, &key("force"), "a force [fx, fy, fz] [N]")?;
+                let f = numbers::<3>(loc, fv, &key("force"), "a force [fx, fy, fz] [N]")?;
                 w[..3].copy_from_slice(&f);
                 if task == TaskKind::Planar && f[2] != 0.0 {
                     return Err(loc.err(
@@ -880,7 +863,7 @@ fn build_pulses(loc: &Locator, f: &RawForce, task: TaskKind, end_time: f64) -> A
                     format!("a {} task has no orientation, so it takes no moment; use task kind \"pose\" or remove it", task.name()),
                 ));
             }
-            let m = triple(loc, mv, &key("moment"), "a moment [mx, my, mz] [N·m]")?;
+            let m = numbers::<3>(loc, mv, &key("moment"), "a moment [mx, my, mz] [N·m]")?;
             w[3..].copy_from_slice(&m);
         }
         if w.iter().all(|x| *x == 0.0) {
