@@ -5,7 +5,7 @@ use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
 use crate::record::rows;
 use crate::scenario::{Scenario, ScenarioForce};
-use crate::{export, plots, report, run, summary, table};
+use crate::{plots, report, run, summary, table};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::robot::SerialChain;
 use impmap::Vector;
@@ -29,9 +29,11 @@ use std::time::Instant;
 pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant, quiet: bool) -> AppResult<u8> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let outcome = crate::progress::with_bar(scn.steps(), &scn.name, !quiet, |p| run::run_observed(scn, p))?;
     let dir = staged.dir();
-    export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
+    let csv = dir.join("timeseries.csv");
+    let outcome = crate::progress::with_bar(scn.steps(), &scn.name, !quiet, |p| {
+        run::run_streamed(scn, p, &csv)
+    })?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
     let figures = plots::write_figures(&outcome.record, dir)?;
     let summary = summary::build(command, scn, &outcome, started.elapsed());

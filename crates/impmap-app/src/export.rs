@@ -125,26 +125,40 @@ pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
     timeseries_into(rec, Vec::with_capacity(capacity))
 }
 
-/// Streams `timeseries.csv` of `rec` into `w` (see [`numeric_csv_into`]).
-fn timeseries_into<W: std::io::Write>(rec: &RunRecord, w: W) -> AppResult<W> {
-    let header = timeseries_header(rec);
-    let widths: Vec<usize> = rec
-        .models
+/// The widths of each model's columns in `timeseries.csv`.
+fn model_widths(rec: &RunRecord) -> Vec<usize> {
+    rec.models
         .iter()
         .map(|m| model_columns(&m.series, &rec.coordinates).len())
-        .collect();
-    numeric_csv_into(w, "timeseries.csv", &header, 0..rec.t.len(), |i, vals| {
-        vals.push(rec.t[i]);
-        vals.extend_from_slice(rec.force(i));
-        vals.extend_from_slice(rec.cic_x(i));
-        for (m, &width) in rec.models.iter().zip(&widths) {
-            if i < m.series.len() {
-                model_values(&m.series, i, vals);
-            } else {
-                vals.extend(std::iter::repeat_n(f64::NAN, width));
-            }
+        .collect()
+}
+
+/// The cells of row `i` of `rec`: time, force, CIC, then each model's (empty after it failed).
+fn timeseries_row(rec: &RunRecord, widths: &[usize], i: usize, vals: &mut Vec<f64>) {
+    vals.push(rec.t[i]);
+    vals.extend_from_slice(rec.force(i));
+    vals.extend_from_slice(rec.cic_x(i));
+    for (m, &width) in rec.models.iter().zip(widths) {
+        if i < m.series.len() {
+            model_values(&m.series, i, vals);
+        } else {
+            vals.extend(std::iter::repeat_n(f64::NAN, width));
         }
-    })
+    }
+}
+
+/// Streams `timeseries.csv` of `rec` into `w` (see [`numeric_csv_into`]).
+fn timeseries_into<W: std::io::Write>(rec: &RunRecord, w: W) -> AppResult<W> {
+    let widths = model_widths(rec);
+    numeric_csv_into(
+        w,
+        "timeseries.csv",
+        &timeseries_header(rec),
+        0..rec.t.len(),
+        |i, vals| {
+            timeseries_row(rec, &widths, i, vals);
+        },
+    )
 }
 
 /// A CSV file of numbers, as bytes: the `header` row, then one row for each index of `rows`
@@ -177,24 +191,62 @@ pub(crate) fn numeric_csv_into<W: std::io::Write>(
     rows: impl Iterator<Item = usize>,
     mut fill: impl FnMut(usize, &mut Vec<f64>),
 ) -> AppResult<W> {
-    let enc = |e: &dyn std::fmt::Display| AppError::Usage(format!("writing {name}: {e}"));
-    let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(w);
-    w.write_record(header).map_err(|e| enc(&e))?;
-    let mut vals: Vec<f64> = Vec::with_capacity(header.len());
-    let mut fmt = ryu::Buffer::new();
+    let mut csv = NumericCsv::new(w, name, header)?;
     for i in rows {
-        vals.clear();
-        fill(i, &mut vals);
-        for v in &vals {
-            if v.is_finite() {
-                w.write_field(fmt.format_finite(*v)).map_err(|e| enc(&e))?;
-            } else {
-                w.write_field(b"").map_err(|e| enc(&e))?;
-            }
-        }
-        w.write_record(None::<&[u8]>).map_err(|e| enc(&e))?;
+        csv.row(|vals| fill(i, vals))?;
     }
-    w.into_inner().map_err(|e| enc(&e))
+    csv.finish()
+}
+
+/// A CSV writer of numbers, one row at a time ([`numeric_csv_into`]'s format).
+struct NumericCsv<W: std::io::Write> {
+    w: csv::Writer<W>,
+    name: String,
+    vals: Vec<f64>,
+    fmt: ryu::Buffer,
+}
+
+impl<W: std::io::Write> NumericCsv<W> {
+    /// Writes `header` into `w`.
+    fn new(w: W, name: &str, header: &[String]) -> AppResult<Self> {
+        let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(w);
+        w.write_record(header).map_err(|e| Self::error(name, &e))?;
+        Ok(Self {
+            w,
+            name: name.to_string(),
+            vals: Vec::with_capacity(header.len()),
+            fmt: ryu::Buffer::new(),
+        })
+    }
+
+    fn error(name: &str, e: &dyn std::fmt::Display) -> AppError {
+        AppError::Usage(format!("writing {name}: {e}"))
+    }
+
+    /// Writes one row, whose cells `fill` pushes.
+    fn row(&mut self, fill: impl FnOnce(&mut Vec<f64>)) -> AppResult<()> {
+        self.vals.clear();
+        fill(&mut self.vals);
+        for v in &self.vals {
+            let cell: &[u8] = if v.is_finite() {
+                self.fmt.format_finite(*v).as_bytes()
+            } else {
+                b""
+            };
+            self.w
+                .write_field(cell)
+                .map_err(|e| Self::error(&self.name, &e))?;
+        }
+        self.w
+            .write_record(None::<&[u8]>)
+            .map_err(|e| Self::error(&self.name, &e))
+    }
+
+    /// Flushes and returns the inner writer.
+    fn finish(self) -> AppResult<W> {
+        let name = self.name;
+        self.w.into_inner().map_err(|e| Self::error(&name, &e))
+    }
 }
 
 /// Writes `timeseries.csv` of `rec` to `path`, streamed into a temporary file that is renamed
@@ -211,4 +263,208 @@ pub fn write_timeseries_csv(rec: &RunRecord, path: &std::path::Path) -> AppResul
             source: e.into_error(),
         })
     })
+}
+
+/// At most this many samples are kept in memory for the figures of a streamed run; a longer run
+/// keeps every k-th sample (and its last), k the smallest that fits.
+pub const FIGURE_SAMPLES: usize = 20_001;
+
+/// Samples held before a streamed run writes them out.
+const CHUNK: usize = 4096;
+
+/// The room to reserve in a run's record for `samples` samples: all of them, or one chunk
+/// when the record is `streamed` ([`TimeseriesStream`]).
+#[must_use]
+pub fn record_capacity(samples: usize, streamed: bool) -> usize {
+    if streamed {
+        samples.min(CHUNK)
+    } else {
+        samples
+    }
+}
+
+/// `timeseries.csv` written while the run goes on, so that memory stays flat whatever the
+/// number of rows: the run pushes its samples into a [`RunRecord`] as usual and calls
+/// [`TimeseriesStream::take`] after each; every [`CHUNK`] samples the rows are written and the
+/// record emptied, keeping a thinned copy (at most [`FIGURE_SAMPLES`] samples) for the figures
+/// and the report. [`TimeseriesStream::finish`] writes the rest and moves the file into place
+/// (whole or not at all: until then it is a temporary file beside `path`). The bytes are those
+/// of [`write_timeseries_csv`] on the whole record.
+pub struct TimeseriesStream {
+    path: std::path::PathBuf,
+    csv: Option<NumericCsv<std::io::BufWriter<tempfile::NamedTempFile>>>,
+    widths: Vec<usize>,
+    kept: RunRecord,
+    every: usize,
+    total: usize,
+    written: usize,
+    error: Option<AppError>,
+}
+
+impl TimeseriesStream {
+    /// Opens the stream for a run of `total` samples whose record is `rec` (its models and
+    /// coordinates give the header; it holds no sample yet, or only the first ones).
+    ///
+    /// # Errors
+    /// [`AppError::Io`] naming `path` when its temporary file cannot be created or written.
+    pub fn create(path: &std::path::Path, rec: &RunRecord, total: usize) -> AppResult<Self> {
+        Self::keeping(path, rec, total, FIGURE_SAMPLES)
+    }
+
+    /// [`TimeseriesStream::create`], keeping at most `limit ≥ 2` samples for the figures.
+    fn keeping(path: &std::path::Path, rec: &RunRecord, total: usize, limit: usize) -> AppResult<Self> {
+        let tmp = crate::output::temp_beside(path, ".csv")?;
+        let w = std::io::BufWriter::with_capacity(1 << 16, tmp);
+        let csv = NumericCsv::new(w, "timeseries.csv", &timeseries_header(rec))?;
+        let every = total.saturating_sub(1).div_ceil(limit.max(2) - 1).max(1);
+        Ok(Self {
+            path: path.to_path_buf(),
+            csv: Some(csv),
+            widths: model_widths(rec),
+            kept: rec.empty_like(total.min(limit)),
+            every,
+            total,
+            written: 0,
+            error: None,
+        })
+    }
+
+    /// Called after each sample pushed into `rec`: writes out and empties `rec` once it holds
+    /// [`CHUNK`] samples. A write error is kept and returned by [`TimeseriesStream::finish`].
+    pub fn take(&mut self, rec: &mut RunRecord) {
+        if rec.len() >= CHUNK {
+            self.spill(rec);
+        }
+    }
+
+    fn spill(&mut self, rec: &mut RunRecord) {
+        for i in 0..rec.len() {
+            let g = self.written + i;
+            if g.is_multiple_of(self.every) || g + 1 == self.total {
+                self.kept.push_sample_of(rec, i);
+            }
+            if self.error.is_none() {
+                if let Some(csv) = self.csv.as_mut() {
+                    let widths = &self.widths;
+                    if let Err(e) = csv.row(|vals| timeseries_row(rec, widths, i, vals)) {
+                        self.error = Some(e);
+                    }
+                }
+            }
+        }
+        self.written += rec.len();
+        rec.clear_samples();
+    }
+
+    /// Writes the samples left in `rec`, moves `timeseries.csv` into place and returns the
+    /// record the figures and the report read: every sample when the run had at most
+    /// [`FIGURE_SAMPLES`], else every k-th; its `rows` is the number of rows written and its
+    /// models' failures are `rec`'s.
+    ///
+    /// # Errors
+    /// The first write error, naming the file; or [`AppError::Io`] naming `path` when the file
+    /// cannot be synced or renamed.
+    pub fn finish(mut self, mut rec: RunRecord) -> AppResult<RunRecord> {
+        self.spill(&mut rec);
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        let io = |source: std::io::Error| AppError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        if let Some(csv) = self.csv.take() {
+            let tmp = csv.finish()?.into_inner().map_err(|e| io(e.into_error()))?;
+            crate::output::persist_temp(tmp, &self.path)?;
+        }
+        let mut kept = self.kept;
+        kept.rows = self.written;
+        kept.every = self.every;
+        for (k, m) in kept.models.iter_mut().zip(rec.models) {
+            k.failure = m.failure;
+        }
+        Ok(kept)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::tests::synthetic_record;
+
+    /// Feeds `full` sample by sample through a stream into `path`, as a run does, checking that
+    /// the record in memory never holds more than one chunk; returns the kept record.
+    fn stream_through(full: &RunRecord, path: &std::path::Path, limit: usize) -> RunRecord {
+        let mut rec = full.empty_like(CHUNK);
+        let mut stream = TimeseriesStream::keeping(path, &rec, full.len(), limit).unwrap();
+        for i in 0..full.len() {
+            rec.push_sample_of(full, i);
+            stream.take(&mut rec);
+            assert!(rec.len() < CHUNK, "the record holds at most one chunk");
+        }
+        for (r, f) in rec.models.iter_mut().zip(&full.models) {
+            r.failure = f.failure.clone();
+        }
+        stream.finish(rec).unwrap()
+    }
+
+    /// The streamed file has the bytes of the whole record's, a model that failed midway
+    /// (CCT at 4 s) included; with room for every sample the kept record is the whole record.
+    #[test]
+    fn streamed_csv_equals_the_whole_records() {
+        let full = synthetic_record();
+        assert!(full.len() > 2 * CHUNK && full.models[1].series.len() < full.len());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("timeseries.csv");
+        let kept = stream_through(&full, &path, FIGURE_SAMPLES);
+        assert_eq!(std::fs::read(&path).unwrap(), timeseries_csv(&full).unwrap());
+        assert_eq!((kept.rows, kept.every), (full.len(), 1));
+        assert_eq!(timeseries_csv(&kept).unwrap(), timeseries_csv(&full).unwrap());
+        // Nothing but the output is left in the folder.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    /// A run longer than the figures' limit keeps every k-th sample and the last, each equal to
+    /// the whole record's, and the failed model's kept samples stop where it stopped.
+    #[test]
+    fn a_long_run_is_thinned_for_the_figures_only() {
+        let full = synthetic_record();
+        let n = full.len();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("timeseries.csv");
+        let kept = stream_through(&full, &path, 1001);
+        assert_eq!(std::fs::read(&path).unwrap(), timeseries_csv(&full).unwrap());
+        let every = (n - 1).div_ceil(1000);
+        assert_eq!((kept.rows, kept.every), (n, every));
+        let idx: Vec<usize> = (0..n).filter(|g| g.is_multiple_of(every) || g + 1 == n).collect();
+        assert!(kept.len() <= 1001 && kept.len() == idx.len());
+        for (k, &g) in idx.iter().enumerate() {
+            assert_eq!(kept.t[k], full.t[g]);
+            assert_eq!(kept.cic_x(k), full.cic_x(g));
+        }
+        let cct_full = full.models[1].series.len();
+        let cct_kept = kept.models[1].series.len();
+        assert_eq!(cct_kept, idx.iter().filter(|&&g| g < cct_full).count());
+        assert_eq!(
+            kept.models[1].series.q(cct_kept - 1),
+            full.models[1].series.q(idx[cct_kept - 1])
+        );
+        assert_eq!(kept.models[1].failure, full.models[1].failure);
+    }
+
+    /// A stream that is dropped (a run that failed) leaves no file behind.
+    #[test]
+    fn an_unfinished_stream_leaves_nothing() {
+        let full = synthetic_record();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("timeseries.csv");
+        let mut rec = full.empty_like(CHUNK);
+        let mut stream = TimeseriesStream::create(&path, &rec, full.len()).unwrap();
+        for i in 0..2 * CHUNK {
+            rec.push_sample_of(&full, i);
+            stream.take(&mut rec);
+        }
+        drop(stream);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
 }

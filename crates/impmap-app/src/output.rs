@@ -461,6 +461,19 @@ pub fn write_atomic_with(
     suffix: &str,
     fill: impl FnOnce(&mut NamedTempFile) -> AppResult<()>,
 ) -> AppResult<()> {
+    let mut tmp = temp_beside(path, suffix)?;
+    fill(&mut tmp)?;
+    persist_temp(tmp, path)
+}
+
+/// A temporary file named `.impmap-*<suffix>` in the folder of `path` (created if missing),
+/// with the permissions of an ordinary output (0644): the first half of an atomic write that
+/// is filled over time, e.g. a CSV streamed during a run. [`persist_temp`] moves it into place;
+/// dropping it removes it.
+///
+/// # Errors
+/// [`AppError::Io`] naming `path`.
+pub fn temp_beside(path: &Path, suffix: &str) -> AppResult<NamedTempFile> {
     let io = |source| AppError::Io {
         path: path.to_path_buf(),
         source,
@@ -470,7 +483,7 @@ pub fn write_atomic_with(
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(io)?;
-    let mut tmp = tempfile::Builder::new()
+    let tmp = tempfile::Builder::new()
         .prefix(".impmap-")
         .suffix(suffix)
         .tempfile_in(dir)
@@ -483,7 +496,18 @@ pub fn write_atomic_with(
             .set_permissions(std::fs::Permissions::from_mode(0o644))
             .map_err(io)?;
     }
-    fill(&mut tmp)?;
+    Ok(tmp)
+}
+
+/// Syncs the temporary file `tmp` (from [`temp_beside`]) and renames it to `path`.
+///
+/// # Errors
+/// [`AppError::Io`] naming `path`.
+pub fn persist_temp(tmp: NamedTempFile, path: &Path) -> AppResult<()> {
+    let io = |source| AppError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     tmp.as_file().sync_all().map_err(io)?;
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())

@@ -142,6 +142,44 @@ impl ModelSeries {
         }
     }
 
+    /// Removes every sample, keeping the widths and the allocated room.
+    pub fn clear(&mut self) {
+        for v in [
+            &mut self.q,
+            &mut self.qd,
+            &mut self.x,
+            &mut self.error,
+            &mut self.singularity,
+            &mut self.mass,
+            &mut self.damping,
+            &mut self.stiffness,
+        ] {
+            v.clear();
+        }
+    }
+
+    /// Appends sample `i` of `from`, a series of the same widths.
+    ///
+    /// # Panics
+    /// If the widths differ or `i` is out of range (a defect of the caller).
+    pub fn push_sample_of(&mut self, from: &ModelSeries, i: usize) {
+        assert_eq!(
+            (self.n_joints, self.task_dim, self.stiffness_cols),
+            (from.n_joints, from.task_dim, from.stiffness_cols),
+            "series widths"
+        );
+        let (n, m, c) = (self.n_joints, self.task_dim, self.stiffness_cols);
+        let copy = |to: &mut Vec<f64>, src: &[f64], w: usize| to.extend_from_slice(&src[i * w..(i + 1) * w]);
+        copy(&mut self.q, &from.q, n);
+        copy(&mut self.qd, &from.qd, n);
+        copy(&mut self.x, &from.x, m);
+        copy(&mut self.error, &from.error, m);
+        copy(&mut self.singularity, &from.singularity, 1);
+        copy(&mut self.mass, &from.mass, n * n);
+        copy(&mut self.damping, &from.damping, n * n);
+        copy(&mut self.stiffness, &from.stiffness, n * c);
+    }
+
     /// `θ` at sample `i`.
     #[must_use]
     pub fn q(&self, i: usize) -> &[f64] {
@@ -240,6 +278,12 @@ pub struct RunRecord {
     pub coordinates: Vec<String>,
     /// The joint models, in the scenario's order.
     pub models: Vec<ModelRecord>,
+    /// Samples the run took in all: the rows of `timeseries.csv`. Equal to `t.len()` unless
+    /// the record was streamed and thinned ([`crate::export::TimeseriesStream`]).
+    pub rows: usize,
+    /// The record holds every `every`-th sample of the run (and its last); 1 when it holds
+    /// them all.
+    pub every: usize,
 }
 
 impl RunRecord {
@@ -274,6 +318,65 @@ impl RunRecord {
                     failure: None,
                 })
                 .collect(),
+            rows: 0,
+            every: 1,
+        }
+    }
+
+    /// Number of samples held.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether no sample is held.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// A record of the same run (name, sizes, models, coordinates) with no samples and room
+    /// for `capacity` of them.
+    #[must_use]
+    pub fn empty_like(&self, capacity: usize) -> Self {
+        let methods: Vec<Method> = self.models.iter().map(|m| m.method).collect();
+        let mut r = Self::new(
+            &self.name,
+            self.link_lengths.clone(),
+            &self.q0,
+            &self.x0,
+            &methods,
+            capacity,
+        );
+        r.coordinates = self.coordinates.clone();
+        r
+    }
+
+    /// Removes every sample (time, force, CIC and every model's), keeping the allocated room.
+    pub fn clear_samples(&mut self) {
+        self.t.clear();
+        self.force.clear();
+        self.cic_x.clear();
+        for m in &mut self.models {
+            m.series.clear();
+        }
+    }
+
+    /// Appends sample `i` of `from`, a record of the same run: its time, force, CIC position,
+    /// and each model's sample where that model still has one (a model that failed has none).
+    ///
+    /// # Panics
+    /// If the records' sizes differ or `i` is out of range (a defect of the caller).
+    pub fn push_sample_of(&mut self, from: &RunRecord, i: usize) {
+        assert_eq!(self.models.len(), from.models.len(), "models");
+        let m = self.task_dim;
+        self.t.push(from.t[i]);
+        self.force.extend_from_slice(from.force(i));
+        self.cic_x.extend_from_slice(&from.cic_x[i * m..(i + 1) * m]);
+        for (to, src) in self.models.iter_mut().zip(&from.models) {
+            if i < src.series.len() {
+                to.series.push_sample_of(&src.series, i);
+            }
         }
     }
 
@@ -296,6 +399,7 @@ impl RunRecord {
     pub fn push_reference<const M: usize>(&mut self, t: f64, force: &Vector<M>, cic_x: &Vector<M>) {
         assert_eq!(M, self.task_dim, "task dimension");
         self.t.push(t);
+        self.rows += 1;
         self.force.extend_from_slice(force.as_slice());
         self.cic_x.extend_from_slice(cic_x.as_slice());
     }

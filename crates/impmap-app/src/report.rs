@@ -172,7 +172,7 @@ fn render_html(
         h,
         "<p class=\"sub\">Planar {}R arm, {}; equilibrium θ₀ = ({}°), \
          X₀ = ({} m); M_x = {} kg, D_x = {} N·s/m, K_x = {} N/m; {} with h = {} s, \
-         {} steps; {} output samples over t ∈ [{} s, {} s].</p>",
+         {} steps; {} output samples over t ∈ [{} s, {} s]{}.</p>",
         rec.n_joints,
         links.join(", "),
         joined(&rec.q0, f64::to_degrees, "°, "),
@@ -183,9 +183,10 @@ fn render_html(
         escape(&summary.solver),
         short(summary.step),
         summary.steps,
-        rec.t.len(),
+        rec.rows,
         short(rec.t.first().copied().unwrap_or(0.0)),
         short(rec.t.last().copied().unwrap_or(0.0)),
+        thinned(rec),
     );
     provenance_line(&mut h, &summary.provenance);
     figure_nav(&mut h, figures);
@@ -394,6 +395,29 @@ pub(crate) fn strip_xml_prolog(svg: &str) -> &str {
     } else {
         s
     }
+}
+
+/// `"; the figures show every k-th"` when the record was thinned for the figures, else nothing.
+pub(crate) fn thinned(rec: &RunRecord) -> String {
+    if rec.every > 1 {
+        format!(
+            "; the figures show every {} of them ({} points), timeseries.csv has all",
+            ordinal(rec.every),
+            rec.len()
+        )
+    } else {
+        String::new()
+    }
+}
+
+fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (1, r) if r != 11 => "st",
+        (2, r) if r != 12 => "nd",
+        (3, r) if r != 13 => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@
 //! records every live model.
 
 use crate::error::AppResult;
+use crate::export::TimeseriesStream;
 use crate::record::{FailureRecord, RunRecord};
 use crate::scenario::{Scenario, ScenarioForce};
 use impmap::force::ForceInput;
@@ -13,6 +14,7 @@ use impmap::mapping::Method;
 use impmap::robot::{KinematicState, PlanarArm, SerialChain, TaskPose};
 use impmap::sim::{Comparison, ComparisonConfig, ErrorStats};
 use impmap::Vector;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// Final statistics of one joint model, over every integration step.
@@ -61,9 +63,23 @@ pub fn run(scn: &Scenario) -> AppResult<RunOutcome> {
 /// # Errors
 /// As [`run`].
 pub fn run_observed(scn: &Scenario, progress: &mut dyn FnMut(u64)) -> AppResult<RunOutcome> {
+    run_to(scn, progress, None)
+}
+
+/// [`run_observed`], writing `timeseries.csv` to `csv` while the run goes on
+/// ([`TimeseriesStream`]): memory stays flat whatever the number of rows, and the outcome's
+/// record is the figures' (every sample, or every k-th of a long run).
+///
+/// # Errors
+/// As [`run`], and [`crate::error::AppError::Io`] naming `csv` when it cannot be written.
+pub fn run_streamed(scn: &Scenario, progress: &mut dyn FnMut(u64), csv: &Path) -> AppResult<RunOutcome> {
+    run_to(scn, progress, Some(csv))
+}
+
+fn run_to(scn: &Scenario, progress: &mut dyn FnMut(u64), csv: Option<&Path>) -> AppResult<RunOutcome> {
     match &scn.force {
-        ScenarioForce::Segments(p) => run_with(scn, p.clone(), progress),
-        ScenarioForce::Log { samples, .. } => run_with(scn, samples.clone(), progress),
+        ScenarioForce::Segments(p) => run_with(scn, p.clone(), progress, csv),
+        ScenarioForce::Log { samples, .. } => run_with(scn, samples.clone(), progress, csv),
     }
 }
 
@@ -87,6 +103,7 @@ fn run_with<F: ForceInput<2>>(
     scn: &Scenario,
     force: F,
     progress: &mut dyn FnMut(u64),
+    csv: Option<&Path>,
 ) -> AppResult<RunOutcome> {
     let windows = scn.windows();
     let cfg = ComparisonConfig {
@@ -111,8 +128,11 @@ fn run_with<F: ForceInput<2>>(
         scn.equilibrium.as_slice(),
         x0.as_slice(),
         &scn.methods,
-        samples,
+        crate::export::record_capacity(samples, csv.is_some()),
     );
+    let mut stream = csv
+        .map(|p| TimeseriesStream::create(p, &record, samples))
+        .transpose()?;
 
     let mut kin = KinematicState::default();
     sample(&sim, &mut record, &mut kin);
@@ -128,8 +148,14 @@ fn run_with<F: ForceInput<2>>(
         done += chunk;
         if done % stride == 0 {
             sample(&sim, &mut record, &mut kin);
+            if let Some(s) = stream.as_mut() {
+                s.take(&mut record);
+            }
         }
         progress(done);
+    }
+    if let Some(s) = stream {
+        record = s.finish(record)?;
     }
 
     let left = sim.cic_left_workspace();

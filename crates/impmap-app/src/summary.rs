@@ -203,7 +203,7 @@ pub fn build(command: &str, scn: &Scenario, out: &RunOutcome, total: Duration) -
         steps: out.steps,
         end_time: scn.end_time,
         output_interval: scn.output_interval,
-        samples: out.record.t.len(),
+        samples: out.record.rows,
         cic: CicSummary {
             peak_displacement: out.cic_peak_displacement,
             failure: out.cic_failure.clone(),

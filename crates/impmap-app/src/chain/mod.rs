@@ -15,7 +15,6 @@ pub mod scenario;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::export;
 use crate::output::{write_atomic, Staged};
 use crate::plots::Figure;
 use crate::report::{
@@ -43,9 +42,11 @@ pub fn simulate(
 ) -> AppResult<u8> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let outcome = crate::progress::with_bar(scn.steps(), &scn.name, !quiet, |p| run::run_observed(scn, p))?;
     let dir = staged.dir();
-    export::write_timeseries_csv(&outcome.record, &dir.join("timeseries.csv"))?;
+    let csv = dir.join("timeseries.csv");
+    let outcome = crate::progress::with_bar(scn.steps(), &scn.name, !quiet, |p| {
+        run::run_streamed(scn, p, &csv)
+    })?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
     let figures = figures::write_figures(&outcome, dir)?;
     let summary = summary::build(command, scn, &outcome, started.elapsed());
@@ -53,7 +54,14 @@ pub fn simulate(
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
     let svgs = read_svgs(&figures)?;
-    let html = report(scn, &summary, &figures, &svgs, &String::from_utf8_lossy(&json));
+    let html = report(
+        scn,
+        &outcome.record,
+        &summary,
+        &figures,
+        &svgs,
+        &String::from_utf8_lossy(&json),
+    );
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())?;
     write_atomic(&dir.join("summary.json"), &json)?;
     staged.commit()?;
@@ -164,14 +172,21 @@ fn table(s: &ChainSummary, scn: &ChainScenario) -> String {
 }
 
 /// The one-page HTML report.
-fn report(scn: &ChainScenario, s: &ChainSummary, figures: &[Figure], svgs: &[String], json: &str) -> String {
+fn report(
+    scn: &ChainScenario,
+    rec: &crate::record::RunRecord,
+    s: &ChainSummary,
+    figures: &[Figure],
+    svgs: &[String],
+    json: &str,
+) -> String {
     let mut h = String::with_capacity(64 * 1024);
     let title = escape(&format!("impmap: {}", s.scenario));
     open_page(&mut h, &title, &title);
     provenance_line(&mut h, &s.provenance);
     let _ = writeln!(
         h,
-        "<p class=\"sub\">{} joints ({}) from <code>{}</code> to <code>{}</code> of <code>{}</code>; {} task; solver {} with h = {} s over {} s; models CIC + {}.</p>",
+        "<p class=\"sub\">{} joints ({}) from <code>{}</code> to <code>{}</code> of <code>{}</code>; {} task; solver {} with h = {} s over {} s, {} output samples{}; models CIC + {}.</p>",
         s.robot.n_joints,
         escape(&s.robot.joints.join(", ")),
         escape(s.robot.base.as_deref().unwrap_or("root")),
@@ -181,6 +196,8 @@ fn report(scn: &ChainScenario, s: &ChainSummary, figures: &[Figure], svgs: &[Str
         escape(&s.solver),
         s.step,
         s.end_time,
+        rec.rows,
+        crate::report::thinned(rec),
         escape(&scn.methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(", ")),
     );
     figure_nav(&mut h, figures);

@@ -8,6 +8,7 @@
 
 use super::scenario::{ChainScenario, TaskGains, TaskKind};
 use crate::error::{AppError, AppResult};
+use crate::export::{record_capacity, TimeseriesStream};
 use crate::record::{FailureRecord, RunRecord};
 use crate::run::sample;
 use impmap::force::{ForceInput, ForceProfile};
@@ -16,6 +17,7 @@ use impmap::robot::{Chain, KinematicState, Pose, SerialChain, TaskPose};
 use impmap::sim::pose::{PoseComparison, PoseComparisonConfig};
 use impmap::sim::{Comparison, ComparisonConfig, Failure};
 use impmap::{with_chain, CartesianGains, Vector};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// Final statistics of one joint model against CIC, over every integration step.
@@ -72,6 +74,13 @@ fn failure_record(f: &Failure) -> FailureRecord {
     }
 }
 
+/// Where a run reports: its progress (steps done, after every output sample) and, when
+/// streamed, the path of `timeseries.csv`.
+struct Observer<'a> {
+    progress: &'a mut dyn FnMut(u64),
+    csv: Option<&'a Path>,
+}
+
 /// Runs `scn` to its end time.
 ///
 /// # Errors
@@ -86,14 +95,24 @@ pub fn run(scn: &ChainScenario) -> AppResult<ChainOutcome> {
 /// # Errors
 /// As [`run`].
 pub fn run_observed(scn: &ChainScenario, progress: &mut dyn FnMut(u64)) -> AppResult<ChainOutcome> {
-    with_chain!(&scn.chain, c, N => run_n::<N>(scn, c, progress))
+    with_chain!(&scn.chain, c, N => run_n::<N>(scn, c, Observer { progress, csv: None }))
 }
 
-fn run_n<const N: usize>(
+/// [`run_observed`], writing `timeseries.csv` to `csv` while the run goes on
+/// ([`TimeseriesStream`]): memory stays flat whatever the number of rows, and the outcome's
+/// record is the figures' (every sample, or every k-th of a long run).
+///
+/// # Errors
+/// As [`run`], and [`AppError::Io`] naming `csv` when it cannot be written.
+pub fn run_streamed(
     scn: &ChainScenario,
-    c: &Chain<N>,
     progress: &mut dyn FnMut(u64),
+    csv: &Path,
 ) -> AppResult<ChainOutcome> {
+    with_chain!(&scn.chain, c, N => run_n::<N>(scn, c, Observer { progress, csv: Some(csv) }))
+}
+
+fn run_n<const N: usize>(scn: &ChainScenario, c: &Chain<N>, out: Observer<'_>) -> AppResult<ChainOutcome> {
     let q0 = Vector::<N>::from_column_slice(&scn.equilibrium);
     let arm = arm_points(c, &q0);
     let ns = match &scn.nullspace {
@@ -101,14 +120,14 @@ fn run_n<const N: usize>(
         None => None,
     };
     let mut out = match (scn.task, scn.gains) {
-        (TaskKind::Pose, TaskGains::Pose(g)) => run_pose(scn, c, g, q0, ns, progress)?,
+        (TaskKind::Pose, TaskGains::Pose(g)) => run_pose(scn, c, g, q0, ns, out)?,
         (TaskKind::Position, TaskGains::Position(g)) => {
-            run_vector::<_, N, 3>(scn, c, g, q0, ns, Vec::new(), progress)?
+            run_vector::<_, N, 3>(scn, c, g, q0, ns, Vec::new(), out)?
         }
         (TaskKind::Planar, TaskGains::Planar(g)) => {
             let task = super::scenario::planar_task(c)?;
             let ls = task.link_lengths().to_vec();
-            run_vector::<_, N, 2>(scn, task, g, q0, ns, ls, progress)?
+            run_vector::<_, N, 2>(scn, task, g, q0, ns, ls, out)?
         }
         _ => {
             return Err(AppError::Usage(format!(
@@ -139,7 +158,7 @@ fn run_vector<R, const N: usize, const M: usize>(
     q0: Vector<N>,
     ns: Option<impmap::law::nullspace::NullSpaceGains<N>>,
     link_lengths: Vec<f64>,
-    progress: &mut dyn FnMut(u64),
+    out: Observer<'_>,
 ) -> AppResult<ChainOutcome>
 where
     R: SerialChain<N, M, Pose = Vector<M>>,
@@ -168,9 +187,13 @@ where
         q0.as_slice(),
         x0.as_slice(),
         &scn.methods,
-        (steps / stride + 1) as usize,
+        record_capacity((steps / stride + 1) as usize, out.csv.is_some()),
     )
     .with_coordinates(scn.task.coordinates());
+    let mut stream = out
+        .csv
+        .map(|p| TimeseriesStream::create(p, &record, (steps / stride + 1) as usize))
+        .transpose()?;
     let mut kin = KinematicState::default();
     sample(&sim, &mut record, &mut kin);
     let integration = drive(
@@ -178,9 +201,17 @@ where
         steps,
         stride,
         Comparison::step,
-        |s| sample(s, &mut record, &mut kin),
-        progress,
+        |s| {
+            sample(s, &mut record, &mut kin);
+            if let Some(st) = stream.as_mut() {
+                st.take(&mut record);
+            }
+        },
+        out.progress,
     );
+    if let Some(st) = stream {
+        record = st.finish(record)?;
+    }
     let models = sim
         .lanes()
         .iter()
@@ -258,7 +289,7 @@ fn run_pose<const N: usize>(
     gains: CartesianGains<6>,
     q0: Vector<N>,
     ns: Option<impmap::law::nullspace::NullSpaceGains<N>>,
-    progress: &mut dyn FnMut(u64),
+    out: Observer<'_>,
 ) -> AppResult<ChainOutcome> {
     let windows = scn.windows();
     let force: ForceProfile<6> = scn.force_profile()?;
@@ -282,9 +313,13 @@ fn run_pose<const N: usize>(
         q0.as_slice(),
         x0.as_slice(),
         &scn.methods,
-        (steps / stride + 1) as usize,
+        record_capacity((steps / stride + 1) as usize, out.csv.is_some()),
     )
     .with_coordinates(scn.task.coordinates());
+    let mut stream = out
+        .csv
+        .map(|p| TimeseriesStream::create(p, &record, (steps / stride + 1) as usize))
+        .transpose()?;
     let mut kin = KinematicState::default();
     sample_pose(&sim, &mut record, &mut kin);
     let integration = drive(
@@ -292,9 +327,17 @@ fn run_pose<const N: usize>(
         steps,
         stride,
         PoseComparison::step,
-        |s| sample_pose(s, &mut record, &mut kin),
-        progress,
+        |s| {
+            sample_pose(s, &mut record, &mut kin);
+            if let Some(st) = stream.as_mut() {
+                st.take(&mut record);
+            }
+        },
+        out.progress,
     );
+    if let Some(st) = stream {
+        record = st.finish(record)?;
+    }
     let models = sim
         .lanes()
         .iter()

@@ -245,7 +245,7 @@ pub fn build(command: &str, scn: &ChainScenario, out: &ChainOutcome, total: Dura
         steps: out.steps,
         end_time: scn.end_time,
         output_interval: scn.output_interval,
-        samples: out.record.t.len(),
+        samples: out.record.rows,
         cic: ChainCicSummary {
             peak_displacement: out.cic_peak_displacement,
             peak_rotation: out.cic_peak_rotation,
