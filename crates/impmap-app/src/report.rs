@@ -213,6 +213,13 @@ fn render_html(
             failure_text(f)
         );
     }
+    if let Some(t) = summary.cic.left_workspace_at {
+        let _ = writeln!(
+            h,
+            "<tr><td>CIC reference</td><td class=\"fail\">{}</td></tr>",
+            left_workspace_text(t)
+        );
+    }
     h.push_str("</table>\n");
 
     close_page(&mut h, "Scenario", scenario, figures, svgs, summary_json);
@@ -319,6 +326,13 @@ fn windows_table(h: &mut String, rec: &RunRecord, summary: &Summary) {
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+}
+
+/// What a reference that left the robot's reachable workspace at `t` [s] means, for a report.
+pub(crate) fn left_workspace_text(t: f64) -> String {
+    format!(
+        "left the robot's reachable workspace at t = {t:.4} s: no joint configuration can follow it from then on"
+    )
 }
 
 /// `at t = … s: reason` of a failure, escaped.

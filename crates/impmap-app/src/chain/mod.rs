@@ -168,6 +168,11 @@ fn table(s: &ChainSummary, scn: &ChainScenario) -> String {
         ))
     );
     out.push_str(&crate::table::render(&rows, 1));
+    if let Some(t) = s.cic.left_workspace_at {
+        out.push_str(&format!(
+            "the CIC reference left the arm's reach at t = {t:.4} s: no joint model can follow it from then on\n"
+        ));
+    }
     out
 }
 
@@ -200,6 +205,13 @@ fn report(
         crate::report::thinned(rec),
         escape(&scn.methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(", ")),
     );
+    if let Some(t) = s.cic.left_workspace_at {
+        let _ = writeln!(
+            h,
+            "<p class=\"fail\">The CIC reference {}.</p>",
+            crate::report::left_workspace_text(t)
+        );
+    }
     figure_nav(&mut h, figures);
     h.push_str(
         "<h2>Gains</h2>\n<table><tr><th>matrix</th><th>diagonal</th><th>off-diagonal max |·|</th></tr>\n",

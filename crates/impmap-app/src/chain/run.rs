@@ -57,6 +57,8 @@ pub struct ChainOutcome {
     pub cic_peak_rotation: Option<f64>,
     /// `Some` when the CIC reference itself stopped.
     pub cic_failure: Option<FailureRecord>,
+    /// When the CIC reference first left the robot's reachable workspace [s], if it did.
+    pub cic_left_workspace: Option<f64>,
     /// Base, joint origins and tip at `θ₀`, base frame [m]: the arm drawn in the figures.
     pub arm: Vec<[f64; 3]>,
     /// Error windows `[start, end]` [s].
@@ -247,6 +249,7 @@ where
         cic_peak_displacement: sim.cic_peak_displacement(),
         cic_peak_rotation: None,
         cic_failure: sim.cic_failure().map(failure_record),
+        cic_left_workspace: sim.cic_left_workspace(),
         arm: Vec::new(),
         windows,
         steps: sim.steps_done(),
@@ -356,12 +359,16 @@ fn run_pose<const N: usize>(
                 final_position_error: s.final_position_error,
                 final_rotation_error: Some(s.final_rotation_error),
                 min_singularity_measure: s.min_singularity_measure,
-                failure: lane.failure().map(failure_record),
+                failure: lane
+                    .failure()
+                    .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace())),
             }
         })
         .collect();
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {
-        rec.failure = lane.failure().map(failure_record);
+        rec.failure = lane
+            .failure()
+            .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace()));
     }
     Ok(ChainOutcome {
         record,
@@ -369,6 +376,7 @@ fn run_pose<const N: usize>(
         cic_peak_displacement: sim.cic_peak_displacement(),
         cic_peak_rotation: Some(sim.cic_peak_rotation()),
         cic_failure: sim.cic_failure().map(failure_record),
+        cic_left_workspace: sim.cic_left_workspace(),
         arm: Vec::new(),
         windows,
         steps: sim.steps_done(),

@@ -88,6 +88,9 @@ pub struct ChainCicSummary {
     pub peak_rotation: Option<f64>,
     /// `null` unless the reference stopped.
     pub failure: Option<FailureRecord>,
+    /// When the reference first left the arm's reach (`|p − o₁|` beyond the longest the chain
+    /// can stretch) [s], else `null`: from then on no joint model can follow it.
+    pub left_workspace_at: Option<f64>,
 }
 
 /// The null-space gains of a redundant arm, each as rows.
@@ -250,6 +253,7 @@ pub fn build(command: &str, scn: &ChainScenario, out: &ChainOutcome, total: Dura
             peak_displacement: out.cic_peak_displacement,
             peak_rotation: out.cic_peak_rotation,
             failure: out.cic_failure.clone(),
+            left_workspace_at: out.cic_left_workspace,
         },
         models,
         timing: TimingSummary {

@@ -369,3 +369,53 @@ fn bad_urdf_scenarios_name_file_line_and_key() {
         "unknown field",
     );
 }
+
+/// A 1.5 kN push on the UR5's 400 N/m asks for a 3.75 m deflection, beyond its 1.2 m reach: the
+/// summary, the printed table and the report say when the reference left, and a model that
+/// stopped afterwards names it as the cause.
+#[test]
+fn a_urdf_reference_beyond_reach_is_named_as_the_cause() {
+    let t = anchored(&shipped("ur5-pose.toml"))
+        .replace("force = [0.0, 40.0, 0.0]", "force = [0.0, 1500.0, 0.0]")
+        .replace("end_time = 10.0", "end_time = 6.0")
+        .replace("start = 5.0", "start = 4.0")
+        .replace(
+            "duration = 3.0\nforce = [0.0, 0.0, 0.0]",
+            "duration = 1.0\nforce = [0.0, 0.0, 0.0]",
+        )
+        .replace("step = 2e-4", "step = 1e-3");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("far.toml"), &t).unwrap();
+    let o = impmap(
+        dir.path(),
+        &["simulate", "far.toml", "--out", "res", "--allow-unstable"],
+    );
+    assert!(matches!(o.status.code(), Some(3 | 4)), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("left the arm's reach at t = "),
+        "{}",
+        stdout(&o)
+    );
+    let s = summary(&dir.path().join("res"));
+    let left = s["cic"]["left_workspace_at"].as_f64().expect("left_workspace_at");
+    assert!(left > 0.0 && left < 3.0, "{left}");
+    let mut failed = 0;
+    for m in ["SMM", "CCT", "LDMM"] {
+        let f = &s["models"][m]["failure"];
+        if f.is_null() {
+            continue;
+        }
+        failed += 1;
+        let blames = f["reason"]
+            .as_str()
+            .unwrap()
+            .contains("left the robot's reachable workspace");
+        assert_eq!(blames, f["time"].as_f64().unwrap() >= left - 1e-9, "{m}: {f}");
+    }
+    assert!(failed >= 1, "{s}");
+    let html = std::fs::read_to_string(dir.path().join("res/report.html")).unwrap();
+    assert!(html.contains("left the robot's reachable workspace at t = "));
+    // The shipped scenario stays within reach.
+    let (_d, _o, s) = run_shipped("ur5-pose.toml");
+    assert!(s["cic"]["left_workspace_at"].is_null());
+}

@@ -237,6 +237,10 @@ pub struct Chain<const N: usize> {
     /// `σ_min` of the scaled 6×N and 3×N Jacobians at the reference pose.
     sigma_ref: [f64; 2],
     reference: Vector<N>,
+    /// The first joint's origin (fixed in the base) and an upper bound on the distance of the
+    /// tip from it over every configuration [m]; `None` when a prismatic joint has no finite
+    /// travel. See [`Chain::reach`].
+    reach: Option<(Vector<3>, f64)>,
     info: Arc<ChainInfo>,
 }
 
@@ -298,6 +302,7 @@ impl<const N: usize> Chain<N> {
             length_scale,
             sigma_ref: [1.0, 1.0],
             reference: Vector::zeros(),
+            reach: None,
             info: Arc::new(ChainInfo {
                 base: spec.base.clone(),
                 tip: spec.tip.clone(),
@@ -307,6 +312,7 @@ impl<const N: usize> Chain<N> {
             }),
         };
         let q0 = Vector::<N>::zeros();
+        chain.reach = chain.reach_bound();
         chain.sigma_ref = chain.raw_sigmas(&q0);
         // A singular θ = 0 (a stretched arm) leaves the measure unnormalised there.
         for s in &mut chain.sigma_ref {
@@ -315,6 +321,48 @@ impl<const N: usize> Chain<N> {
             }
         }
         Ok(chain)
+    }
+
+    /// The first joint's origin `o₁` (base frame, fixed whatever the configuration) and the
+    /// radius `R` [m] of a ball about it that holds the tip in every configuration:
+    /// `R = Σᵢ |oᵢ₊₁ − oᵢ| + |p − o_N|` at `θ = 0`, each segment's length being constant for a
+    /// revolute joint (it turns about an axis through `oᵢ`) and growing by at most the joint's
+    /// largest travel `max(|lower|, |upper|)` for a prismatic one. `None` when a prismatic
+    /// joint has an infinite limit. A tip position farther than `R` from `o₁` is reached by no
+    /// configuration; inside the ball nothing is claimed.
+    #[must_use]
+    pub fn reach(&self) -> Option<(Vector<3>, f64)> {
+        self.reach
+    }
+
+    fn reach_bound(&self) -> Option<(Vector<3>, f64)> {
+        if N == 0 {
+            return None;
+        }
+        let q = Vector::<N>::zeros();
+        let (fr, tip) = self.frames(&q);
+        let mut r = 0.0;
+        for i in 0..N {
+            let next = if i + 1 < N { fr.o[i + 1] } else { tip.position };
+            r += (next - fr.o[i]).norm();
+            if self.kinds[i] == JointKind::Prismatic {
+                let l = self.limits[i];
+                let travel = l.lower.abs().max(l.upper.abs());
+                if !travel.is_finite() {
+                    return None;
+                }
+                r += travel;
+            }
+        }
+        r.is_finite().then_some((fr.o[0], r))
+    }
+
+    /// Whether the tip position `p` [m] can be reached: `Some(false)` when it lies outside the
+    /// ball of [`Chain::reach`] (with a relative tolerance of 1e-12), `None` otherwise.
+    #[must_use]
+    pub fn position_reachable(&self, p: &Vector<3>) -> Option<bool> {
+        let (o, r) = self.reach?;
+        ((p - o).norm() > r * (1.0 + 1e-12)).then_some(false)
     }
 
     /// The same chain with its singularity measure normalised at `q0` (so it is 1 there).
@@ -824,6 +872,10 @@ impl<const N: usize> SerialChain<N, 6> for Chain<N> {
     fn singularity_measure_above(&self, j: &Matrix<6, N>, floor: f64) -> f64 {
         self.scaled_sigma_min_above(j, floor * self.sigma_ref[0]) / self.sigma_ref[0]
     }
+    /// `Some(false)` when the tip position lies outside the chain's reach ([`Chain::reach`]).
+    fn reachable(&self, x: &Pose) -> Option<bool> {
+        self.position_reachable(&x.position)
+    }
 }
 
 impl<const N: usize> SerialChain<N, 3> for Chain<N> {
@@ -868,6 +920,10 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
     }
     fn singularity_measure_above(&self, j: &Matrix<3, N>, floor: f64) -> f64 {
         self.scaled_sigma_min_above(j, floor * self.sigma_ref[1]) / self.sigma_ref[1]
+    }
+    /// `Some(false)` when the position lies outside the chain's reach ([`Chain::reach`]).
+    fn reachable(&self, x: &Vector<3>) -> Option<bool> {
+        self.position_reachable(x)
     }
 }
 

@@ -100,6 +100,7 @@ pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> 
     cic_failure: Option<Failure>,
     cic_peak_displacement: f64,
     cic_peak_rotation: f64,
+    cic_left_workspace: Option<f64>,
     lanes: Vec<PoseLane<N>>,
     force: F,
     solver: Solver,
@@ -166,6 +167,7 @@ where
             cic_failure: None,
             cic_peak_displacement: 0.0,
             cic_peak_rotation: 0.0,
+            cic_left_workspace: None,
             lanes,
             force,
             solver: cfg.solver,
@@ -201,6 +203,14 @@ where
     #[must_use]
     pub fn cic_peak_rotation(&self) -> f64 {
         self.cic_peak_rotation
+    }
+
+    /// When the CIC reference first left the robot's reachable workspace [s]
+    /// ([`SerialChain::reachable`] of its pose), if it did: no joint configuration can follow
+    /// it from then on, which [`Failure::reason`] tells a model's failure.
+    #[must_use]
+    pub fn cic_left_workspace(&self) -> Option<f64> {
+        self.cic_left_workspace
     }
     /// The joint models, in the order of `methods`.
     #[must_use]
@@ -277,6 +287,11 @@ where
                         .check(self.f_peak, Some(e.fixed_rows::<3>(0).norm()), v)
                     {
                         self.cic_failure = Some(Failure { time: t, error });
+                    }
+                    if self.cic_left_workspace.is_none()
+                        && self.robot.reachable(&CicPoseLaw::pose(&s)) == Some(false)
+                    {
+                        self.cic_left_workspace = Some(t_new);
                     }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),

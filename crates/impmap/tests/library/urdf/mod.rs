@@ -4,6 +4,7 @@
 
 mod bad_urdf;
 mod chain_plant_tracking;
+mod chain_reach;
 pub mod common;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
