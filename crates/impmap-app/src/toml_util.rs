@@ -19,11 +19,11 @@ use toml::Spanned;
 /// Most integration steps a file may ask for: the solver steps of a simulation
 /// (`end_time / step`), the plant steps of one experiment run (cycles × plant steps per
 /// control period). Beyond this a run takes hours; files asking for more are rejected.
-pub(crate) const MAX_STEPS: f64 = 1e9;
+pub(crate) const MAX_STEPS: f64 = impmap::sim::MAX_STEPS as f64;
 
-/// Most rows (output samples) of a `timeseries.csv`. Every row is held in memory, as numbers
-/// and as CSV text (about 1.5 kB per row), before the file is written: 1e6 rows are about
-/// 2 GB, so files asking for more are rejected with a pointer to `output_interval`.
+/// Most rows (output samples) of a `timeseries.csv`. The file is streamed (memory stays flat),
+/// but each row of the planar arm is about 1.1 kB, more for a 7-joint chain: 1e6 rows are over
+/// 1 GB of disk, so files asking for more are rejected with a pointer to `output_interval`.
 pub(crate) const MAX_OUTPUT_ROWS: f64 = 1e6;
 
 /// A spanned list that must hold two numbers (`[a, b]`).

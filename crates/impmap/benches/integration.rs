@@ -48,7 +48,7 @@ fn canonical_run(c: &mut Criterion) {
                     .expect("canonical scenario is valid")
             },
             |mut sim| {
-                sim.run_until(20.0);
+                sim.run_until(20.0).unwrap();
                 black_box(sim.steps_done())
             },
             BatchSize::PerIteration,

@@ -24,7 +24,7 @@ fn main() -> Result<(), impmap::Error> {
     };
     let mut sim = Comparison::new(cfg, ForceProfile::canonical())?;
     let start = std::time::Instant::now();
-    sim.run_until(20.0);
+    sim.run_until(20.0)?;
     let elapsed = start.elapsed();
     println!(
         "{} steps in {:.1} ms",

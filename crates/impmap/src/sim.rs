@@ -499,12 +499,36 @@ where
         self.steps_done += 1;
     }
 
-    /// Runs steps until `t ≥ end_time − h/2`.
-    pub fn run_until(&mut self, end_time: f64) {
-        while self.time() < end_time - 0.5 * self.h {
+    /// Runs steps until `t ≥ end_time − h/2`; returns the number of steps taken.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `end_time` when it is not finite or would take more
+    /// than [`MAX_STEPS`] steps from now (nothing is run then).
+    pub fn run_until(&mut self, end_time: f64) -> Result<u64> {
+        let steps = steps_until(self.time(), end_time, self.h)?;
+        for _ in 0..steps {
             self.step();
         }
+        Ok(steps)
     }
+}
+
+/// The most integration steps one `run_until` call takes, as `impmap simulate` allows per
+/// run: at a few µs per model-step, about an hour.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
+/// The steps of `h` from `t` until `t ≥ end_time − h/2`, refused by name beyond [`MAX_STEPS`].
+pub(crate) fn steps_until(t: f64, end_time: f64, h: f64) -> Result<u64> {
+    let n = ((end_time - t) / h - 0.5).ceil().max(0.0);
+    if !end_time.is_finite() || n.is_nan() || n > MAX_STEPS as f64 {
+        return Err(Error::InvalidParameter {
+            field: "end_time",
+            reason: format!(
+                "{end_time} s is {n:.3e} steps of {h} s from t = {t} s; at most {MAX_STEPS:.0e} steps per run"
+            ),
+        });
+    }
+    Ok(n as u64)
 }
 
 /// The kinematics `kin` with `K_g` for zero force (`K_g` is linear in `F`, so it is zero).

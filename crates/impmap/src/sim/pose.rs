@@ -348,10 +348,16 @@ where
         self.steps_done += 1;
     }
 
-    /// Runs steps until `t ≥ end_time − h/2`.
-    pub fn run_until(&mut self, end_time: f64) {
-        while self.time() < end_time - 0.5 * self.h {
+    /// Runs steps until `t ≥ end_time − h/2`; returns the number of steps taken.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `end_time` when it is not finite or would take more
+    /// than [`MAX_STEPS`](super::MAX_STEPS) steps from now (nothing is run then).
+    pub fn run_until(&mut self, end_time: f64) -> Result<u64> {
+        let steps = super::steps_until(self.time(), end_time, self.h)?;
+        for _ in 0..steps {
             self.step();
         }
+        Ok(steps)
     }
 }

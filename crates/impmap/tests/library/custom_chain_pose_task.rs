@@ -124,7 +124,7 @@ fn ldmm_matches_cic_for_a_pose_task_while_smm_and_cct_do_not() {
         windows: vec![],
     };
     let mut sim = Comparison::new(cfg, force).unwrap();
-    sim.run_until(12.0);
+    sim.run_until(12.0).unwrap();
     assert!(sim.cic_peak_displacement() > 0.1, "a large displacement");
     for lane in sim.lanes() {
         assert!(lane.failure().is_none(), "{:?}", lane.failure());

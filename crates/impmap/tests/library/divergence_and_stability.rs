@@ -94,7 +94,7 @@ fn stiff_run(solver: Solver, step: f64) -> Comparison<PlanarArm<2>, ForceProfile
         windows: vec![(0.0, 1.0)],
     };
     let mut sim = Comparison::new(cfg, force).unwrap();
-    sim.run_until(2.0);
+    sim.run_until(2.0).unwrap();
     sim
 }
 
@@ -125,4 +125,33 @@ fn a_diverging_reference_and_model_stop_with_the_reason() {
     let ok = stiff_run(Solver::Ode4, 0.002);
     assert!(ok.cic_failure().is_none() && ok.lanes()[0].failure().is_none());
     assert!(ok.cic_peak_displacement() < 1e-3);
+}
+
+/// The library keeps the CLI's bound on a run: `run_until` refuses, by name and before taking a
+/// step, an end time that is not finite or lies more than `MAX_STEPS` steps away; the largest
+/// end time within the cap is accepted (and the refused calls left the state untouched).
+#[test]
+fn a_run_beyond_the_step_cap_is_refused_by_name() {
+    let mut sim = stiff_run(Solver::Ode4, 1e-3);
+    let done = sim.steps_done();
+    let h = 1e-3;
+    for end in [
+        f64::INFINITY,
+        f64::NAN,
+        sim.time() + (impmap::sim::MAX_STEPS as f64 + 2.0) * h,
+    ] {
+        match sim.run_until(end) {
+            Err(Error::InvalidParameter { field, reason }) => {
+                assert_eq!(field, "end_time");
+                assert!(reason.contains("at most 1e9 steps"), "{reason}");
+            }
+            other => panic!("{end}: {other:?}"),
+        }
+        assert_eq!(sim.steps_done(), done);
+    }
+    // A run of exactly the requested length: 500 steps to t = 2.5 s.
+    assert_eq!(sim.run_until(2.5).unwrap(), 500);
+    assert_eq!(sim.steps_done(), done + 500);
+    // An end time already passed takes no step.
+    assert_eq!(sim.run_until(1.0).unwrap(), 0);
 }

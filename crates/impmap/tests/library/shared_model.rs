@@ -78,8 +78,8 @@ fn borrowed_and_shared_robots_give_what_an_owned_one_gives() {
     };
     let mut owned = Comparison::new(owned_cfg, force.clone()).unwrap();
     let mut borrowed = Comparison::new(borrowed_cfg, force).unwrap();
-    owned.run_until(0.5);
-    borrowed.run_until(0.5);
+    owned.run_until(0.5).unwrap();
+    borrowed.run_until(0.5).unwrap();
     for (a, b) in owned.lanes().iter().zip(borrowed.lanes()) {
         assert_eq!(a.method(), b.method());
         assert_eq!(a.state(), b.state());

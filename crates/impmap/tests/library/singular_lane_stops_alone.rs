@@ -25,7 +25,7 @@ fn run(q2: f64, amp: f64, dir: Vector<2>) -> Comparison<PlanarArm<2>, ForceProfi
     };
     let pulse = ForceSegment::new(PulseShape::Sin2, 0.0, 4.0, amp, dir).unwrap();
     let mut sim = Comparison::new(cfg, ForceProfile::new(vec![pulse])).unwrap();
-    sim.run_until(END);
+    sim.run_until(END).unwrap();
     sim
 }
 
@@ -84,7 +84,7 @@ fn a_failed_lane_is_frozen() {
     let frozen = *sim.lanes()[1].state();
     let stats = sim.lanes()[1].stats().clone();
     let live = *sim.lanes()[0].state();
-    sim.run_until(END + 1.0);
+    sim.run_until(END + 1.0).unwrap();
     assert_eq!(*sim.lanes()[1].state(), frozen);
     assert_eq!(*sim.lanes()[1].stats(), stats);
     assert_ne!(*sim.lanes()[0].state(), live);

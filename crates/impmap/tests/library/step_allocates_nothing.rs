@@ -94,7 +94,9 @@ fn a_failing_lane_allocates_nothing() {
     };
     let mut sim = Comparison::new(cfg, ForceProfile::new(vec![pulse])).unwrap();
     sim.step();
-    let n = allocations_in(|| sim.run_until(6.0));
+    let n = allocations_in(|| {
+        sim.run_until(6.0).unwrap();
+    });
     assert!(sim.lanes().iter().any(|l| l.failure().is_some()));
     assert_eq!(n, 0);
 }

@@ -53,7 +53,7 @@ pub fn run_paper<F: impmap::force::ForceInput<2>>(
     force: F,
 ) -> Comparison<PlanarArm<2>, F, 2, 2> {
     let mut sim = Comparison::new(paper_config(methods), force).unwrap();
-    sim.run_until(20.0);
+    sim.run_until(20.0).unwrap();
     assert_eq!(sim.steps_done(), 200_000);
     sim
 }

@@ -77,7 +77,7 @@ fn ldmm_reproduces_cic_on_the_planar_pose_task() {
         windows: vec![],
     };
     let mut sim = Comparison::new(cfg, force).unwrap();
-    sim.run_until(2.0);
+    sim.run_until(2.0).unwrap();
     let smm = sim.lanes()[0].stats().max_error_norm;
     let ldmm = sim.lanes()[1].stats().max_error_norm;
     assert!(ldmm < 1e-9, "LDMM {ldmm:e}");

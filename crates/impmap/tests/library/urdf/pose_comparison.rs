@@ -30,7 +30,7 @@ fn config(threshold: f64) -> PoseComparisonConfig<Chain<6>, 6> {
 #[test]
 fn ldmm_stays_on_cic_and_the_windows_see_their_own_pulse() {
     let mut sim = PoseComparison::new(config(1e-3), force(1.0)).unwrap();
-    sim.run_until(3.0);
+    sim.run_until(3.0).unwrap();
     assert!(sim.cic_failure().is_none());
     assert!(
         sim.cic_peak_displacement() > 0.05 && sim.cic_peak_rotation() > 0.2,
@@ -63,7 +63,7 @@ fn a_model_that_reaches_a_singularity_stops_alone() {
     // A threshold between the equilibrium's measure (1) and the lowest measure a model reaches
     // in a free run: that model must stop there; CIC runs on.
     let mut free = PoseComparison::new(config(1e-3), force(1.0)).unwrap();
-    free.run_until(3.0);
+    free.run_until(3.0).unwrap();
     let lowest = free
         .lanes()
         .iter()
@@ -72,7 +72,7 @@ fn a_model_that_reaches_a_singularity_stops_alone() {
     assert!(lowest < 0.999, "the push must change the measure: {lowest}");
     let threshold = 0.5 * (lowest + 1.0);
     let mut sim = PoseComparison::new(config(threshold), force(1.0)).unwrap();
-    sim.run_until(3.0);
+    sim.run_until(3.0).unwrap();
     let failed: Vec<_> = sim.lanes().iter().filter(|l| l.failure().is_some()).collect();
     assert!(!failed.is_empty(), "some model should reach the band");
     for l in &failed {
@@ -113,7 +113,7 @@ fn a_redundant_arm_runs_with_null_space_gains_and_is_refused_without() {
     );
     let ns = NullSpaceGains::scalar(0.2, 4.0, 10.0).unwrap();
     let mut sim = PoseComparison::new(cfg(Some(ns)), force(1.0)).unwrap();
-    sim.run_until(2.5);
+    sim.run_until(2.5).unwrap();
     let (smm, ldmm) = (sim.lanes()[0].stats(), sim.lanes()[1].stats());
     assert!(
         ldmm.max_position_error <= 1e-9 && ldmm.max_rotation_error <= 1e-9,
