@@ -227,23 +227,7 @@ fn a_reference_beyond_reach_is_named_as_the_cause() {
         .as_f64()
         .expect("the reference left the workspace");
     assert!(left > 0.0 && left < 5.0, "{left}");
-    let mut failed = 0;
-    for m in ["SMM", "CCT", "LDMM"] {
-        let f = &s["models"][m]["failure"];
-        if f.is_null() {
-            continue;
-        }
-        failed += 1;
-        if f["time"].as_f64().unwrap() >= left {
-            assert!(
-                f["reason"]
-                    .as_str()
-                    .unwrap()
-                    .contains("left the robot's reachable workspace"),
-                "{m}: {f}"
-            );
-        }
-    }
+    let failed = failures_blame_the_reference_after(&s, left);
     // LDMM follows CIC exactly, so it must stop once CIC is out of reach.
     assert!(!s["models"]["LDMM"]["failure"].is_null() && failed >= 1);
     // The canonical run stays inside.

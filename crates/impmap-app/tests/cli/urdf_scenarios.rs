@@ -399,19 +399,7 @@ fn a_urdf_reference_beyond_reach_is_named_as_the_cause() {
     let s = summary(&dir.path().join("res"));
     let left = s["cic"]["left_workspace_at"].as_f64().expect("left_workspace_at");
     assert!(left > 0.0 && left < 3.0, "{left}");
-    let mut failed = 0;
-    for m in ["SMM", "CCT", "LDMM"] {
-        let f = &s["models"][m]["failure"];
-        if f.is_null() {
-            continue;
-        }
-        failed += 1;
-        let blames = f["reason"]
-            .as_str()
-            .unwrap()
-            .contains("left the robot's reachable workspace");
-        assert_eq!(blames, f["time"].as_f64().unwrap() >= left - 1e-9, "{m}: {f}");
-    }
+    let failed = failures_blame_the_reference_after(&s, left);
     assert!(failed >= 1, "{s}");
     let html = std::fs::read_to_string(dir.path().join("res/report.html")).unwrap();
     assert!(html.contains("left the robot's reachable workspace at t = "));

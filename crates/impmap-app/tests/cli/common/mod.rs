@@ -136,3 +136,23 @@ pub fn rejects(from: &str, to: &str, key: &str, reason: &str) {
     assert!(err.contains(reason), "{key}: expected {reason:?} in {err:?}");
     assert!(!out.exists(), "{key}: nothing may be written");
 }
+
+/// Checks the failures in `summary.json` `s` against the time `left` [s] the reference left
+/// the workspace: a model that stopped at or after it names the reference as the cause, one
+/// that stopped before keeps its own reason. Returns how many models stopped.
+pub fn failures_blame_the_reference_after(s: &serde_json::Value, left: f64) -> usize {
+    let mut failed = 0;
+    for m in ["SMM", "CCT", "LDMM"] {
+        let f = &s["models"][m]["failure"];
+        if f.is_null() {
+            continue;
+        }
+        failed += 1;
+        let blames = f["reason"]
+            .as_str()
+            .unwrap()
+            .contains("left the robot's reachable workspace");
+        assert_eq!(blames, f["time"].as_f64().unwrap() >= left - 1e-9, "{m}: {f}");
+    }
+    failed
+}
