@@ -85,6 +85,14 @@ pub enum Command {
     /// admittance controller and write the joint commands it would have sent (commands.csv)
     /// and their error against the CIC response to the same processed force (summary.json).
     Replay(ReplayArgs),
+    /// Workspace error maps: run a sweep file (a planar scenario plus a [sweep] table of axes:
+    /// equilibrium poses on a joint or Cartesian grid, force amplitudes and directions, gain
+    /// scales, solver steps; see scenarios/sweep-fum-scara.toml) cell by cell in parallel, and
+    /// write sweep.csv (one row per cell), summary.json (worst and median cells), heat maps
+    /// over the workspace, the error-versus-amplitude figure and report.html. Exit codes as
+    /// for simulate over all cells; 5 after --max-cells, 130 after Ctrl-C (the finished cells
+    /// are kept for --resume).
+    Sweep(SweepArgs),
     /// Serve the interactive explorer (the four models in the browser, the core compiled to
     /// WebAssembly) on 127.0.0.1 and print its address. Build the page first with
     /// `tools/build-explorer`.
@@ -306,4 +314,52 @@ pub struct MapArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Arguments of `impmap sweep`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    /// `merge`: join shard outputs.
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
+    /// The sweep file (TOML: a scenario plus [sweep]).
+    #[arg(value_name = "FILE", required = true)]
+    pub file: Option<PathBuf>,
+    /// Output folder [default: out/<sweep name>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only the cells whose index is I modulo N (0 <= I < N), for job arrays; join the
+    /// shards' folders with `impmap sweep merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Continue from the partial results an interrupted run left in the output folder.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run at most K new cells, then keep them as partial results and exit with code 5 (for
+    /// time-boxed jobs; --resume continues).
+    #[arg(long, value_name = "K")]
+    pub max_cells: Option<usize>,
+    /// Worker threads [default: all cores, or RAYON_NUM_THREADS]. The outputs do not depend
+    /// on it.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// Run even when a step is beyond the solver's stability limit for the gains.
+    #[arg(long)]
+    pub allow_unstable: bool,
+}
+
+/// Subcommands of `impmap sweep`.
+#[derive(Debug, Subcommand)]
+pub enum SweepAction {
+    /// Join the output folders of the shards 0/N … N-1/N of one sweep into the output of the
+    /// unsharded run (byte-identical sweep.csv and summary.json, the figures and report).
+    Merge {
+        /// The shards' output folders.
+        #[arg(value_name = "DIR", required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder [default: out/<sweep name>].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }

@@ -27,6 +27,7 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod summary;
+pub mod sweep;
 pub mod table;
 pub mod toml_util;
 pub mod verdict;

@@ -8,7 +8,9 @@ use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
-use impmap_app::{chain, cli, commands, error, experiment, explore, kinematics, output, scenario, verdict};
+use impmap_app::{
+    chain, cli, commands, error, experiment, explore, kinematics, output, scenario, sweep, verdict,
+};
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;
 use std::path::PathBuf;
@@ -120,6 +122,27 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             print!("{}", experiment::command(&exp, &out, started)?);
             Ok(verdict::EXIT_OK)
         }
+        Command::Sweep(args) => match args.action {
+            Some(cli::SweepAction::Merge { dirs, out }) => sweep::merge(&dirs, out.as_deref(), quiet),
+            None => {
+                let Some(file) = args.file else {
+                    return Err(error::AppError::Usage("impmap sweep: give a sweep file".into()));
+                };
+                let shard = args.shard.as_deref().map(sweep::parse_shard).transpose()?;
+                let name = file
+                    .file_stem()
+                    .map_or_else(|| "sweep".into(), |n| n.to_string_lossy().into_owned());
+                let opts = sweep::Options {
+                    out: args.out.unwrap_or_else(|| PathBuf::from("out").join(name)),
+                    shard,
+                    resume: args.resume,
+                    max_cells: args.max_cells,
+                    threads: args.threads.map(usize::from),
+                    quiet,
+                };
+                sweep::command(&file, args.allow_unstable, &opts)
+            }
+        },
         Command::Explore { dir, port } => {
             explore::command(dir.as_deref(), port)?;
             Ok(verdict::EXIT_OK)

@@ -21,6 +21,7 @@ use crate::error::{AppError, AppResult};
 use std::ffi::OsString;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use tempfile::{NamedTempFile, TempDir};
 
 /// Prefix of the staging folders [`Staged`] creates (and removes) beside an output folder,
@@ -47,6 +48,10 @@ static ACTIVE_STAGING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Ve
 pub fn install_signal_cleanup() {
     // A second installation (a library user's own handler) is not an error worth failing on.
     let _ = ctrlc::set_handler(|| {
+        if COOPERATIVE.load(Ordering::SeqCst) && !INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupted: finishing the work in progress and keeping what is done (Ctrl-C again stops at once, keeping nothing)");
+            return;
+        }
         if let Ok(dirs) = ACTIVE_STAGING.lock() {
             for d in dirs.iter() {
                 let _ = if d.is_dir() {
@@ -59,6 +64,52 @@ pub fn install_signal_cleanup() {
         eprintln!("interrupted: no output was written");
         std::process::exit(130);
     });
+}
+
+/// Set while a command handles interruption itself ([`CooperativeInterrupt`]).
+static COOPERATIVE: AtomicBool = AtomicBool::new(false);
+/// Set by the first SIGINT/SIGTERM while [`COOPERATIVE`] is set.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// While alive, the first SIGINT or SIGTERM does not end the process: it only sets
+/// [`CooperativeInterrupt::flag`], so a long command (a sweep) can finish the work in
+/// progress, keep what is done and return; a second signal ends the process as usual
+/// ([`install_signal_cleanup`]).
+#[derive(Debug)]
+pub struct CooperativeInterrupt(());
+
+impl CooperativeInterrupt {
+    /// Starts handling interruption cooperatively.
+    #[must_use]
+    pub fn new() -> Self {
+        INTERRUPTED.store(false, Ordering::SeqCst);
+        COOPERATIVE.store(true, Ordering::SeqCst);
+        Self(())
+    }
+
+    /// The flag the first signal sets (`true` once interrupted).
+    #[must_use]
+    pub fn flag(&self) -> &'static AtomicBool {
+        &INTERRUPTED
+    }
+
+    /// Whether a signal arrived.
+    #[must_use]
+    pub fn interrupted(&self) -> bool {
+        INTERRUPTED.load(Ordering::SeqCst)
+    }
+}
+
+impl Default for CooperativeInterrupt {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Drop for CooperativeInterrupt {
+    fn drop(&mut self) {
+        COOPERATIVE.store(false, Ordering::SeqCst);
+    }
 }
 
 /// Whether the process `pid` is alive (Linux: `/proc/<pid>` exists; elsewhere assumed so).

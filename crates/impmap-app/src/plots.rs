@@ -133,7 +133,7 @@ pub(crate) fn write_figure_data(figures: &[FigureData], dir: &Path) -> AppResult
 }
 
 /// Registers DejaVu Sans (regular and bold) as plotters' `sans-serif` family, once per process.
-fn register_embedded_font() -> AppResult<()> {
+pub(crate) fn register_embedded_font() -> AppResult<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(draw::FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()

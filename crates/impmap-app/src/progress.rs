@@ -27,6 +27,24 @@ impl Progress {
         Self(Some(bar))
     }
 
+    /// A bar over `total` cells of a sweep labelled `what` (cells done, cells per second,
+    /// ETA), shown when `enabled` and stdout is a terminal.
+    #[must_use]
+    pub fn cells(total: u64, what: &str, enabled: bool) -> Self {
+        if !(enabled && std::io::stdout().is_terminal()) {
+            return Self(None);
+        }
+        let bar = ProgressBar::new(total);
+        let style = ProgressStyle::with_template(
+            "{msg} [{bar:30}] {human_pos}/{human_len} cells, {per_sec}, {elapsed} elapsed, ETA {eta}",
+        )
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+        bar.set_style(style);
+        bar.set_message(what.to_string());
+        Self(Some(bar))
+    }
+
     /// No bar (for library callers and tests).
     #[must_use]
     pub const fn hidden() -> Self {

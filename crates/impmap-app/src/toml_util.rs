@@ -202,7 +202,7 @@ impl Locator<'_> {
 }
 
 /// The table name of a header line `[a.b]` or `[[a.b]]`.
-fn header_of(line: &str) -> Option<String> {
+pub(crate) fn header_of(line: &str) -> Option<String> {
     let t = line.trim();
     if !t.starts_with('[') {
         return None;

@@ -23,6 +23,11 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_MODEL_FAILED: u8 = 3;
 /// The CIC reference stopped: the joint models are not comparable from then on.
 pub const EXIT_REFERENCE_FAILED: u8 = 4;
+/// A sweep stopped before its last cell (`--max-cells`); its finished cells are kept in the
+/// output folder's partial-results file, and `--resume` continues from them.
+pub const EXIT_INCOMPLETE: u8 = 5;
+/// A run was interrupted (SIGINT/SIGTERM), as shells report it (128 + 2).
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Growth of the fastest mode over the run beyond which a scenario is refused (unless
 /// `--allow-unstable`): a thousandfold is no longer a result.

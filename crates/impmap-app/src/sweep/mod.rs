@@ -1,0 +1,418 @@
+//! `impmap sweep`: workspace error maps. A sweep file is a planar scenario plus `[sweep]`
+//! axes ([`spec`]); every cell runs the full comparison on the summary-only path ([`run`]), in
+//! parallel; the outputs are `sweep.csv` ([`table`]), `summary.json` ([`summary`]), the
+//! figures ([`figures`]) and `report.html` ([`report`]), staged and moved into the output
+//! folder together, with its manifest and lock ([`crate::output::Staged`]).
+//!
+//! - Deterministic: results are kept by cell index, every output is a function of them and of
+//!   the sweep file only (no dates, durations or thread counts), so the outputs are
+//!   byte-identical whatever the number of threads.
+//! - Interruptible: on Ctrl-C (or `--max-cells K`) the finished cells are written, whole or
+//!   not at all, to [`table::PARTIAL_FILE`] in the output folder, and `--resume` continues
+//!   from them; a checkpoint of it is also written every [`CHECKPOINT_SECONDS`].
+//! - Shardable: `--shard I/N` runs the cells whose index is `I` modulo `N` (`I` from 0, as
+//!   Slurm's `SLURM_ARRAY_TASK_ID` of `--array=0-(N-1)`) and writes their rows, the summary of
+//!   the shard and the sweep file; [`merge`] joins the shards' folders into exactly the output
+//!   of the unsharded run.
+
+pub mod figures;
+pub mod report;
+pub mod run;
+pub mod spec;
+pub mod summary;
+pub mod table;
+
+use crate::error::{AppError, AppResult};
+use crate::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
+use crate::provenance::sha256_hex;
+use run::CellResult;
+use spec::{Cell, Sweep};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The fixed output files of `sweep` (figures and the report aside).
+pub const OUTPUTS: &[&str] = &[table::CSV_FILE, "summary.json", SWEEP_FILE, table::PARTIAL_FILE];
+/// The copy of the sweep file in the output folder.
+pub const SWEEP_FILE: &str = "sweep.toml";
+/// Seconds between two checkpoints of the partial results during a run.
+pub const CHECKPOINT_SECONDS: f64 = 10.0;
+
+/// How `impmap sweep FILE` runs.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The output folder.
+    pub out: PathBuf,
+    /// `Some((index, count))`: run only the cells whose index is `index` modulo `count`.
+    pub shard: Option<(usize, usize)>,
+    /// Continue from the output folder's partial results.
+    pub resume: bool,
+    /// Run at most this many new cells, then keep them as partial results.
+    pub max_cells: Option<usize>,
+    /// Worker threads (`None`: rayon's default, all cores or `RAYON_NUM_THREADS`).
+    pub threads: Option<usize>,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// Parses `I/N` of `--shard` (`0 ≤ I < N`).
+///
+/// # Errors
+/// [`AppError::Usage`] for anything else.
+pub fn parse_shard(s: &str) -> AppResult<(usize, usize)> {
+    let bad = || {
+        AppError::Usage(format!(
+            "--shard {s}: expected I/N with 0 <= I < N (e.g. --shard 0/4 … --shard 3/4; Slurm: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n) = (
+        i.trim().parse::<usize>().map_err(|_| bad())?,
+        n.trim().parse::<usize>().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// Writes the outputs of the finished cells into `dir`: `sweep.csv`, `sweep.toml` and
+/// `summary.json`, and for a whole (unsharded) sweep the figures and `report.html`. Returns
+/// the summary and the number of figures.
+fn write_outputs(
+    sweep: &Sweep,
+    sha: &str,
+    cells: &[Cell],
+    results: &[Option<CellResult>],
+    skipped: usize,
+    shard: Option<(usize, usize)>,
+    dir: &Path,
+) -> AppResult<(serde_json::Value, usize)> {
+    write_atomic(
+        &dir.join(table::CSV_FILE),
+        &table::render(sweep, cells, results, None)?,
+    )?;
+    write_atomic(&dir.join(SWEEP_FILE), sweep.toml.as_bytes())?;
+    let value = summary::build(sweep, sha, cells, results, skipped, shard);
+    let json = crate::commands::pretty_json(&value)?;
+    let mut n = 0;
+    if shard.is_none() {
+        let figs = figures::write_figures(sweep, cells, results, dir)?;
+        n = figs.len();
+        report::write_report(&value, &figs, &json, &sweep.toml, dir)?;
+    }
+    write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    Ok((value, n))
+}
+
+/// The exit code of finished cells: [`crate::verdict::exit_code`] over all of them.
+fn exit_code(results: &[Option<CellResult>]) -> u8 {
+    let done = results.iter().flatten();
+    let cic = done.clone().any(|r| r.cic_failure.is_some());
+    let model = done
+        .into_iter()
+        .any(|r| r.models.iter().any(|m| m.failure.is_some()));
+    crate::verdict::exit_code(cic, model)
+}
+
+/// The closing lines a finished sweep prints: each model's worst and median cells.
+fn print_summary(v: &serde_json::Value) {
+    if let Some(models) = v["models"].as_object() {
+        let mut t = vec![vec![
+            "model".to_string(),
+            "worst max error [m]".into(),
+            "median max error [m]".into(),
+            "failed cells".into(),
+            "no equilibrium".into(),
+        ]];
+        for (m, s) in models {
+            t.push(vec![
+                m.to_uppercase(),
+                crate::table::sig6(s["worst"]["max_error"].as_f64().unwrap_or(f64::NAN)),
+                crate::table::sig6(s["median"]["max_error"].as_f64().unwrap_or(f64::NAN)),
+                s["failed_cells"].to_string(),
+                s["no_equilibrium_cells"].to_string(),
+            ]);
+        }
+        print!("{}", crate::table::render(&t, 1));
+    }
+}
+
+/// `impmap sweep FILE`: runs the sweep at `file` with `opts`; returns the exit code: 0, 3 or
+/// 4 as for `simulate` over all cells ([`crate::verdict`]), [`crate::verdict::EXIT_INCOMPLETE`]
+/// after `--max-cells`, [`crate::verdict::EXIT_INTERRUPTED`] after Ctrl-C (the finished cells
+/// kept in both cases).
+///
+/// # Errors
+/// The sweep file's located errors; partial results of another sweep with `--resume`; write
+/// errors.
+pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u8> {
+    let started = Instant::now();
+    let sweep = crate::toml_util::load_named(
+        file,
+        |src, label, dir| Sweep::parse_with(src, label, dir, allow_unstable),
+        |s| &mut s.name,
+    )?;
+    refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file])?;
+    let sha = sha256_hex(sweep.toml.as_bytes());
+    let (cells, skipped) = sweep.cells();
+    let shard_of = opts.shard.unwrap_or((0, 1));
+    let mine: Vec<usize> = (0..cells.len())
+        .filter(|i| i % shard_of.1 == shard_of.0)
+        .collect();
+    let staged = Staged::new(&opts.out)?;
+    let partial_path = opts.out.join(table::PARTIAL_FILE);
+    let preamble = table::partial_preamble(&sha, shard_of);
+    let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+    if opts.resume && partial_path.is_file() {
+        let text = std::fs::read_to_string(&partial_path).map_err(|source| AppError::Io {
+            path: partial_path.clone(),
+            source,
+        })?;
+        results = table::read(
+            &sweep,
+            &cells,
+            &text,
+            &partial_path.display().to_string(),
+            Some(&preamble),
+        )?;
+    }
+    let resumed = results.iter().flatten().count();
+    let mut pending: Vec<Cell> = mine
+        .iter()
+        .filter(|&&i| results[i].is_none())
+        .map(|&i| cells[i])
+        .collect();
+    let limited = opts.max_cells.is_some_and(|k| k < pending.len());
+    if let Some(k) = opts.max_cells {
+        pending.truncate(k);
+    }
+    let pool = run::pool(opts.threads)?;
+    let threads = pool.current_num_threads();
+    let interrupt = CooperativeInterrupt::new();
+    let bar = crate::progress::Progress::cells(mine.len() as u64, &sweep.name, !opts.quiet);
+    bar.set(resumed as u64);
+    let run_started = Instant::now();
+    let mut last_checkpoint = Instant::now();
+    let mut new_steps = 0u64;
+    let chunk = (16 * threads).max(16);
+    let mut done_so_far = resumed as u64;
+    for part in pending.chunks(chunk) {
+        let base = done_so_far;
+        let got = pool.install(|| run::run_cells(&sweep, part, interrupt.flag(), &|n| bar.set(base + n)))?;
+        for (c, r) in part.iter().zip(got) {
+            if let Some(r) = r {
+                new_steps += run::model_steps(&sweep, c);
+                done_so_far += 1;
+                results[c.index] = Some(r);
+            }
+        }
+        if interrupt.interrupted() {
+            break;
+        }
+        if last_checkpoint.elapsed().as_secs_f64() >= CHECKPOINT_SECONDS {
+            write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
+            last_checkpoint = Instant::now();
+        }
+    }
+    bar.finish();
+    let elapsed = run_started.elapsed().as_secs_f64();
+    let done = mine.iter().filter(|&&i| results[i].is_some()).count();
+    let rate = |steps: u64| {
+        format!(
+            "{done} of {} cells done ({resumed} resumed), {:.2} s on {threads} thread(s), {:.1} M model-steps/s",
+            mine.len(),
+            elapsed,
+            steps as f64 / elapsed.max(1e-9) / 1e6
+        )
+    };
+    if done < mine.len() {
+        write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
+        drop(staged);
+        let code = if interrupt.interrupted() {
+            crate::verdict::EXIT_INTERRUPTED
+        } else {
+            crate::verdict::EXIT_INCOMPLETE
+        };
+        eprintln!(
+            "{}: {}; the finished cells are in {}; run again with --resume to continue",
+            if limited && !interrupt.interrupted() {
+                "stopped after --max-cells"
+            } else {
+                "interrupted"
+            },
+            rate(new_steps),
+            partial_path.display()
+        );
+        return Ok(code);
+    }
+    drop(interrupt);
+    let (value, nfig) = write_outputs(&sweep, &sha, &cells, &results, skipped, opts.shard, staged.dir())?;
+    let has_report = staged.dir().join(crate::report::REPORT_FILE).is_file();
+    staged.commit()?;
+    if partial_path.is_file() {
+        std::fs::remove_file(&partial_path).map_err(|source| AppError::Io {
+            path: partial_path.clone(),
+            source,
+        })?;
+    }
+    print_summary(&value);
+    println!(
+        "{}; {skipped} cells skipped outside the workspace",
+        rate(new_steps)
+    );
+    println!(
+        "wrote {} (sweep.csv, summary.json, sweep.toml{}{}) in {:.2} s",
+        opts.out.display(),
+        if nfig > 0 {
+            format!(", {nfig} figures")
+        } else {
+            String::new()
+        },
+        if has_report { ", report.html" } else { "" },
+        started.elapsed().as_secs_f64()
+    );
+    let mine_results: Vec<Option<CellResult>> = mine.iter().map(|&i| results[i].clone()).collect();
+    Ok(exit_code(&mine_results))
+}
+
+/// Writes the finished cells as partial results, whole or not at all.
+fn write_partial(
+    sweep: &Sweep,
+    cells: &[Cell],
+    results: &[Option<CellResult>],
+    preamble: &str,
+    path: &Path,
+) -> AppResult<()> {
+    write_atomic(path, &table::render(sweep, cells, results, Some(preamble))?)
+}
+
+/// `impmap sweep merge DIR…`: joins the output folders of the shards `0/N … N−1/N` of one
+/// sweep into `out`, exactly as the unsharded run would have written it (same `sweep.csv`,
+/// `summary.json`, figures and report). Returns the exit code over all cells.
+///
+/// # Errors
+/// [`AppError::Usage`] when the folders are not the complete, distinct shards of one sweep
+/// (naming the folder and what is wrong); the CSV errors of a shard's table (file, line).
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8> {
+    let started = Instant::now();
+    let read = |p: PathBuf| std::fs::read_to_string(&p).map_err(|source| AppError::Io { path: p, source });
+    let mut shards = Vec::new();
+    for d in dirs {
+        let text = read(d.join(SWEEP_FILE))?;
+        let s: serde_json::Value = serde_json::from_str(&read(d.join("summary.json"))?)
+            .map_err(|e| AppError::Usage(format!("{}: summary.json is not JSON: {e}", d.display())))?;
+        let shard = (
+            s["shard"]["index"].as_u64().map(|v| v as usize),
+            s["shard"]["count"].as_u64().map(|v| v as usize),
+        );
+        let (Some(i), Some(n)) = shard else {
+            return Err(AppError::Usage(format!(
+                "{}: not the output of a shard (its summary.json has no shard; run the sweep with --shard I/N)",
+                d.display()
+            )));
+        };
+        shards.push((d.clone(), text, s, i, n));
+    }
+    let Some(first) = shards.first() else {
+        return Err(AppError::Usage(
+            "sweep merge: give the shards' output folders".into(),
+        ));
+    };
+    let (text, label, name, count) = (
+        first.1.clone(),
+        first.2["input"]["file"]
+            .as_str()
+            .unwrap_or("sweep.toml")
+            .to_string(),
+        first.2["name"].as_str().unwrap_or("sweep").to_string(),
+        first.4,
+    );
+    let mut seen = vec![false; count];
+    for (d, t, s, i, n) in &shards {
+        if *t != text || s["input"]["sha256"] != first.2["input"]["sha256"] {
+            return Err(AppError::Usage(format!(
+                "{}: a shard of another sweep than {} (its sweep.toml differs)",
+                d.display(),
+                first.0.display()
+            )));
+        }
+        if *n != count {
+            return Err(AppError::Usage(format!(
+                "{}: shard {i}/{n}, but {} is one of {count}",
+                d.display(),
+                first.0.display()
+            )));
+        }
+        if std::mem::replace(&mut seen[*i], true) {
+            return Err(AppError::Usage(format!(
+                "{}: shard {i}/{n} is given twice",
+                d.display()
+            )));
+        }
+    }
+    if let Some(missing) = seen.iter().position(|s| !s) {
+        return Err(AppError::Usage(format!(
+            "shard {missing}/{count} is missing; give all {count} shards' folders"
+        )));
+    }
+    let mut sweep = Sweep::parse_with(&text, &label, None, true)?;
+    if sweep.name.is_empty() {
+        sweep.name = name.clone();
+        sweep.base.name = name;
+    }
+    let sha = sha256_hex(sweep.toml.as_bytes());
+    let (cells, skipped) = sweep.cells();
+    let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+    for (d, _, _, i, n) in &shards {
+        let path = d.join(table::CSV_FILE);
+        let part = table::read(
+            &sweep,
+            &cells,
+            &read(path.clone())?,
+            &path.display().to_string(),
+            None,
+        )?;
+        for (k, r) in part.into_iter().enumerate() {
+            if let Some(r) = r {
+                if k % n != *i {
+                    return Err(AppError::Usage(format!(
+                        "{}: cell {k} does not belong to shard {i}/{n}",
+                        path.display()
+                    )));
+                }
+                results[k] = Some(r);
+            }
+        }
+    }
+    if let Some(k) = results.iter().position(Option::is_none) {
+        return Err(AppError::Usage(format!(
+            "cell {k} is in no shard's sweep.csv (shard {}/{count} is incomplete; rerun it with --resume)",
+            k % count
+        )));
+    }
+    let out = out.map_or_else(|| PathBuf::from("out").join(&sweep.name), Path::to_path_buf);
+    let inputs: Vec<PathBuf> = dirs
+        .iter()
+        .flat_map(|d| {
+            [
+                d.join(table::CSV_FILE),
+                d.join(SWEEP_FILE),
+                d.join("summary.json"),
+            ]
+        })
+        .collect();
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    refuse_overwriting_inputs(&out, OUTPUTS, &inputs)?;
+    let staged = Staged::new(&out)?;
+    let (value, nfig) = write_outputs(&sweep, &sha, &cells, &results, skipped, None, staged.dir())?;
+    staged.commit()?;
+    let _ = quiet;
+    print_summary(&value);
+    println!(
+        "merged {count} shards, {} cells, into {} (sweep.csv, summary.json, sweep.toml, {nfig} figures, report.html) in {:.2} s",
+        cells.len(),
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(exit_code(&results))
+}
