@@ -331,16 +331,26 @@ fn amplitude_figure(
             .min_by(|&a, &b| (poses[a].x - x0).norm().total_cmp(&(poses[b].x - x0).norm()))?;
         vec![nearest]
     };
+    // One series per chosen pose, and per direction when there are at most four of them.
+    let nd = sweep.directions.as_ref().map_or(1, Vec::len);
+    let series: Vec<(usize, Option<usize>)> = if nd > 1 && nd <= 4 {
+        chosen
+            .iter()
+            .flat_map(|&p| (0..nd).map(move |d| (p, Some(d))))
+            .collect()
+    } else {
+        chosen.iter().map(|&p| (p, None)).collect()
+    };
     let mut lines = Vec::new();
     let mut fails = Vec::new();
     let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (k, &method) in sweep.base.methods.iter().enumerate() {
-        for (n, &p) in chosen.iter().enumerate() {
+        for (n, &(p, dir)) in series.iter().enumerate() {
             // Per amplitude: worst error over the other axes, and whether any cell failed.
             let mut per: Vec<(f64, bool)> = vec![(f64::NAN, false); amps.len()];
             for (c, r) in cells.iter().zip(results) {
                 let Some(r) = r else { continue };
-                if c.pose != p {
+                if c.pose != p || dir.is_some_and(|d| d != c.direction) {
                     continue;
                 }
                 let m = &r.models[k];
@@ -365,14 +375,21 @@ fn amplitude_figure(
                 ylo = ylo.min(e);
                 yhi = yhi.max(e);
             }
-            let at = if chosen.len() > 1 {
+            let mut at = if chosen.len() > 1 {
                 format!(" at ({:.2}, {:.2}) m", poses[p].x[0], poses[p].x[1])
             } else {
                 String::new()
             };
+            if let (Some(d), Some(dirs)) = (dir, &sweep.directions) {
+                at.push_str(&format!(", push at {}°", short_number(dirs[d])));
+            }
             if let Some((i, _)) = amps.iter().zip(&per).enumerate().find(|(_, (_, &(_, f)))| f) {
                 fails.push((
-                    format!("{} fails from {} N{at}", method.label(), amps[i]),
+                    format!(
+                        "{} fails or loses equilibrium from {} N{at}",
+                        method.label(),
+                        short_number(amps[i])
+                    ),
                     model_color(method),
                     amps[i],
                 ));
@@ -406,7 +423,14 @@ fn amplitude_figure(
         return None;
     }
     Some(AmplitudeFigure {
-        title: format!("Max position error vs force amplitude{}", over_text_no_amp(sweep)),
+        title: format!(
+            "Max position error vs force amplitude{}",
+            if series.iter().any(|s| s.1.is_some()) {
+                String::new()
+            } else {
+                over_text_no_amp(sweep)
+            }
+        ),
         lines,
         fails,
         x_range: (xlo / 1.2, xhi * 1.2),
@@ -442,6 +466,12 @@ fn bar_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let every = ticks.len().div_ceil(10).max(1);
     ticks = ticks.into_iter().step_by(every).collect();
     ticks
+}
+
+/// `v` with at most two decimals and no trailing zeros (`36.87`, `0.5`, `20`).
+fn short_number(v: f64) -> String {
+    let t = format!("{v:.2}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A threshold [m] as a short label (`1 mm`, `5e-4 m`).
@@ -633,7 +663,7 @@ fn draw_amplitude<DB: DrawingBackend>(
         .axis_desc_style((FONT, 16).into_font())
         .label_style((FONT, 13).into_font())
         .y_label_formatter(&|v| format!("{v:.0e}"))
-        .x_label_formatter(&|v| crate::table::sig6(*v).trim().to_string())
+        .x_label_formatter(&|v| short_number(*v))
         .light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(210, 210, 210))
         .draw()
@@ -676,7 +706,7 @@ fn draw_amplitude<DB: DrawingBackend>(
         .label_font((FONT, 13).into_font())
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .position(plotters::chart::SeriesLabelPosition::UpperLeft)
+        .position(plotters::chart::SeriesLabelPosition::MiddleRight)
         .draw()
         .map_err(de)?;
     Ok(())

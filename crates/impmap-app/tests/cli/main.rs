@@ -24,6 +24,7 @@ mod singular_run;
 mod size_caps;
 mod small_messages;
 mod suspicious_inputs;
+mod sweep;
 mod unknown_table;
 mod urdf_kinematics_and_map;
 mod urdf_scenarios;
