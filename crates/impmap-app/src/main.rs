@@ -85,6 +85,11 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     );
                     return Ok(verdict::EXIT_OK);
                 }
+                InputKind::Sweep => {
+                    let sw = sweep::load(&file, allow_unstable)?;
+                    print!("{}", sweep::check_summary(&sw));
+                    return Ok(verdict::EXIT_OK);
+                }
                 InputKind::Scenario => {}
             }
             if is_urdf_scenario(&file) {
@@ -191,6 +196,8 @@ enum InputKind {
     Experiment,
     /// A force log (CSV, not TOML, with a `t,Fx,Fy` header).
     ForceLog,
+    /// A sweep file (a scenario with a `[sweep]` table).
+    Sweep,
 }
 
 /// The kind of the file at `path`, from its extension and content; a file that cannot be read
@@ -208,6 +215,7 @@ fn input_kind(path: &std::path::Path) -> InputKind {
         return InputKind::ForceLog;
     }
     match toml::from_str::<toml::Table>(&text) {
+        Ok(t) if t.contains_key("sweep") => InputKind::Sweep,
         Ok(t)
             if ["controller", "plant", "operator"]
                 .iter()

@@ -137,6 +137,41 @@ fn print_summary(v: &serde_json::Value) {
     }
 }
 
+/// Reads and validates the sweep file at `path` (named after its stem when it has no
+/// `name`); a step beyond the stability limit is refused unless `allow_unstable`.
+///
+/// # Errors
+/// [`AppError::Io`] when it cannot be read; the located errors of [`Sweep::parse`].
+pub fn load(path: &Path, allow_unstable: bool) -> AppResult<Sweep> {
+    crate::toml_util::load_named(
+        path,
+        |src, label, dir| Sweep::parse_with(src, label, dir, allow_unstable),
+        |s| &mut s.name,
+    )
+}
+
+/// What `impmap check` says about a valid sweep file: its axes, cell counts and an estimate
+/// of the run time on one core.
+#[must_use]
+pub fn check_summary(sweep: &Sweep) -> String {
+    let (cells, skipped) = sweep.cells();
+    let steps: u64 = cells.iter().map(|c| run::model_steps(sweep, c)).sum();
+    let (cols, rows) = sweep.grid.shape();
+    format!(
+        "OK: {}: sweep `{}`: {} pose grid {cols}×{rows}, {} amplitude(s), {} direction(s), {} gain scale(s), {} step(s): {} cells to run, {skipped} skipped outside the workspace; {} model-steps, ≈ {:.1} s on one core\n",
+        sweep.file,
+        sweep.name,
+        sweep.grid.name(),
+        sweep.amplitudes.as_ref().map_or(1, Vec::len),
+        sweep.directions.as_ref().map_or(1, Vec::len),
+        sweep.gains_scale.len(),
+        sweep.steps.len(),
+        cells.len(),
+        steps,
+        steps as f64 * crate::progress::PLANAR_MODEL_STEP
+    )
+}
+
 /// `impmap sweep FILE`: runs the sweep at `file` with `opts`; returns the exit code: 0, 3 or
 /// 4 as for `simulate` over all cells ([`crate::verdict`]), [`crate::verdict::EXIT_INCOMPLETE`]
 /// after `--max-cells`, [`crate::verdict::EXIT_INTERRUPTED`] after Ctrl-C (the finished cells
@@ -147,11 +182,7 @@ fn print_summary(v: &serde_json::Value) {
 /// errors.
 pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u8> {
     let started = Instant::now();
-    let sweep = crate::toml_util::load_named(
-        file,
-        |src, label, dir| Sweep::parse_with(src, label, dir, allow_unstable),
-        |s| &mut s.name,
-    )?;
+    let sweep = load(file, allow_unstable)?;
     refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file])?;
     let sha = sha256_hex(sweep.toml.as_bytes());
     let (cells, skipped) = sweep.cells();

@@ -414,3 +414,18 @@ fn bad_sweep_files_are_located() {
         stderr(&o)
     );
 }
+
+#[test]
+fn check_describes_a_sweep_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("sweep.toml"), sweep_text(GRID)).unwrap();
+    let o = impmap(dir.path(), &["check", "sweep.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(
+        s.contains("cartesian pose grid 4×4") && s.contains("48 cells to run, 16 skipped"),
+        "{s}"
+    );
+    // 48 cells of 500 steps of 4 models.
+    assert!(s.contains("96000 model-steps"), "{s}");
+}
