@@ -429,3 +429,38 @@ fn check_describes_a_sweep_file() {
     // 48 cells of 500 steps of 4 models.
     assert!(s.contains("96000 model-steps"), "{s}");
 }
+
+/// The shipped sweeps are valid as shipped: the FUM SCARA's 12 × 12 grid keeps the 108 targets
+/// inside the annulus 0.1 m ≤ |X| ≤ 0.7 m (8 directions each), the amplitude sweep its 19
+/// amplitudes in 2 directions.
+#[test]
+fn the_shipped_sweeps_are_valid() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let fum = repo.join("scenarios/sweep-fum-scara.toml");
+    let o = impmap(&repo, &["check", fum.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The annulus test done here independently of the sweep's inverse kinematics.
+    let axis: Vec<f64> = (0..12).map(|i| -0.66 + 1.32 * f64::from(i) / 11.0).collect();
+    let inside = axis
+        .iter()
+        .flat_map(|x| axis.iter().map(move |y| (x * x + y * y).sqrt()))
+        .filter(|r| (0.1..=0.7).contains(r))
+        .count();
+    assert!(
+        stdout(&o).contains(&format!(
+            "{} cells to run, {} skipped",
+            inside * 8,
+            (144 - inside) * 8
+        )),
+        "{inside}: {}",
+        stdout(&o)
+    );
+    let amp = repo.join("scenarios/sweep-amplitude.toml");
+    let o = impmap(&repo, &["check", amp.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("38 cells to run, 0 skipped"),
+        "{}",
+        stdout(&o)
+    );
+}
