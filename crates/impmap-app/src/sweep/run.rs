@@ -158,3 +158,60 @@ pub fn pool(threads: Option<usize>) -> AppResult<rayon::ThreadPool> {
     b.build()
         .map_err(|e| AppError::Usage(format!("cannot start the worker threads: {e}")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::ScenarioForce;
+
+    const SWEEP: &str = r#"
+[robot]
+kind = "fum-scara"
+[equilibrium]
+unit = "deg"
+joints = [20.0, 75.0]
+[gains]
+mass = [10.0, 10.0]
+damping = [100.0, 100.0]
+stiffness = [100.0, 100.0]
+[force]
+[[force.segments]]
+shape = "sin2"
+start = 0.0
+duration = 0.8
+amplitude = 1.0
+direction = [1.0, 0.0]
+[simulation]
+step = 1e-3
+end_time = 1.0
+[sweep]
+amplitudes = [7.0, 35.0]
+directions = [200.0]
+"#;
+
+    /// A cell's numbers are those of the single-scenario run (`run::run`, which `impmap
+    /// simulate` uses) of the same scenario with the cell's force, to the bit.
+    #[test]
+    fn a_cell_is_the_single_scenario_run() {
+        let sweep = Sweep::parse(SWEEP, "t.toml", None).unwrap();
+        let (cells, skipped) = sweep.cells();
+        assert_eq!((cells.len(), skipped), (2, 0));
+        for cell in &cells {
+            let r = run_cell(&sweep, cell).unwrap();
+            let mut scn = sweep.base.clone();
+            scn.force = ScenarioForce::Segments(sweep.force(cell).unwrap());
+            let one = crate::run::run(&scn).unwrap();
+            assert_eq!(r.cic_peak_displacement, one.cic_peak_displacement);
+            assert_eq!(r.models.len(), one.models.len());
+            for (m, o) in r.models.iter().zip(&one.models) {
+                assert_eq!(m.max_error, o.stats.max_error_norm, "{}", o.method);
+                assert_eq!(m.final_error, o.stats.final_error_norm, "{}", o.method);
+                assert_eq!(m.min_singularity, o.stats.min_singularity_measure, "{}", o.method);
+                assert_eq!(
+                    m.failure.as_ref().map(|f| f.time),
+                    o.failure.as_ref().map(|f| f.time)
+                );
+            }
+        }
+    }
+}
