@@ -88,7 +88,7 @@ fn sweep_throughput(c: &mut Criterion) {
         b.iter_batched(
             || Comparison::new(cfg(), ForceProfile::canonical()).expect("valid"),
             |mut sim| {
-                sim.run_until(2.0);
+                sim.run_until(2.0).unwrap();
                 black_box(sim.steps_done())
             },
             BatchSize::PerIteration,
