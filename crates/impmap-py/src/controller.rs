@@ -190,6 +190,7 @@ impl PyController {
             dead_band: opt_vec2(dead_band, "dead_band")?,
             keep_axes,
             max_force,
+            ..SensorConfig::default()
         };
         cfg.limits = Limits {
             max_velocity: opt_vec2(max_velocity, "max_velocity")?,

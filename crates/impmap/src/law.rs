@@ -21,6 +21,9 @@
 
 pub mod nullspace;
 pub mod se3;
+pub mod task;
+
+pub use task::CicTask;
 
 use crate::force::ForceInput;
 use crate::integrate::{OdeSystem, PhaseState};

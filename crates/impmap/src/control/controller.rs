@@ -12,9 +12,10 @@ use super::sensor::{ForcePipeline, Rejection, SensorConfig};
 use super::status::Status;
 use crate::force::ConstantForce;
 use crate::integrate::{OdeSystem, PhaseState, Solver};
-use crate::law::{CicSystem, JointLawParams, JointSystem, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::law::nullspace::NullSpaceGains;
+use crate::law::{CicTask, JointLawParams, JointSystem, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::mapping::Method;
-use crate::robot::{KinematicState, SerialChain};
+use crate::robot::{KinematicState, SerialChain, TaskPose};
 use crate::{CartesianGains, CartesianImpedance, Error, Matrix, Result, Vector};
 
 /// Default warning threshold of the singularity measure (dimensionless; for the 2R arm
@@ -85,6 +86,10 @@ pub struct ControllerConfig<R, const N: usize, const M: usize> {
     pub gain_time_constant: f64,
     /// Largest accepted cycle time \[s\], `> 0` (default [`DEFAULT_MAX_DT`]).
     pub max_dt: f64,
+    /// Null-space impedance `M_n`, `D_n`, `K_n` (`N×N`; spec §9) of the joint modes on a
+    /// redundant arm (`N > M`), required there; ignored for `N = M` and by [`Mode::Cic`],
+    /// whose inverse kinematics takes the minimum-norm posture change (default: none).
+    pub nullspace: Option<NullSpaceGains<N>>,
 }
 
 impl<R, const N: usize, const M: usize> ControllerConfig<R, N, M> {
@@ -105,6 +110,7 @@ impl<R, const N: usize, const M: usize> ControllerConfig<R, N, M> {
             singularity_warning: DEFAULT_SINGULARITY_WARNING,
             gain_time_constant: DEFAULT_GAIN_TIME_CONSTANT,
             max_dt: DEFAULT_MAX_DT,
+            nullspace: None,
         }
     }
 }
@@ -136,9 +142,11 @@ impl<const N: usize, const M: usize> Input<N, M> {
     }
 }
 
-/// One cycle's commands for the robot's joint position controller, and what happened.
+/// One cycle's commands for the robot's joint position controller, and what happened. `P` is
+/// the task's pose type ([`SerialChain::Pose`]): `Vector<M>` for planar and position tasks,
+/// [`Pose`](crate::robot::Pose) for 6-D tasks.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Output<const N: usize, const M: usize> {
+pub struct Output<const N: usize, const M: usize, P = Vector<M>> {
     /// Joint position command `θ = θ₀ + θₑ` \[rad\] (absolute).
     pub q_cmd: Vector<N>,
     /// Joint velocity command `θ̇` [rad/s] (feedforward). On a held cycle: zero without
@@ -150,10 +158,12 @@ pub struct Output<const N: usize, const M: usize> {
     pub qdd_cmd: Vector<N>,
     /// The cycle's flags (the same value `update` returns).
     pub status: Status,
-    /// Processed force that drove this cycle, base frame \[N\]; zero when the wrench was rejected.
+    /// Processed force that drove this cycle, base frame \[N\] (for 6-D tasks the wrench
+    /// `[f; m]` at the tip origin [N, N·m]); zero when the wrench was rejected.
     pub force: Vector<M>,
-    /// Task position of the command `X(q_cmd)`, base frame \[m\].
-    pub x_cmd: Vector<M>,
+    /// Task pose of the command `X(q_cmd)`, base frame (\[m\]; for 6-D tasks position and
+    /// rotation `base_R_tip`).
+    pub x_cmd: P,
     /// Singularity measure at `q_cmd` (dimensionless; for the 2R arm `|sin θ₂|`).
     pub singularity_measure: f64,
     /// Previous cycle's `q_cmd` minus this cycle's `q_measured` \[rad\]: how far the robot lags
@@ -161,7 +171,7 @@ pub struct Output<const N: usize, const M: usize> {
     pub tracking_error: Option<Vector<N>>,
 }
 
-impl<const N: usize, const M: usize> Default for Output<N, M> {
+impl<const N: usize, const M: usize, P: TaskPose<M>> Default for Output<N, M, P> {
     fn default() -> Self {
         Self {
             q_cmd: Vector::zeros(),
@@ -169,7 +179,7 @@ impl<const N: usize, const M: usize> Default for Output<N, M> {
             qdd_cmd: Vector::zeros(),
             status: Status::OK,
             force: Vector::zeros(),
-            x_cmd: Vector::zeros(),
+            x_cmd: P::origin(),
             singularity_measure: 0.0,
             tracking_error: None,
         }
@@ -179,8 +189,8 @@ impl<const N: usize, const M: usize> Default for Output<N, M> {
 /// The admittance law a controller model integrates; its gains are the state's
 /// ([`GainBlend`]), since a blend changes them from cycle to cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum ModelLaw<const N: usize, const M: usize> {
-    Joint(JointLawParams<N, M, Vector<M>>),
+enum ModelLaw<const N: usize, const M: usize, P> {
+    Joint(JointLawParams<N, M, P>),
     Cic,
 }
 
@@ -202,7 +212,7 @@ pub struct ControllerModel<R: SerialChain<N, M>, const N: usize, const M: usize,
     robot: R,
     ik: K,
     mode: Mode,
-    law: ModelLaw<N, M>,
+    law: ModelLaw<N, M, R::Pose>,
     gains: CartesianGains<M>,
     solver: Solver,
     substeps: usize,
@@ -214,9 +224,9 @@ pub struct ControllerModel<R: SerialChain<N, M>, const N: usize, const M: usize,
     /// The validated sensor pipeline at rest, copied into every new state.
     sensor: ForcePipeline<M>,
     q0: Vector<N>,
-    x0: Vector<M>,
+    x0: R::Pose,
     /// The kinematics at the equilibrium, at rest and under zero force.
-    kin0: KinematicState<N, M>,
+    kin0: KinematicState<N, M, R::Pose>,
     measure0: f64,
     /// Sign of the robot's [`SerialChain::branch_indicator`] at the equilibrium (for the 2R
     /// arm the elbow branch), else 0 (not checked). A step whose indicator has another sign
@@ -228,22 +238,23 @@ pub struct ControllerModel<R: SerialChain<N, M>, const N: usize, const M: usize,
 /// kinematics at the command, the clock, the sensor pipeline's filter and bias, the gain blend
 /// and the braking hold. Made by [`ControllerModel::initial_state`], advanced by
 /// [`ControllerModel::update`], put back at rest by [`ControllerModel::reset`]; every part can
-/// be inspected.
+/// be inspected. `P` is the task's pose type, whose [`CicTask::State`] is CIC mode's model
+/// state.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ControllerState<const N: usize, const M: usize> {
+pub struct ControllerState<const N: usize, const M: usize, P: CicTask<M> = Vector<M>> {
     joint: PhaseState<N>,
     qdd: Vector<N>,
-    task: PhaseState<M>,
-    x_cmd: Vector<M>,
+    task: P::State,
+    x_cmd: P,
     measure: f64,
     time: f64,
-    kin: KinematicState<N, M>,
+    kin: KinematicState<N, M, P>,
     sensor: ForcePipeline<M>,
     blend: GainBlend<M>,
     brake: BrakeState,
 }
 
-impl<const N: usize, const M: usize> ControllerState<N, M> {
+impl<const N: usize, const M: usize, P: CicTask<M>> ControllerState<N, M, P> {
     /// Time integrated so far, the sum of the accepted cycle times \[s\].
     #[must_use]
     pub fn time(&self) -> f64 {
@@ -259,15 +270,16 @@ impl<const N: usize, const M: usize> ControllerState<N, M> {
     pub fn command_acceleration(&self) -> &Vector<N> {
         &self.qdd
     }
-    /// CIC mode's task-space model state `(Xₑ, Ẋₑ)` [m, m/s], deviations from `X₀`; in joint
-    /// modes it stays zero.
+    /// CIC mode's task-space model state ([`CicTask::State`]: for vector tasks `(Xₑ, Ẋₑ)`
+    /// [m, m/s], deviations from `X₀`; for 6-D tasks position, twist and rotation); in joint
+    /// modes it stays at rest at the equilibrium.
     #[must_use]
-    pub fn task_state(&self) -> &PhaseState<M> {
+    pub fn task_state(&self) -> &P::State {
         &self.task
     }
-    /// Task position of the command `X(q_cmd)`, base frame \[m\].
+    /// Task pose of the command `X(q_cmd)`, base frame \[m\].
     #[must_use]
-    pub fn task_command(&self) -> &Vector<M> {
+    pub fn task_command(&self) -> &P {
         &self.x_cmd
     }
     /// Singularity measure at the command (dimensionless).
@@ -278,7 +290,7 @@ impl<const N: usize, const M: usize> ControllerState<N, M> {
     /// The kinematics at the command (`J` always; `X`, `J̇`, `K_g` as of the last cycle that
     /// moved the command).
     #[must_use]
-    pub fn kinematics(&self) -> &KinematicState<N, M> {
+    pub fn kinematics(&self) -> &KinematicState<N, M, P> {
         &self.kin
     }
     /// The gain blend: the gains in effect and their target.
@@ -317,7 +329,8 @@ fn held_flag(e: &Error) -> Status {
 
 impl<R, const N: usize, const M: usize> ControllerModel<R, N, M>
 where
-    R: SerialChain<N, M, Pose = Vector<M>>,
+    R: SerialChain<N, M>,
+    R::Pose: CicTask<M>,
 {
     /// Validates `config` and builds a model without inverse kinematics: joint modes only.
     ///
@@ -331,14 +344,16 @@ where
 
 impl<R, K, const N: usize, const M: usize> ControllerModel<R, N, M, K>
 where
-    R: SerialChain<N, M, Pose = Vector<M>>,
-    K: InverseKinematics<N, M>,
+    R: SerialChain<N, M>,
+    R::Pose: CicTask<M>,
+    K: InverseKinematics<N, M, R::Pose>,
 {
     /// Validates `config` and builds the model, with `ik` as the inverse kinematics of
     /// [`Mode::Cic`] (unused in joint modes).
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming the field: `robot` (needs `N = M`), `equilibrium`,
+    /// [`Error::InvalidParameter`] naming the field: `robot` (needs `N ≥ M`), `nullspace`
+    /// (a joint mode on a redundant arm without null-space gains), `equilibrium`,
     /// `substeps`, `singularity_threshold`, `singularity_warning`, `gain_time_constant`,
     /// `max_dt`, `limits.max_velocity`, `limits.max_acceleration`, `sensor.*`, or `mode` (CIC
     /// without inverse kinematics, or with one that does not reproduce the equilibrium);
@@ -357,11 +372,12 @@ where
             singularity_warning: warn,
             gain_time_constant: gain_tau,
             max_dt,
+            nullspace,
         } = config;
-        if N != M {
+        if N < M {
             return Err(invalid(
                 "robot",
-                format!("the controller needs as many joints as task coordinates (got {N} joints, {M} coordinates)"),
+                format!("the controller needs at least as many joints as task coordinates (got {N} joints, {M} coordinates)"),
             ));
         }
         if q0.iter().any(|v| !v.is_finite()) {
@@ -414,11 +430,25 @@ where
             });
         }
         let x0 = kin.x;
+        if x0.rotation().is_none() {
+            if sensor.config().mount.is_some() {
+                return Err(invalid(
+                    "sensor.mount",
+                    "a sensor mount needs a pose task (the tip's rotation)".into(),
+                ));
+            }
+            if sensor.config().tool.is_some() {
+                return Err(invalid(
+                    "sensor.tool",
+                    "tool gravity compensation needs a pose task (the tip's rotation)".into(),
+                ));
+            }
+        }
         let law = match mode {
             // The law itself refuses only the exact singularity; the controller applies the
             // stop threshold to each step (see `leaves_safe_region`), so that a command at
             // rest beyond it may still move back out.
-            Mode::Joint(method) => ModelLaw::Joint(JointLawParams::new(method, &robot, q0, 0.0, None)?),
+            Mode::Joint(method) => ModelLaw::Joint(JointLawParams::new(method, &robot, q0, 0.0, nullspace)?),
             Mode::Cic => {
                 let q = ik.inverse_kinematics(&x0, &q0).map_err(|e| match e {
                     IkError::Unsupported => invalid(
@@ -466,11 +496,11 @@ where
     /// A state at rest at the equilibrium, with the configured gains in effect, the filter at
     /// zero force, no bias and the clock at zero.
     #[must_use]
-    pub fn initial_state(&self) -> ControllerState<N, M> {
+    pub fn initial_state(&self) -> ControllerState<N, M, R::Pose> {
         ControllerState {
             joint: PhaseState::new(self.q0, Vector::zeros()),
             qdd: Vector::zeros(),
-            task: PhaseState::new(Vector::zeros(), Vector::zeros()),
+            task: R::Pose::cic_state(&self.x0, &self.x0, &Vector::zeros()),
             x_cmd: self.x0,
             measure: self.measure0,
             time: 0.0,
@@ -511,10 +541,18 @@ where
     pub fn equilibrium(&self) -> &Vector<N> {
         &self.q0
     }
-    /// Equilibrium task position `X₀ = X(θ₀)`, base frame \[m\].
+    /// Equilibrium task pose `X₀ = X(θ₀)`, base frame \[m\].
     #[must_use]
-    pub fn equilibrium_task(&self) -> &Vector<M> {
+    pub fn equilibrium_task(&self) -> &R::Pose {
         &self.x0
+    }
+    /// Null-space gains of a redundant arm's joint mode, if any.
+    #[must_use]
+    pub fn nullspace(&self) -> Option<&NullSpaceGains<N>> {
+        match &self.law {
+            ModelLaw::Joint(p) => p.nullspace.as_ref(),
+            ModelLaw::Cic => None,
+        }
     }
     /// Time constant of the gain blend \[s\].
     #[must_use]
@@ -524,7 +562,7 @@ where
 
     /// The output to send before the first cycle of `state`: its command, at rest.
     #[must_use]
-    pub fn rest_output(&self, state: &ControllerState<N, M>) -> Output<N, M> {
+    pub fn rest_output(&self, state: &ControllerState<N, M, R::Pose>) -> Output<N, M, R::Pose> {
         Output {
             q_cmd: state.joint.pos,
             x_cmd: state.x_cmd,
@@ -535,10 +573,10 @@ where
 
     /// Puts `state` back at rest at the equilibrium, with the target gains in effect, the
     /// filter at zero force and the clock at zero; the bias is kept.
-    pub fn reset(&self, state: &mut ControllerState<N, M>) {
+    pub fn reset(&self, state: &mut ControllerState<N, M, R::Pose>) {
         state.joint = PhaseState::new(self.q0, Vector::zeros());
         state.qdd = Vector::zeros();
-        state.task = PhaseState::new(Vector::zeros(), Vector::zeros());
+        state.task = R::Pose::cic_state(&self.x0, &self.x0, &Vector::zeros());
         state.x_cmd = self.x0;
         self.robot.jacobian_into(&self.q0, &mut state.kin.j);
         state.measure = self.robot.singularity_measure(&state.kin.j);
@@ -553,7 +591,7 @@ where
     /// to `M_x`, `D_x` and `K_x`, so the command does not jump. Every intermediate gain is a
     /// convex combination of two valid gains, hence valid. With `τ = 0` the switch is immediate.
     /// `gains` are validated by their type, so this cannot fail; it allocates nothing.
-    pub fn set_gains(&self, state: &mut ControllerState<N, M>, gains: CartesianGains<M>) {
+    pub fn set_gains(&self, state: &mut ControllerState<N, M, R::Pose>, gains: CartesianGains<M>) {
         state.blend.set_target(gains, self.gain_tau);
     }
 
@@ -588,9 +626,9 @@ where
     /// move away from the singularity (a released push) are taken, so the command recovers.
     pub fn update(
         &self,
-        state: &mut ControllerState<N, M>,
+        state: &mut ControllerState<N, M, R::Pose>,
         input: &Input<N, M>,
-        output: &mut Output<N, M>,
+        output: &mut Output<N, M, R::Pose>,
     ) -> Status {
         let mut status = Status::OK;
         output.tracking_error = None;
@@ -610,7 +648,8 @@ where
         if state.blend.is_blending() {
             status |= Status::BLENDING_GAINS;
         }
-        let force = match state.sensor.process(&input.wrench, dt) {
+        let r_tip = state.kin.x.rotation();
+        let force = match state.sensor.process_at(&input.wrench, dt, r_tip.as_ref()) {
             Ok(f) => Some(f),
             Err(Rejection::NonFinite) => {
                 status |= Status::HELD_WRENCH_NON_FINITE;
@@ -658,17 +697,17 @@ where
     /// acceleration limit, decelerates it toward rest over the last accepted cycle time.
     fn hold(
         &self,
-        state: &mut ControllerState<N, M>,
+        state: &mut ControllerState<N, M, R::Pose>,
         mut status: Status,
         force: Option<Vector<M>>,
-        output: &mut Output<N, M>,
+        output: &mut Output<N, M, R::Pose>,
     ) -> Status {
         match self.limiter.brake(&state.brake, &state.joint) {
             Some(braked) => status |= self.decelerate(state, braked, &force.unwrap_or_else(Vector::zeros)),
             None => {
                 state.joint.vel = Vector::zeros();
                 state.qdd = Vector::zeros();
-                state.task.vel = Vector::zeros();
+                state.task = R::Pose::cic_stopped(&state.task);
             }
         }
         if state.measure < self.warn {
@@ -691,7 +730,7 @@ where
     /// `K_g`.
     fn decelerate(
         &self,
-        state: &mut ControllerState<N, M>,
+        state: &mut ControllerState<N, M, R::Pose>,
         (q_new, v_new, h): (Vector<N>, Vector<N>, f64),
         f: &Vector<M>,
     ) -> Status {
@@ -700,7 +739,7 @@ where
             // Cannot happen with a finite state; stop at once rather than send a NaN.
             state.joint.vel = Vector::zeros();
             state.qdd = Vector::zeros();
-            state.task.vel = Vector::zeros();
+            state.task = R::Pose::cic_stopped(&state.task);
             return Status::OK;
         }
         let mut kin = state.kin;
@@ -711,7 +750,7 @@ where
             // singularity takes precedence over the acceleration limit, so stop here at once.
             state.joint.vel = Vector::zeros();
             state.qdd = -v / h;
-            state.task.vel = Vector::zeros();
+            state.task = R::Pose::cic_stopped(&state.task);
             return Status::HELD_SINGULAR;
         }
         state.qdd = (v_new - v) / h;
@@ -720,7 +759,7 @@ where
         state.measure = measure;
         state.x_cmd = state.kin.x;
         if self.mode == Mode::Cic {
-            state.task = PhaseState::new(self.robot.task_error(&state.kin.x, &self.x0), state.kin.j * v_new);
+            state.task = R::Pose::cic_state(&self.x0, &state.kin.x, &(state.kin.j * v_new));
         }
         if v_new.iter().any(|x| *x != 0.0) {
             Status::ACCELERATION_LIMITED
@@ -731,8 +770,8 @@ where
 
     fn step_joint(
         &self,
-        state: &mut ControllerState<N, M>,
-        params: &JointLawParams<N, M, Vector<M>>,
+        state: &mut ControllerState<N, M, R::Pose>,
+        params: &JointLawParams<N, M, R::Pose>,
         f: &Vector<M>,
         t0: f64,
         dt: f64,
@@ -765,34 +804,36 @@ where
 
     fn step_cic(
         &self,
-        state: &mut ControllerState<N, M>,
+        state: &mut ControllerState<N, M, R::Pose>,
         f: &Vector<M>,
         t0: f64,
         dt: f64,
     ) -> std::result::Result<Status, Status> {
         let gains = state.blend.current();
-        let sys = CicSystem {
-            gains,
-            force: &ConstantForce(*f),
-        };
-        let y = integrate_cycle(self.solver, self.substeps, &sys, state.task, t0, dt)?;
-        let x = self.robot.task_compose(&self.x0, &y.pos);
+        let h = dt / self.substeps as f64;
+        let mut y = state.task;
+        for i in 0..self.substeps {
+            y = R::Pose::cic_step(self.solver, gains, &self.x0, &y, f, t0 + i as f64 * h, h)
+                .map_err(|e| held_flag(&e))?;
+        }
+        let x = R::Pose::cic_pose(&self.x0, &y);
         let q_ik = self
             .ik
             .inverse_kinematics(&x, &state.joint.pos)
             .map_err(|e| match e {
                 IkError::Unreachable { .. } => Status::HELD_UNREACHABLE,
+                IkError::NotConverged { .. } => Status::HELD_IK_NOT_CONVERGED,
                 _ => Status::HELD_NUMERICAL,
             })?;
         let mut kin = state.kin;
-        // J at the new pose (J̇ and K_g are not needed yet), then θ̇ = J⁻¹ Ẋ.
+        // J at the new pose (J̇ and K_g are not needed yet), then θ̇ = J⁺ v.
         self.robot.jacobian_into(&q_ik, &mut kin.j);
-        let jtj_inv = self.invert_at(state, &kin.j)?;
-        let qd_ik = jtj_inv * kin.j.tr_mul(&y.vel);
+        let inv = self.invert_at(state, &kin.j)?;
+        let qd_ik = inv.apply(&kin.j, &R::Pose::cic_rate(&y));
         let (q, qd, mut flags) = self.limiter.limit(&state.joint, &q_ik, &qd_ik, dt);
         self.robot.kinematic_state_into(&q, &qd, f, &mut kin);
-        let jtj_inv = if flags.is_ok() {
-            jtj_inv
+        let inv = if flags.is_ok() {
+            inv
         } else {
             self.invert_at(state, &kin.j)?
         };
@@ -800,10 +841,15 @@ where
             y
         } else {
             // A saturated command leaves the model where the command is.
-            PhaseState::new(self.robot.task_error(&kin.x, &self.x0), kin.j * qd)
+            R::Pose::cic_state(&self.x0, &kin.x, &(kin.j * qd))
         };
-        let xdd = crate::law::cic_acceleration(gains, &task.pos, &task.vel, f);
-        let mut qdd = jtj_inv * kin.j.tr_mul(&(xdd - kin.j_dot * qd));
+        let xdd = crate::law::cic_acceleration(
+            gains,
+            &R::Pose::cic_deviation(&self.x0, &task),
+            &R::Pose::cic_rate(&task),
+            f,
+        );
+        let mut qdd = inv.apply(&kin.j, &(xdd - kin.j_dot * qd));
         if !(qdd.iter().all(|v| v.is_finite()) && qd.iter().all(|v| v.is_finite())) {
             return Err(Status::HELD_NUMERICAL);
         }
@@ -821,7 +867,7 @@ where
     /// the stop threshold and not above the current command's measure (NaN counts as both).
     /// A step that raises the measure is let through even below the threshold, which only a
     /// command braked to rest past it ([`Limits::max_acceleration`]) can be at.
-    fn leaves_safe_region(&self, state: &ControllerState<N, M>, measure: f64) -> bool {
+    fn leaves_safe_region(&self, state: &ControllerState<N, M, R::Pose>, measure: f64) -> bool {
         !(measure > self.stop) && !(measure > state.measure)
     }
 
@@ -835,17 +881,46 @@ where
                 .is_some_and(|d| !(d * self.branch > 0.0))
     }
 
-    /// `(JᵀJ)⁻¹` at a pose the step may reach (see `leaves_safe_region`), else the held flag.
+    /// The inverse that maps task rates to joint rates at a pose the step may reach (see
+    /// `leaves_safe_region`), else the held flag.
     fn invert_at(
         &self,
-        state: &ControllerState<N, M>,
+        state: &ControllerState<N, M, R::Pose>,
         j: &Matrix<M, N>,
-    ) -> std::result::Result<Matrix<N, N>, Status> {
+    ) -> std::result::Result<RateInverse<N, M>, Status> {
         let measure = self.robot.singularity_measure(j);
         if self.leaves_safe_region(state, measure) || !(measure > 0.0) || self.crosses_branch(j) {
             return Err(Status::HELD_SINGULAR);
         }
-        j.tr_mul(j).try_inverse().ok_or(Status::HELD_SINGULAR)
+        RateInverse::new(j).ok_or(Status::HELD_SINGULAR)
+    }
+}
+
+/// `J⁺` in the form that suits the task: `(JᵀJ)⁻¹Jᵀ` for a square `J` (`N = M`), the
+/// minimum-norm `Jᵀ(JJᵀ)⁻¹` for a redundant arm (`N > M`); kept factored so the product with a
+/// task vector costs two matrix–vector products.
+#[derive(Clone, Copy)]
+enum RateInverse<const N: usize, const M: usize> {
+    Square(Matrix<N, N>),
+    Redundant(Matrix<M, M>),
+}
+
+impl<const N: usize, const M: usize> RateInverse<N, M> {
+    #[inline]
+    fn new(j: &Matrix<M, N>) -> Option<Self> {
+        if N == M {
+            j.tr_mul(j).try_inverse().map(Self::Square)
+        } else {
+            (j * j.transpose()).try_inverse().map(Self::Redundant)
+        }
+    }
+    /// `J⁺ v` for a task vector `v`.
+    #[inline]
+    fn apply(&self, j: &Matrix<M, N>, v: &Vector<M>) -> Vector<N> {
+        match self {
+            Self::Square(jtj_inv) => jtj_inv * j.tr_mul(v),
+            Self::Redundant(jjt_inv) => j.tr_mul(&(jjt_inv * v)),
+        }
     }
 }
 
@@ -871,14 +946,18 @@ fn integrate_cycle<S: OdeSystem>(
 /// One controller: a [`ControllerModel`] and the [`ControllerState`] it drives, for the
 /// common case of one state per model. Every method forwards to the model with this state.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Controller<R: SerialChain<N, M>, const N: usize, const M: usize, K = NoInverseKinematics> {
+pub struct Controller<R: SerialChain<N, M>, const N: usize, const M: usize, K = NoInverseKinematics>
+where
+    R::Pose: CicTask<M>,
+{
     model: ControllerModel<R, N, M, K>,
-    state: ControllerState<N, M>,
+    state: ControllerState<N, M, R::Pose>,
 }
 
 impl<R, const N: usize, const M: usize> Controller<R, N, M>
 where
-    R: SerialChain<N, M, Pose = Vector<M>>,
+    R: SerialChain<N, M>,
+    R::Pose: CicTask<M>,
 {
     /// Validates `config` and builds the controller, at rest at the equilibrium; joint modes
     /// only (see [`ControllerModel::new`]).
@@ -893,8 +972,9 @@ where
 
 impl<R, K, const N: usize, const M: usize> Controller<R, N, M, K>
 where
-    R: SerialChain<N, M, Pose = Vector<M>>,
-    K: InverseKinematics<N, M>,
+    R: SerialChain<N, M>,
+    R::Pose: CicTask<M>,
+    K: InverseKinematics<N, M, R::Pose>,
 {
     /// Validates `config` and builds the controller, at rest at the equilibrium, with `ik` as
     /// the inverse kinematics of [`Mode::Cic`] (see
@@ -922,12 +1002,12 @@ where
     }
     /// The per-cycle state.
     #[must_use]
-    pub fn state(&self) -> &ControllerState<N, M> {
+    pub fn state(&self) -> &ControllerState<N, M, R::Pose> {
         &self.state
     }
     /// The model and the state, taken apart.
     #[must_use]
-    pub fn into_parts(self) -> (ControllerModel<R, N, M, K>, ControllerState<N, M>) {
+    pub fn into_parts(self) -> (ControllerModel<R, N, M, K>, ControllerState<N, M, R::Pose>) {
         (self.model, self.state)
     }
 
@@ -946,9 +1026,9 @@ where
     pub fn equilibrium(&self) -> &Vector<N> {
         self.model.equilibrium()
     }
-    /// Equilibrium task position `X₀ = X(θ₀)`, base frame \[m\].
+    /// Equilibrium task pose `X₀ = X(θ₀)`, base frame \[m\].
     #[must_use]
-    pub fn equilibrium_task(&self) -> &Vector<M> {
+    pub fn equilibrium_task(&self) -> &R::Pose {
         self.model.equilibrium_task()
     }
     /// Time integrated so far, the sum of the accepted cycle times \[s\].
@@ -961,10 +1041,9 @@ where
     pub fn command(&self) -> &PhaseState<N> {
         self.state.command()
     }
-    /// CIC mode's task-space model state `(Xₑ, Ẋₑ)` [m, m/s], deviations from `X₀`; in joint
-    /// modes it stays zero.
+    /// CIC mode's task-space model state (see [`ControllerState::task_state`]).
     #[must_use]
-    pub fn task_state(&self) -> &PhaseState<M> {
+    pub fn task_state(&self) -> &<R::Pose as CicTask<M>>::State {
         self.state.task_state()
     }
     /// The gains in effect this cycle (blended while a blend is running) [kg, N·s/m, N/m].
@@ -989,7 +1068,7 @@ where
     }
     /// The output to send before the first cycle: the current command, at rest.
     #[must_use]
-    pub fn rest_output(&self) -> Output<N, M> {
+    pub fn rest_output(&self) -> Output<N, M, R::Pose> {
         self.model.rest_output(&self.state)
     }
     /// Tares the force sensor on its last finite raw reading (see [`ForcePipeline::tare`]);
@@ -1006,7 +1085,7 @@ where
         self.model.set_gains(&mut self.state, gains);
     }
     /// One control cycle (see [`ControllerModel::update`]).
-    pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M>) -> Status {
+    pub fn update(&mut self, input: &Input<N, M>, output: &mut Output<N, M, R::Pose>) -> Status {
         self.model.update(&mut self.state, input, output)
     }
 }

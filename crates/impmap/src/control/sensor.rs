@@ -7,19 +7,30 @@
 //! 1. **validate** — a non-finite component rejects the reading ([`Rejection::NonFinite`]);
 //! 2. **bias** — `f = w − b` in the sensor frame (`b` is the fixed [`SensorConfig::bias`],
 //!    replaced by [`ForcePipeline::tare`]);
-//! 3. **range** — `‖f‖ > max_force` rejects the reading ([`Rejection::OverLimit`]); a rejected
+//! 3. **tool gravity** (6-D, with [`SensorConfig::tool`]) — `f ← f − w_g(R_s)`, the wrench the
+//!    tool's weight exerts on the sensor at the current sensor orientation
+//!    `R_s = base_R_tip · tip_R_sensor` ([`Tool::gravity_wrench`]); recomputed every cycle,
+//!    since the weight turns with the tip and cannot be tared once;
+//! 4. **range** — `‖f‖ > max_force` rejects the reading ([`Rejection::OverLimit`]); a rejected
 //!    reading never enters the filter;
-//! 4. **rotate** — `f ← R f` with `R` = [`SensorConfig::rotation`], base frame from sensor frame;
-//! 5. **low-pass** — `y ← y + α (f − y)`, `α = 1 − exp(−dt/τ_f)`, `τ_f = 1/(2π f_c)`: the exact
+//! 5. **rotate** — to the base frame: with [`SensorConfig::mount`] (6-D) the wrench is moved to
+//!    the tip origin in base axes ([`SensorMount::to_tip_in_base`], the moment carried across
+//!    the offset) at the current tip orientation; otherwise `f ← R f` with the fixed
+//!    `R` = [`SensorConfig::rotation`], base frame from sensor frame;
+//! 6. **low-pass** — `y ← y + α (f − y)`, `α = 1 − exp(−dt/τ_f)`, `τ_f = 1/(2π f_c)`: the exact
 //!    discretisation of `τ_f ẏ + y = f` for a reading held over the actual cycle time `dt`, so
 //!    the step response is `1 − exp(−t/τ_f)` at every sample whatever the cycle time;
-//! 6. **dead-band** — per base axis, `fᵢ ← sign(fᵢ) max(|fᵢ| − dbᵢ, 0)` (continuous);
-//! 7. **axis selection** — per base axis, multiply by 1 (kept) or 0 (dropped), as the paper
+//! 7. **dead-band** — per base axis, `fᵢ ← sign(fᵢ) max(|fᵢ| − dbᵢ, 0)` (continuous);
+//! 8. **axis selection** — per base axis, multiply by 1 (kept) or 0 (dropped), as the paper
 //!    does to keep a push on one axis.
 //!
 //! The filter runs in the base frame, before the (nonlinear) dead-band, so noise is smoothed
-//! before it is cut. Nothing here allocates.
+//! before it is cut. The tip orientation of stages 3 and 5 is passed in each cycle
+//! ([`ForcePipeline::process_at`]); the controller passes its command's. Nothing here
+//! allocates.
 
+use super::wrench::{SensorMount, Tool, Wrench};
+use crate::robot::GRAVITY;
 use crate::{Error, Matrix, Result, Vector};
 
 /// Tolerance of the orthonormality check of [`SensorConfig::rotation`]:
@@ -44,6 +55,15 @@ pub struct SensorConfig<const M: usize> {
     /// Largest accepted magnitude `‖w − b‖` of a bias-removed reading \[N\], `> 0`; larger
     /// readings are rejected as out of range.
     pub max_force: Option<f64>,
+    /// Where a six-axis sensor sits on the tip (`M = 6` only; excludes `rotation`): the
+    /// reading is taken to the tip origin in base axes at the current tip orientation.
+    pub mount: Option<SensorMount>,
+    /// The tool the sensor carries (`M = 6` only): its weight is removed every cycle at the
+    /// current sensor orientation.
+    pub tool: Option<Tool>,
+    /// Gravity in base axes [m/s²] for the tool's weight; `None` is [`GRAVITY`]
+    /// (`(0, 0, −9.81)`).
+    pub gravity: Option<Vector<3>>,
 }
 
 impl<const M: usize> SensorConfig<M> {
@@ -69,9 +89,41 @@ impl<const M: usize> SensorConfig<M> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `sensor.bias`, `sensor.rotation`, `sensor.cutoff_hz`,
-    /// `sensor.dead_band`, `sensor.keep_axes` or `sensor.max_force`.
+    /// `sensor.dead_band`, `sensor.keep_axes`, `sensor.max_force`, `sensor.mount.*`,
+    /// `sensor.tool.*` or `sensor.gravity`.
     pub fn validate(&self) -> Result<()> {
         let bad = |field: &'static str, reason: String| Err(Error::InvalidParameter { field, reason });
+        if M != 6 {
+            if self.mount.is_some() {
+                return bad(
+                    "sensor.mount",
+                    format!("a sensor mount needs a six-axis wrench (got {M} components)"),
+                );
+            }
+            if self.tool.is_some() {
+                return bad(
+                    "sensor.tool",
+                    format!("tool gravity compensation needs a six-axis wrench (got {M} components)"),
+                );
+            }
+        }
+        if let Some(m) = &self.mount {
+            m.validate()?;
+            if self.rotation.is_some() {
+                return bad(
+                    "sensor.rotation",
+                    "give either a fixed rotation or a mount, not both: the mount turns the reading with the tip".into(),
+                );
+            }
+        }
+        if let Some(t) = &self.tool {
+            t.validate()?;
+        }
+        if let Some(g) = &self.gravity {
+            if g.iter().any(|v| !v.is_finite()) {
+                return bad("sensor.gravity", "every component must be finite [m/s²]".into());
+            }
+        }
         if let Some(b) = &self.bias {
             if b.iter().any(|v| !v.is_finite()) {
                 return bad("sensor.bias", "every component must be finite [N]".into());
@@ -135,7 +187,7 @@ impl<const M: usize> SensorConfig<M> {
 pub enum Rejection {
     /// A component of the raw reading is NaN or infinite.
     NonFinite,
-    /// The bias-removed magnitude exceeds [`SensorConfig::max_force`].
+    /// The bias- and weight-removed magnitude exceeds [`SensorConfig::max_force`].
     OverLimit {
         /// `‖w − b‖` \[N\].
         magnitude: f64,
@@ -155,6 +207,9 @@ pub struct ForcePipeline<const M: usize> {
     filtered: Vector<M>,
     alpha_cache: (f64, f64),
     last_raw: Option<Vector<M>>,
+    gravity: Vector<3>,
+    /// The tool's gravity wrench removed from the last reading, sensor frame.
+    last_weight: Vector<M>,
 }
 
 impl<const M: usize> ForcePipeline<M> {
@@ -176,6 +231,8 @@ impl<const M: usize> ForcePipeline<M> {
             filtered: Vector::zeros(),
             alpha_cache: (f64::NAN, 0.0),
             last_raw: None,
+            gravity: config.gravity.unwrap_or(GRAVITY),
+            last_weight: Vector::zeros(),
             config,
         })
     }
@@ -205,42 +262,86 @@ impl<const M: usize> ForcePipeline<M> {
     }
 
     /// Tare: from now on subtract the last finite raw reading, so that reading maps to zero.
-    /// Returns the new bias (sensor frame \[N\]), or `None` (bias unchanged) when no finite
-    /// reading has been seen yet. The filter state is kept, so the processed force moves to
-    /// its new value through the filter rather than jumping.
+    /// With a [`SensorConfig::tool`] the tool's weight at that reading's orientation is kept
+    /// out of the bias (it is removed each cycle on its own), so the bias is the sensor's
+    /// offset only. Returns the new bias (sensor frame \[N\]), or `None` (bias unchanged) when
+    /// no finite reading has been seen yet. The filter state is kept, so the processed force
+    /// moves to its new value through the filter rather than jumping.
     pub fn tare(&mut self) -> Option<Vector<M>> {
         let raw = self.last_raw?;
-        self.bias = raw;
-        Some(raw)
+        self.bias = raw - self.last_weight;
+        Some(self.bias)
     }
 
     /// Resets the filter state to zero force and forgets the last reading; the bias is kept.
     pub fn reset(&mut self) {
         self.filtered = Vector::zeros();
         self.last_raw = None;
+        self.last_weight = Vector::zeros();
     }
 
     /// Processes one raw reading `raw` (sensor frame \[N\]) held over a cycle of `dt` \[s\] and
-    /// returns the force in the base frame \[N\] (order of operations: see the module docs).
+    /// returns the force in the base frame \[N\] (order of operations: see the module docs),
+    /// for a pipeline without mount or tool (the tip orientation is taken as the identity).
     ///
     /// # Errors
     /// A [`Rejection`]; the filter state is then unchanged.
     pub fn process(&mut self, raw: &Vector<M>, dt: f64) -> std::result::Result<Vector<M>, Rejection> {
+        self.process_at(raw, dt, None)
+    }
+
+    /// As [`ForcePipeline::process`], with the tip orientation `base_r_tip` (3×3, tip axes as
+    /// columns in base axes) of this cycle for the mount and the tool's weight; `None` is the
+    /// identity. Returns the wrench at the tip origin in base axes [N, N·m] when a mount is
+    /// configured, else the rotated reading.
+    ///
+    /// # Errors
+    /// A [`Rejection`]; the filter state is then unchanged.
+    pub fn process_at(
+        &mut self,
+        raw: &Vector<M>,
+        dt: f64,
+        base_r_tip: Option<&Matrix<3, 3>>,
+    ) -> std::result::Result<Vector<M>, Rejection> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Rejection::InvalidDt);
         }
         if raw.iter().any(|v| !v.is_finite()) {
             return Err(Rejection::NonFinite);
         }
+        let r_tip = base_r_tip.copied().unwrap_or_else(Matrix::identity);
+        if r_tip.iter().any(|v| !v.is_finite()) {
+            return Err(Rejection::NonFinite);
+        }
         self.last_raw = Some(*raw);
-        let unbiased = raw - self.bias;
+        let mut unbiased = raw - self.bias;
+        // M = 6 whenever a mount or a tool is configured (validated).
+        let mount = self.config.mount.unwrap_or_default();
+        if let Some(tool) = &self.config.tool {
+            let g = tool.gravity_wrench(&mount.sensor_rotation(&r_tip), &self.gravity);
+            for (i, gi) in g.iter().enumerate().take(M) {
+                self.last_weight[i] = *gi;
+            }
+            unbiased -= self.last_weight;
+        }
         if let Some(max) = self.config.max_force {
             let magnitude = unbiased.norm();
             if magnitude > max {
                 return Err(Rejection::OverLimit { magnitude });
             }
         }
-        let mut f = if self.config.rotation.is_some() {
+        let mut f = if self.config.mount.is_some() {
+            let mut w = Wrench::zeros();
+            for (wi, ui) in w.iter_mut().zip(unbiased.iter()) {
+                *wi = *ui;
+            }
+            let tip = mount.to_tip_in_base(&w, &r_tip);
+            let mut out = Vector::<M>::zeros();
+            for (oi, ti) in out.iter_mut().zip(tip.iter()) {
+                *oi = *ti;
+            }
+            out
+        } else if self.config.rotation.is_some() {
             self.rotation * unbiased
         } else {
             unbiased

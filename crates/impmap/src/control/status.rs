@@ -41,11 +41,15 @@ impl Status {
     pub const ACCELERATION_LIMITED: Status = Status(1 << 9);
     /// Information: the gains are still being blended toward the last `set_gains` target.
     pub const BLENDING_GAINS: Status = Status(1 << 10);
+    /// Held: CIC mode's iterative inverse kinematics did not converge within its iteration
+    /// budget (see [`IkError::NotConverged`](super::IkError::NotConverged)); the command stays
+    /// where it was rather than jumping to a partial solution.
+    pub const HELD_IK_NOT_CONVERGED: Status = Status(1 << 11);
 
     /// Every `HELD_*` flag.
-    pub const HELD_ANY: Status = Status(0x7f);
+    pub const HELD_ANY: Status = Status(0x7f | (1 << 11));
 
-    const NAMES: [(Status, &'static str); 11] = [
+    const NAMES: [(Status, &'static str); 12] = [
         (Status::HELD_WRENCH_NON_FINITE, "held_wrench_non_finite"),
         (Status::HELD_WRENCH_OVER_LIMIT, "held_wrench_over_limit"),
         (Status::HELD_Q_MEASURED_NON_FINITE, "held_q_measured_non_finite"),
@@ -57,6 +61,7 @@ impl Status {
         (Status::VELOCITY_LIMITED, "velocity_limited"),
         (Status::ACCELERATION_LIMITED, "acceleration_limited"),
         (Status::BLENDING_GAINS, "blending_gains"),
+        (Status::HELD_IK_NOT_CONVERGED, "held_ik_not_converged"),
     ];
 
     /// The raw bits (stable: bit `i` is the `i`-th constant above, in declaration order).

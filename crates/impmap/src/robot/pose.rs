@@ -33,6 +33,13 @@ pub trait TaskPose<const M: usize>: Copy + core::fmt::Debug + PartialEq {
     fn rotation_distance(&self, _other: &Self) -> f64 {
         0.0
     }
+
+    /// The orientation `base_R_tip` of the pose, if it has one (`None` for vector poses):
+    /// what turns a wrench measured on the tip into base axes, and what the tool's weight
+    /// is seen from.
+    fn rotation(&self) -> Option<Matrix<3, 3>> {
+        None
+    }
 }
 
 impl<const M: usize> TaskPose<M> for Vector<M> {
@@ -133,5 +140,9 @@ impl TaskPose<6> for Pose {
     }
     fn rotation_distance(&self, other: &Self) -> f64 {
         so3::log(&(self.rotation * other.rotation.transpose())).norm()
+    }
+    #[inline]
+    fn rotation(&self) -> Option<Matrix<3, 3>> {
+        Some(self.rotation)
     }
 }

@@ -29,6 +29,7 @@ fn update_allocates_nothing_whatever_the_data() {
         dead_band: Some(Vector::<2>::new(0.3, 0.3)),
         keep_axes: None,
         max_force: Some(150.0),
+        ..SensorConfig::default()
     };
     let modes = [
         Mode::Joint(Method::Smm),

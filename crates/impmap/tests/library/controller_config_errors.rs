@@ -120,19 +120,26 @@ fn a_singular_equilibrium_is_refused() {
 }
 
 #[test]
-fn a_redundant_arm_is_refused() {
+fn a_redundant_arm_needs_nullspace_gains_in_a_joint_mode() {
     let gains = CartesianGains::diagonal([25.0; 2], [125.0; 2], [50.0; 2]).unwrap();
     let arm = PlanarArm::new([0.3, 0.3, 0.2]).unwrap();
-    let cfg = ControllerConfig::new(
+    let mut cfg = ControllerConfig::new(
         arm,
         Mode::Joint(Method::Ldmm),
         gains,
         Vector::<3>::new(0.0, 1.0, 1.0),
     );
-    assert!(matches!(
-        Controller::new(cfg),
-        Err(Error::InvalidParameter { field: "robot", .. })
-    ));
+    match Controller::new(cfg.clone()) {
+        Err(Error::InvalidParameter {
+            field: "nullspace",
+            reason,
+        }) => {
+            assert!(reason.contains("null-space gains"), "{reason}");
+        }
+        other => panic!("expected a nullspace error, got {other:?}"),
+    }
+    cfg.nullspace = Some(impmap::law::nullspace::NullSpaceGains::scalar(0.1, 1.0, 2.0).unwrap());
+    assert!(Controller::new(cfg).is_ok());
 }
 
 /// The FUM SCARA kinematics, with or without a (possibly wrong) inverse kinematics.

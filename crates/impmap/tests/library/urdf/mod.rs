@@ -5,6 +5,7 @@
 mod bad_urdf;
 mod chain_plant_tracking;
 pub mod common;
+pub mod controller_pose_task;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
