@@ -135,7 +135,7 @@ pub const DLS_MAX_ITERATIONS: usize = 30;
 /// Default tolerance of [`DampedLeastSquares`] on the largest component of the task error
 /// [m or rad].
 pub const DLS_TOLERANCE: f64 = 1e-12;
-/// Default damping `λ²` of [`DampedLeastSquares`] [m²].
+/// Default damping `λ²` of [`DampedLeastSquares`] \[m²\].
 pub const DLS_DAMPING: f64 = 1e-8;
 
 /// Inverse kinematics of any serial chain by damped least squares (Levenberg–Marquardt form),
@@ -161,7 +161,7 @@ pub struct DampedLeastSquares<R> {
     pub max_iterations: usize,
     /// Convergence tolerance on `max |e|` [m or rad], `> 0`.
     pub tolerance: f64,
-    /// Damping `λ² ≥ 0` [m²] added to `J Jᵀ`; it keeps a step finite near a singularity and
+    /// Damping `λ² ≥ 0` \[m²\] added to `J Jᵀ`; it keeps a step finite near a singularity and
     /// does not move the converged solution.
     pub damping: f64,
 }
