@@ -114,3 +114,103 @@ fn update_allocates_nothing_whatever_the_data() {
     let v: Vec<u8> = Vec::with_capacity(16);
     assert!(allocations() > after && v.capacity() >= 16);
 }
+
+/// 3000 cycles of a six-axis controller on the Panda with bad data mixed in and a tare.
+fn drive<R, K>(
+    ctrl: &mut impmap::control::Controller<R, 7, 6, K>,
+    c: &impmap::robot::Chain<7>,
+) -> impmap::control::Status
+where
+    R: impmap::robot::SerialChain<7, 6, Pose = impmap::robot::Pose>,
+    K: impmap::control::InverseKinematics<7, 6, impmap::robot::Pose>,
+{
+    use crate::urdf::controller_pose_task::reading;
+    let mut out = ctrl.rest_output();
+    let mut seen = impmap::control::Status::OK;
+    for k in 0..3000usize {
+        let t = k as f64 * 1e-3;
+        let push = Vector::<6>::new(
+            15.0 * (1.1 * t).sin(),
+            -10.0,
+            5.0,
+            0.3,
+            -0.2,
+            0.5 * (0.4 * t).cos(),
+        );
+        let mut wrench = reading(&c.pose(&out.q_cmd), &push);
+        let mut dt = 1e-3;
+        match k % 307 {
+            11 => wrench[2] = f64::NAN,
+            23 => wrench[4] = f64::INFINITY,
+            37 => wrench[0] = 1e4,
+            53 => dt = -1.0,
+            71 => dt = 0.4, // a long cycle: CIC's few iterations cannot follow
+            _ => {}
+        }
+        if k == 40 {
+            let _ = ctrl.tare();
+        }
+        seen |= ctrl.update(&Input::new(wrench, dt), &mut out);
+    }
+    seen
+}
+
+/// The six-axis loop on the redundant Panda: SMM, CCT and LDMM with null space and the full
+/// sensor pipeline (mount, 1 kg tool, low-pass, dead band, axis selection, range), and CIC mode
+/// with damped-least-squares inverse kinematics (including cycles it cannot solve), with bad
+/// data mixed in and a tare.
+#[test]
+fn six_axis_pose_task_update_allocates_nothing() {
+    use crate::urdf::common::pose_gains;
+    use crate::urdf::controller_pose_task::{mount, nullspace7, panda_chain, panda_q0, tool};
+    use impmap::control::ik::DampedLeastSquares;
+    use impmap::control::Controller;
+
+    let c = panda_chain();
+    let sensor = SensorConfig {
+        mount: Some(mount()),
+        tool: Some(tool()),
+        cutoff_hz: Some(30.0),
+        dead_band: Some(Vector::<6>::new(0.2, 0.2, 0.2, 0.01, 0.01, 0.01)),
+        keep_axes: Some([true, true, true, false, true, true]),
+        max_force: Some(300.0),
+        ..SensorConfig::default()
+    };
+    let mut joint: Vec<Controller<_, 7, 6>> = [Method::Smm, Method::Cct, Method::Ldmm]
+        .iter()
+        .map(|&m| {
+            let mut cfg = ControllerConfig::new(&c, Mode::Joint(m), pose_gains(), panda_q0());
+            cfg.nullspace = Some(nullspace7());
+            cfg.sensor = sensor;
+            cfg.limits = Limits {
+                max_velocity: Some(Vector::<7>::repeat(1.0)),
+                max_acceleration: Some(Vector::<7>::repeat(30.0)),
+            };
+            Controller::new(cfg).unwrap()
+        })
+        .collect();
+    let mut cfg = ControllerConfig::new(&c, Mode::Cic, pose_gains(), panda_q0());
+    cfg.sensor = sensor;
+    cfg.max_dt = 0.5;
+    let mut ik = DampedLeastSquares::new(&c);
+    ik.max_iterations = 1;
+    let mut cic = Controller::with_inverse_kinematics(cfg, ik).unwrap();
+
+    let before = allocations();
+    let mut seen = impmap::control::Status::OK;
+    for ctrl in &mut joint {
+        seen |= drive(ctrl, &c);
+    }
+    seen |= drive(&mut cic, &c);
+    let after = allocations();
+    assert_eq!(after - before, 0, "update allocated {} times", after - before);
+    use impmap::control::Status as S;
+    for flag in [
+        S::HELD_WRENCH_NON_FINITE,
+        S::HELD_WRENCH_OVER_LIMIT,
+        S::HELD_DT_INVALID,
+        S::HELD_IK_NOT_CONVERGED,
+    ] {
+        assert!(seen.contains(flag), "flag {flag} never raised ({seen})");
+    }
+}

@@ -6,6 +6,8 @@ mod bad_urdf;
 mod chain_plant_tracking;
 pub mod common;
 pub mod controller_pose_task;
+mod controller_robustness;
+mod controller_tool_gravity;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
