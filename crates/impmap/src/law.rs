@@ -465,7 +465,8 @@ impl<R: SerialChain<N, M>, const N: usize, const M: usize, F: ForceInput<M>> Ode
 }
 
 /// `M_θ⁻¹ τ`, or `None` when `M_θ` is not invertible. The 2×2 case (the planar arm) is
-/// Cramer's rule with one division, which the integration loop notices.
+/// Cramer's rule with one division, which the integration loop notices; larger ones a Cholesky
+/// solve, with LU as the fallback.
 #[inline(always)]
 fn solve_mass<const N: usize>(m_theta: &Matrix<N, N>, tau: &Vector<N>) -> Option<Vector<N>> {
     if N == 2 {
@@ -480,6 +481,11 @@ fn solve_mass<const N: usize>(m_theta: &Matrix<N, N>, tau: &Vector<N>) -> Option
         x[1] = (a * tau[1] - c * tau[0]) * r;
         Some(x)
     } else {
-        m_theta.try_inverse().map(|inv| inv * tau)
+        // M_θ is symmetric positive definite wherever the law is well posed: a Cholesky solve
+        // costs a fraction of an inverse. LU remains the fallback for what Cholesky refuses.
+        match m_theta.cholesky() {
+            Some(c) => Some(c.solve(tau)),
+            None => m_theta.try_inverse().map(|inv| inv * tau),
+        }
     }
 }

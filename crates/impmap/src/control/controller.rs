@@ -164,7 +164,10 @@ pub struct Output<const N: usize, const M: usize, P = Vector<M>> {
     /// Task pose of the command `X(q_cmd)`, base frame (\[m\]; for 6-D tasks position and
     /// rotation `base_R_tip`).
     pub x_cmd: P,
-    /// Singularity measure at `q_cmd` (dimensionless; for the 2R arm `|sin θ₂|`).
+    /// Singularity measure at `q_cmd` (dimensionless; for the 2R arm `|sin θ₂|`). Exact at or
+    /// below the warning threshold; above it, in the joint modes, a chain may report a lower
+    /// bound that is still above the warning threshold
+    /// ([`SerialChain::singularity_measure_above`]; the planar arms are always exact).
     pub singularity_measure: f64,
     /// Previous cycle's `q_cmd` minus this cycle's `q_measured` \[rad\]: how far the robot lags
     /// the command. `None` when no (finite) measurement was given.
@@ -789,7 +792,9 @@ where
         let mut qdd = params
             .evaluate(&self.robot, gains, &q, &qd, f, &mut kin)
             .map_err(|e| held_flag(&e))?;
-        let measure = self.robot.singularity_measure(&kin.j);
+        // Exact at or below the warning threshold, where the stop and the warning are decided;
+        // above it a chain may answer with a cheaper lower bound (still above the warning).
+        let measure = self.robot.singularity_measure_above(&kin.j, self.warn);
         if self.leaves_safe_region(state, measure) || self.crosses_branch(&kin.j) {
             return Err(Status::HELD_SINGULAR);
         }
