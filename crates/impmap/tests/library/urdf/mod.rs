@@ -13,6 +13,7 @@ mod golden_pinocchio;
 mod kinematics_allocates_nothing;
 mod ldmm_matches_cic_on_se3;
 mod nullspace_projector;
+mod panda_software_experiment;
 mod planar_pose_task;
 mod planar_urdf_matches_planar_arm;
 mod pose_comparison;
