@@ -27,23 +27,32 @@
 //!    cycle time) and, if given, a finite `q_measured` (used only for
 //!    [`Output::tracking_error`]).
 //! 2. Advance a running gain blend (see [`Controller::set_gains`]).
-//! 3. Process the raw wrench through the [`sensor`] pipeline: bias (tare) → range check →
-//!    rotation to the base frame → low-pass → dead-band → axis selection.
+//! 3. Process the raw wrench through the [`sensor`] pipeline: bias (tare) → tool gravity
+//!    compensation (six-axis, at the command's tip rotation) → range check → rotation to the
+//!    base frame (fixed, or through the [`wrench::SensorMount`] at the tip's rotation) →
+//!    low-pass → dead-band → axis selection.
 //! 4. Integrate the admittance model over `dt` with that force held (zero-order hold), with the
 //!    configured [`Solver`](crate::integrate::Solver) (default ode3) and `substeps`:
 //!    - [`Mode::Joint`]`(method)` integrates the joint law [`JointLaw`](crate::law::JointLaw)
 //!      of SMM, CCT or LDMM in `(θ, θ̇)`;
 //!    - [`Mode::Cic`] integrates Cartesian impedance [`CicLaw`](crate::law::CicLaw) in
-//!      `(Xₑ, Ẋₑ)` and maps the result to joints by exact inverse kinematics
-//!      ([`ik::InverseKinematics`], the one capability only this mode asks for) on the
-//!      equilibrium's branch, `θ̇ = J⁻¹ Ẋ`,
-//!      `θ̈ = J⁻¹ (Ẍ − J̇ θ̇)`.
+//!      `(Xₑ, Ẋₑ)` (on SE(3) for 6-D pose tasks, [`CicTask`](crate::law::CicTask)) and maps
+//!      the result to joints by inverse kinematics ([`ik::InverseKinematics`], the one
+//!      capability only this mode asks for: closed form for the planar arm,
+//!      [`ik::DampedLeastSquares`] seeded with the last command for any chain) on the
+//!      equilibrium's branch, `θ̇ = J⁺ Ẋ`, `θ̈ = J⁺ (Ẍ − J̇ θ̇)` (`J⁺ = J⁻¹` for a square `J`,
+//!      the minimum-norm `Jᵀ(JJᵀ)⁻¹` for a redundant arm).
+//!
+//!    The task is whatever the robot's [`SerialChain`](crate::robot::SerialChain) says: planar,
+//!    position or a 6-D pose (position and rotation, wrench `[f; m]` at the tip in base axes).
+//!    A redundant arm (`N > M`) needs null-space gains in the joint modes
+//!    ([`ControllerConfig::nullspace`], spec §9); LDMM's task motion stays exactly CIC's.
 //! 5. Saturate joint velocity and acceleration ([`Limits`]).
 //! 6. Write `q_cmd`, `qd_cmd`, `qdd_cmd` and the [`Status`] flags into the [`Output`].
 //!
 //! Whatever goes wrong inside a cycle — a NaN or out-of-range wrench, a NaN measurement,
 //! a bad `dt`, a step that would reach the singularity stop threshold, an unreachable CIC
-//! target — the cycle *holds* the last safe command and reports a `HELD_*` flag:
+//! target, inverse kinematics that does not converge — the cycle *holds* the last safe command and reports a `HELD_*` flag:
 //!
 //! - without [`Limits::max_acceleration`], the command stops at once (zero velocity and
 //!   acceleration from one cycle to the next, whatever the speed before);
@@ -67,7 +76,9 @@
 //! [`Controller::set_gains`], [`Controller::reset`] and [`Controller::tare`] (and their
 //! [`ControllerModel`] and [`ControllerState`] forms) then allocate nothing, take no lock,
 //! do no I/O and never panic on data; everything lives on the stack or inside the model and
-//! the state. One update of the 2-DOF arm costs a few hundred nanoseconds.
+//! the state. One update of the 2-DOF arm costs a few hundred nanoseconds; one of the 7-joint
+//! Panda's pose task with null space and six-axis sensing several microseconds (BENCHMARKS.md
+//! §11).
 //!
 //! ```
 //! use impmap::control::{Controller, ControllerConfig, Input, Mode, Output, SensorConfig};
@@ -110,7 +121,7 @@ pub use controller::{
     DEFAULT_GAIN_TIME_CONSTANT, DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING, IK_CHECK_TOL, MAX_SUBSTEPS,
 };
 pub use design::damping_from_ratio;
-pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};
+pub use ik::{DampedLeastSquares, Elbow, IkError, InverseKinematics, NoInverseKinematics};
 pub use limiter::{BrakeState, Limiter, Limits};
 pub use sensor::{ForcePipeline, Rejection, SensorConfig};
 pub use status::Status;
