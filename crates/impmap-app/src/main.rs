@@ -117,7 +117,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             if let Some(f) = &file {
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
             }
-            print!("{}", experiment::command(&exp, &out, started)?);
+            print!("{}", experiment::command(&exp, &out, started, quiet)?);
             Ok(verdict::EXIT_OK)
         }
         Command::Explore { dir, port } => {
@@ -153,7 +153,15 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &inputs)?;
             print!(
                 "{}",
-                experiment::replay::command(&exp, mode, &args.log, &out, args.every as usize, started)?
+                experiment::replay::command(
+                    &exp,
+                    mode,
+                    &args.log,
+                    &out,
+                    args.every as usize,
+                    started,
+                    quiet
+                )?
             );
             Ok(verdict::EXIT_OK)
         }

@@ -51,10 +51,11 @@ pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]
 ///
 /// # Errors
 /// Any write or figure error; a run that stops early is not an error (it is in the summary).
-pub fn command(exp: &Experiment, out: &Path, started: Instant) -> AppResult<String> {
+pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> AppResult<String> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let runs = run::run_experiment(exp)?;
+    let total = (exp.cycles() * exp.methods.len()) as u64;
+    let runs = crate::progress::with_bar(total, &exp.name, !quiet, |p| run::run_experiment_observed(exp, p))?;
     let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
     let x0 = runs.first().map_or([0.0; 2], |r| r.x_twin[0]);
     let stats: Vec<RunStats> = runs

@@ -107,6 +107,14 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
 /// [`AppError::Csv`] at the log's last row when it spans less than one control period; core
 /// errors only for an experiment that bypassed validation.
 pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
+    replay_observed(exp, mode, log, &mut |_| {})
+}
+
+/// The number of control cycles a replay of `log` under `exp` runs.
+///
+/// # Errors
+/// As [`replay`].
+pub fn replay_cycles(exp: &Experiment, log: &Log) -> AppResult<usize> {
     let span = log.force.times().last().copied().unwrap_or(0.0);
     let period = exp.control_period();
     let periods = (span / period * (1.0 + 1e-12)).floor();
@@ -127,7 +135,21 @@ pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
             message: format!("the log spans {span} s, less than one control period ({period} s); record at least two samples"),
         });
     }
-    let series = run_mode(exp, mode, ForceSource::Log(&log.force), cycles)?;
+    Ok(cycles)
+}
+
+/// [`replay`], calling `progress(control cycles done)` as it goes (out of [`replay_cycles`]).
+///
+/// # Errors
+/// As [`replay`].
+pub fn replay_observed(
+    exp: &Experiment,
+    mode: Mode,
+    log: &Log,
+    progress: &mut dyn FnMut(u64),
+) -> AppResult<Replay> {
+    let cycles = replay_cycles(exp, log)?;
+    let series = run_mode(exp, mode, ForceSource::Log(&log.force), cycles, progress)?;
     let x0 = series.x_twin[0];
     let stats = stats(&series, &exp.hand.direction, x0);
     Ok(Replay {
@@ -350,11 +372,15 @@ pub fn command(
     out: &Path,
     every: usize,
     started: Instant,
+    quiet: bool,
 ) -> AppResult<String> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
     let log = read_log(log_path)?;
-    let r = replay(exp, mode, &log)?;
+    let cycles = replay_cycles(exp, &log)?;
+    let r = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
+        replay_observed(exp, mode, &log, p)
+    })?;
     let path = staged.dir().join("commands.csv");
     crate::output::write_atomic_with(&path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());

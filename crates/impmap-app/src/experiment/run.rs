@@ -193,6 +193,7 @@ pub fn run_mode(
     mode: Mode,
     source: ForceSource<'_>,
     cycles: usize,
+    progress: &mut dyn FnMut(u64),
 ) -> impmap::Result<RunSeries> {
     let mut ctrl = Controller::with_inverse_kinematics(exp.controller_config(mode), exp.robot)?;
     let mut robot = robot_for(exp)?;
@@ -228,6 +229,9 @@ pub fn run_mode(
     let no_load = super::plant::NoEndEffectorLoad;
     let started = Instant::now();
     for k in 0..cycles {
+        if k % PROGRESS_EVERY == 0 {
+            progress(k as u64);
+        }
         let t = k as f64 * period;
         let state = *robot.state();
         let raw = match (&load, &mut sensor, log) {
@@ -304,8 +308,12 @@ pub fn run_mode(
         rec.status.push(status.bits());
     }
     rec.integration = started.elapsed();
+    progress(cycles as u64);
     Ok(rec)
 }
+
+/// Control cycles between two progress reports of [`run_mode`].
+const PROGRESS_EVERY: usize = 1000;
 
 /// Every method of the experiment, one after another, each with its own operator and a
 /// sensor started from the same seed.
@@ -313,14 +321,31 @@ pub fn run_mode(
 /// # Errors
 /// As [`run_mode`].
 pub fn run_experiment(exp: &Experiment) -> impmap::Result<Vec<RunSeries>> {
+    run_experiment_observed(exp, &mut |_| {})
+}
+
+/// [`run_experiment`], calling `progress(control cycles done over every run)` as it goes
+/// (the total is [`Experiment::cycles`] times the number of methods).
+///
+/// # Errors
+/// As [`run_mode`].
+pub fn run_experiment_observed(
+    exp: &Experiment,
+    progress: &mut dyn FnMut(u64),
+) -> impmap::Result<Vec<RunSeries>> {
+    let cycles = exp.cycles();
     exp.methods
         .iter()
-        .map(|&m| {
+        .enumerate()
+        .map(|(i, &m)| {
             let source = ForceSource::Operator {
                 hand: Hand::new(exp.hand),
                 sensor: ForceSensor::new(exp.sensor),
             };
-            run_mode(exp, Mode::Joint(m), source, exp.cycles())
+            let offset = (i * cycles) as u64;
+            run_mode(exp, Mode::Joint(m), source, cycles, &mut |done| {
+                progress(offset + done)
+            })
         })
         .collect()
 }
