@@ -147,22 +147,6 @@ fn timeseries_into<W: std::io::Write>(rec: &RunRecord, w: W) -> AppResult<W> {
     })
 }
 
-/// A CSV file of numbers, as bytes: the `header` row, then one row for each index of `rows`
-/// whose cells `fill` pushes (one per header column). See [`numeric_csv_into`].
-///
-/// # Errors
-/// [`AppError::Usage`] naming `name` if the CSV encoder fails (it writes to memory, so only on
-/// a defect).
-pub(crate) fn numeric_csv(
-    name: &str,
-    header: &[String],
-    rows: impl Iterator<Item = usize>,
-    capacity: usize,
-    fill: impl FnMut(usize, &mut Vec<f64>),
-) -> AppResult<Vec<u8>> {
-    numeric_csv_into(Vec::with_capacity(capacity), name, header, rows, fill)
-}
-
 /// Streams a CSV file of numbers into `w`: the `header` row, then one row for each index of
 /// `rows` whose cells `fill` pushes. Numbers are written in their shortest round-trip form
 /// (`ryu`: `0.1`, `1e-7`, `20.0`); a non-finite value is an empty cell. Memory stays flat

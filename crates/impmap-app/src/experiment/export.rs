@@ -21,8 +21,8 @@
 //! shortest round-trip form.
 
 use super::run::{mode_name, RunSeries};
-use crate::error::AppResult;
-use crate::export::numeric_csv;
+use crate::error::{AppError, AppResult};
+use crate::export::numeric_csv_into;
 
 /// Per-run column suffixes, in order.
 pub const RUN_COLUMNS: [&str; 29] = [
@@ -31,11 +31,34 @@ pub const RUN_COLUMNS: [&str; 29] = [
     "status",
 ];
 
-/// `timeseries.csv` of `runs` (each with its `[M, D, K]` per sample), every `stride` samples.
+/// Writes `timeseries.csv` of `runs` (each with its `[M, D, K]` per sample), every `stride`
+/// samples, to `path`, streamed row by row
+/// into a temporary file that is renamed into place (whole or not at all): the text is never
+/// held in memory.
 ///
 /// # Errors
-/// [`AppError::Usage`] only on an encoder defect (it writes to memory).
-pub fn timeseries_csv(runs: &[(&RunSeries, &[[[f64; 4]; 3]])], stride: usize) -> AppResult<Vec<u8>> {
+/// [`AppError::Io`] naming `path`.
+pub fn write_timeseries_csv(
+    runs: &[(&RunSeries, &[[[f64; 4]; 3]])],
+    stride: usize,
+    path: &std::path::Path,
+) -> AppResult<()> {
+    crate::output::write_atomic_with(path, ".csv", |tmp| {
+        let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
+        let w = timeseries_into(runs, stride, w)?;
+        w.into_inner().map(|_| ()).map_err(|e| AppError::Io {
+            path: path.to_path_buf(),
+            source: e.into_error(),
+        })
+    })
+}
+
+/// Streams `timeseries.csv` of `runs` into `w`.
+fn timeseries_into<W: std::io::Write>(
+    runs: &[(&RunSeries, &[[[f64; 4]; 3]])],
+    stride: usize,
+    w: W,
+) -> AppResult<W> {
     let rows = runs.iter().map(|(r, _)| r.len()).max().unwrap_or(0);
     let t: &[f64] = runs
         .iter()
@@ -50,12 +73,11 @@ pub fn timeseries_csv(runs: &[(&RunSeries, &[[[f64; 4]; 3]])], stride: usize) ->
             header.push(format!("{}_{c}", mode_name(r.mode)));
         }
     }
-    let capacity = rows / stride.max(1) * width * 14;
-    numeric_csv(
+    numeric_csv_into(
+        w,
         "timeseries.csv",
         &header,
         (0..rows).step_by(stride.max(1)),
-        capacity,
         |i, vals| {
             vals.push(t[i]);
             for (r, imp) in runs {

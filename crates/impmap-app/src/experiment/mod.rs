@@ -66,10 +66,7 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> A
     let pairs: Vec<(&RunSeries, &[[[f64; 4]; 3]])> =
         runs.iter().zip(&imps).map(|(r, i)| (r, &i[..])).collect();
     let dir = staged.dir();
-    write_atomic(
-        &dir.join("timeseries.csv"),
-        &export::timeseries_csv(&pairs, exp.output_stride())?,
-    )?;
+    export::write_timeseries_csv(&pairs, exp.output_stride(), &dir.join("timeseries.csv"))?;
     write_atomic(&dir.join("experiment.toml"), exp.toml.as_bytes())?;
     let fig_runs: Vec<figures::FigureRun<'_>> = runs
         .iter()
