@@ -123,7 +123,8 @@ pub enum ReplayPlant {
 /// Arguments of `impmap replay`.
 #[derive(Debug, clap::Args)]
 pub struct ReplayArgs {
-    /// The force log (CSV: header t,Fx,Fy; times strictly increasing; # starts a comment).
+    /// The force log (CSV with a header naming at least t, Fx and Fy; extra columns, such as a
+    /// six-axis log's Fz,Mx,My,Mz, are ignored; times strictly increasing; # starts a comment).
     #[arg(value_name = "FORCE.csv")]
     pub log: PathBuf,
     /// Controller mode.
@@ -143,6 +144,11 @@ pub struct ReplayArgs {
     /// every cycle. For long logs: a 1e7-cycle replay is 4 GB of CSV at K = 1.
     #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub every: u64,
+    /// The log's columns read as time [s], x force and y force [N], by header name (any case),
+    /// comma-separated; every other column is ignored. `--columns t,Fy,Fz` replays a six-axis
+    /// log's y and z forces as the planar arm's x and y.
+    #[arg(long, value_name = "T,X,Y", default_value = "t,Fx,Fy")]
+    pub columns: String,
 }
 
 /// The unit of joint angles on the command line.

@@ -151,6 +151,14 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 inputs.push(f);
             }
             refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &inputs)?;
+            let names: Vec<&str> = args.columns.split(',').map(str::trim).collect();
+            let columns: [&str; 3] = match names[..] {
+                [t, x, y] if !t.is_empty() && !x.is_empty() && !y.is_empty() => [t, x, y],
+                _ => return Err(error::AppError::Usage(format!(
+                    "--columns {}: expected three column names, time, x force and y force, e.g. `t,Fx,Fy`",
+                    args.columns
+                ))),
+            };
             print!(
                 "{}",
                 experiment::replay::command(
@@ -159,6 +167,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     &args.log,
                     &out,
                     args.every as usize,
+                    &columns,
                     started,
                     quiet
                 )?

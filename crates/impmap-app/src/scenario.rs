@@ -585,8 +585,10 @@ pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<Si
     Ok((solver, step, steps, output_interval, methods, threshold))
 }
 
-/// Reads a force log: a header `t,Fx,Fy`, then rows of time [s] and force [N]; times strictly
-/// increasing, every value finite. `#` starts a comment line.
+/// Reads a force log: a header naming at least the columns `t`, `Fx` and `Fy` (in any order,
+/// any case; a six-axis log `t,Fx,Fy,Fz,Mx,My,Mz` or any other extra columns are ignored),
+/// then rows of time [s] and force [N]; times strictly increasing, every used value finite.
+/// `#` starts a comment line.
 ///
 /// # Errors
 /// [`AppError::Csv`] naming `file` and the 1-based line of the first malformed row.
@@ -600,6 +602,25 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
 /// # Errors
 /// As [`read_force_csv`].
 pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, usize)> {
+    read_force_columns(text, file, &DEFAULT_LOG_COLUMNS)
+}
+
+/// The columns a force log is read from by default: time, then the force along x and y.
+pub const DEFAULT_LOG_COLUMNS: [&str; 3] = ["t", "Fx", "Fy"];
+
+/// [`read_force_rows`] with the columns to read named: `columns = [time, x force, y force]`,
+/// matched case-insensitively against the header (`replay --columns t,Fy,Fz` takes the y and z
+/// forces of a six-axis log as the planar x and y). Every other column is ignored (its cells
+/// are not read).
+///
+/// # Errors
+/// As [`read_force_csv`]; a named column that is missing from the header, or named twice,
+/// is an error on line 1.
+pub fn read_force_columns(
+    text: &str,
+    file: &str,
+    columns: &[&str; 3],
+) -> AppResult<(SampledForce<2>, usize)> {
     let csv_err = |line: u64, message: String| AppError::Csv {
         file: file.to_string(),
         line: line as usize,
@@ -616,12 +637,36 @@ pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, us
         .map_err(|e| csv_err(header_line, format!("cannot read the header: {e}")))?
         .clone();
     let names: Vec<String> = headers.iter().map(str::to_ascii_lowercase).collect();
-    if names != ["t", "fx", "fy"] {
+    let mut index = [0usize; 3];
+    for (slot, want) in index.iter_mut().zip(columns) {
+        let found: Vec<usize> = (0..names.len())
+            .filter(|&k| names[k] == want.to_ascii_lowercase())
+            .collect();
+        match found[..] {
+            [k] => *slot = k,
+            _ => {
+                let what = if found.is_empty() {
+                    "has no"
+                } else {
+                    "has more than one"
+                };
+                return Err(csv_err(
+                    1,
+                    format!(
+                        "header is `{}`, which {what} column `{want}`; expected `{}` (time [s], force [N] along x and y; other columns, such as a six-axis log's Fz,Mx,My,Mz, are ignored)",
+                        headers.iter().collect::<Vec<_>>().join(","),
+                        columns.join(","),
+                    ),
+                ));
+            }
+        }
+    }
+    if index[0] == index[1] || index[0] == index[2] || index[1] == index[2] {
         return Err(csv_err(
             1,
             format!(
-                "header is `{}`; expected `t,Fx,Fy` (time [s], force [N] along x and y)",
-                headers.iter().collect::<Vec<_>>().join(",")
+                "columns `{}` name the same column twice; name three different columns",
+                columns.join(",")
             ),
         ));
     }
@@ -646,7 +691,11 @@ pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, us
             Err(e) => {
                 let message = match e.kind() {
                     csv::ErrorKind::UnequalLengths { len, .. } => {
-                        format!("row has {len} fields; expected 3 (t,Fx,Fy)")
+                        format!(
+                            "row has {len} fields; expected {} ({})",
+                            names.len(),
+                            headers.iter().collect::<Vec<_>>().join(",")
+                        )
                     }
                     _ => format!("malformed row: {e}"),
                 };
@@ -654,7 +703,7 @@ pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, us
             }
         }
         let mut vals = [0.0; 3];
-        for (k, (v, col)) in vals.iter_mut().zip(["t", "Fx", "Fy"]).enumerate() {
+        for ((v, col), &k) in vals.iter_mut().zip(columns).zip(&index) {
             let cell = record.get(k).unwrap_or("");
             *v = match cell.parse::<f64>() {
                 Ok(x) if x.is_finite() => x,

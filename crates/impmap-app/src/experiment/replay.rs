@@ -1,7 +1,8 @@
 //! `impmap replay FORCE.csv`: a recorded raw force log through the admittance controller.
 //!
-//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]) is what a real
-//! sensor recorded. It is interpolated linearly at every control tick from its first time to
+//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]; a six-axis log
+//! `t,Fx,Fy,Fz,Mx,My,Mz` or any other extra columns are ignored, and `--columns` names the
+//! three columns to read) is what a real sensor recorded. It is interpolated linearly at every control tick from its first time to
 //! its last and fed, as the raw reading, through the controller of an experiment file (the
 //! embedded paper experiment by default: its gains, equilibrium, sensor processing and limits)
 //! and a robot — the ideal plant by default, or the file's own plant — so users can see the
@@ -20,7 +21,7 @@ use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
 use crate::provenance::{LogRecord, Provenance};
-use crate::scenario::read_force_rows;
+use crate::scenario::read_force_columns;
 use crate::summary::TimingSummary;
 use crate::table::render;
 use impmap::control::{Mode, Status};
@@ -70,6 +71,15 @@ pub struct Log {
 /// # Errors
 /// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
 pub fn read_log(path: &Path) -> AppResult<Log> {
+    read_log_columns(path, &crate::scenario::DEFAULT_LOG_COLUMNS)
+}
+
+/// [`read_log`] with the columns read as time, x force and y force named (see
+/// [`crate::scenario::read_force_columns`]); every other column is ignored.
+///
+/// # Errors
+/// As [`read_log`], and [`AppError::Csv`] on line 1 for a named column missing from the header.
+pub fn read_log_columns(path: &Path, columns: &[&str; 3]) -> AppResult<Log> {
     let bytes = std::fs::read(path).map_err(|source| AppError::Io {
         path: path.to_path_buf(),
         source,
@@ -84,7 +94,7 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
             "stream did not contain valid UTF-8",
         ),
     })?;
-    let (log, last_line) = read_force_rows(&text, &file)?;
+    let (log, last_line) = read_force_columns(&text, &file, columns)?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
     let force = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
@@ -371,12 +381,13 @@ pub fn command(
     log_path: &Path,
     out: &Path,
     every: usize,
+    columns: &[&str; 3],
     started: Instant,
     quiet: bool,
 ) -> AppResult<String> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let log = read_log(log_path)?;
+    let log = read_log_columns(log_path, columns)?;
     let cycles = replay_cycles(exp, &log)?;
     let r = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
         replay_observed(exp, mode, &log, p)

@@ -19,6 +19,7 @@ mod outputs_keep_inputs;
 mod paper_outputs;
 mod progress_bar;
 mod replay_log;
+mod replay_six_axis;
 mod results_schema;
 mod singular_run;
 mod size_caps;
