@@ -154,10 +154,12 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             let names: Vec<&str> = args.columns.split(',').map(str::trim).collect();
             let columns: [&str; 3] = match names[..] {
                 [t, x, y] if !t.is_empty() && !x.is_empty() && !y.is_empty() => [t, x, y],
-                _ => return Err(error::AppError::Usage(format!(
+                _ => {
+                    return Err(error::AppError::Usage(format!(
                     "--columns {}: expected three column names, time, x force and y force, e.g. `t,Fx,Fy`",
                     args.columns
-                ))),
+                )))
+                }
             };
             print!(
                 "{}",
@@ -166,10 +168,12 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     mode,
                     &args.log,
                     &out,
-                    args.every as usize,
-                    &columns,
+                    experiment::replay::ReplayOptions {
+                        every: args.every as usize,
+                        columns,
+                        quiet,
+                    },
                     started,
-                    quiet
                 )?
             );
             Ok(verdict::EXIT_OK)

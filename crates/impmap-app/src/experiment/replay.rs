@@ -370,6 +370,17 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
     out
 }
 
+/// How `impmap replay` reads its log and writes its rows.
+#[derive(Debug, Clone, Copy)]
+pub struct ReplayOptions<'a> {
+    /// Write every `every`-th control cycle to `commands.csv` (and the last), `≥ 1`.
+    pub every: usize,
+    /// The log's columns read as time, x force and y force (header names, any case).
+    pub columns: [&'a str; 3],
+    /// No progress bar.
+    pub quiet: bool,
+}
+
 /// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`
 /// as one set ([`Staged`]), return the terminal summary.
 ///
@@ -380,11 +391,15 @@ pub fn command(
     mode: Mode,
     log_path: &Path,
     out: &Path,
-    every: usize,
-    columns: &[&str; 3],
+    opts: ReplayOptions<'_>,
     started: Instant,
-    quiet: bool,
 ) -> AppResult<String> {
+    let ReplayOptions {
+        every,
+        columns,
+        quiet,
+    } = opts;
+    let columns = &columns;
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
     let log = read_log_columns(log_path, columns)?;
