@@ -124,7 +124,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             if let Some(f) = &file {
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
             }
-            print!("{}", experiment::command(&exp, &out, started)?);
+            print!("{}", experiment::command(&exp, &out, started, quiet)?);
             Ok(verdict::EXIT_OK)
         }
         Command::Sweep(args) => match args.action {
@@ -179,9 +179,30 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 inputs.push(f);
             }
             refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &inputs)?;
+            let names: Vec<&str> = args.columns.split(',').map(str::trim).collect();
+            let columns: [&str; 3] = match names[..] {
+                [t, x, y] if !t.is_empty() && !x.is_empty() && !y.is_empty() => [t, x, y],
+                _ => {
+                    return Err(error::AppError::Usage(format!(
+                    "--columns {}: expected three column names, time, x force and y force, e.g. `t,Fx,Fy`",
+                    args.columns
+                )))
+                }
+            };
             print!(
                 "{}",
-                experiment::replay::command(&exp, mode, &args.log, &out, args.every as usize, started)?
+                experiment::replay::command(
+                    &exp,
+                    mode,
+                    &args.log,
+                    &out,
+                    experiment::replay::ReplayOptions {
+                        every: args.every as usize,
+                        columns,
+                        quiet,
+                    },
+                    started,
+                )?
             );
             Ok(verdict::EXIT_OK)
         }

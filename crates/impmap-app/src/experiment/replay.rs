@@ -1,7 +1,8 @@
 //! `impmap replay FORCE.csv`: a recorded raw force log through the admittance controller.
 //!
-//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]) is what a real
-//! sensor recorded. It is interpolated linearly at every control tick from its first time to
+//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]; a six-axis log
+//! `t,Fx,Fy,Fz,Mx,My,Mz` or any other extra columns are ignored, and `--columns` names the
+//! three columns to read) is what a real sensor recorded. It is interpolated linearly at every control tick from its first time to
 //! its last and fed, as the raw reading, through the controller of an experiment file (the
 //! embedded paper experiment by default: its gains, equilibrium, sensor processing and limits)
 //! and a robot — the ideal plant by default, or the file's own plant — so users can see the
@@ -20,7 +21,7 @@ use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
 use crate::provenance::{LogRecord, Provenance};
-use crate::scenario::read_force_rows;
+use crate::scenario::read_force_columns;
 use crate::summary::TimingSummary;
 use crate::table::render;
 use impmap::control::{Mode, Status};
@@ -70,6 +71,15 @@ pub struct Log {
 /// # Errors
 /// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
 pub fn read_log(path: &Path) -> AppResult<Log> {
+    read_log_columns(path, &crate::scenario::DEFAULT_LOG_COLUMNS)
+}
+
+/// [`read_log`] with the columns read as time, x force and y force named (see
+/// [`crate::scenario::read_force_columns`]); every other column is ignored.
+///
+/// # Errors
+/// As [`read_log`], and [`AppError::Csv`] on line 1 for a named column missing from the header.
+pub fn read_log_columns(path: &Path, columns: &[&str; 3]) -> AppResult<Log> {
     let bytes = std::fs::read(path).map_err(|source| AppError::Io {
         path: path.to_path_buf(),
         source,
@@ -84,7 +94,7 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
             "stream did not contain valid UTF-8",
         ),
     })?;
-    let (log, last_line) = read_force_rows(&text, &file)?;
+    let (log, last_line) = read_force_columns(&text, &file, columns)?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
     let force = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
@@ -107,6 +117,14 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
 /// [`AppError::Csv`] at the log's last row when it spans less than one control period; core
 /// errors only for an experiment that bypassed validation.
 pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
+    replay_observed(exp, mode, log, &mut |_| {})
+}
+
+/// The number of control cycles a replay of `log` under `exp` runs.
+///
+/// # Errors
+/// As [`replay`].
+pub fn replay_cycles(exp: &Experiment, log: &Log) -> AppResult<usize> {
     let span = log.force.times().last().copied().unwrap_or(0.0);
     let period = exp.control_period();
     let periods = (span / period * (1.0 + 1e-12)).floor();
@@ -127,7 +145,21 @@ pub fn replay(exp: &Experiment, mode: Mode, log: &Log) -> AppResult<Replay> {
             message: format!("the log spans {span} s, less than one control period ({period} s); record at least two samples"),
         });
     }
-    let series = run_mode(exp, mode, ForceSource::Log(&log.force), cycles)?;
+    Ok(cycles)
+}
+
+/// [`replay`], calling `progress(control cycles done)` as it goes (out of [`replay_cycles`]).
+///
+/// # Errors
+/// As [`replay`].
+pub fn replay_observed(
+    exp: &Experiment,
+    mode: Mode,
+    log: &Log,
+    progress: &mut dyn FnMut(u64),
+) -> AppResult<Replay> {
+    let cycles = replay_cycles(exp, log)?;
+    let series = run_mode(exp, mode, ForceSource::Log(&log.force), cycles, progress)?;
     let x0 = series.x_twin[0];
     let stats = stats(&series, &exp.hand.direction, x0);
     Ok(Replay {
@@ -338,6 +370,17 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
     out
 }
 
+/// How `impmap replay` reads its log and writes its rows.
+#[derive(Debug, Clone, Copy)]
+pub struct ReplayOptions<'a> {
+    /// Write every `every`-th control cycle to `commands.csv` (and the last), `≥ 1`.
+    pub every: usize,
+    /// The log's columns read as time, x force and y force (header names, any case).
+    pub columns: [&'a str; 3],
+    /// No progress bar.
+    pub quiet: bool,
+}
+
 /// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`
 /// as one set ([`Staged`]), return the terminal summary.
 ///
@@ -348,13 +391,22 @@ pub fn command(
     mode: Mode,
     log_path: &Path,
     out: &Path,
-    every: usize,
+    opts: ReplayOptions<'_>,
     started: Instant,
 ) -> AppResult<String> {
+    let ReplayOptions {
+        every,
+        columns,
+        quiet,
+    } = opts;
+    let columns = &columns;
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
-    let log = read_log(log_path)?;
-    let r = replay(exp, mode, &log)?;
+    let log = read_log_columns(log_path, columns)?;
+    let cycles = replay_cycles(exp, &log)?;
+    let r = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
+        replay_observed(exp, mode, &log, p)
+    })?;
     let path = staged.dir().join("commands.csv");
     crate::output::write_atomic_with(&path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
