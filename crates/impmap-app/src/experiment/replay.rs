@@ -15,8 +15,8 @@
 
 use super::config::Experiment;
 use super::config::MAX_CYCLES;
-use super::run::{mode_label, run_mode, ForceSource, RunSeries};
-use super::summary::{experiment_input, model_step, plant_name, stats, RunStats};
+use super::run::{mode_label, run_mode, run_mode_streamed, ForceSource, RunSeries};
+use super::summary::{experiment_input, model_step, plant_name, stats, RunStats, StatsFold};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
@@ -45,10 +45,13 @@ pub const COMMAND_COLUMNS: [&str; 24] = [
 pub struct Replay {
     /// Time of the log's first sample [s]; the run's `t = 0` is there.
     pub t0: f64,
-    /// The run.
+    /// The run: every sample, or, for a streamed replay, only those not yet written (at least
+    /// the last).
     pub series: RunSeries,
-    /// Its statistics against the CIC twin.
+    /// Its statistics against the CIC twin, over every cycle.
     pub stats: RunStats,
+    /// Control cycles run.
+    pub cycles: usize,
 }
 
 /// A force log read for replay.
@@ -164,6 +167,7 @@ pub fn replay_observed(
     let stats = stats(&series, &exp.hand.direction, x0);
     Ok(Replay {
         t0: log.t0,
+        cycles: series.len().saturating_sub(1),
         series,
         stats,
     })
@@ -176,16 +180,56 @@ pub fn replay_observed(
 ///
 /// # Errors
 /// The writer's error.
-pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: W) -> std::io::Result<W> {
-    let s = &r.series;
-    let every = every.max(1);
-    let mut line = String::with_capacity(512);
-    let mut fmt = ryu::Buffer::new();
-    line.push_str(&COMMAND_COLUMNS.join(","));
-    line.push('\n');
-    out.write_all(line.as_bytes())?;
-    let n = s.len();
-    for i in (0..n).filter(|&i| i.is_multiple_of(every) || i + 1 == n) {
+pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, out: W) -> std::io::Result<W> {
+    let mut w = CommandsWriter::new(out, every, r.t0)?;
+    w.rows(&r.series, r.series.len(), true)?;
+    Ok(w.out)
+}
+
+/// `commands.csv` written a piece at a time ([`write_commands_csv`]'s bytes): the header at
+/// once, then the rows of each piece of a streamed run ([`super::run::run_mode_streamed`]),
+/// counting cycles across pieces so that every `every`-th cycle and the last are written.
+struct CommandsWriter<W: std::io::Write> {
+    out: W,
+    every: usize,
+    t0: f64,
+    /// Cycles written or skipped so far: the index of the next piece's first sample.
+    done: usize,
+    line: String,
+    fmt: ryu::Buffer,
+}
+
+impl<W: std::io::Write> CommandsWriter<W> {
+    fn new(mut out: W, every: usize, t0: f64) -> std::io::Result<Self> {
+        let mut line = COMMAND_COLUMNS.join(",");
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
+        Ok(Self {
+            out,
+            every: every.max(1),
+            t0,
+            done: 0,
+            line,
+            fmt: ryu::Buffer::new(),
+        })
+    }
+
+    /// The first `n` samples of `s`; `last` when the run ends with them (its last sample is
+    /// then written whatever `every` says).
+    fn rows(&mut self, s: &RunSeries, n: usize, last: bool) -> std::io::Result<()> {
+        for i in 0..n.min(s.len()) {
+            let g = self.done + i;
+            if !(g.is_multiple_of(self.every) || (last && i + 1 == n)) {
+                continue;
+            }
+            self.row(s, i)?;
+        }
+        self.done += n;
+        Ok(())
+    }
+
+    fn row(&mut self, s: &RunSeries, i: usize) -> std::io::Result<()> {
+        let (line, fmt) = (&mut self.line, &mut self.fmt);
         line.clear();
         let mut put = |line: &mut String, v: f64| {
             if v.is_finite() {
@@ -193,7 +237,7 @@ pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: 
             }
             line.push(',');
         };
-        put(&mut line, r.t0 + s.t[i]);
+        put(line, self.t0 + s.t[i]);
         for a in [
             s.force_raw[i],
             s.force[i],
@@ -203,12 +247,12 @@ pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: 
             s.x_cmd[i],
             s.x_twin[i],
         ] {
-            put(&mut line, a[0]);
-            put(&mut line, a[1]);
+            put(line, a[0]);
+            put(line, a[1]);
         }
         for a in [s.command_error(i), s.q[i], s.error(i)] {
-            put(&mut line, a[0]);
-            put(&mut line, a[1]);
+            put(line, a[0]);
+            put(line, a[1]);
         }
         let bits = s.status[i];
         let status = status_of(bits);
@@ -220,9 +264,64 @@ pub fn write_commands_csv<W: std::io::Write>(r: &Replay, every: usize, mut out: 
             line.push_str(name);
         }
         line.push('\n');
-        out.write_all(line.as_bytes())?;
+        self.out.write_all(line.as_bytes())
     }
-    Ok(out)
+}
+
+/// Replays `log` and streams `commands.csv` into `out` as the run goes on: memory stays flat
+/// whatever the number of cycles. Returns the replay, whose series holds only the run's last
+/// sample, and whose statistics cover every cycle.
+fn replay_streamed<W: std::io::Write>(
+    exp: &Experiment,
+    mode: Mode,
+    log: &Log,
+    every: usize,
+    out: W,
+    progress: &mut dyn FnMut(u64),
+) -> AppResult<(Replay, std::io::Result<W>)> {
+    let cycles = replay_cycles(exp, log)?;
+    let mut w = CommandsWriter::new(out, every, log.t0);
+    // The twin starts at the equilibrium: the first sample's twin position is X₀.
+    let u = exp.hand.direction;
+    let mut fold: Option<StatsFold> = None;
+    let mut handed = 0;
+    let mut take = |s: &RunSeries| {
+        let n = s.len() - 1;
+        handed += n;
+        fold.get_or_insert_with(|| StatsFold::new(&u, s.x_twin[0]))
+            .add(s, n);
+        let failed = match &mut w {
+            Ok(cw) => cw.rows(s, n, false).err(),
+            Err(_) => None,
+        };
+        if let Some(e) = failed {
+            w = Err(e);
+        }
+    };
+    let series = run_mode_streamed(
+        exp,
+        mode,
+        ForceSource::Log(&log.force),
+        cycles,
+        progress,
+        &mut take,
+    )?;
+    let mut fold = fold.unwrap_or_else(|| StatsFold::new(&u, series.x_twin[0]));
+    fold.add(&series, series.len());
+    let written = w.and_then(|mut w| {
+        w.rows(&series, series.len(), true)?;
+        Ok(w.out)
+    });
+    let stats = fold.finish(&series);
+    Ok((
+        Replay {
+            t0: log.t0,
+            cycles: handed + series.len().saturating_sub(1),
+            series,
+            stats,
+        },
+        written,
+    ))
 }
 
 /// The status with the given bits.
@@ -314,7 +413,7 @@ pub fn build_summary(exp: &Experiment, r: &Replay, log: &Log, total: f64) -> Rep
         solver: exp.controller.solver.name().to_string(),
         step: model_step(exp),
         control_period: exp.control_period(),
-        cycles: last,
+        cycles: r.cycles,
         t_start: r.t0,
         t_end: r.t0 + r.series.t[last],
         final_q_cmd: r.series.q_cmd[last],
@@ -334,7 +433,7 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
     let last = r.series.len() - 1;
     let mut out = format!(
         "replay of {log_file}: {} cycles of {} s from t = {} s through {} ({} plant)\n\n",
-        last,
+        r.cycles,
         exp.control_period(),
         r.t0,
         mode_label(r.series.mode),
@@ -404,13 +503,15 @@ pub fn command(
     let staged = Staged::new(out)?;
     let log = read_log_columns(log_path, columns)?;
     let cycles = replay_cycles(exp, &log)?;
-    let r = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
-        replay_observed(exp, mode, &log, p)
-    })?;
     let path = staged.dir().join("commands.csv");
+    let mut r = None;
     crate::output::write_atomic_with(&path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
-        write_commands_csv(&r, every, w)
+        let (replay, written) = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
+            replay_streamed(exp, mode, &log, every, w, p)
+        })?;
+        r = Some(replay);
+        written
             .and_then(|w| w.into_inner().map_err(std::io::IntoInnerError::into_error))
             .map(|_| ())
             .map_err(|source| AppError::Io {
@@ -418,6 +519,11 @@ pub fn command(
                 source,
             })
     })?;
+    let Some(r) = r else {
+        return Err(AppError::Usage(
+            "replay: the run produced no result (a defect)".into(),
+        ));
+    };
     let value = build_summary(exp, &r, &log, started.elapsed().as_secs_f64()).to_json();
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
@@ -427,4 +533,82 @@ pub fn command(
         summary_table(exp, &r, &log.file)
             + &format!("wrote {} (commands.csv, summary.json)\n", out.display()),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    //! The streamed replay writes the bytes and statistics of the whole-run replay while
+    //! holding one chunk at a time.
+
+    use super::*;
+    use crate::experiment::run::STREAM_CHUNK;
+    use impmap::mapping::Method;
+
+    fn log() -> Log {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/example-push.csv");
+        read_log(&p).unwrap()
+    }
+
+    #[test]
+    fn streamed_commands_and_statistics_equal_the_whole_runs() {
+        let exp = Experiment::paper().unwrap();
+        let log = log();
+        let cycles = replay_cycles(&exp, &log).unwrap();
+        assert!(
+            cycles > 2 * STREAM_CHUNK,
+            "the log spans several chunks: {cycles} cycles"
+        );
+        for mode in [Mode::Joint(Method::Ldmm), Mode::Joint(Method::Smm), Mode::Cic] {
+            let whole = replay(&exp, mode, &log).unwrap();
+            for every in [1, 7, cycles + 5] {
+                let expected = write_commands_csv(&whole, every, Vec::new()).unwrap();
+                let (r, written) = replay_streamed(&exp, mode, &log, every, Vec::new(), &mut |_| {}).unwrap();
+                let bytes = written.unwrap();
+                assert!(
+                    bytes == expected,
+                    "{mode:?}, every {every}: the streamed file differs"
+                );
+                assert!(
+                    r.series.len() <= STREAM_CHUNK + 1,
+                    "{} samples held",
+                    r.series.len()
+                );
+                let (a, b) = (&r.stats, &whole.stats);
+                assert_eq!(
+                    (
+                        a.max_error_norm,
+                        a.final_error_norm,
+                        a.twin_peak_displacement,
+                        a.peak_force
+                    ),
+                    (
+                        b.max_error_norm,
+                        b.final_error_norm,
+                        b.twin_peak_displacement,
+                        b.peak_force
+                    )
+                );
+                assert_eq!(
+                    (
+                        a.max_tracking_error,
+                        a.min_singularity_measure,
+                        a.max_push_displacement
+                    ),
+                    (
+                        b.max_tracking_error,
+                        b.min_singularity_measure,
+                        b.max_push_displacement
+                    )
+                );
+                assert_eq!(
+                    (a.held_cycles, a.limited_cycles),
+                    (b.held_cycles, b.limited_cycles)
+                );
+                assert_eq!((r.cycles, whole.cycles), (cycles, cycles));
+                let last = whole.series.len() - 1;
+                assert_eq!(r.series.q_cmd.last(), Some(&whole.series.q_cmd[last]));
+                assert_eq!(r.series.t.last(), Some(&whole.series.t[last]));
+            }
+        }
+    }
 }

@@ -118,6 +118,34 @@ impl RunSeries {
         self.t.len()
     }
 
+    /// Whether the series holds no sample.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Drops every sample but the last (the counters, failure and first hold stay): what a
+    /// streamed run keeps after handing its samples on ([`run_mode_streamed`]).
+    pub fn keep_last(&mut self) {
+        fn last<T>(v: &mut Vec<T>) {
+            let n = v.len();
+            if n > 1 {
+                v.drain(..n - 1);
+            }
+        }
+        last(&mut self.t);
+        last(&mut self.force_raw);
+        last(&mut self.force);
+        last(&mut self.q_cmd);
+        last(&mut self.qd_cmd);
+        last(&mut self.qdd_cmd);
+        last(&mut self.q);
+        last(&mut self.x);
+        last(&mut self.x_cmd);
+        last(&mut self.x_twin);
+        last(&mut self.status);
+    }
+
     /// Actual error against the twin, `X(θ) − X_twin` [m], at sample `i`.
     #[must_use]
     pub fn error(&self, i: usize) -> [f64; 2] {
@@ -195,9 +223,48 @@ pub fn run_mode(
     cycles: usize,
     progress: &mut dyn FnMut(u64),
 ) -> impmap::Result<RunSeries> {
+    run_mode_with(exp, mode, source, cycles, progress, None)
+}
+
+/// Samples a streamed run holds before it hands them on.
+pub const STREAM_CHUNK: usize = 4096;
+
+/// [`run_mode`] with memory that stays flat whatever the number of cycles: every
+/// [`STREAM_CHUNK`] samples, `take(series)` is handed the series, whose samples but the last
+/// it consumes (writes, folds into statistics); the series then keeps only its last sample.
+/// The returned series holds the samples not handed on yet (at least the last), and the
+/// run's counters; its `integration` excludes the time spent in `take`.
+///
+/// # Errors
+/// As [`run_mode`].
+pub fn run_mode_streamed(
+    exp: &Experiment,
+    mode: Mode,
+    source: ForceSource<'_>,
+    cycles: usize,
+    progress: &mut dyn FnMut(u64),
+    take: &mut dyn FnMut(&RunSeries),
+) -> impmap::Result<RunSeries> {
+    run_mode_with(exp, mode, source, cycles, progress, Some(take))
+}
+
+fn run_mode_with(
+    exp: &Experiment,
+    mode: Mode,
+    source: ForceSource<'_>,
+    cycles: usize,
+    progress: &mut dyn FnMut(u64),
+    mut take: Option<&mut dyn FnMut(&RunSeries)>,
+) -> impmap::Result<RunSeries> {
+    let mut handing = Duration::ZERO;
     let mut ctrl = Controller::with_inverse_kinematics(exp.controller_config(mode), exp.robot)?;
     let mut robot = robot_for(exp)?;
-    let mut rec = RunSeries::with_capacity(mode, cycles + 1);
+    let capacity = if take.is_some() {
+        STREAM_CHUNK + 1
+    } else {
+        cycles + 1
+    };
+    let mut rec = RunSeries::with_capacity(mode, capacity);
     let period = exp.control_period();
     let solver = exp.controller.solver;
     let substeps = exp.controller.substeps;
@@ -306,8 +373,16 @@ pub fn run_mode(
         rec.x_cmd.push(pair(&out.x_cmd));
         rec.x_twin.push(pair(&exp.robot.task_compose(&x0, &twin.pos)));
         rec.status.push(status.bits());
+        if let Some(take) = take.as_mut() {
+            if rec.len() > STREAM_CHUNK {
+                let t_hand = Instant::now();
+                take(&rec);
+                rec.keep_last();
+                handing += t_hand.elapsed();
+            }
+        }
     }
-    rec.integration = started.elapsed();
+    rec.integration = started.elapsed().saturating_sub(handing);
     progress(cycles as u64);
     Ok(rec)
 }

@@ -86,65 +86,106 @@ fn norm(a: [f64; 2]) -> f64 {
 /// The statistics of `run`, with push direction `u` (unit) and equilibrium `x0` [m].
 #[must_use]
 pub fn stats(run: &RunSeries, u: &Vector<2>, x0: [f64; 2]) -> RunStats {
-    let n = [-u[1], u[0]];
-    let mut s = RunStats {
-        max_error_norm: 0.0,
-        max_error_x: 0.0,
-        max_error_y: 0.0,
-        final_error_norm: 0.0,
-        twin_peak_displacement: 0.0,
-        min_singularity_measure: f64::INFINITY,
-        max_command_error_norm: 0.0,
-        max_command_error_x: 0.0,
-        max_command_error_y: 0.0,
-        max_off_axis_drift: 0.0,
-        max_push_displacement: 0.0,
-        peak_force: 0.0,
-        peak_raw_force: 0.0,
-        max_tracking_error: 0.0,
-        held_cycles: run.held_cycles,
-        limited_cycles: run.limited_cycles,
-        torque_saturated_periods: run.torque_saturated_periods,
-        first_hold: run.first_hold.map(|(time, flags)| HoldRecord {
-            time,
-            flags: flags.names().map(str::to_string).collect(),
-        }),
-        failure: run.failure.clone(),
-        integration_seconds: run.integration.as_secs_f64(),
-    };
-    // NaN-propagating maximum: a non-finite value makes the statistic non-finite.
-    let up = |m: &mut f64, v: f64| {
-        if v.is_nan() || v > *m {
-            *m = v;
+    let mut fold = StatsFold::new(u, x0);
+    fold.add(run, run.len());
+    fold.finish(run)
+}
+
+/// [`stats`] over a run handed on in pieces ([`super::run::run_mode_streamed`]): each piece's
+/// samples are added in order, and the run's counters are read at the end.
+#[derive(Debug, Clone)]
+pub struct StatsFold {
+    s: RunStats,
+    u: [f64; 2],
+    x0: [f64; 2],
+}
+
+impl StatsFold {
+    /// No sample yet; push direction `u` (unit) and equilibrium `x0` [m].
+    #[must_use]
+    pub fn new(u: &Vector<2>, x0: [f64; 2]) -> Self {
+        Self {
+            s: RunStats {
+                max_error_norm: 0.0,
+                max_error_x: 0.0,
+                max_error_y: 0.0,
+                final_error_norm: 0.0,
+                twin_peak_displacement: 0.0,
+                min_singularity_measure: f64::INFINITY,
+                max_command_error_norm: 0.0,
+                max_command_error_x: 0.0,
+                max_command_error_y: 0.0,
+                max_off_axis_drift: 0.0,
+                max_push_displacement: 0.0,
+                peak_force: 0.0,
+                peak_raw_force: 0.0,
+                max_tracking_error: 0.0,
+                held_cycles: 0,
+                limited_cycles: 0,
+                torque_saturated_periods: 0,
+                first_hold: None,
+                failure: None,
+                integration_seconds: 0.0,
+            },
+            u: [u[0], u[1]],
+            x0,
         }
-    };
-    for i in 0..run.len() {
-        let e = run.error(i);
-        up(&mut s.max_error_norm, norm(e));
-        up(&mut s.max_error_x, e[0].abs());
-        up(&mut s.max_error_y, e[1].abs());
-        let c = run.command_error(i);
-        up(&mut s.max_command_error_norm, norm(c));
-        up(&mut s.max_command_error_x, c[0].abs());
-        up(&mut s.max_command_error_y, c[1].abs());
-        let d = deviation(run.x[i], x0);
-        up(&mut s.max_off_axis_drift, (n[0] * d[0] + n[1] * d[1]).abs());
-        up(&mut s.max_push_displacement, u[0] * d[0] + u[1] * d[1]);
-        up(&mut s.peak_force, norm(run.force[i]));
-        up(&mut s.peak_raw_force, norm(run.force_raw[i]));
-        for j in 0..2 {
-            up(&mut s.max_tracking_error, (run.q_cmd[i][j] - run.q[i][j]).abs());
-        }
-        let w = deviation(run.x_twin[i], x0);
-        up(&mut s.twin_peak_displacement, norm(w));
-        // |det J| / (l₁ l₂) of the planar 2R arm.
-        let sing = run.q[i][1].sin().abs();
-        if sing.is_nan() || sing < s.min_singularity_measure {
-            s.min_singularity_measure = sing;
-        }
-        s.final_error_norm = norm(e);
     }
-    s
+
+    /// Adds the first `rows` samples of `run`.
+    pub fn add(&mut self, run: &RunSeries, rows: usize) {
+        let (u, x0, s) = (self.u, self.x0, &mut self.s);
+        let n = [-u[1], u[0]];
+        // NaN-propagating maximum: a non-finite value makes the statistic non-finite.
+        let up = |m: &mut f64, v: f64| {
+            if v.is_nan() || v > *m {
+                *m = v;
+            }
+        };
+        for i in 0..rows.min(run.len()) {
+            let e = run.error(i);
+            up(&mut s.max_error_norm, norm(e));
+            up(&mut s.max_error_x, e[0].abs());
+            up(&mut s.max_error_y, e[1].abs());
+            let c = run.command_error(i);
+            up(&mut s.max_command_error_norm, norm(c));
+            up(&mut s.max_command_error_x, c[0].abs());
+            up(&mut s.max_command_error_y, c[1].abs());
+            let d = deviation(run.x[i], x0);
+            up(&mut s.max_off_axis_drift, (n[0] * d[0] + n[1] * d[1]).abs());
+            up(&mut s.max_push_displacement, u[0] * d[0] + u[1] * d[1]);
+            up(&mut s.peak_force, norm(run.force[i]));
+            up(&mut s.peak_raw_force, norm(run.force_raw[i]));
+            for j in 0..2 {
+                up(&mut s.max_tracking_error, (run.q_cmd[i][j] - run.q[i][j]).abs());
+            }
+            let w = deviation(run.x_twin[i], x0);
+            up(&mut s.twin_peak_displacement, norm(w));
+            // |det J| / (l₁ l₂) of the planar 2R arm.
+            let sing = run.q[i][1].sin().abs();
+            if sing.is_nan() || sing < s.min_singularity_measure {
+                s.min_singularity_measure = sing;
+            }
+            s.final_error_norm = norm(e);
+        }
+    }
+
+    /// The statistics, with the counters, first hold, failure and wall time of `run`.
+    #[must_use]
+    pub fn finish(self, run: &RunSeries) -> RunStats {
+        RunStats {
+            held_cycles: run.held_cycles,
+            limited_cycles: run.limited_cycles,
+            torque_saturated_periods: run.torque_saturated_periods,
+            first_hold: run.first_hold.map(|(time, flags)| HoldRecord {
+                time,
+                flags: flags.names().map(str::to_string).collect(),
+            }),
+            failure: run.failure.clone(),
+            integration_seconds: run.integration.as_secs_f64(),
+            ..self.s
+        }
+    }
 }
 
 /// Name of a position law as in experiment files.

@@ -190,6 +190,9 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     let mine: Vec<usize> = (0..cells.len())
         .filter(|i| i % shard_of.1 == shard_of.0)
         .collect();
+    // Signals are handled cooperatively from the moment the output folder is staged, so an
+    // interruption always leaves the partial results (possibly of no cell) and a clean exit.
+    let interrupt = CooperativeInterrupt::new();
     let staged = Staged::new(&opts.out)?;
     let partial_path = opts.out.join(table::PARTIAL_FILE);
     let preamble = table::partial_preamble(&sha, shard_of);
@@ -219,7 +222,6 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     }
     let pool = run::pool(opts.threads)?;
     let threads = pool.current_num_threads();
-    let interrupt = CooperativeInterrupt::new();
     let bar = crate::progress::Progress::cells(mine.len() as u64, &sweep.name, !opts.quiet);
     bar.set(resumed as u64);
     let run_started = Instant::now();

@@ -288,8 +288,21 @@ fn ctrl_c_keeps_the_finished_cells() {
         .spawn()
         .unwrap();
     let partial = dir.path().join("part").join("sweep.partial.csv");
-    // Wait for the first checkpoint-free cells to run, then interrupt.
-    std::thread::sleep(std::time::Duration::from_millis(700));
+    // Wait until the run has started (its staging folder exists: the file is read and the
+    // cells are about to run), however loaded the machine, then let a cell get under way and
+    // interrupt.
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(60)
+        && !std::fs::read_dir(dir.path()).unwrap().any(|e| {
+            e.unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".impmap-staging")
+        })
+    {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
     let pid = child.id().to_string();
     let k = std::process::Command::new("kill")
         .args(["-INT", &pid])
