@@ -324,7 +324,7 @@ impl<const N: usize> Chain<N> {
     }
 
     /// The first joint's origin `o₁` (base frame, fixed whatever the configuration) and the
-    /// radius `R` [m] of a ball about it that holds the tip in every configuration:
+    /// radius `R` \[m\] of a ball about it that holds the tip in every configuration:
     /// `R = Σᵢ |oᵢ₊₁ − oᵢ| + |p − o_N|` at `θ = 0`, each segment's length being constant for a
     /// revolute joint (it turns about an axis through `oᵢ`) and growing by at most the joint's
     /// largest travel `max(|lower|, |upper|)` for a prismatic one. `None` when a prismatic
@@ -357,7 +357,7 @@ impl<const N: usize> Chain<N> {
         r.is_finite().then_some((fr.o[0], r))
     }
 
-    /// Whether the tip position `p` [m] can be reached: `Some(false)` when it lies outside the
+    /// Whether the tip position `p` \[m\] can be reached: `Some(false)` when it lies outside the
     /// ball of [`Chain::reach`] (with a relative tolerance of 1e-12), `None` otherwise.
     #[must_use]
     pub fn position_reachable(&self, p: &Vector<3>) -> Option<bool> {

@@ -205,7 +205,7 @@ where
         self.cic_peak_rotation
     }
 
-    /// When the CIC reference first left the robot's reachable workspace [s]
+    /// When the CIC reference first left the robot's reachable workspace \[s\]
     /// ([`SerialChain::reachable`] of its pose), if it did: no joint configuration can follow
     /// it from then on, which [`Failure::reason`] tells a model's failure.
     #[must_use]
