@@ -183,7 +183,7 @@ pub(crate) fn numeric_csv_into<W: std::io::Write>(
 }
 
 /// A CSV writer of numbers, one row at a time ([`numeric_csv_into`]'s format).
-struct NumericCsv<W: std::io::Write> {
+pub(crate) struct NumericCsv<W: std::io::Write> {
     w: csv::Writer<W>,
     name: String,
     vals: Vec<f64>,
@@ -192,7 +192,7 @@ struct NumericCsv<W: std::io::Write> {
 
 impl<W: std::io::Write> NumericCsv<W> {
     /// Writes `header` into `w`.
-    fn new(w: W, name: &str, header: &[String]) -> AppResult<Self> {
+    pub(crate) fn new(w: W, name: &str, header: &[String]) -> AppResult<Self> {
         let mut w = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(w);
         w.write_record(header).map_err(|e| Self::error(name, &e))?;
         Ok(Self {
@@ -208,7 +208,7 @@ impl<W: std::io::Write> NumericCsv<W> {
     }
 
     /// Writes one row, whose cells `fill` pushes.
-    fn row(&mut self, fill: impl FnOnce(&mut Vec<f64>)) -> AppResult<()> {
+    pub(crate) fn row(&mut self, fill: impl FnOnce(&mut Vec<f64>)) -> AppResult<()> {
         self.vals.clear();
         fill(&mut self.vals);
         for v in &self.vals {
@@ -227,7 +227,7 @@ impl<W: std::io::Write> NumericCsv<W> {
     }
 
     /// Flushes and returns the inner writer.
-    fn finish(self) -> AppResult<W> {
+    pub(crate) fn finish(self) -> AppResult<W> {
         let name = self.name;
         self.w.into_inner().map_err(|e| Self::error(&name, &e))
     }

@@ -34,6 +34,9 @@ pub mod verdict;
 
 pub use error::{AppError, AppResult};
 
+#[cfg(test)]
+pub(crate) mod test_heap;
+
 use chain::scenario::ChainScenario;
 use scenario::Scenario;
 use std::path::Path;

@@ -413,11 +413,16 @@ pub(crate) fn strip_xml_prolog(svg: &str) -> &str {
 
 /// `"; the figures show every k-th"` when the record was thinned for the figures, else nothing.
 pub(crate) fn thinned(rec: &RunRecord) -> String {
-    if rec.every > 1 {
+    thinned_text(rec.every, rec.len())
+}
+
+/// `"; the figures show every k-th of them (n points), timeseries.csv has all"` when `every`
+/// is above 1, else nothing.
+pub(crate) fn thinned_text(every: usize, points: usize) -> String {
+    if every > 1 {
         format!(
-            "; the figures show every {} of them ({} points), timeseries.csv has all",
-            ordinal(rec.every),
-            rec.len()
+            "; the figures show every {} of them ({points} points), timeseries.csv has all",
+            ordinal(every),
         )
     } else {
         String::new()

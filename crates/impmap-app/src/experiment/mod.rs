@@ -7,6 +7,7 @@
 //! | [`plant`] | the arm under its position controller and the hand's force |
 //! | [`config`] | experiment files: parsing, located errors, the validated [`config::Experiment`] |
 //! | [`run`] | one run: sensor → controller → robot, beside its CIC twin |
+//! | [`stream`] | every method run and written as it goes: flat memory, thinned figures |
 //! | [`summary`] | statistics and `summary.json` |
 //! | [`export`], [`figures`], [`report`] | `timeseries.csv`, the figures, `report.html` |
 //! | [`replay`] | `impmap replay`: a recorded force log through the controller |
@@ -19,6 +20,7 @@ pub mod plant;
 pub mod replay;
 pub mod report;
 pub mod run;
+pub mod stream;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
@@ -55,18 +57,15 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> A
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
     let total = (exp.cycles() * exp.methods.len()) as u64;
-    let runs = crate::progress::with_bar(total, &exp.name, !quiet, |p| run::run_experiment_observed(exp, p))?;
-    let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
-    let x0 = runs.first().map_or([0.0; 2], |r| r.x_twin[0]);
-    let stats: Vec<RunStats> = runs
-        .iter()
-        .map(|r| summary::stats(r, &exp.hand.direction, x0))
-        .collect();
-    let imps = impedances(exp, &runs);
-    let pairs: Vec<(&RunSeries, &[[[f64; 4]; 3]])> =
-        runs.iter().zip(&imps).map(|(r, i)| (r, &i[..])).collect();
     let dir = staged.dir();
-    export::write_timeseries_csv(&pairs, exp.output_stride(), &dir.join("timeseries.csv"))?;
+    let streamed = crate::progress::with_bar(total, &exp.name, !quiet, |p| {
+        stream::run_and_write(exp, &dir.join("timeseries.csv"), p)
+    })?;
+    let every = streamed.first().map_or(1, |r| r.every);
+    let (runs, stats): (Vec<RunSeries>, Vec<RunStats>) =
+        streamed.into_iter().map(|r| (r.series, r.stats)).unzip();
+    let integration: f64 = runs.iter().map(|r| r.integration.as_secs_f64()).sum();
+    let imps = impedances(exp, &runs);
     write_atomic(&dir.join("experiment.toml"), exp.toml.as_bytes())?;
     let fig_runs: Vec<figures::FigureRun<'_>> = runs
         .iter()
@@ -99,7 +98,15 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> A
     let mut json = serde_json::to_vec_pretty(&summary.to_json())
         .map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');
-    report::write_report(exp, &runs, &summary, &figs, &String::from_utf8_lossy(&json), dir)?;
+    report::write_report(
+        exp,
+        &runs,
+        &summary,
+        &figs,
+        &String::from_utf8_lossy(&json),
+        every,
+        dir,
+    )?;
     write_atomic(&dir.join("summary.json"), &json)?;
     staged.commit()?;
     let mut text = summary_table(exp, &runs, &stats, integration, started.elapsed().as_secs_f64());

@@ -15,7 +15,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Writes `report.html` into `dir`, atomically: the tables from the typed `summary`, and
-/// `summary_json` (the text of `summary.json`) verbatim at the end.
+/// `summary_json` (the text of `summary.json`) verbatim at the end; `every` is the runs'
+/// thinning for the figures ([`super::stream::StreamedRun::every`]).
 ///
 /// # Errors
 /// [`AppError::Io`] when a figure cannot be read or the report cannot be written.
@@ -25,10 +26,25 @@ pub fn write_report(
     summary: &ExperimentSummary,
     figures: &[Figure],
     summary_json: &str,
+    every: usize,
     dir: &Path,
 ) -> AppResult<()> {
     let svgs = read_svgs(figures)?;
-    let html = render(exp, runs, summary, figures, &svgs, summary_json);
+    let mut html = render(exp, runs, summary, figures, &svgs, summary_json);
+    if every > 1 {
+        let points = runs.iter().map(RunSeries::len).max().unwrap_or(0);
+        let note = format!(
+            "<p>Each run has {} samples, one per control cycle{}; the statistics cover every cycle.</p>\n",
+            exp.cycles() + 1,
+            crate::report::thinned_text(every, points).replace(
+                "timeseries.csv has all",
+                "timeseries.csv has a row every output interval"
+            ),
+        );
+        if let Some(at) = html.find("<p>Each method runs separately") {
+            html.insert_str(at, &note);
+        }
+    }
     write_atomic(&dir.join(REPORT_FILE), html.as_bytes())
 }
 

@@ -146,6 +146,39 @@ impl RunSeries {
         last(&mut self.status);
     }
 
+    /// Appends sample `i` of `other` (a run of the same mode) to this series; the counters,
+    /// failure and first hold are left as they are. What a streamed run keeps for its figures.
+    pub fn push_sample_of(&mut self, other: &RunSeries, i: usize) {
+        self.t.push(other.t[i]);
+        self.force_raw.push(other.force_raw[i]);
+        self.force.push(other.force[i]);
+        self.q_cmd.push(other.q_cmd[i]);
+        self.qd_cmd.push(other.qd_cmd[i]);
+        self.qdd_cmd.push(other.qdd_cmd[i]);
+        self.q.push(other.q[i]);
+        self.x.push(other.x[i]);
+        self.x_cmd.push(other.x_cmd[i]);
+        self.x_twin.push(other.x_twin[i]);
+        self.status.push(other.status[i]);
+    }
+
+    /// An empty series of `mode` with room for `n` samples and no counters.
+    #[must_use]
+    pub fn empty(mode: Mode, n: usize) -> Self {
+        Self::with_capacity(mode, n)
+    }
+
+    /// Takes the counters, failure, first hold and integration time of `run` (the samples
+    /// are left as they are).
+    pub fn take_counters_of(&mut self, run: &RunSeries) {
+        self.failure.clone_from(&run.failure);
+        self.first_hold = run.first_hold;
+        self.held_cycles = run.held_cycles;
+        self.limited_cycles = run.limited_cycles;
+        self.torque_saturated_periods = run.torque_saturated_periods;
+        self.integration = run.integration;
+    }
+
     /// Actual error against the twin, `X(θ) − X_twin` [m], at sample `i`.
     #[must_use]
     pub fn error(&self, i: usize) -> [f64; 2] {
