@@ -198,15 +198,44 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         kin: &mut KinematicState<N, M, P>,
     ) -> Result<Vector<N>> {
         robot.kinematic_state_into(q, qd, f, kin);
-        // The law asks only whether the measure is below its threshold, or, for a redundant
-        // arm, below the band where the pseudo-inverse is damped: above that a bound will do.
-        let floor = if N > M {
+        let measure = robot.singularity_measure_above(&kin.j, self.measure_floor());
+        self.acceleration_from_kinematics(robot, gains, q, qd, f, kin, measure)
+    }
+
+    /// [`JointLawParams::evaluate`] for a solver stage, whose kinematic state is thrown away:
+    /// `K_g` is computed only for CCT, the one method that reads it. The same `θ̈`, bit for bit.
+    #[inline(always)]
+    pub(crate) fn evaluate_stage<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+    ) -> Result<Vector<N>>
+    where
+        P: crate::robot::TaskPose<M>,
+    {
+        let mut kin = KinematicState::default();
+        if self.method == Method::Cct {
+            robot.kinematic_state_into(q, qd, f, &mut kin);
+        } else {
+            robot.kinematic_state_without_kg_into(q, qd, &mut kin);
+        }
+        let measure = robot.singularity_measure_above(&kin.j, self.measure_floor());
+        self.acceleration_from_kinematics(robot, gains, q, qd, f, &kin, measure)
+    }
+
+    /// The floor of this law's singularity measure ([`SerialChain::singularity_measure_above`]):
+    /// the law asks only whether the measure is below its threshold, or, for a redundant arm,
+    /// below the band where the pseudo-inverse is damped; above that a bound will do.
+    #[inline(always)]
+    pub(crate) fn measure_floor(&self) -> f64 {
+        if N > M {
             10.0 * self.threshold
         } else {
             self.threshold
-        };
-        let measure = robot.singularity_measure_above(&kin.j, floor);
-        self.acceleration_from_kinematics(robot, gains, q, qd, f, kin, measure)
+        }
     }
 
     /// `θ̈` [rad/s²] from kinematics `kin` already evaluated at `(q, qd, f)` and the
@@ -228,41 +257,158 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
-        // A NaN measure counts as singular.
+        let mut prepared = Prepared::default();
+        self.prepare_from_kinematics(robot, gains, q, qd, kin, measure, &mut prepared);
+        let extra = if self.method == Method::Cct {
+            kin.k_g * (q - self.q0)
+        } else {
+            Vector::<N>::zeros()
+        };
+        prepared.finish(f, &extra)
+    }
+
+    /// Everything of [`JointLawParams::acceleration_from_kinematics`] that does not depend on
+    /// the force, at `(q, qd)` with the kinematic state `kin` (whose `K_g` is not read) and
+    /// singularity measure `measure`, into `out`; [`Prepared::finish`] completes it for a
+    /// force. The two together compute exactly what one evaluation computes, operation for
+    /// operation, so reusing a prepared state for another force changes no bit.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn prepare_from_kinematics<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        kin: &KinematicState<N, M, P>,
+        measure: f64,
+        out: &mut Prepared<N, M>,
+    ) {
+        out.error = None;
         if measure.is_nan() || measure <= self.threshold {
-            return Err(Error::Singular {
+            out.error = Some(Error::Singular {
                 measure,
                 threshold: self.threshold,
             });
+            return;
         }
         let (m, d, k) = (gains.mass(), gains.damping(), gains.stiffness());
         let j = &kin.j;
         let xd = j * qd;
-        let mut w = f - d * xd;
-        let mut extra = Vector::<N>::zeros();
-        match self.method {
-            Method::Smm => w -= k * (j * (q - self.q0)),
-            Method::Cct => {
-                let qe = q - self.q0;
-                w -= k * (j * qe);
-                extra = kin.k_g * qe;
-            }
-            Method::Ldmm => w -= m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
-        }
-        let mut tau = j.tr_mul(&w) - extra;
+        out.j = *j;
+        out.damping_term = d * xd;
+        out.method_term = match self.method {
+            Method::Smm | Method::Cct => k * (j * (q - self.q0)),
+            Method::Ldmm => m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
+        };
         let mut m_theta = j.tr_mul(&(m * j));
-        // `N > M` is known at compile time: square tasks (the planar arm) pay nothing here.
+        out.nullspace_term = None;
         if let (true, Some(ns)) = (N > M, &self.nullspace) {
-            // Spec §9: Pᵀ M_n P on the mass, −Pᵀ(D_n P θ̇ + K_n P (θ − θ₀)) on the torque; the
-            // pseudo-inverse is damped only within ten thresholds of a singularity.
             let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
             let lambda2 = nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale);
-            let p = nullspace::projector(j, lambda2)?;
+            let p = match nullspace::projector(j, lambda2) {
+                Ok(p) => p,
+                Err(e) => {
+                    out.error = Some(e);
+                    return;
+                }
+            };
             let pt = p.transpose();
             m_theta += pt * ns.mass() * p;
-            tau -= pt * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0)));
+            out.nullspace_term = Some(pt * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0))));
         }
-        let qdd = solve_mass(&m_theta, &tau).ok_or(Error::SingularMass)?;
+        out.mass = MassSolve::new(m_theta);
+    }
+}
+
+/// How `M_θ θ̈ = τ` is solved: by the Cholesky factor of `M_θ`, or, where `M_θ` is not
+/// positive definite, by its inverse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum MassSolve<const N: usize> {
+    /// The lower Cholesky factor `L` of `M_θ = L Lᵀ`.
+    Cholesky(Matrix<N, N>),
+    /// `M_θ⁻¹`.
+    Inverse(Matrix<N, N>),
+    /// `M_θ` is singular.
+    Singular,
+    /// The 2×2 `M_θ` itself, solved in closed form.
+    TwoByTwo(Matrix<N, N>),
+}
+
+impl<const N: usize> MassSolve<N> {
+    #[inline(always)]
+    fn new(m_theta: Matrix<N, N>) -> Self {
+        if N == 2 {
+            return MassSolve::TwoByTwo(m_theta);
+        }
+        match m_theta.cholesky() {
+            Some(c) => MassSolve::Cholesky(c.unpack()),
+            None => m_theta
+                .try_inverse()
+                .map_or(MassSolve::Singular, MassSolve::Inverse),
+        }
+    }
+
+    #[inline(always)]
+    fn solve(&self, tau: &Vector<N>) -> Option<Vector<N>> {
+        match self {
+            MassSolve::TwoByTwo(m) => solve_mass(m, tau),
+            MassSolve::Cholesky(l) => Some(nalgebra::linalg::Cholesky::pack_dirty(*l).solve(tau)),
+            MassSolve::Inverse(inv) => Some(inv * tau),
+            MassSolve::Singular => None,
+        }
+    }
+}
+
+/// The force-independent part of one joint-law evaluation at a state `(θ, θ̇)`
+/// ([`JointLawParams::prepare_from_kinematics`]): `J`, `D_x J θ̇`, the method's own task-space
+/// term, the null-space torque and the solver of `M_θ`; or the error the evaluation stops at
+/// once the force is known to be finite.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Prepared<const N: usize, const M: usize> {
+    j: Matrix<M, N>,
+    damping_term: Vector<M>,
+    method_term: Vector<M>,
+    nullspace_term: Option<Vector<N>>,
+    mass: MassSolve<N>,
+    error: Option<Error>,
+}
+
+impl<const N: usize, const M: usize> Default for Prepared<N, M> {
+    fn default() -> Self {
+        Self {
+            j: Matrix::zeros(),
+            damping_term: Vector::zeros(),
+            method_term: Vector::zeros(),
+            nullspace_term: None,
+            mass: MassSolve::Singular,
+            error: None,
+        }
+    }
+}
+
+impl<const N: usize, const M: usize> Prepared<N, M> {
+    /// `θ̈` for the task-space force `f` and the extra joint torque `extra` subtracted from
+    /// `Jᵀ w` (CCT's `K_g (θ − θ₀)`; zero for the other methods).
+    ///
+    /// # Errors
+    /// As [`JointLawParams::acceleration_from_kinematics`], in its order: a non-finite force
+    /// first, then the prepared state's error, a singular `M_θ`, a non-finite result.
+    #[inline(always)]
+    pub(crate) fn finish(&self, f: &Vector<M>, extra: &Vector<N>) -> Result<Vector<N>> {
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "force" });
+        }
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        let mut w = f - self.damping_term;
+        w -= self.method_term;
+        let mut tau = self.j.tr_mul(&w) - extra;
+        if let Some(ns) = &self.nullspace_term {
+            tau -= ns;
+        }
+        let qdd = self.mass.solve(&tau).ok_or(Error::SingularMass)?;
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
         } else {
@@ -271,8 +417,6 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
     }
 }
 
-/// The joint law of `params` on `robot` under `gains`, bound to a force input: an
-/// [`OdeSystem`] in `(θ, θ̇)` that borrows everything (what the controller integrates).
 pub(crate) struct JointSystem<'a, R: SerialChain<N, M>, F, const N: usize, const M: usize> {
     pub(crate) robot: &'a R,
     pub(crate) gains: &'a CartesianGains<M>,
@@ -287,10 +431,9 @@ impl<R: SerialChain<N, M>, F: ForceInput<M>, const N: usize, const M: usize> Ode
     #[inline]
     fn derivative(&self, t: f64, y: &PhaseState<N>) -> Result<PhaseState<N>> {
         let f = self.force.force(t);
-        let mut kin = KinematicState::default();
         let qdd = self
             .params
-            .evaluate(self.robot, self.gains, &y.pos, &y.vel, &f, &mut kin)?;
+            .evaluate_stage(self.robot, self.gains, &y.pos, &y.vel, &f)?;
         Ok(PhaseState::new(y.vel, qdd))
     }
 }

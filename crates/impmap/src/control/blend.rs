@@ -10,13 +10,24 @@ pub const BLEND_SNAP_TOL: f64 = 1e-10;
 /// The gains in effect and the target they move toward (see
 /// [`Controller::set_gains`](super::Controller::set_gains)). Per-cycle state of a controller;
 /// the time constant `τ` is the controller model's.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct GainBlend<const M: usize> {
     current: CartesianGains<M>,
     target: CartesianGains<M>,
     blending: bool,
     /// `(dt, 1 − exp(−dt/τ))` of the last cycle, so a constant `dt` costs one `exp` in all.
     beta_cache: (f64, f64),
+    /// Counts the changes of `current`, so a cache of anything computed with it can tell
+    /// whether it is stale without comparing the gains.
+    revision: u64,
+}
+
+/// Equal when the gains in effect, the target and the blending flag are (the revision and
+/// the cached filter coefficient are bookkeeping).
+impl<const M: usize> PartialEq for GainBlend<M> {
+    fn eq(&self, other: &Self) -> bool {
+        self.current == other.current && self.target == other.target && self.blending == other.blending
+    }
 }
 
 impl<const M: usize> GainBlend<M> {
@@ -29,6 +40,7 @@ impl<const M: usize> GainBlend<M> {
             target: gains,
             blending: false,
             beta_cache: (f64::NAN, 0.0),
+            revision: 0,
         }
     }
     /// The gains in effect.
@@ -42,6 +54,12 @@ impl<const M: usize> GainBlend<M> {
     #[inline]
     pub fn target(&self) -> &CartesianGains<M> {
         &self.target
+    }
+    /// How many times the gains in effect have changed (a new value for every change).
+    #[must_use]
+    #[inline]
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
     /// `true` while the gains in effect are still on their way to the target.
     #[must_use]
@@ -59,6 +77,7 @@ impl<const M: usize> GainBlend<M> {
         } else {
             self.current = gains;
             self.blending = false;
+            self.revision += 1;
         }
     }
 
@@ -67,6 +86,7 @@ impl<const M: usize> GainBlend<M> {
     pub fn settle(&mut self) {
         self.blending = false;
         self.current = self.target;
+        self.revision += 1;
     }
 
     /// One cycle `dt` \[s\] of the filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)`, snapping
@@ -95,5 +115,6 @@ impl<const M: usize> GainBlend<M> {
             self.blending = false;
         }
         self.current = g;
+        self.revision += 1;
     }
 }

@@ -13,7 +13,7 @@ use super::status::Status;
 use crate::force::ConstantForce;
 use crate::integrate::{OdeSystem, PhaseState, Solver};
 use crate::law::nullspace::NullSpaceGains;
-use crate::law::{CicTask, JointLawParams, JointSystem, DEFAULT_SINGULARITY_THRESHOLD};
+use crate::law::{CicTask, JointLawParams, JointSystem, Prepared, DEFAULT_SINGULARITY_THRESHOLD};
 use crate::mapping::Method;
 use crate::robot::{KinematicState, SerialChain, TaskPose};
 use crate::{CartesianGains, CartesianImpedance, Error, Matrix, Result, Vector};
@@ -255,6 +255,14 @@ pub struct ControllerState<const N: usize, const M: usize, P: CicTask<M> = Vecto
     sensor: ForcePipeline<M>,
     blend: GainBlend<M>,
     brake: BrakeState,
+    /// The force-independent part of the joint law at the command, from the last cycle's
+    /// final evaluation: the next cycle's first solver stage is at exactly that state, so it
+    /// only completes it for the new force. Valid while `prepared_valid` (set by a moving
+    /// joint-mode cycle, cleared by every other) and for the gains of the blend's revision
+    /// `prepared_gains` only.
+    prepared: Prepared<N, M>,
+    prepared_gains: u64,
+    prepared_valid: bool,
 }
 
 impl<const N: usize, const M: usize, P: CicTask<M>> ControllerState<N, M, P> {
@@ -511,6 +519,9 @@ where
             sensor: self.sensor.clone(),
             blend: GainBlend::new(self.gains),
             brake: BrakeState::new(self.max_dt),
+            prepared: Prepared::default(),
+            prepared_gains: 0,
+            prepared_valid: false,
         }
     }
 
@@ -586,6 +597,7 @@ where
         state.blend.settle();
         state.time = 0.0;
         state.sensor.reset();
+        state.prepared_valid = false;
     }
 
     /// Changes the Cartesian gains of `state` while running. The gains in effect move toward
@@ -634,6 +646,8 @@ where
         output: &mut Output<N, M, R::Pose>,
     ) -> Status {
         let mut status = Status::OK;
+        // Only a cycle that moves the command in joint mode leaves a prepared law behind.
+        let reuse = std::mem::replace(&mut state.prepared_valid, false);
         output.tracking_error = None;
         if let Some(qm) = &input.q_measured {
             if qm.iter().all(|v| v.is_finite()) {
@@ -674,7 +688,7 @@ where
             _ => return self.hold(state, status, force, output),
         };
         let step = match &self.law {
-            ModelLaw::Joint(params) => self.step_joint(state, params, &f, t, dt),
+            ModelLaw::Joint(params) => self.step_joint(state, params, &f, t, dt, reuse),
             ModelLaw::Cic => self.step_cic(state, &f, t, dt),
         };
         match step {
@@ -778,6 +792,7 @@ where
         f: &Vector<M>,
         t0: f64,
         dt: f64,
+        reuse: bool,
     ) -> std::result::Result<Status, Status> {
         let gains = state.blend.current();
         let sys = JointSystem {
@@ -786,19 +801,50 @@ where
             params,
             force: &ConstantForce(*f),
         };
-        let y = integrate_cycle(self.solver, self.substeps, &sys, state.joint, t0, dt)?;
+        // The first stage is at exactly the command of the last cycle, whose law is prepared
+        // (CCT's K_g depends on the force, so CCT evaluates it anew).
+        let k1 = (reuse && params.method != Method::Cct && state.prepared_gains == state.blend.revision())
+            .then(|| {
+                state
+                    .prepared
+                    .finish(f, &Vector::zeros())
+                    .map(|qdd| PhaseState::new(state.joint.vel, qdd))
+            });
+        let y = integrate_cycle(self.solver, self.substeps, &sys, state.joint, t0, dt, k1)?;
         let (q, qd, mut flags) = self.limiter.limit(&state.joint, &y.pos, &y.vel, dt);
         let mut kin = state.kin;
-        let mut qdd = params
-            .evaluate(&self.robot, gains, &q, &qd, f, &mut kin)
-            .map_err(|e| held_flag(&e))?;
-        // Exact at or below the warning threshold, where the stop and the warning are decided;
-        // above it a chain may answer with a cheaper lower bound (still above the warning).
-        let measure = self.robot.singularity_measure_above(&kin.j, self.warn);
+        self.robot.kinematic_state_into(&q, &qd, f, &mut kin);
+        // The law's measure, and the controller's: exact at or below the warning threshold,
+        // where the stop and the warning are decided; above it a chain may answer with a
+        // cheaper lower bound (still above the warning). One computation when they agree.
+        let floor = params.measure_floor();
+        let law_measure = self.robot.singularity_measure_above(&kin.j, floor);
+        let measure = if self.warn == floor {
+            law_measure
+        } else {
+            self.robot.singularity_measure_above(&kin.j, self.warn)
+        };
+        params.prepare_from_kinematics(
+            &self.robot,
+            gains,
+            &q,
+            &qd,
+            &kin,
+            law_measure,
+            &mut state.prepared,
+        );
+        let extra = if params.method == Method::Cct {
+            kin.k_g * (q - params.q0)
+        } else {
+            Vector::zeros()
+        };
+        let mut qdd = state.prepared.finish(f, &extra).map_err(|e| held_flag(&e))?;
         if self.leaves_safe_region(state, measure) || self.crosses_branch(&kin.j) {
             return Err(Status::HELD_SINGULAR);
         }
         self.limiter.clamp_acceleration(&mut qdd, &mut flags);
+        state.prepared_gains = state.blend.revision();
+        state.prepared_valid = true;
         state.kin = kin;
         state.measure = measure;
         state.joint = PhaseState::new(q, qd);
@@ -930,7 +976,8 @@ impl<const N: usize, const M: usize> RateInverse<N, M> {
 }
 
 /// Integrates `sys` from `y` at `t0` over one cycle `dt` in `substeps` equal solver steps; a
-/// failing step becomes the matching held flag.
+/// failing step becomes the matching held flag. `first`, when given, is the first step's first
+/// stage `f(t0, y)` (or the error its evaluation gives), computed by the caller.
 fn integrate_cycle<S: OdeSystem>(
     solver: Solver,
     substeps: usize,
@@ -938,12 +985,17 @@ fn integrate_cycle<S: OdeSystem>(
     mut y: S::State,
     t0: f64,
     dt: f64,
+    first: Option<Result<S::State>>,
 ) -> std::result::Result<S::State, Status> {
     let h = dt / substeps as f64;
+    let mut first = first;
     for i in 0..substeps {
-        y = solver
-            .step(sys, t0 + i as f64 * h, &y, h)
-            .map_err(|e| held_flag(&e))?;
+        let t = t0 + i as f64 * h;
+        y = match first.take() {
+            Some(k1) => k1.and_then(|k1| solver.step_with_first_derivative(sys, t, &y, h, &k1)),
+            None => solver.step(sys, t, &y, h),
+        }
+        .map_err(|e| held_flag(&e))?;
     }
     Ok(y)
 }

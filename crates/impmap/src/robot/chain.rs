@@ -558,6 +558,19 @@ impl<const N: usize> Chain<N> {
         w: &Vector<6>,
         out: &mut KinematicState<N, 6, Pose>,
     ) {
+        self.kinematics_with(q, qd, Some(w), out);
+    }
+
+    /// [`Chain::kinematics_into`]; `K_g` only when the wrench `w` is given (else `out.k_g` is
+    /// left as it was).
+    #[inline(always)]
+    fn kinematics_with(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        w: Option<&Vector<6>>,
+        out: &mut KinematicState<N, 6, Pose>,
+    ) {
         let (fr, x) = self.frames(q);
         out.x = x;
         self.jacobian_from(&fr, &x.position, &mut out.j);
@@ -568,6 +581,9 @@ impl<const N: usize> Chain<N> {
                 Vector::<3>::new(j[(3, i)], j[(4, i)], j[(5, i)]),
             )
         };
+        let zero = Vector::<6>::zeros();
+        let with_kg = w.is_some();
+        let w = w.unwrap_or(&zero);
         let f = Vector::<3>::new(w[0], w[1], w[2]);
         let m = Vector::<3>::new(w[3], w[4], w[5]);
         // V_i = Σ_{k ≥ i} θ̇ₖ J_{k,v}, accumulated from the tip; Ω_i = Σ_{k<i, rev} θ̇ₖ zₖ.
@@ -580,8 +596,10 @@ impl<const N: usize> Chain<N> {
         let mut omega = Vector::<3>::zeros();
         // b_k = J_{k,v} × f.
         let mut b = [Vector::<3>::zeros(); N];
-        for (k, bk) in b.iter_mut().enumerate() {
-            *bk = col(k).0.cross(&f);
+        if with_kg {
+            for (k, bk) in b.iter_mut().enumerate() {
+                *bk = col(k).0.cross(&f);
+            }
         }
         for i in 0..N {
             let (jv, jw) = col(i);
@@ -593,6 +611,12 @@ impl<const N: usize> Chain<N> {
             for r in 0..3 {
                 out.j_dot[(r, i)] = dv[r];
                 out.j_dot[(r + 3, i)] = dw[r];
+            }
+            if revolute {
+                omega += fr.z[i] * qd[i];
+            }
+            if !with_kg {
+                continue;
             }
             // Row i of K_g.
             let a = jv.cross(&f) + jw.cross(&m);
@@ -608,9 +632,6 @@ impl<const N: usize> Chain<N> {
                 } else {
                     0.0
                 };
-            }
-            if revolute {
-                omega += fr.z[i] * qd[i];
             }
         }
     }
@@ -864,6 +885,15 @@ impl<const N: usize> SerialChain<N, 6> for Chain<N> {
     ) {
         self.kinematics_into(q, qd, f, out);
     }
+    #[inline]
+    fn kinematic_state_without_kg_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        out: &mut KinematicState<N, 6, Pose>,
+    ) {
+        self.kinematics_with(q, qd, None, out);
+    }
     /// `σ_min(diag(I/L, I) J) / σ_ref` (spec §8): dimensionless, invariant to the unit of
     /// length, 1 at the reference pose and 0 at a singularity.
     fn singularity_measure(&self, j: &Matrix<6, N>) -> f64 {
@@ -913,6 +943,14 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
         out.j.copy_from(&full.j.fixed_rows::<3>(0));
         out.j_dot.copy_from(&full.j_dot.fixed_rows::<3>(0));
         out.k_g = full.k_g;
+    }
+    #[inline]
+    fn kinematic_state_without_kg_into(&self, q: &Vector<N>, qd: &Vector<N>, out: &mut KinematicState<N, 3>) {
+        let mut full = KinematicState::<N, 6, Pose>::default();
+        self.kinematics_with(q, qd, None, &mut full);
+        out.x = full.x.position;
+        out.j.copy_from(&full.j.fixed_rows::<3>(0));
+        out.j_dot.copy_from(&full.j_dot.fixed_rows::<3>(0));
     }
     /// `σ_min(J_v / L) / σ_ref` for the position rows (spec §8).
     fn singularity_measure(&self, j: &Matrix<3, N>) -> f64 {

@@ -112,6 +112,18 @@ pub trait SerialChain<const N: usize, const M: usize> {
         j
     }
 
+    /// [`SerialChain::kinematic_state_into`] without `K_g` (left as it was in `out`): what a
+    /// law that does not read it needs. Default: the full state, with zero force.
+    #[inline]
+    fn kinematic_state_without_kg_into(
+        &self,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        out: &mut KinematicState<N, M, Self::Pose>,
+    ) {
+        self.kinematic_state_into(q, qd, &Vector::zeros(), out);
+    }
+
     /// Fills `out` with `X`, `J`, `J̇` (for joint velocities `qd`) and `K_g` (for the force `f`,
     /// an M-vector in task coordinates \[N\]) at `q`, in one pass.
     fn kinematic_state_into(
@@ -244,6 +256,15 @@ macro_rules! forward_serial_chain {
                 out: &mut KinematicState<N, M, Self::Pose>,
             ) {
                 (**self).kinematic_state_into(q, qd, f, out);
+            }
+            #[inline(always)]
+            fn kinematic_state_without_kg_into(
+                &self,
+                q: &Vector<N>,
+                qd: &Vector<N>,
+                out: &mut KinematicState<N, M, Self::Pose>,
+            ) {
+                (**self).kinematic_state_without_kg_into(q, qd, out);
             }
             #[inline(always)]
             fn kinematic_state(

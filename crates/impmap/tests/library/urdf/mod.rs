@@ -6,6 +6,7 @@ mod bad_urdf;
 mod chain_plant_tracking;
 mod chain_reach;
 pub mod common;
+mod controller_is_the_joint_law;
 pub mod controller_pose_task;
 mod controller_robustness;
 mod controller_tool_gravity;
