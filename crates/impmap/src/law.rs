@@ -313,9 +313,9 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
                     return;
                 }
             };
-            let pt = p.transpose();
-            m_theta += pt * ns.mass() * p;
-            out.nullspace_term = Some(pt * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0))));
+            // P is symmetric (nullspace::projector), so Pᵀ M_n P = P M_n P.
+            m_theta += ns.projected_mass(&p);
+            out.nullspace_term = Some(p * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0))));
         }
         out.mass = MassSolve::new(m_theta);
     }

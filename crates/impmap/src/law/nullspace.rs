@@ -29,6 +29,8 @@ pub struct NullSpaceGains<const N: usize> {
     mass: Matrix<N, N>,
     damping: Matrix<N, N>,
     stiffness: Matrix<N, N>,
+    /// `Some(m)` when `M_n = m I`: `P M_n P` is then `(m P) P`, one product instead of two.
+    mass_scalar: Option<f64>,
 }
 
 impl<const N: usize> NullSpaceGains<N> {
@@ -41,10 +43,13 @@ impl<const N: usize> NullSpaceGains<N> {
         check_matrix("nullspace.mass", &mass, true)?;
         check_matrix("nullspace.damping", &damping, false)?;
         check_matrix("nullspace.stiffness", &stiffness, false)?;
+        let m = mass[(0, 0)];
+        let scalar = (0..N).all(|r| (0..N).all(|c| mass[(r, c)] == if r == c { m } else { 0.0 }));
         Ok(Self {
             mass,
             damping,
             stiffness,
+            mass_scalar: scalar.then_some(m),
         })
     }
 
@@ -81,19 +86,35 @@ impl<const N: usize> NullSpaceGains<N> {
     pub fn stiffness(&self) -> &Matrix<N, N> {
         &self.stiffness
     }
+
+    /// `P M_n P` [kg·m²] for a symmetric `N×N` projector `p`.
+    #[must_use]
+    #[inline]
+    pub fn projected_mass(&self, p: &Matrix<N, N>) -> Matrix<N, N> {
+        match self.mass_scalar {
+            // (p · m I) = m p entry for entry, so this is the general form's value.
+            Some(m) => (p * m) * p,
+            None => p * self.mass * p,
+        }
+    }
 }
 
 /// The null-space projector `P = I − J⁺J` of a task Jacobian `j` (`M×N`, `N > M`), with the
-/// pseudo-inverse damped by `lambda2 = λ² ≥ 0` (0 for the exact projector).
+/// pseudo-inverse damped by `lambda2 = λ² ≥ 0` (0 for the exact projector). `N×N` and exactly
+/// symmetric (computed as `I − YᵀY`, `Y = L⁻¹J`).
 ///
 /// # Errors
 /// [`Error::SingularJacobian`] when `J Jᵀ + λ² I` cannot be factored.
 pub fn projector<const M: usize, const N: usize>(j: &Matrix<M, N>, lambda2: f64) -> Result<Matrix<N, N>> {
     let jjt = j * j.transpose() + Matrix::<M, M>::identity() * lambda2;
     let chol = jjt.cholesky().ok_or(Error::SingularJacobian)?;
-    // J⁺J = Jᵀ (J Jᵀ + λ²I)⁻¹ J.
-    let x = chol.solve(j);
-    Ok(Matrix::<N, N>::identity() - j.transpose() * x)
+    // J⁺J = Jᵀ (J Jᵀ + λ²I)⁻¹ J = Yᵀ Y with Y = L⁻¹ J (L Lᵀ = J Jᵀ + λ²I): one triangular
+    // solve instead of two, and P exactly symmetric.
+    let mut y = *j;
+    if !chol.l_dirty().solve_lower_triangular_mut(&mut y) {
+        return Err(Error::SingularJacobian);
+    }
+    Ok(Matrix::<N, N>::identity() - y.tr_mul(&y))
 }
 
 /// The damping `λ²` of [`projector`] at singularity measure `measure`: 0 at and above
