@@ -43,8 +43,8 @@ impl<const N: usize> NullSpaceGains<N> {
         check_matrix("nullspace.mass", &mass, true)?;
         check_matrix("nullspace.damping", &damping, false)?;
         check_matrix("nullspace.stiffness", &stiffness, false)?;
-        let m = mass[(0, 0)];
-        let scalar = (0..N).all(|r| (0..N).all(|c| mass[(r, c)] == if r == c { m } else { 0.0 }));
+        let m = if N > 0 { mass[(0, 0)] } else { 0.0 };
+        let scalar = N > 0 && (0..N).all(|r| (0..N).all(|c| mass[(r, c)] == if r == c { m } else { 0.0 }));
         Ok(Self {
             mass,
             damping,
