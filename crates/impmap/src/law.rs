@@ -198,8 +198,8 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         kin: &mut KinematicState<N, M, P>,
     ) -> Result<Vector<N>> {
         robot.kinematic_state_into(q, qd, f, kin);
-        let measure = robot.singularity_measure_above(&kin.j, self.measure_floor());
-        self.acceleration_from_kinematics(robot, gains, q, qd, f, kin, measure)
+        let (measure, gram) = robot.singularity_measure_above_with_gram(&kin.j, self.measure_floor());
+        self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, kin, measure, gram.as_ref())
     }
 
     /// [`JointLawParams::evaluate`] for a solver stage, whose kinematic state is thrown away:
@@ -222,8 +222,8 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         } else {
             robot.kinematic_state_without_kg_into(q, qd, &mut kin);
         }
-        let measure = robot.singularity_measure_above(&kin.j, self.measure_floor());
-        self.acceleration_from_kinematics(robot, gains, q, qd, f, &kin, measure)
+        let (measure, gram) = robot.singularity_measure_above_with_gram(&kin.j, self.measure_floor());
+        self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, &kin, measure, gram.as_ref())
     }
 
     /// The floor of this law's singularity measure ([`SerialChain::singularity_measure_above`]):
@@ -254,11 +254,29 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         kin: &KinematicState<N, M, P>,
         measure: f64,
     ) -> Result<Vector<N>> {
+        self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, kin, measure, None)
+    }
+
+    /// [`JointLawParams::acceleration_from_kinematics`] with the Cholesky factor of `J Jᵀ`,
+    /// when known ([`SerialChain::singularity_measure_above_with_gram`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn acceleration_from_kinematics_and_gram<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &KinematicState<N, M, P>,
+        measure: f64,
+        gram: Option<&Matrix<M, M>>,
+    ) -> Result<Vector<N>> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
         let mut prepared = Prepared::default();
-        self.prepare_from_kinematics(robot, gains, q, qd, kin, measure, &mut prepared);
+        self.prepare_from_kinematics(robot, gains, q, qd, kin, measure, gram, &mut prepared);
         let extra = if self.method == Method::Cct {
             kin.k_g * (q - self.q0)
         } else {
@@ -282,6 +300,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         qd: &Vector<N>,
         kin: &KinematicState<N, M, P>,
         measure: f64,
+        gram: Option<&Matrix<M, M>>,
         out: &mut Prepared<N, M>,
     ) {
         out.error = None;
@@ -306,7 +325,12 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         if let (true, Some(ns)) = (N > M, &self.nullspace) {
             let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
             let lambda2 = nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale);
-            let p = match nullspace::projector(j, lambda2) {
+            // The exact projector from the factor of J Jᵀ the measure computed, if it did.
+            let p = match gram.filter(|_| lambda2 == 0.0) {
+                Some(l) => nullspace::projector_from_factor(j, l),
+                None => nullspace::projector(j, lambda2),
+            };
+            let p = match p {
                 Ok(p) => p,
                 Err(e) => {
                     out.error = Some(e);

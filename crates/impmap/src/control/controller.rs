@@ -298,8 +298,8 @@ impl<const N: usize, const M: usize, P: CicTask<M>> ControllerState<N, M, P> {
     pub fn singularity_measure(&self) -> f64 {
         self.measure
     }
-    /// The kinematics at the command (`J` always; `X`, `J̇`, `K_g` as of the last cycle that
-    /// moved the command).
+    /// The kinematics at the command (`J` always; `X` and `J̇` as of the last cycle that moved
+    /// the command; `K_g`, for that cycle's force, only in CCT mode, the one that reads it).
     #[must_use]
     pub fn kinematics(&self) -> &KinematicState<N, M, P> {
         &self.kin
@@ -813,12 +813,17 @@ where
         let y = integrate_cycle(self.solver, self.substeps, &sys, state.joint, t0, dt, k1)?;
         let (q, qd, mut flags) = self.limiter.limit(&state.joint, &y.pos, &y.vel, dt);
         let mut kin = state.kin;
-        self.robot.kinematic_state_into(&q, &qd, f, &mut kin);
+        if params.method == Method::Cct {
+            self.robot.kinematic_state_into(&q, &qd, f, &mut kin);
+        } else {
+            // Only CCT reads K_g.
+            self.robot.kinematic_state_without_kg_into(&q, &qd, &mut kin);
+        }
         // The law's measure, and the controller's: exact at or below the warning threshold,
         // where the stop and the warning are decided; above it a chain may answer with a
         // cheaper lower bound (still above the warning). One computation when they agree.
         let floor = params.measure_floor();
-        let law_measure = self.robot.singularity_measure_above(&kin.j, floor);
+        let (law_measure, gram) = self.robot.singularity_measure_above_with_gram(&kin.j, floor);
         let measure = if self.warn == floor {
             law_measure
         } else {
@@ -831,6 +836,7 @@ where
             &qd,
             &kin,
             law_measure,
+            gram.as_ref(),
             &mut state.prepared,
         );
         let extra = if params.method == Method::Cct {

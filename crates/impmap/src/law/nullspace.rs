@@ -108,10 +108,21 @@ impl<const N: usize> NullSpaceGains<N> {
 pub fn projector<const M: usize, const N: usize>(j: &Matrix<M, N>, lambda2: f64) -> Result<Matrix<N, N>> {
     let jjt = j * j.transpose() + Matrix::<M, M>::identity() * lambda2;
     let chol = jjt.cholesky().ok_or(Error::SingularJacobian)?;
-    // J⁺J = Jᵀ (J Jᵀ + λ²I)⁻¹ J = Yᵀ Y with Y = L⁻¹ J (L Lᵀ = J Jᵀ + λ²I): one triangular
-    // solve instead of two, and P exactly symmetric.
+    projector_from_factor(j, chol.l_dirty())
+}
+
+/// [`projector`] from the lower Cholesky factor `l` of `J Jᵀ + λ² I` (`M×M`, only its lower
+/// triangle is read): `J⁺J = Jᵀ (L Lᵀ)⁻¹ J = Yᵀ Y` with `Y = L⁻¹ J`, one triangular solve, and
+/// `P = I − YᵀY` exactly symmetric.
+///
+/// # Errors
+/// [`Error::SingularJacobian`] when `l` has a zero on its diagonal.
+pub fn projector_from_factor<const M: usize, const N: usize>(
+    j: &Matrix<M, N>,
+    l: &Matrix<M, M>,
+) -> Result<Matrix<N, N>> {
     let mut y = *j;
-    if !chol.l_dirty().solve_lower_triangular_mut(&mut y) {
+    if !l.solve_lower_triangular_mut(&mut y) {
         return Err(Error::SingularJacobian);
     }
     Ok(Matrix::<N, N>::identity() - y.tr_mul(&y))

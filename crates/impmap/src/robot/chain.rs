@@ -687,6 +687,28 @@ impl<const N: usize> Chain<N> {
         sigma_min_above(&self.scaled(j), floor)
     }
 
+    /// The measure above `floor` (normalised by `sigma_ref`) and the Cholesky factor of the
+    /// unscaled `J Jᵀ`: the scaled Gram matrix is `S J Jᵀ S` with `S = diag(I/L, I)`, so its
+    /// factor is `S` times that of `J Jᵀ`, whose linear rows are the scaled factor's times `L`.
+    #[inline(always)]
+    fn measure_and_gram<const M: usize>(
+        &self,
+        j: &Matrix<M, N>,
+        floor: f64,
+        sigma_ref: f64,
+    ) -> (f64, Option<Matrix<M, M>>) {
+        let (s, l) = sigma_min_above_with_factor(&self.scaled(j), floor * sigma_ref);
+        let l = l.map(|mut l| {
+            for r in 0..3.min(M) {
+                for c in 0..M {
+                    l[(r, c)] *= self.length_scale;
+                }
+            }
+            l
+        });
+        (s / sigma_ref, l)
+    }
+
     /// `J` with its linear rows (the first three) divided by `L`.
     #[inline(always)]
     fn scaled<const M: usize>(&self, j: &Matrix<M, N>) -> Matrix<M, N> {
@@ -706,8 +728,17 @@ impl<const N: usize> Chain<N> {
 /// Gram matrix's size) and costs a fraction of the eigenvalue computation. Allocation-free.
 #[must_use]
 pub fn sigma_min_above<const M: usize, const N: usize>(a: &Matrix<M, N>, floor: f64) -> f64 {
-    fn bound<const K: usize>(g: Matrix<K, K>) -> Option<f64> {
-        let l = g.cholesky()?.unpack();
+    sigma_min_above_with_factor(a, floor).0
+}
+
+/// [`sigma_min_above`], and, for a wide or square `a` (`M ≤ N`), the lower Cholesky factor of
+/// `a aᵀ` it computed on the way (`None` when `M > N` or the factorisation failed).
+#[must_use]
+pub fn sigma_min_above_with_factor<const M: usize, const N: usize>(
+    a: &Matrix<M, N>,
+    floor: f64,
+) -> (f64, Option<Matrix<M, M>>) {
+    fn bound<const K: usize>(l: &Matrix<K, K>) -> Option<f64> {
         // ‖L⁻¹‖_F² by forward substitution, column by column of the identity.
         let mut sum = 0.0;
         for c in 0..K {
@@ -723,14 +754,18 @@ pub fn sigma_min_above<const M: usize, const N: usize>(a: &Matrix<M, N>, floor: 
         }
         (sum.is_finite() && sum > 0.0).then(|| (1.0 / sum).sqrt())
     }
-    let lower = if M <= N {
-        bound(a * a.transpose())
+    let (lower, factor) = if M <= N {
+        let l = (a * a.transpose()).cholesky().map(|c| c.unpack());
+        (l.as_ref().and_then(bound), l)
     } else {
-        bound(a.transpose() * a)
+        (
+            (a.transpose() * a).cholesky().and_then(|c| bound(&c.unpack())),
+            None,
+        )
     };
     match lower {
-        Some(b) if b > floor => b,
-        _ => sigma_min(a),
+        Some(b) if b > floor => (b, factor),
+        _ => (sigma_min(a), factor),
     }
 }
 
@@ -902,6 +937,13 @@ impl<const N: usize> SerialChain<N, 6> for Chain<N> {
     fn singularity_measure_above(&self, j: &Matrix<6, N>, floor: f64) -> f64 {
         self.scaled_sigma_min_above(j, floor * self.sigma_ref[0]) / self.sigma_ref[0]
     }
+    fn singularity_measure_above_with_gram(
+        &self,
+        j: &Matrix<6, N>,
+        floor: f64,
+    ) -> (f64, Option<Matrix<6, 6>>) {
+        self.measure_and_gram(j, floor, self.sigma_ref[0])
+    }
     /// `Some(false)` when the tip position lies outside the chain's reach ([`Chain::reach`]).
     fn reachable(&self, x: &Pose) -> Option<bool> {
         self.position_reachable(&x.position)
@@ -958,6 +1000,13 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
     }
     fn singularity_measure_above(&self, j: &Matrix<3, N>, floor: f64) -> f64 {
         self.scaled_sigma_min_above(j, floor * self.sigma_ref[1]) / self.sigma_ref[1]
+    }
+    fn singularity_measure_above_with_gram(
+        &self,
+        j: &Matrix<3, N>,
+        floor: f64,
+    ) -> (f64, Option<Matrix<3, 3>>) {
+        self.measure_and_gram(j, floor, self.sigma_ref[1])
     }
     /// `Some(false)` when the position lies outside the chain's reach ([`Chain::reach`]).
     fn reachable(&self, x: &Vector<3>) -> Option<bool> {

@@ -17,7 +17,8 @@ pub mod so3;
 mod urdf;
 
 pub use chain::{
-    sigma_min, sigma_min_above, AnyChain, Chain, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS,
+    sigma_min, sigma_min_above, sigma_min_above_with_factor, AnyChain, Chain, ChainSpec, JointKind,
+    JointLimits, JointSpec, MAX_JOINTS,
 };
 pub use dynamics::{BodyInertia, GRAVITY};
 pub use planar::{PlanarArm, PlanarPoseArm};
@@ -187,6 +188,18 @@ pub trait SerialChain<const N: usize, const M: usize> {
         self.singularity_measure(j)
     }
 
+    /// [`SerialChain::singularity_measure_above`], and the lower Cholesky factor `L` of
+    /// `J Jᵀ` (`M×M`, `L Lᵀ = J Jᵀ`) when the chain computed it on the way, for a null-space
+    /// projector to reuse. Default: the measure alone.
+    #[inline]
+    fn singularity_measure_above_with_gram(
+        &self,
+        j: &Matrix<M, N>,
+        floor: f64,
+    ) -> (f64, Option<Matrix<M, M>>) {
+        (self.singularity_measure_above(j, floor), None)
+    }
+
     /// Whether the task pose `x` lies inside the robot's reachable workspace: `Some(false)`
     /// when no joint configuration reaches it, `None` (the default) when the chain does not
     /// know its workspace. The planar arms answer from their annulus
@@ -282,6 +295,14 @@ macro_rules! forward_serial_chain {
             #[inline(always)]
             fn singularity_measure_above(&self, j: &Matrix<M, N>, floor: f64) -> f64 {
                 (**self).singularity_measure_above(j, floor)
+            }
+            #[inline(always)]
+            fn singularity_measure_above_with_gram(
+                &self,
+                j: &Matrix<M, N>,
+                floor: f64,
+            ) -> (f64, Option<Matrix<M, M>>) {
+                (**self).singularity_measure_above_with_gram(j, floor)
             }
             #[inline(always)]
             fn reachable(&self, x: &Self::Pose) -> Option<bool> {

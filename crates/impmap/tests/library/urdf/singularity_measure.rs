@@ -135,3 +135,41 @@ fn the_bound_is_exact_below_the_floor_and_a_lower_bound_above() {
     let far = SerialChain::<6, 6>::singularity_measure_above(&c, &c.jacobian6(&q0()), 0.1);
     assert!(far > 0.1 && far <= 1.0 + 1e-12, "{far}");
 }
+
+#[test]
+fn the_measure_hands_on_the_cholesky_factor_of_j_jt() {
+    // The factor the measure computes for the scaled Jacobian, rescaled, is that of J Jᵀ
+    // itself, and the projector built from it is the projector.
+    use impmap::law::nullspace::{projector, projector_from_factor};
+    let panda = super::controller_pose_task::panda_chain();
+    for k in 0..20 {
+        let q = Vector::<7>::from_fn(|i, _| {
+            0.3 * ((k * 7 + i * 3) as f64).sin() + [0.0, -0.4, 0.0, -2.0, 0.0, 1.7, 0.8][i]
+        });
+        let j6 = panda.jacobian6(&q);
+        for floor in [0.0, 0.1, 10.0] {
+            let (m, l) = SerialChain::<7, 6>::singularity_measure_above_with_gram(&panda, &j6, floor);
+            assert_eq!(
+                m,
+                SerialChain::<7, 6>::singularity_measure_above(&panda, &j6, floor)
+            );
+            let l = l.expect("a 6×7 Jacobian of full rank has a factor");
+            let g = j6 * j6.transpose();
+            let err = (l * l.transpose() - g).amax() / g.amax();
+            assert!(err < 1e-13, "pose {k}: L Lᵀ misses J Jᵀ by {err:e}");
+            let p = projector_from_factor(&j6, &l).unwrap();
+            assert!((p - projector(&j6, 0.0).unwrap()).amax() < 1e-12);
+            assert!((j6 * p).amax() < 1e-12, "J P = {:e}", (j6 * p).amax());
+        }
+        let j3 = SerialChain::<7, 3>::jacobian(&panda, &q);
+        let (_, l3) = SerialChain::<7, 3>::singularity_measure_above_with_gram(&panda, &j3, 0.1);
+        let l3 = l3.unwrap();
+        let g3 = j3 * j3.transpose();
+        assert!((l3 * l3.transpose() - g3).amax() / g3.amax() < 1e-13);
+    }
+    // A tall Jacobian (more task rows than joints) has no factor of J Jᵀ to hand on.
+    let c = ur5();
+    let j = c.jacobian6(&q0());
+    let five = Matrix::<6, 5>::from_fn(|r, col| j[(r, col)]);
+    assert!(impmap::robot::sigma_min_above_with_factor(&five, 0.0).1.is_none());
+}
