@@ -198,6 +198,21 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         kin: &mut KinematicState<N, M, P>,
     ) -> Result<Vector<N>> {
         robot.kinematic_state_into(q, qd, f, kin);
+        self.after_kinematics(robot, gains, q, qd, f, kin)
+    }
+
+    /// The law at `(q, qd, f)` once `kin` holds its kinematics: the singularity measure (with
+    /// the factor of `J Jᵀ`), then `θ̈`.
+    #[inline(always)]
+    fn after_kinematics<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        f: &Vector<M>,
+        kin: &KinematicState<N, M, P>,
+    ) -> Result<Vector<N>> {
         let (measure, gram) = robot.singularity_measure_above_with_gram(&kin.j, self.measure_floor());
         self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, kin, measure, gram.as_ref())
     }
@@ -222,8 +237,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         } else {
             robot.kinematic_state_without_kg_into(q, qd, &mut kin);
         }
-        let (measure, gram) = robot.singularity_measure_above_with_gram(&kin.j, self.measure_floor());
-        self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, &kin, measure, gram.as_ref())
+        self.after_kinematics(robot, gains, q, qd, f, &kin)
     }
 
     /// The floor of this law's singularity measure ([`SerialChain::singularity_measure_above`]):
