@@ -1,8 +1,12 @@
 //! Sweep throughput in model-steps per second (one ode3 step of one joint model or of CIC):
-//! a 32-cell planar sweep (the FUM SCARA over a Cartesian grid, four models, 1 s at
-//! h = 1e-4 s per cell) on the summary-only path with 1 and 2 worker threads, against the
-//! single-scenario loop (one `Comparison`, the canonical four models, 2 s) in the same run.
-//! Criterion reports the throughput as elements/s, one element being one model-step.
+//! a planar sweep (the FUM SCARA over a Cartesian grid, four models, 1 s at h = 1e-4 s per
+//! cell) on the summary-only path, on the scalar engine and on the batched engine (portable
+//! and AVX2 loops), with 1 and 2 worker threads; the whole `impmap sweep` command, output
+//! included; against the single-scenario loop (one `Comparison`, the canonical four models,
+//! 2 s) in the same run and, when the environment variable `LIMIT_C` names the compiled C
+//! baseline (`limit.c`), that program's canonical run (200,000 steps of four models,
+//! `reps=1`, spawned once per iteration). Criterion reports the throughput as elements/s, one
+//! element being one model-step.
 //!
 //! Run with `cargo bench -p impmap-app --bench sweep`; figures are kept in BENCHMARKS.md.
 
@@ -12,8 +16,10 @@ use impmap::integrate::Solver;
 use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
 use impmap::mapping::Method;
 use impmap::robot::PlanarArm;
+use impmap::sim::batch::Isa;
 use impmap::sim::{Comparison, ComparisonConfig};
 use impmap::{CartesianGains, Vector};
+use impmap_app::sweep::run::Engine;
 use impmap_app::sweep::{run, spec::Sweep};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -56,17 +62,72 @@ fn sweep_throughput(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(6))
         .throughput(Throughput::Elements(steps));
-    for threads in [1usize, 2] {
-        let pool = run::pool(Some(threads)).expect("a pool");
-        let stop = AtomicBool::new(false);
-        g.bench_function(format!("{}_cells_{threads}_threads", cells.len()), |b| {
-            b.iter(|| {
-                let r = pool.install(|| run::run_cells(&sweep, &cells, &stop, &|_| {}));
-                black_box(r.map(|v| v.len()).unwrap_or(0))
+    let mut engines = vec![
+        ("scalar", Engine::Scalar),
+        ("batched_portable", Engine::Batched(Isa::Portable)),
+    ];
+    if Isa::Avx2.available() {
+        engines.push(("batched_avx2", Engine::Batched(Isa::Avx2)));
+    }
+    for (name, engine) in engines {
+        for threads in [1usize, 2] {
+            let pool = run::pool(Some(threads)).expect("a pool");
+            let stop = AtomicBool::new(false);
+            g.bench_function(format!("{}_cells_{name}_{threads}_threads", cells.len()), |b| {
+                b.iter(|| {
+                    let r = pool.install(|| run::run_cells_with(&sweep, &cells, &stop, &|_| {}, engine));
+                    black_box(r.map(|v| v.len()).unwrap_or(0))
+                });
             });
+        }
+    }
+    g.finish();
+
+    // End to end: the command as users run it (default engine, all cores), writing the table,
+    // summary, figures and report.
+    let dir = std::env::temp_dir().join(format!("impmap-bench-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    let file = dir.join("bench.toml");
+    std::fs::write(&file, SWEEP).expect("the bench sweep written");
+    let mut g = c.benchmark_group("sweep_end_to_end");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(8))
+        .throughput(Throughput::Elements(steps));
+    for threads in [1usize, 2] {
+        let opts = impmap_app::sweep::Options {
+            out: dir.join(format!("out-{threads}")),
+            shard: None,
+            resume: false,
+            max_cells: None,
+            threads: Some(threads),
+            quiet: true,
+        };
+        g.bench_function(format!("command_{}_cells_{threads}_threads", cells.len()), |b| {
+            b.iter(|| black_box(impmap_app::sweep::command(&file, false, &opts).expect("the sweep runs")));
         });
     }
     g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // The C baseline, in the same run, when it is built.
+    if let Ok(bin) = std::env::var("LIMIT_C") {
+        let mut g = c.benchmark_group("c_baseline");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_secs(1))
+            .measurement_time(Duration::from_secs(6))
+            .throughput(Throughput::Elements(200_000 * 4));
+        g.bench_function("limit_c_canonical_200k_steps_4_models", |b| {
+            b.iter(|| {
+                let out = std::process::Command::new(&bin)
+                    .arg("reps=1")
+                    .output()
+                    .expect("the C baseline runs");
+                black_box(out.stdout.len())
+            });
+        });
+        g.finish();
+    }
 
     // The single-scenario loop: one comparison of the canonical four models, 2 s.
     let cfg = || ComparisonConfig {

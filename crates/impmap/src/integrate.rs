@@ -163,7 +163,7 @@ impl Solver {
         std::array::from_fn(|i| stage_time(c, i, t, h))
     }
 
-    const fn tableau(self) -> &'static Tableau {
+    pub(crate) const fn tableau(self) -> &'static Tableau {
         match self {
             Solver::Ode1 => &ODE1,
             Solver::Ode2 => &ODE2,
@@ -237,11 +237,11 @@ impl fmt::Display for Solver {
 pub(crate) const MAX_STAGES: usize = 6;
 
 /// Butcher tableau of an explicit method (`a` strictly lower triangular).
-struct Tableau {
-    stages: usize,
-    a: [[f64; MAX_STAGES]; MAX_STAGES],
-    b: [f64; MAX_STAGES],
-    c: [f64; MAX_STAGES],
+pub(crate) struct Tableau {
+    pub(crate) stages: usize,
+    pub(crate) a: [[f64; MAX_STAGES]; MAX_STAGES],
+    pub(crate) b: [f64; MAX_STAGES],
+    pub(crate) c: [f64; MAX_STAGES],
 }
 
 const Z: [f64; MAX_STAGES] = [0.0; MAX_STAGES];
@@ -327,7 +327,7 @@ const ODE5: Tableau = Tableau {
 
 /// Time of stage `i` of a step `h` from `t`: `t + cᵢ h`.
 #[inline(always)]
-fn stage_time(c: &[f64; MAX_STAGES], i: usize, t: f64, h: f64) -> f64 {
+pub(crate) fn stage_time(c: &[f64; MAX_STAGES], i: usize, t: f64, h: f64) -> f64 {
     t + c[i] * h
 }
 

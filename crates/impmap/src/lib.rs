@@ -47,6 +47,7 @@ pub mod mapping;
 pub mod plant;
 pub mod robot;
 pub mod sim;
+pub mod simd;
 
 pub use error::{Error, GainProblem, Result};
 pub use gains::{CartesianGains, CartesianImpedance};

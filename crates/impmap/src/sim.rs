@@ -11,6 +11,7 @@
 //! (owned, borrowed as `&R` or shared as an `Arc`); its joint models ([`JointLane`]) hold
 //! only what differs between them.
 
+pub mod batch;
 pub mod pose;
 
 use crate::force::ForceInput;

@@ -3,8 +3,10 @@
 //! statistics of the core, no samples, no files — and the cells run in parallel on a rayon
 //! pool, all borrowing the sweep's one robot model.
 //!
-//! Results are kept by cell index, so they are the same whatever the number of threads or
-//! the order the cells finish in.
+//! By default the cells run on the batched engine ([`impmap::sim::batch`], four cells per
+//! AVX2 register, [`Engine`]), whose cells equal the scalar engine's bit for bit. Results
+//! are kept by cell index, so they are the same whatever the number of threads or the order
+//! the cells finish in.
 
 use super::spec::{Cell, Sweep};
 use crate::error::{AppError, AppResult};
@@ -12,6 +14,7 @@ use crate::record::FailureRecord;
 use crate::run::model_failure_record;
 use impmap::force::ForceProfile;
 use impmap::robot::PlanarArm;
+use impmap::sim::batch::{Batch, BatchCell, BatchConfig, CellOutcome, Isa, LaneOutcome, LANES};
 use impmap::sim::{Comparison, ComparisonConfig};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -70,7 +73,8 @@ pub fn comparison<'r>(
     Ok(Comparison::new(cfg, sweep.force(cell)?)?)
 }
 
-/// Runs one cell to the scenario's end time and summarises it.
+/// Runs one cell to the scenario's end time on the scalar engine (one `Comparison`) and
+/// summarises it.
 ///
 /// # Errors
 /// As [`comparison`].
@@ -80,20 +84,42 @@ pub fn run_cell(sweep: &Sweep, cell: &Cell) -> AppResult<CellResult> {
     for _ in 0..steps {
         sim.step();
     }
-    let left = sim.cic_left_workspace();
+    let outcome = CellOutcome {
+        cic_state: *sim.cic_state(),
+        cic_failure: sim.cic_failure().cloned(),
+        cic_peak_displacement: sim.cic_peak_displacement(),
+        cic_left_workspace: sim.cic_left_workspace(),
+        models: sim
+            .lanes()
+            .iter()
+            .map(|lane| LaneOutcome {
+                method: lane.method(),
+                state: *lane.state(),
+                failure: lane.failure().cloned(),
+                stats: lane.stats().clone(),
+                task_velocity: lane.kinematics().j * lane.state().vel,
+            })
+            .collect(),
+    };
+    Ok(summarise(sweep, &outcome))
+}
+
+/// A cell's row from what its comparison ended with (scalar or batched, the same fields).
+fn summarise(sweep: &Sweep, o: &CellOutcome) -> CellResult {
+    let left = o.cic_left_workspace;
     // At rest, or settling no slower than twice the reference (which is still settling).
-    let rest = sweep.rest_speed.max(2.0 * sim.cic_state().vel.norm());
-    let cic_failure = sim.cic_failure().map(|f| FailureRecord {
+    let rest = sweep.rest_speed.max(2.0 * o.cic_state.vel.norm());
+    let cic_failure = o.cic_failure.as_ref().map(|f| FailureRecord {
         time: f.time,
         reason: f.error.to_string(),
     });
-    let models = sim
-        .lanes()
+    let models = o
+        .models
         .iter()
         .map(|lane| {
-            let st = lane.stats();
-            let failure = lane.failure().map(|f| model_failure_record(f, left));
-            let speed = (lane.kinematics().j * lane.state().vel).norm();
+            let st = &lane.stats;
+            let failure = lane.failure.as_ref().map(|f| model_failure_record(f, left));
+            let speed = lane.task_velocity.norm();
             ModelCell {
                 max_error: st.max_error_norm,
                 final_error: st.final_error_norm,
@@ -103,12 +129,79 @@ pub fn run_cell(sweep: &Sweep, cell: &Cell) -> AppResult<CellResult> {
             }
         })
         .collect();
-    Ok(CellResult {
-        cic_peak_displacement: sim.cic_peak_displacement(),
+    CellResult {
+        cic_peak_displacement: o.cic_peak_displacement,
         cic_left_workspace: left,
         cic_failure,
         models,
-    })
+    }
+}
+
+/// Which engine runs the cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    /// One `Comparison` per cell.
+    Scalar,
+    /// [`impmap::sim::batch`]: cells of the same solver step, in cell order, four at a time,
+    /// with the step loop compiled for the given instruction set (the portable loop where the
+    /// processor lacks it). Its cells equal the scalar engine's bit for bit.
+    Batched(Isa),
+}
+
+impl Default for Engine {
+    /// The batched engine on the best instruction set of this processor.
+    fn default() -> Self {
+        Engine::Batched(Isa::detect())
+    }
+}
+
+/// Runs the cells `batch` (indices into `cells`, all of one solver step, at most
+/// [`LANES`]) side by side.
+fn run_batch(sweep: &Sweep, cells: &[Cell], batch: &[usize], isa: Isa) -> AppResult<Vec<CellResult>> {
+    let first = &cells[batch[0]];
+    let base = &sweep.base;
+    let cfg = BatchConfig {
+        methods: base.methods.clone(),
+        solver: base.solver,
+        step: sweep.steps[first.step],
+        steps: sweep.steps_of(first.step),
+        singularity_threshold: base.singularity_threshold,
+        windows: base.windows(),
+    };
+    let forces = batch
+        .iter()
+        .map(|&i| sweep.force(&cells[i]))
+        .collect::<AppResult<Vec<_>>>()?;
+    let lanes = batch
+        .iter()
+        .zip(&forces)
+        .map(|(&i, force)| {
+            Ok(BatchCell {
+                robot: base.robot,
+                gains: sweep.gains(cells[i].gains_scale)?,
+                equilibrium: cells[i].q,
+                force,
+            })
+        })
+        .collect::<AppResult<Vec<_>>>()?;
+    let mut b = Batch::new(&cfg, &lanes)?;
+    b.run(isa);
+    Ok(b.outcomes().iter().map(|o| summarise(sweep, o)).collect())
+}
+
+/// The batches of `cells`: their indices grouped by solver step in cell order, then cut into
+/// runs of [`LANES`]. The grouping depends on the cells alone, never on the thread count.
+#[must_use]
+pub fn batches(cells: &[Cell]) -> Vec<Vec<usize>> {
+    let mut steps: Vec<usize> = cells.iter().map(|c| c.step).collect();
+    steps.sort_unstable();
+    steps.dedup();
+    let mut out = Vec::new();
+    for s in steps {
+        let of: Vec<usize> = (0..cells.len()).filter(|&i| cells[i].step == s).collect();
+        out.extend(of.chunks(LANES).map(<[usize]>::to_vec));
+    }
+    out
 }
 
 /// Model-steps of `cell`: its integration steps times (methods + 1, for CIC).
@@ -117,9 +210,9 @@ pub fn model_steps(sweep: &Sweep, cell: &Cell) -> u64 {
     sweep.steps_of(cell.step) * (sweep.base.methods.len() as u64 + 1)
 }
 
-/// Runs `cells` in parallel on the current rayon pool and returns their results in the order
-/// of `cells`; `None` for a cell not started because `stop` was set. `done` is called with
-/// the number of cells finished so far, from any thread.
+/// Runs `cells` in parallel on the current rayon pool with the default [`Engine`] and returns
+/// their results in the order of `cells`; `None` for a cell not started because `stop` was
+/// set. `done` is called with the number of cells finished so far, from any thread.
 ///
 /// # Errors
 /// The first error of a cell, in cell order.
@@ -129,20 +222,76 @@ pub fn run_cells(
     stop: &AtomicBool,
     done: &(dyn Fn(u64) + Sync),
 ) -> AppResult<Vec<Option<CellResult>>> {
+    run_cells_with(sweep, cells, stop, done, Engine::default())
+}
+
+/// [`run_cells`] on `engine`. The results are the same on every engine.
+///
+/// # Errors
+/// As [`run_cells`].
+pub fn run_cells_with(
+    sweep: &Sweep,
+    cells: &[Cell],
+    stop: &AtomicBool,
+    done: &(dyn Fn(u64) + Sync),
+    engine: Engine,
+) -> AppResult<Vec<Option<CellResult>>> {
     let finished = AtomicU64::new(0);
-    let out: Vec<AppResult<Option<CellResult>>> = cells
-        .par_iter()
-        .with_max_len(1)
-        .map(|cell| {
-            if stop.load(Ordering::Relaxed) {
-                return Ok(None);
+    match engine {
+        Engine::Scalar => {
+            let out: Vec<AppResult<Option<CellResult>>> = cells
+                .par_iter()
+                .with_max_len(1)
+                .map(|cell| {
+                    if stop.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
+                    let r = run_cell(sweep, cell)?;
+                    done(finished.fetch_add(1, Ordering::Relaxed) + 1);
+                    Ok(Some(r))
+                })
+                .collect();
+            out.into_iter().collect()
+        }
+        Engine::Batched(isa) => {
+            let batches = batches(cells);
+            let out: Vec<AppResult<Option<Vec<CellResult>>>> = batches
+                .par_iter()
+                .with_max_len(1)
+                .map(|batch| {
+                    if stop.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
+                    let r = run_batch(sweep, cells, batch, isa)?;
+                    let n = batch.len() as u64;
+                    done(finished.fetch_add(n, Ordering::Relaxed) + n);
+                    Ok(Some(r))
+                })
+                .collect();
+            let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+            let mut first_error = None;
+            for (batch, r) in batches.iter().zip(out) {
+                match r {
+                    Ok(Some(rs)) => {
+                        for (&i, r) in batch.iter().zip(rs) {
+                            results[i] = Some(r);
+                        }
+                    }
+                    Ok(None) => {}
+                    // The error of the batch holding the earliest cell.
+                    Err(e) => {
+                        if first_error.as_ref().is_none_or(|(at, _)| batch[0] < *at) {
+                            first_error = Some((batch[0], e));
+                        }
+                    }
+                }
             }
-            let r = run_cell(sweep, cell)?;
-            done(finished.fetch_add(1, Ordering::Relaxed) + 1);
-            Ok(Some(r))
-        })
-        .collect();
-    out.into_iter().collect()
+            match first_error {
+                Some((_, e)) => Err(e),
+                None => Ok(results),
+            }
+        }
+    }
 }
 
 /// A rayon pool of `threads` threads (`None`: rayon's default, all cores or
@@ -213,5 +362,57 @@ directions = [200.0]
                 );
             }
         }
+    }
+
+    /// The batched engine (both instruction-set paths) gives every cell exactly the scalar
+    /// engine's result, over poses, loads that make SMM and CCT fail, gain scales and two
+    /// solver steps (which form separate batches), with ragged batches.
+    #[test]
+    fn batched_cells_equal_scalar_cells() {
+        let src = SWEEP.replace(
+            "amplitudes = [7.0, 35.0]\ndirections = [200.0]",
+            "pose = \"joints\"\nunit = \"rad\"\nq1 = [-0.5, 0.5, 3]\nq2 = [0.6, 1.5, 2]\namplitudes = [7.0, 35.0]\ndirections = [30.0, 200.0]\ngains_scale = [1.0, 3.0]\nsteps = [1e-3, 2.5e-3]",
+        );
+        let sweep = Sweep::parse(&src, "t.toml", None).unwrap();
+        let (cells, _) = sweep.cells();
+        assert_eq!(cells.len(), 3 * 2 * 2 * 2 * 2 * 2);
+        let stop = AtomicBool::new(false);
+        let scalar = run_cells_with(&sweep, &cells, &stop, &|_| {}, Engine::Scalar).unwrap();
+        let failed = scalar
+            .iter()
+            .flatten()
+            .flat_map(|r| &r.models)
+            .filter(|m| m.failure.is_some())
+            .count();
+        assert!(failed > 0, "some model must fail in this grid");
+        for isa in [Isa::Portable, Isa::Avx2] {
+            let got = run_cells_with(&sweep, &cells, &stop, &|_| {}, Engine::Batched(isa)).unwrap();
+            assert_eq!(got, scalar, "{}", isa.name());
+        }
+        // Ragged: every subset size 1..=5 of the first cells.
+        for n in 1..=5 {
+            let got = run_cells_with(&sweep, &cells[..n], &stop, &|_| {}, Engine::default()).unwrap();
+            assert_eq!(got, scalar[..n]);
+        }
+    }
+
+    /// Batches group cells of one step in cell order, four at a time, and cover every cell once.
+    #[test]
+    fn batches_follow_cell_order() {
+        let src = SWEEP.replace(
+            "directions = [200.0]",
+            "directions = [200.0, 10.0, 20.0]\nsteps = [1e-3, 2e-3]",
+        );
+        let sweep = Sweep::parse(&src, "t.toml", None).unwrap();
+        let (cells, _) = sweep.cells();
+        let b = batches(&cells);
+        let mut seen: Vec<usize> = b.iter().flatten().copied().collect();
+        for batch in &b {
+            assert!(batch.len() <= LANES && !batch.is_empty());
+            assert!(batch.windows(2).all(|w| w[0] < w[1]));
+            assert!(batch.iter().all(|&i| cells[i].step == cells[batch[0]].step));
+        }
+        seen.sort_unstable();
+        assert_eq!(seen, (0..cells.len()).collect::<Vec<_>>());
     }
 }

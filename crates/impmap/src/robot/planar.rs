@@ -86,14 +86,17 @@ impl<const N: usize> PlanarArm<N> {
         pts
     }
 
-    /// Suffix sums `Sₖ` (see the type's docs), one pair of `sin`/`cos` per joint.
+    /// Suffix sums `Sₖ` (see the type's docs), one pair of `sin`/`cos` per joint
+    /// ([`crate::simd::sin_cos`]).
     #[inline(always)]
     fn suffix_sums(&self, q: &Vector<N>) -> [[f64; 2]; N] {
         let mut s = [[0.0; 2]; N];
         let mut phi = 0.0;
         for i in 0..N {
             phi += q[i];
-            let (sn, cs) = phi.sin_cos();
+            // The project's sin/cos, which the batched engine evaluates four lanes at a time
+            // with identical results (`crate::simd`).
+            let (sn, cs) = crate::simd::sin_cos(phi);
             s[i] = [self.link_lengths[i] * cs, self.link_lengths[i] * sn];
         }
         for i in (0..N.saturating_sub(1)).rev() {

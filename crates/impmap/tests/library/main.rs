@@ -12,6 +12,8 @@ static GLOBAL: common::counting::Counting = common::counting::Counting;
 
 mod common;
 
+mod batch_allocates_nothing;
+mod batch_matches_scalar;
 mod controller_allocates_nothing;
 mod controller_cic_ik;
 mod controller_config_errors;
