@@ -182,14 +182,41 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// The arithmetic [`sin_cos_kernel`] needs, for `f64` and [`F4`].
-trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self> {
+/// Lane-wise arithmetic of one lane type: `f64` (one lane), [`F4`] (four, any CPU) and, on
+/// x86-64, the AVX register type that only code compiled for AVX2 may use. Every operation is
+/// the IEEE operation of the scalar code (comparisons are ordered: false with a NaN), so the
+/// three give the same bits.
+pub(crate) trait Real:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
+    /// A per-lane condition.
     type Mask: Copy;
     fn c(v: f64) -> Self;
+    fn load(a: F4) -> Self;
+    fn store(self) -> F4;
+    fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
+    /// `if b > a { b } else { a }`.
+    fn max(self, b: Self) -> Self;
+    /// `if b < a { b } else { a }`.
+    fn min(self, b: Self) -> Self;
     fn gt(a: Self, b: Self) -> Self::Mask;
+    fn lt(a: Self, b: Self) -> Self::Mask;
+    fn le(a: Self, b: Self) -> Self::Mask;
+    fn ge(a: Self, b: Self) -> Self::Mask;
     fn eq(a: Self, b: Self) -> Self::Mask;
+    fn is_nan(a: Self) -> Self::Mask;
+    fn finite(a: Self) -> Self::Mask {
+        Self::lt(a.abs(), Self::c(f64::INFINITY))
+    }
     fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    fn andnot(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     fn sel(m: Self::Mask, a: Self, b: Self) -> Self;
+    fn any(m: Self::Mask) -> bool;
+    fn all(m: Self::Mask) -> bool;
+    fn mask(m: M4) -> Self::Mask;
+    fn bits(m: Self::Mask) -> M4;
 }
 
 impl Real for f64 {
@@ -199,16 +226,72 @@ impl Real for f64 {
         v
     }
     #[inline(always)]
+    fn load(a: F4) -> Self {
+        a.0[0]
+    }
+    #[inline(always)]
+    fn store(self) -> F4 {
+        F4::splat(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        if b > self {
+            b
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
+    fn min(self, b: Self) -> Self {
+        if b < self {
+            b
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
     fn gt(a: Self, b: Self) -> bool {
         a > b
+    }
+    #[inline(always)]
+    fn lt(a: Self, b: Self) -> bool {
+        a < b
+    }
+    #[inline(always)]
+    fn le(a: Self, b: Self) -> bool {
+        a <= b
+    }
+    #[inline(always)]
+    fn ge(a: Self, b: Self) -> bool {
+        a >= b
     }
     #[inline(always)]
     fn eq(a: Self, b: Self) -> bool {
         a == b
     }
     #[inline(always)]
+    fn is_nan(a: Self) -> bool {
+        a.is_nan()
+    }
+    #[inline(always)]
     fn or(a: bool, b: bool) -> bool {
         a | b
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    #[inline(always)]
+    fn andnot(a: bool, b: bool) -> bool {
+        !a & b
     }
     #[inline(always)]
     fn sel(m: bool, a: Self, b: Self) -> Self {
@@ -217,6 +300,22 @@ impl Real for f64 {
         } else {
             b
         }
+    }
+    #[inline(always)]
+    fn any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn mask(m: M4) -> bool {
+        m[0]
+    }
+    #[inline(always)]
+    fn bits(m: bool) -> M4 {
+        [m; 4]
     }
 }
 
@@ -227,27 +326,227 @@ impl Real for F4 {
         F4::splat(v)
     }
     #[inline(always)]
+    fn load(a: F4) -> Self {
+        a
+    }
+    #[inline(always)]
+    fn store(self) -> F4 {
+        self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F4::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        F4::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, b: Self) -> Self {
+        F4::max(self, b)
+    }
+    #[inline(always)]
+    fn min(self, b: Self) -> Self {
+        F4::min(self, b)
+    }
+    #[inline(always)]
     fn gt(a: Self, b: Self) -> M4 {
         a.test(b, |x, y| x > y)
+    }
+    #[inline(always)]
+    fn lt(a: Self, b: Self) -> M4 {
+        a.test(b, |x, y| x < y)
+    }
+    #[inline(always)]
+    fn le(a: Self, b: Self) -> M4 {
+        a.test(b, |x, y| x <= y)
+    }
+    #[inline(always)]
+    fn ge(a: Self, b: Self) -> M4 {
+        a.test(b, |x, y| x >= y)
     }
     #[inline(always)]
     fn eq(a: Self, b: Self) -> M4 {
         a.test(b, |x, y| x == y)
     }
     #[inline(always)]
+    fn is_nan(a: Self) -> M4 {
+        a.test(a, |x, _| x.is_nan())
+    }
+    #[inline(always)]
     fn or(a: M4, b: M4) -> M4 {
         [a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]]
     }
     #[inline(always)]
+    fn and(a: M4, b: M4) -> M4 {
+        and(a, b)
+    }
+    #[inline(always)]
+    fn andnot(a: M4, b: M4) -> M4 {
+        and(not(a), b)
+    }
+    #[inline(always)]
     fn sel(m: M4, a: Self, b: Self) -> Self {
         F4::select(m, a, b)
+    }
+    #[inline(always)]
+    fn any(m: M4) -> bool {
+        any(m)
+    }
+    #[inline(always)]
+    fn all(m: M4) -> bool {
+        m[0] & m[1] & m[2] & m[3]
+    }
+    #[inline(always)]
+    fn mask(m: M4) -> M4 {
+        m
+    }
+    #[inline(always)]
+    fn bits(m: M4) -> M4 {
+        m
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx::Avx;
+
+/// Four lanes in one AVX register. Its operations are AVX instructions: only code compiled
+/// with AVX2 enabled, and run after checking that the processor has it, may use the type.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{Real, F4, M4};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Div, Mul, Neg, Sub};
+
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx(__m256d);
+
+    // SAFETY (every `unsafe` block of this module): the type is only created inside functions
+    // compiled for AVX2 and called after the processor reported AVX2; the loads and stores
+    // are of `F4`, aligned to 32 bytes.
+    macro_rules! op {
+        ($tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for Avx {
+                type Output = Avx;
+                #[inline(always)]
+                fn $f(self, b: Avx) -> Avx {
+                    Avx(unsafe { $intr(self.0, b.0) })
+                }
+            }
+        };
+    }
+    op!(Add, add, _mm256_add_pd);
+    op!(Sub, sub, _mm256_sub_pd);
+    op!(Mul, mul, _mm256_mul_pd);
+    op!(Div, div, _mm256_div_pd);
+
+    impl Neg for Avx {
+        type Output = Avx;
+        #[inline(always)]
+        fn neg(self) -> Avx {
+            Avx(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+        }
+    }
+
+    impl Real for Avx {
+        type Mask = __m256d;
+        #[inline(always)]
+        fn c(v: f64) -> Self {
+            Avx(unsafe { _mm256_set1_pd(v) })
+        }
+        #[inline(always)]
+        fn load(a: F4) -> Self {
+            Avx(unsafe { _mm256_load_pd(a.0.as_ptr()) })
+        }
+        #[inline(always)]
+        fn store(self) -> F4 {
+            let mut out = F4::default();
+            unsafe { _mm256_store_pd(out.0.as_mut_ptr(), self.0) };
+            out
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            Avx(unsafe { _mm256_sqrt_pd(self.0) })
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn max(self, b: Self) -> Self {
+            // MAXPD(x, y) is `x > y ? x : y`.
+            Avx(unsafe { _mm256_max_pd(b.0, self.0) })
+        }
+        #[inline(always)]
+        fn min(self, b: Self) -> Self {
+            // MINPD(x, y) is `x < y ? x : y`.
+            Avx(unsafe { _mm256_min_pd(b.0, self.0) })
+        }
+        #[inline(always)]
+        fn gt(a: Self, b: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(a.0, b.0) }
+        }
+        #[inline(always)]
+        fn lt(a: Self, b: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0) }
+        }
+        #[inline(always)]
+        fn le(a: Self, b: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(a.0, b.0) }
+        }
+        #[inline(always)]
+        fn ge(a: Self, b: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(a.0, b.0) }
+        }
+        #[inline(always)]
+        fn eq(a: Self, b: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(a.0, b.0) }
+        }
+        #[inline(always)]
+        fn is_nan(a: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_UNORD_Q>(a.0, a.0) }
+        }
+        #[inline(always)]
+        fn or(a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_or_pd(a, b) }
+        }
+        #[inline(always)]
+        fn and(a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_and_pd(a, b) }
+        }
+        #[inline(always)]
+        fn andnot(a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_andnot_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sel(m: __m256d, a: Self, b: Self) -> Self {
+            Avx(unsafe { _mm256_blendv_pd(b.0, a.0, m) })
+        }
+        #[inline(always)]
+        fn any(m: __m256d) -> bool {
+            unsafe { _mm256_movemask_pd(m) != 0 }
+        }
+        #[inline(always)]
+        fn all(m: __m256d) -> bool {
+            unsafe { _mm256_movemask_pd(m) == 0b1111 }
+        }
+        #[inline(always)]
+        fn mask(m: M4) -> __m256d {
+            let b = |v: bool| -i64::from(v);
+            unsafe { _mm256_castsi256_pd(_mm256_setr_epi64x(b(m[0]), b(m[1]), b(m[2]), b(m[3]))) }
+        }
+        #[inline(always)]
+        fn bits(m: __m256d) -> M4 {
+            let k = unsafe { _mm256_movemask_pd(m) };
+            [k & 1 != 0, k & 2 != 0, k & 4 != 0, k & 8 != 0]
+        }
     }
 }
 
 /// `(sin x, cos x)` for `|x| ≤` [`SIN_COS_REDUCED_LIMIT`], one operation sequence for every
 /// lane type.
 #[inline(always)]
-fn sin_cos_kernel<T: Real>(x: T) -> (T, T) {
+pub(crate) fn sin_cos_kernel<T: Real>(x: T) -> (T, T) {
     let c = T::c;
     let rounder = c(ROUNDER);
     // k = round(x · 2/π), r = x − k π/2.
@@ -298,13 +597,30 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[inline(always)]
 #[must_use]
 pub fn sin_cos4(x: F4) -> (F4, F4) {
-    let (mut s, mut c) = sin_cos_kernel(x);
-    let inside = x.abs().test(F4::splat(SIN_COS_REDUCED_LIMIT), |a, l| a <= l);
-    if !(inside[0] & inside[1] & inside[2] & inside[3]) {
-        for (i, &ok) in inside.iter().enumerate() {
-            if !ok {
-                (s.0[i], c.0[i]) = x.0[i].sin_cos();
-            }
+    sin_cos_lanes(x)
+}
+
+/// [`sin_cos`] on every lane of any lane type.
+#[inline(always)]
+pub(crate) fn sin_cos_lanes<T: Real>(x: T) -> (T, T) {
+    let (s, c) = sin_cos_kernel(x);
+    let inside = T::le(x.abs(), T::c(SIN_COS_REDUCED_LIMIT));
+    if T::all(inside) {
+        (s, c)
+    } else {
+        let (s, c) = sin_cos4_outside(x.store(), s.store(), c.store(), T::bits(inside));
+        (T::load(s), T::load(c))
+    }
+}
+
+/// The lanes of `x` outside the reduced range from the standard library, the others from
+/// `(s, c)`; kept out of line so the common path stays in vector registers.
+#[cold]
+#[inline(never)]
+fn sin_cos4_outside(x: F4, mut s: F4, mut c: F4, inside: M4) -> (F4, F4) {
+    for (i, &ok) in inside.iter().enumerate() {
+        if !ok {
+            (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }
     (s, c)

@@ -30,7 +30,9 @@ use crate::integrate::{stage_time, PhaseState, Solver, Tableau, MAX_STAGES};
 use crate::law::JointLawParams;
 use crate::mapping::Method;
 use crate::robot::{KinematicState, PlanarArm, SerialChain};
-use crate::simd::{and, any, not, sin_cos4, F4, M4};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx;
+use crate::simd::{any, not, sin_cos_lanes, Real, F4, M4};
 use crate::{CartesianGains, Error, Matrix, Result, Vector};
 
 /// Cells one batch advances side by side (one `f64` lane each of a 256-bit register).
@@ -171,11 +173,76 @@ struct Params {
 
 /// Kinematics of four lanes: `X`, `J`, `J̇` (row-major) and `K_g` (`[g₀₀, g₀₁ = g₁₀ = g₁₁]`).
 #[derive(Debug, Clone, Copy, Default)]
-struct Kin {
-    x: [F4; 2],
-    j: [F4; 4],
-    jd: [F4; 4],
-    g: [F4; 2],
+struct Kin<V = F4> {
+    x: [V; 2],
+    j: [V; 4],
+    jd: [V; 4],
+    g: [V; 2],
+}
+
+impl<V: Real> Kin<V> {
+    #[inline(always)]
+    fn load(k: &Kin) -> Self {
+        Kin {
+            x: k.x.map(V::load),
+            j: k.j.map(V::load),
+            jd: k.jd.map(V::load),
+            g: k.g.map(V::load),
+        }
+    }
+    #[inline(always)]
+    fn store(&self) -> Kin {
+        Kin {
+            x: self.x.map(V::store),
+            j: self.j.map(V::store),
+            jd: self.jd.map(V::store),
+            g: self.g.map(V::store),
+        }
+    }
+}
+
+/// [`Params`] in registers of one lane type.
+#[derive(Clone, Copy)]
+struct Pv<V> {
+    l1: V,
+    l2: V,
+    scale: V,
+    q0: [V; 2],
+    x0: [V; 2],
+    m: [V; 4],
+    d: [V; 4],
+    k: [V; 4],
+    m_inv: [V; 4],
+    threshold: V,
+    compliance: V,
+    length: V,
+    rate: V,
+    reach: V,
+    inner: V,
+}
+
+impl<V: Real> Pv<V> {
+    #[inline(always)]
+    fn load(p: &Params) -> Self {
+        let l = V::load;
+        Pv {
+            l1: l(p.l1),
+            l2: l(p.l2),
+            scale: l(p.scale),
+            q0: p.q0.map(l),
+            x0: p.x0.map(l),
+            m: p.m.map(l),
+            d: p.d.map(l),
+            k: p.k.map(l),
+            m_inv: p.m_inv.map(l),
+            threshold: l(p.threshold),
+            compliance: l(p.compliance),
+            length: l(p.length),
+            rate: l(p.rate),
+            reach: l(p.reach),
+            inner: l(p.inner),
+        }
+    }
 }
 
 /// One joint model of four lanes.
@@ -228,36 +295,41 @@ pub struct Batch<'a, F> {
 }
 
 #[inline(always)]
-fn mv(a: &[F4; 4], v: [F4; 2]) -> [F4; 2] {
+fn mv<V: Real>(a: &[V; 4], v: [V; 2]) -> [V; 2] {
     [a[0] * v[0] + a[1] * v[1], a[2] * v[0] + a[3] * v[1]]
 }
 
 #[inline(always)]
-fn norm(v: [F4; 2]) -> F4 {
+fn norm<V: Real>(v: [V; 2]) -> V {
     (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
 
 #[inline(always)]
-fn sel2(m: M4, a: [F4; 2], b: [F4; 2]) -> [F4; 2] {
-    [F4::select(m, a[0], b[0]), F4::select(m, a[1], b[1])]
+fn sel2<V: Real>(m: V::Mask, a: [V; 2], b: [V; 2]) -> [V; 2] {
+    [V::sel(m, a[0], b[0]), V::sel(m, a[1], b[1])]
 }
 
 #[inline(always)]
-fn sel4(m: M4, a: [F4; 4], b: [F4; 4]) -> [F4; 4] {
-    std::array::from_fn(|i| F4::select(m, a[i], b[i]))
+fn sel4<V: Real>(m: V::Mask, a: [V; 4], b: [V; 4]) -> [V; 4] {
+    [
+        V::sel(m, a[0], b[0]),
+        V::sel(m, a[1], b[1]),
+        V::sel(m, a[2], b[2]),
+        V::sel(m, a[3], b[3]),
+    ]
 }
 
 /// `X`, `J`, `J̇` and `K_g` at `(q, q̇, F)`: [`PlanarArm`]'s `kinematic_state_into`, operation
 /// for operation.
 #[inline(always)]
-fn kinematics(p: &Params, q: [F4; 2], qd: [F4; 2], f: [F4; 2]) -> Kin {
-    let phi0 = F4::splat(0.0) + q[0];
+fn kinematics<V: Real>(p: &Pv<V>, q: [V; 2], qd: [V; 2], f: [V; 2]) -> Kin<V> {
+    let zero = V::c(0.0);
+    let phi0 = zero + q[0];
     let phi1 = phi0 + q[1];
-    let (sn0, cs0) = sin_cos4(phi0);
-    let (sn1, cs1) = sin_cos4(phi1);
+    let (sn0, cs0) = sin_cos_lanes(phi0);
+    let (sn1, cs1) = sin_cos_lanes(phi1);
     let s1 = [p.l2 * cs1, p.l2 * sn1];
     let s0 = [p.l1 * cs0 + s1[0], p.l1 * sn0 + s1[1]];
-    let zero = F4::splat(0.0);
     let mut head = qd[0] + qd[1];
     let jd01 = -(head * s1[0] + zero);
     let jd11 = -(head * s1[1] + zero);
@@ -275,31 +347,31 @@ fn kinematics(p: &Params, q: [F4; 2], qd: [F4; 2], f: [F4; 2]) -> Kin {
 
 /// `|det J| / (l₁ l₂)`, the singularity measure.
 #[inline(always)]
-fn measure(p: &Params, j: &[F4; 4]) -> F4 {
+fn measure<V: Real>(p: &Pv<V>, j: &[V; 4]) -> V {
     (j[0] * j[3] - j[1] * j[2]).abs() / p.scale
 }
 
 /// Why some lanes of one stage could not be evaluated.
 #[derive(Clone, Copy)]
-struct StageFail {
-    singular: M4,
-    mass: M4,
-    accel: M4,
+struct StageFail<K> {
+    singular: K,
+    mass: K,
+    accel: K,
 }
 
 /// `θ̈` of `method` from kinematics at `(q, q̇, F)`: `JointLawParams::acceleration_from_kinematics`
 /// for the square planar task, operation for operation (the force check is the caller's).
 #[inline(always)]
-fn joint_acceleration(
-    p: &Params,
+fn joint_acceleration<V: Real>(
+    p: &Pv<V>,
     method: Method,
-    q: [F4; 2],
-    qd: [F4; 2],
-    f: [F4; 2],
-    kin: &Kin,
-    meas: F4,
-) -> ([F4; 2], StageFail) {
-    let singular = meas.test(p.threshold, |m, t| m.is_nan() || m <= t);
+    q: [V; 2],
+    qd: [V; 2],
+    f: [V; 2],
+    kin: &Kin<V>,
+    meas: V,
+) -> ([V; 2], StageFail<V::Mask>) {
+    let singular = V::or(V::is_nan(meas), V::le(meas, p.threshold));
     let j = &kin.j;
     let xd = mv(j, qd);
     let dxd = mv(&p.d, xd);
@@ -337,47 +409,65 @@ fn joint_acceleration(
     let c = j[1] * mj[0] + j[3] * mj[2];
     let d = j[1] * mj[1] + j[3] * mj[3];
     let det = a * d - b * c;
-    let mass = det.test(F4::splat(0.0), |x, z| x == z);
-    let r = F4::splat(1.0) / det;
+    let mass = V::eq(det, V::c(0.0));
+    let r = V::c(1.0) / det;
     let qdd = [(d * tau[0] - b * tau[1]) * r, (a * tau[1] - c * tau[0]) * r];
-    let accel = not(and(qdd[0].finite(), qdd[1].finite()));
+    let finite = V::and(V::finite(qdd[0]), V::finite(qdd[1]));
     (
         qdd,
         StageFail {
             singular,
             mass,
-            accel,
+            // Not finite: ¬finite ∧ all-true.
+            accel: V::andnot(finite, V::eq(V::c(0.0), V::c(0.0))),
         },
     )
 }
 
 /// The divergence guard's `(B, V)` ([`DivergenceGuard::bounds`]) of every lane.
 #[inline(always)]
-fn guard_bounds(p: &Params, f_peak: F4) -> (F4, F4) {
-    let b = F4::splat(super::DIVERGENCE_FACTOR) * (p.compliance * f_peak + p.length);
+fn guard_bounds<V: Real>(p: &Pv<V>, f_peak: V) -> (V, V) {
+    let b = V::c(super::DIVERGENCE_FACTOR) * (p.compliance * f_peak + p.length);
     (b, b * p.rate)
 }
 
 /// `M_x⁻¹ (F − D_x Ẋ − K_x X)`.
 #[inline(always)]
-fn cic_acceleration(p: &Params, x: [F4; 2], v: [F4; 2], f: [F4; 2]) -> [F4; 2] {
+fn cic_acceleration<V: Real>(p: &Pv<V>, x: [V; 2], v: [V; 2], f: [V; 2]) -> [V; 2] {
     let dv = mv(&p.d, v);
     let kx = mv(&p.k, x);
     let t = [(f[0] - dv[0]) - kx[0], (f[1] - dv[1]) - kx[1]];
     mv(&p.m_inv, t)
 }
 
-/// Records `error(lane)` as the step's error of every lane of `bad` that is live and has none.
+/// Records `error(lane)` as the step's error of every lane of `hit` that has none yet.
 #[inline(always)]
-fn note(errs: &mut [Option<Error>; LANES], live: M4, bad: M4, error: impl Fn(usize) -> Error) {
-    let hit = and(live, bad);
-    if any(hit) {
+fn note<V: Real>(errs: &mut [Option<Error>; LANES], hit: V::Mask, error: impl Fn(usize) -> Error) {
+    if V::any(hit) {
+        let hit = V::bits(hit);
         for i in 0..LANES {
             if hit[i] && errs[i].is_none() {
                 errs[i] = Some(error(i));
             }
         }
     }
+}
+
+/// The lanes of `errs` that hold no error.
+#[inline(always)]
+fn clean(errs: &[Option<Error>; LANES]) -> M4 {
+    [
+        errs[0].is_none(),
+        errs[1].is_none(),
+        errs[2].is_none(),
+        errs[3].is_none(),
+    ]
+}
+
+/// Lane `i` of `v`.
+#[inline(always)]
+fn lane<V: Real>(v: V, i: usize) -> f64 {
+    v.store().0[i]
 }
 
 impl<'a, F: ForceInput<2>> Batch<'a, F> {
@@ -450,7 +540,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         };
         // Every lane's kinematics at t = 0 come from the arm itself (the same functions the
         // scalar engine calls), so the first step starts from identical values.
-        let mut next = Kin::default();
+        let mut next: Kin = Kin::default();
         let mut measure_next = F4::default();
         for (i, (kin, meas)) in init.iter().enumerate().take(LANES) {
             next.x[0].0[i] = kin.x[0];
@@ -545,32 +635,32 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
     unsafe fn run_avx2<const S: usize>(&mut self, n: u64) {
-        self.run_steps::<S>(n);
+        self.run_steps::<Avx, S>(n);
     }
 
     fn run_portable<const S: usize>(&mut self, n: u64) {
-        self.run_steps::<S>(n);
+        self.run_steps::<F4, S>(n);
     }
 
     #[inline(always)]
-    fn run_steps<const S: usize>(&mut self, n: u64) {
+    fn run_steps<V: Real, const S: usize>(&mut self, n: u64) {
         let tab = self.solver.tableau();
         for _ in 0..n {
-            self.step::<S>(tab);
+            self.step::<V, S>(tab);
         }
     }
 
     /// One step of every live model of every lane: [`Comparison::step`](super::Comparison::step).
     #[inline(always)]
-    fn step<const S: usize>(&mut self, tab: &Tableau) {
+    fn step<V: Real, const S: usize>(&mut self, tab: &Tableau) {
         let h = self.h;
         let t = self.steps_done as f64 * h;
         let t_new = (self.steps_done + 1) as f64 * h;
         // The force of every lane at the stage times (F(t) is known) and at the step's end.
         let times: [f64; MAX_STAGES] = std::array::from_fn(|i| stage_time(&tab.c, i, t, h));
-        let mut fs = [[F4::default(); 2]; S];
-        let mut fbad = [[false; LANES]; S];
-        let mut f_new = [F4::default(); 2];
+        let mut fs4 = [[F4::default(); 2]; S];
+        let mut fbad4 = [[false; LANES]; S];
+        let mut f_new4 = [F4::default(); 2];
         for lane in 0..LANES {
             let input = self.forces[lane];
             for i in 0..S {
@@ -580,82 +670,91 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     let f = input.force(times[i]);
                     (f[0], f[1])
                 };
-                fs[i][0].0[lane] = fx;
-                fs[i][1].0[lane] = fy;
-                fbad[i][lane] = !(fx.is_finite() && fy.is_finite());
+                fs4[i][0].0[lane] = fx;
+                fs4[i][1].0[lane] = fy;
+                fbad4[i][lane] = !(fx.is_finite() && fy.is_finite());
             }
             let f = input.force(t_new);
-            f_new[0].0[lane] = f[0];
-            f_new[1].0[lane] = f[1];
+            f_new4[0].0[lane] = f[0];
+            f_new4[1].0[lane] = f[1];
         }
-        let p = self.p;
-        let f_peak = F4(self.f_peak);
+        let fs: [[V; 2]; S] = fs4.map(|f| f.map(V::load));
+        let fbad: [V::Mask; S] = fbad4.map(V::mask);
+        let f_new = f_new4.map(V::load);
+        let p = Pv::<V>::load(&self.p);
+        let f_peak = V::load(F4(self.f_peak));
+        let (bound, vbound) = guard_bounds(&p, f_peak);
 
         // CIC.
         let cic = &mut self.cic;
-        let live = not(cic.dead);
-        if any(live) {
+        let live4 = not(cic.dead);
+        let mut xe_cic = cic.x.map(V::load);
+        if any(live4) {
+            let live = V::mask(live4);
             let mut errs: [Option<Error>; LANES] = [None, None, None, None];
-            let (y_x, y_v) = (cic.x, cic.v);
-            let mut kx = [[F4::default(); 2]; S];
-            let mut kv = [[F4::default(); 2]; S];
+            let (y_x, y_v) = (xe_cic, cic.v.map(V::load));
+            let mut kx = [[V::c(0.0); 2]; S];
+            let mut kv = [[V::c(0.0); 2]; S];
             let (mut acc_x, mut acc_v) = (y_x, y_v);
             for i in 0..S {
                 let (mut xi, mut vi) = (y_x, y_v);
                 for jj in 0..i {
                     let a = tab.a[i][jj];
                     if a != 0.0 {
-                        let ha = h * a;
+                        let ha = V::c(h * a);
                         xi = [xi[0] + kx[jj][0] * ha, xi[1] + kx[jj][1] * ha];
                         vi = [vi[0] + kv[jj][0] * ha, vi[1] + kv[jj][1] * ha];
                     }
                 }
-                note(&mut errs, live, fbad[i], |_| Error::NonFinite { what: "force" });
+                note::<V>(&mut errs, V::and(live, fbad[i]), |_| Error::NonFinite {
+                    what: "force",
+                });
                 kx[i] = vi;
                 kv[i] = cic_acceleration(&p, xi, vi, fs[i]);
                 if tab.b[i] != 0.0 {
-                    let hb = h * tab.b[i];
+                    let hb = V::c(h * tab.b[i]);
                     acc_x = [acc_x[0] + kx[i][0] * hb, acc_x[1] + kx[i][1] * hb];
                     acc_v = [acc_v[0] + kv[i][0] * hb, acc_v[1] + kv[i][1] * hb];
                 }
             }
-            let finite = and(
-                and(acc_x[0].finite(), acc_x[1].finite()),
-                and(acc_v[0].finite(), acc_v[1].finite()),
+            let finite = V::and(
+                V::and(V::finite(acc_x[0]), V::finite(acc_x[1])),
+                V::and(V::finite(acc_v[0]), V::finite(acc_v[1])),
             );
-            note(&mut errs, live, not(finite), |_| Error::NonFinite {
+            note::<V>(&mut errs, V::andnot(finite, live), |_| Error::NonFinite {
                 what: "state",
             });
-            let ok: M4 = std::array::from_fn(|i| live[i] && errs[i].is_none());
-            cic.x = sel2(ok, acc_x, cic.x);
-            cic.v = sel2(ok, acc_v, cic.v);
-            let dn = norm(cic.x);
-            let vn = norm(cic.v);
-            cic.peak = F4::select(ok, cic.peak.max(dn), cic.peak);
-            let (bound, vbound) = guard_bounds(&p, f_peak);
-            let far = dn.test(bound, |x, b| x > b);
-            let fast = vn.test(vbound, |v, b| v > b);
+            let ok = V::and(live, V::mask(clean(&errs)));
+            let x = sel2::<V>(ok, acc_x, y_x);
+            let v = sel2::<V>(ok, acc_v, y_v);
+            let dn = norm(x);
+            let vn = norm(v);
+            cic.peak = V::sel(ok, V::load(cic.peak).max(dn), V::load(cic.peak)).store();
             // The guard's failure keeps the new state (as the scalar engine does).
             let mut guard_errs: [Option<Error>; LANES] = [None, None, None, None];
-            note(&mut guard_errs, ok, far, |i| Error::Diverged {
-                what: "displacement [m]",
-                value: dn.0[i],
-                bound: bound.0[i],
+            note::<V>(&mut guard_errs, V::and(ok, V::gt(dn, bound)), |i| {
+                Error::Diverged {
+                    what: "displacement [m]",
+                    value: lane(dn, i),
+                    bound: lane(bound, i),
+                }
             });
-            note(&mut guard_errs, ok, fast, |i| Error::Diverged {
-                what: "task velocity [m/s]",
-                value: vn.0[i],
-                bound: vbound.0[i],
+            note::<V>(&mut guard_errs, V::and(ok, V::gt(vn, vbound)), |i| {
+                Error::Diverged {
+                    what: "task velocity [m/s]",
+                    value: lane(vn, i),
+                    bound: lane(vbound, i),
+                }
             });
             // Left the workspace: ‖X₀ + Xₑ‖ outside [inner, reach] by more than 1e-12 reach.
-            let r = norm([p.x0[0] + cic.x[0], p.x0[1] + cic.x[1]]);
-            let tol = F4::splat(1e-12) * p.reach;
-            let inside_outer = r.test(p.reach + tol, |r, o| r <= o);
-            let inside_inner = (r + tol).test(p.inner, |r, i| r >= i);
-            let out = not(and(inside_outer, inside_inner));
-            if any(and(ok, out)) {
+            let r = norm([p.x0[0] + x[0], p.x0[1] + x[1]]);
+            let tol = V::c(1e-12) * p.reach;
+            let inside = V::and(V::le(r, p.reach + tol), V::ge(r + tol, p.inner));
+            let out = V::andnot(inside, ok);
+            if V::any(out) {
+                let out = V::bits(out);
                 for i in 0..LANES {
-                    if ok[i] && out[i] && cic.left[i].is_none() {
+                    if out[i] && cic.left[i].is_none() {
                         cic.left[i] = Some(t_new);
                     }
                 }
@@ -666,121 +765,140 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     cic.dead[i] = true;
                 }
             }
+            cic.x = x.map(V::store);
+            cic.v = v.map(V::store);
+            xe_cic = x;
         }
-        let cic_ok = not(cic.dead);
-        let xe_cic = cic.x;
+        let cic_ok = V::mask(not(cic.dead));
         let windows = &self.windows;
 
         // The joint models.
         for m in &mut self.models {
-            let live = not(m.dead);
-            if !any(live) {
+            let live4 = not(m.dead);
+            if !any(live4) {
                 continue;
             }
+            let live = V::mask(live4);
             let mut errs: [Option<Error>; LANES] = [None, None, None, None];
-            let mut sing_measure = F4::splat(f64::NAN);
-            let (y_q, y_qd) = (m.q, m.qd);
-            let mut kq = [[F4::default(); 2]; S];
-            let mut kqd = [[F4::default(); 2]; S];
+            let mut sing_measure = V::c(f64::NAN);
+            let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
+            let next = Kin::<V>::load(&m.next);
+            let measure_next = V::load(m.measure_next);
+            let mut kq = [[V::c(0.0); 2]; S];
+            let mut kqd = [[V::c(0.0); 2]; S];
             let (mut acc_q, mut acc_qd) = (y_q, y_qd);
             for i in 0..S {
                 let (mut qi, mut qdi) = (y_q, y_qd);
                 for jj in 0..i {
                     let a = tab.a[i][jj];
                     if a != 0.0 {
-                        let ha = h * a;
+                        let ha = V::c(h * a);
                         qi = [qi[0] + kq[jj][0] * ha, qi[1] + kq[jj][1] * ha];
                         qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
                     }
                 }
-                note(&mut errs, live, fbad[i], |_| Error::NonFinite { what: "force" });
+                note::<V>(&mut errs, V::and(live, fbad[i]), |_| Error::NonFinite {
+                    what: "force",
+                });
                 let (qdd, fail, meas) = if i == 0 {
-                    let (qdd, fail) =
-                        joint_acceleration(&p, m.method, qi, qdi, fs[i], &m.next, m.measure_next);
-                    (qdd, fail, m.measure_next)
+                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &next, measure_next);
+                    (qdd, fail, measure_next)
                 } else {
                     let kin = kinematics(&p, qi, qdi, fs[i]);
                     let meas = measure(&p, &kin.j);
                     let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &kin, meas);
                     (qdd, fail, meas)
                 };
-                let before: M4 = std::array::from_fn(|l| errs[l].is_none());
-                note(&mut errs, live, fail.singular, |l| Error::Singular {
-                    measure: meas.0[l],
-                    threshold: p.threshold.0[l],
-                });
                 // The measure of the stage that hit the threshold counts toward the minimum.
-                let hit = and(and(live, before), fail.singular);
-                sing_measure = F4::select(hit, meas, sing_measure);
-                note(&mut errs, live, fail.mass, |_| Error::SingularMass);
-                note(&mut errs, live, fail.accel, |_| Error::NonFinite {
+                let hit = V::and(V::and(live, V::mask(clean(&errs))), fail.singular);
+                sing_measure = V::sel(hit, meas, sing_measure);
+                note::<V>(&mut errs, hit, |l| Error::Singular {
+                    measure: lane(meas, l),
+                    threshold: lane(p.threshold, l),
+                });
+                note::<V>(&mut errs, V::and(live, fail.mass), |_| Error::SingularMass);
+                note::<V>(&mut errs, V::and(live, fail.accel), |_| Error::NonFinite {
                     what: "acceleration",
                 });
                 kq[i] = qdi;
                 kqd[i] = qdd;
                 if tab.b[i] != 0.0 {
-                    let hb = h * tab.b[i];
+                    let hb = V::c(h * tab.b[i]);
                     acc_q = [acc_q[0] + kq[i][0] * hb, acc_q[1] + kq[i][1] * hb];
                     acc_qd = [acc_qd[0] + kqd[i][0] * hb, acc_qd[1] + kqd[i][1] * hb];
                 }
             }
-            let finite = and(
-                and(acc_q[0].finite(), acc_q[1].finite()),
-                and(acc_qd[0].finite(), acc_qd[1].finite()),
+            let finite = V::and(
+                V::and(V::finite(acc_q[0]), V::finite(acc_q[1])),
+                V::and(V::finite(acc_qd[0]), V::finite(acc_qd[1])),
             );
-            note(&mut errs, live, not(finite), |_| Error::NonFinite {
+            note::<V>(&mut errs, V::andnot(finite, live), |_| Error::NonFinite {
                 what: "state",
             });
-            let ok: M4 = std::array::from_fn(|i| live[i] && errs[i].is_none());
-            m.q = sel2(ok, acc_q, m.q);
-            m.qd = sel2(ok, acc_qd, m.qd);
-            m.next = kinematics(&p, m.q, m.qd, f_new);
-            let v = norm(mv(&m.next.j, m.qd));
-            let (_, vbound) = guard_bounds(&p, f_peak);
-            note(&mut errs, ok, v.test(vbound, |v, b| v > b), |i| Error::Diverged {
+            let ok = V::and(live, V::mask(clean(&errs)));
+            let q = sel2::<V>(ok, acc_q, y_q);
+            let qd = sel2::<V>(ok, acc_qd, y_qd);
+            let next = kinematics(&p, q, qd, f_new);
+            let v = norm(mv(&next.j, qd));
+            note::<V>(&mut errs, V::and(ok, V::gt(v, vbound)), |i| Error::Diverged {
                 what: "task velocity [m/s]",
-                value: v.0[i],
-                bound: vbound.0[i],
+                value: lane(v, i),
+                bound: lane(vbound, i),
             });
-            let ok2: M4 = std::array::from_fn(|i| ok[i] && errs[i].is_none());
-            m.view_j = sel4(ok2, m.next.j, m.view_j);
-            m.view_x = sel2(ok2, m.next.x, m.view_x);
-            let meas = measure(&p, &m.next.j);
-            m.measure_next = F4::select(ok2, meas, m.measure_next);
-            m.min_measure = F4::select(ok2, m.min_measure.min(meas), m.min_measure);
-            let upd = and(ok2, cic_ok);
-            if any(upd) {
+            let ok2 = V::and(ok, V::mask(clean(&errs)));
+            let view_x = sel2::<V>(ok2, next.x, m.view_x.map(V::load));
+            m.view_j = sel4::<V>(ok2, next.j, m.view_j.map(V::load)).map(V::store);
+            let meas = measure(&p, &next.j);
+            m.measure_next = V::sel(ok2, meas, measure_next).store();
+            let min_measure = V::load(m.min_measure);
+            let mut min_measure = V::sel(ok2, min_measure.min(meas), min_measure);
+            let upd = V::and(ok2, cic_ok);
+            if V::any(upd) {
                 let e = [
-                    (m.view_x[0] - p.x0[0]) - xe_cic[0],
-                    (m.view_x[1] - p.x0[1]) - xe_cic[1],
+                    (view_x[0] - p.x0[0]) - xe_cic[0],
+                    (view_x[1] - p.x0[1]) - xe_cic[1],
                 ];
                 let n = norm(e);
                 let ea = [e[0].abs(), e[1].abs()];
-                m.max_norm = F4::select(upd, m.max_norm.max(n), m.max_norm);
-                m.max_abs = sel2(upd, [m.max_abs[0].max(ea[0]), m.max_abs[1].max(ea[1])], m.max_abs);
-                m.final_norm = F4::select(upd, n, m.final_norm);
+                let max_norm = V::load(m.max_norm);
+                m.max_norm = V::sel(upd, max_norm.max(n), max_norm).store();
+                let max_abs = m.max_abs.map(V::load);
+                m.max_abs =
+                    sel2::<V>(upd, [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])], max_abs).map(V::store);
+                m.final_norm = V::sel(upd, n, V::load(m.final_norm)).store();
                 for (w, wm) in m.windows.iter_mut().enumerate() {
                     let (a, b) = windows[w];
                     if t_new >= a && t_new <= b {
-                        wm.0 = F4::select(upd, wm.0.max(n), wm.0);
-                        wm.1 = sel2(upd, [wm.1[0].max(ea[0]), wm.1[1].max(ea[1])], wm.1);
+                        let (wn, wa) = (V::load(wm.0), wm.1.map(V::load));
+                        wm.0 = V::sel(upd, wn.max(n), wn).store();
+                        wm.1 = sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa).map(V::store);
                     }
                 }
             }
-            for i in 0..LANES {
-                if let Some(error) = errs[i].take() {
-                    if matches!(error, Error::Singular { .. }) {
-                        m.min_measure.0[i] = m.min_measure.0[i].min(sing_measure.0[i]);
+            if errs.iter().any(Option::is_some) {
+                let mut mm = min_measure.store();
+                let sm = sing_measure.store();
+                for i in 0..LANES {
+                    if let Some(error) = errs[i].take() {
+                        if matches!(error, Error::Singular { .. }) {
+                            mm.0[i] = mm.0[i].min(sm.0[i]);
+                        }
+                        m.failure[i] = Some(Failure { time: t, error });
+                        m.dead[i] = true;
                     }
-                    m.failure[i] = Some(Failure { time: t, error });
-                    m.dead[i] = true;
                 }
+                min_measure = V::load(mm);
             }
+            m.min_measure = min_measure.store();
+            m.q = q.map(V::store);
+            m.qd = qd.map(V::store);
+            m.next = next.store();
+            m.view_x = view_x.map(V::store);
         }
-        self.f_now = f_new;
+        self.f_now = f_new4;
         for i in 0..LANES {
-            let n = (f_new[0].0[i] * f_new[0].0[i] + f_new[1].0[i] * f_new[1].0[i]).sqrt();
-            self.f_peak[i] = self.f_peak[i].max(n);
+            let (fx, fy) = (f_new4[0].0[i], f_new4[1].0[i]);
+            self.f_peak[i] = self.f_peak[i].max((fx * fx + fy * fy).sqrt());
         }
         self.steps_done += 1;
     }
