@@ -532,8 +532,8 @@ mod avx {
         }
         #[inline(always)]
         fn mask(m: M4) -> __m256d {
-            let b = |v: bool| -i64::from(v);
-            unsafe { _mm256_castsi256_pd(_mm256_setr_epi64x(b(m[0]), b(m[1]), b(m[2]), b(m[3]))) }
+            let b = |v: bool| f64::from_bits(if v { u64::MAX } else { 0 });
+            Self::load(F4([b(m[0]), b(m[1]), b(m[2]), b(m[3])])).0
         }
         #[inline(always)]
         fn bits(m: __m256d) -> M4 {

@@ -678,8 +678,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             f_new4[0].0[lane] = f[0];
             f_new4[1].0[lane] = f[1];
         }
-        let fs: [[V; 2]; S] = fs4.map(|f| f.map(V::load));
-        let fbad: [V::Mask; S] = fbad4.map(V::mask);
+        let fs: [[V; 2]; S] = std::array::from_fn(|i| [V::load(fs4[i][0]), V::load(fs4[i][1])]);
+        let fbad: [V::Mask; S] = std::array::from_fn(|i| V::mask(fbad4[i]));
         let f_new = f_new4.map(V::load);
         let p = Pv::<V>::load(&self.p);
         let f_peak = V::load(F4(self.f_peak));
