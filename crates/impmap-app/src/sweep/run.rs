@@ -4,7 +4,8 @@
 //! pool, all borrowing the sweep's one robot model.
 //!
 //! By default the cells run on the batched engine ([`impmap::sim::batch`], four cells per
-//! AVX2 register, [`Engine`]), whose cells equal the scalar engine's bit for bit. Results
+//! AVX2 register) where the processor has AVX2, and on the scalar engine otherwise
+//! ([`Engine`]); a batched cell equals the scalar engine's bit for bit. Results
 //! are kept by cell index, so they are the same whatever the number of threads or the order
 //! the cells finish in.
 
@@ -149,9 +150,14 @@ pub enum Engine {
 }
 
 impl Default for Engine {
-    /// The batched engine on the best instruction set of this processor.
+    /// The batched engine's AVX2 loop where the processor has AVX2; the scalar engine
+    /// otherwise (the batched portable loop is the safe fallback, but not faster than it).
     fn default() -> Self {
-        Engine::Batched(Isa::detect())
+        if Isa::Avx2.available() {
+            Engine::Batched(Isa::Avx2)
+        } else {
+            Engine::Scalar
+        }
     }
 }
 
