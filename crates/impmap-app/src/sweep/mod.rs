@@ -278,6 +278,9 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
         );
         return Ok(code);
     }
+    // Every cell is done: keep them before the outputs are written, so a signal that ends
+    // the run while it writes them loses no cell (--resume then only writes the outputs).
+    write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
     drop(interrupt);
     let (value, nfig) = write_outputs(&sweep, &sha, &cells, &results, skipped, opts.shard, staged.dir())?;
     let has_report = staged.dir().join(crate::report::REPORT_FILE).is_file();

@@ -277,8 +277,9 @@ fn a_stopped_sweep_resumes_into_the_uninterrupted_output() {
 #[test]
 fn ctrl_c_keeps_the_finished_cells() {
     let dir = tempfile::tempdir().unwrap();
-    // About a second of cells per thread, so the signal lands mid-run.
-    let text = sweep_text(GRID).replace("step = 1e-3", "step = 2e-5");
+    // About a second of cells on one thread of the batched engine, so the signal lands
+    // mid-run.
+    let text = sweep_text(GRID).replace("step = 1e-3", "step = 5e-6");
     std::fs::write(dir.path().join("sweep.toml"), &text).unwrap();
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_impmap"))
         .current_dir(dir.path())
