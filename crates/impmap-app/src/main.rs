@@ -67,6 +67,11 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
         Command::Check { file, allow_unstable } => {
             match input_kind(&file) {
                 InputKind::Experiment => {
+                    if is_urdf_scenario(&file) {
+                        let exp = chain::experiment::config::ChainExperiment::load(&file)?;
+                        print!("{}", chain::experiment::check_summary(&exp));
+                        return Ok(verdict::EXIT_OK);
+                    }
                     let exp = experiment::config::Experiment::load(&file)?;
                     print!("{}", check_experiment(&exp));
                     return Ok(verdict::EXIT_OK);
@@ -116,6 +121,13 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             Ok(verdict::EXIT_OK)
         }
         Command::Experiment { file, out } => {
+            if let Some(f) = file.as_ref().filter(|f| is_urdf_scenario(f)) {
+                let exp = chain::experiment::config::ChainExperiment::load(f)?;
+                let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+                refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f, &exp.urdf])?;
+                print!("{}", chain::experiment::command(&exp, &out, started, quiet)?);
+                return Ok(verdict::EXIT_OK);
+            }
             let exp = match &file {
                 Some(f) => experiment::config::Experiment::load(f)?,
                 None => experiment::config::Experiment::paper()?,

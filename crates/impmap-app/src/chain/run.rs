@@ -143,7 +143,7 @@ fn run_n<const N: usize>(scn: &ChainScenario, c: &Chain<N>, out: Observer<'_>) -
 }
 
 /// Base origin, each joint's origin and the tip at `q` [m].
-fn arm_points<const N: usize>(c: &Chain<N>, q: &Vector<N>) -> Vec<[f64; 3]> {
+pub(crate) fn arm_points<const N: usize>(c: &Chain<N>, q: &Vector<N>) -> Vec<[f64; 3]> {
     let (origins, _) = c.joint_frames(q);
     let mut pts = vec![[0.0; 3]];
     pts.extend(origins.iter().map(|o| [o[0], o[1], o[2]]));

@@ -303,29 +303,29 @@ struct Raw {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawRobot {
-    urdf: Spanned<String>,
-    base: Option<Spanned<String>>,
-    tip: Spanned<String>,
-    lock: Option<Spanned<BTreeMap<String, Spanned<f64>>>>,
+pub(crate) struct RawRobot {
+    pub(crate) urdf: Spanned<String>,
+    pub(crate) base: Option<Spanned<String>>,
+    pub(crate) tip: Spanned<String>,
+    pub(crate) lock: Option<Spanned<BTreeMap<String, Spanned<f64>>>>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawTask {
-    kind: Spanned<String>,
+pub(crate) struct RawTask {
+    pub(crate) kind: Spanned<String>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawEquilibrium {
-    unit: Spanned<String>,
-    joints: SList,
+pub(crate) struct RawEquilibrium {
+    pub(crate) unit: Spanned<String>,
+    pub(crate) joints: SList,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawGains {
+pub(crate) struct RawGains {
     mass: Spanned<toml::Value>,
     damping: Option<Spanned<toml::Value>>,
     damping_ratio: Option<Spanned<f64>>,
@@ -334,7 +334,7 @@ struct RawGains {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawNullSpace {
+pub(crate) struct RawNullSpace {
     mass: Spanned<toml::Value>,
     damping: Spanned<toml::Value>,
     stiffness: Spanned<toml::Value>,
@@ -364,60 +364,29 @@ struct RawSegment {
 
 fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainScenario> {
     let name = file_name(loc, &raw.name, "ur5-pose")?;
-    let (urdf, urdf_record, chain, lock) = build_chain(loc, &raw.robot, base_dir)?;
-    let task = task_kind(loc, &raw.task)?;
     let (solver, step, end_time, output_interval, methods, threshold) =
         build_simulation(loc, &raw.simulation)?;
-    let n = chain.dof();
-    let m = task.dim();
-    if n < m {
-        return Err(loc.err(
-            raw.task.kind.span(),
-            "task.kind",
-            format!(
-                "the chain has {n} moving joint(s), fewer than the {m} coordinates of a {} task; choose a smaller task (\"position\", \"planar\") or a longer chain",
-                task.name()
-            ),
-        ));
-    }
-    if task == TaskKind::Planar {
-        with_chain!(&chain, c, _N => planar_task(c).map(|_| ()))
-            .map_err(|e| loc.err(raw.task.kind.span(), "task.kind", core_reason(&e)))?;
-    }
-    let equilibrium = build_equilibrium(loc, &raw.equilibrium, &chain)?;
-    // The singularity measure is normalised at θ₀: 1 there, 0 at a singularity, so the
-    // threshold is a fraction of the equilibrium's dexterity whatever the arm.
-    let chain = chain.with_reference(&equilibrium).map_err(|e| {
-        loc.err(
-            raw.equilibrium.joints.span(),
-            "equilibrium.joints",
-            format!(
-                "{}; move the joints away from the singular configuration",
-                core_reason(&e)
-            ),
-        )
-    })?;
-    let gains = build_gains(loc, &raw.gains, task)?;
-    let nullspace = match (&raw.nullspace, n > m) {
-        (Some(ns), true) => Some(build_nullspace(loc, ns, n)?),
-        (None, true) => {
-            return Err(loc.table_err(
-                "task",
-                format!(
-                    "the arm is redundant ({n} joints for {m} task coordinates): Jᵀ M_x J is singular (rank {m} of {n}), so the joint models need a null-space impedance; add a [nullspace] table with mass, damping and stiffness (a scalar, {n} diagonal values or an {n}×{n} matrix each)"
-                ),
-            ))
-        }
-        (Some(ns), false) => {
-            return Err(loc.err(
-                ns.mass.span(),
-                "nullspace",
-                format!("the arm is not redundant ({n} joints for {m} task coordinates), so it has no null space; remove [nullspace]"),
-            ))
-        }
-        (None, false) => None,
-    };
-    check_equilibrium(loc, &raw.equilibrium, &chain, task, &equilibrium, threshold)?;
+    let ArmParts {
+        urdf,
+        urdf_record,
+        chain,
+        lock,
+        task,
+        equilibrium,
+        gains,
+        nullspace,
+    } = build_arm(
+        loc,
+        ArmTables {
+            robot: &raw.robot,
+            task: &raw.task,
+            equilibrium: &raw.equilibrium,
+            gains: &raw.gains,
+            nullspace: raw.nullspace.as_ref(),
+        },
+        threshold,
+        base_dir,
+    )?;
     let pulses = build_pulses(loc, &raw.force, task, end_time)?;
     Ok(ChainScenario {
         name,
@@ -448,6 +417,104 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainSce
             .as_ref()
             .map(|segs| segs.iter().map(|s| loc.line(s.duration.span().start)).collect())
             .unwrap_or_default(),
+    })
+}
+
+/// The arm tables every URDF file shares (`[robot]`, `[task]`, `[equilibrium]`, `[gains]`,
+/// `[nullspace]`), as read.
+pub(crate) struct ArmTables<'a> {
+    pub(crate) robot: &'a RawRobot,
+    pub(crate) task: &'a RawTask,
+    pub(crate) equilibrium: &'a RawEquilibrium,
+    pub(crate) gains: &'a RawGains,
+    pub(crate) nullspace: Option<&'a RawNullSpace>,
+}
+
+/// The validated arm of a URDF file: the chain (normalised at `θ₀`), its task, equilibrium,
+/// gains and null-space gains.
+pub(crate) struct ArmParts {
+    pub(crate) urdf: PathBuf,
+    pub(crate) urdf_record: LogRecord,
+    pub(crate) chain: AnyChain,
+    pub(crate) lock: BTreeMap<String, f64>,
+    pub(crate) task: TaskKind,
+    pub(crate) equilibrium: Vec<f64>,
+    pub(crate) gains: TaskGains,
+    pub(crate) nullspace: Option<NullSpaceSpec>,
+}
+
+/// Reads and checks the arm tables `t`; `threshold` is the singularity threshold `θ₀` must
+/// lie above, `base_dir` resolves the URDF path.
+///
+/// # Errors
+/// [`AppError::Scenario`] naming file, line and key.
+pub(crate) fn build_arm(
+    loc: &Locator,
+    t: ArmTables<'_>,
+    threshold: f64,
+    base_dir: Option<&Path>,
+) -> AppResult<ArmParts> {
+    let (urdf, urdf_record, chain, lock) = build_chain(loc, t.robot, base_dir)?;
+    let task = task_kind(loc, t.task)?;
+    let n = chain.dof();
+    let m = task.dim();
+    if n < m {
+        return Err(loc.err(
+            t.task.kind.span(),
+            "task.kind",
+            format!(
+                "the chain has {n} moving joint(s), fewer than the {m} coordinates of a {} task; choose a smaller task (\"position\", \"planar\") or a longer chain",
+                task.name()
+            ),
+        ));
+    }
+    if task == TaskKind::Planar {
+        with_chain!(&chain, c, _N => planar_task(c).map(|_| ()))
+            .map_err(|e| loc.err(t.task.kind.span(), "task.kind", core_reason(&e)))?;
+    }
+    let equilibrium = build_equilibrium(loc, t.equilibrium, &chain)?;
+    // The singularity measure is normalised at θ₀: 1 there, 0 at a singularity, so the
+    // threshold is a fraction of the equilibrium's dexterity whatever the arm.
+    let chain = chain.with_reference(&equilibrium).map_err(|e| {
+        loc.err(
+            t.equilibrium.joints.span(),
+            "equilibrium.joints",
+            format!(
+                "{}; move the joints away from the singular configuration",
+                core_reason(&e)
+            ),
+        )
+    })?;
+    let gains = build_gains(loc, t.gains, task)?;
+    let nullspace = match (t.nullspace, n > m) {
+        (Some(ns), true) => Some(build_nullspace(loc, ns, n)?),
+        (None, true) => {
+            return Err(loc.table_err(
+                "task",
+                format!(
+                    "the arm is redundant ({n} joints for {m} task coordinates): Jᵀ M_x J is singular (rank {m} of {n}), so the joint models need a null-space impedance; add a [nullspace] table with mass, damping and stiffness (a scalar, {n} diagonal values or an {n}×{n} matrix each)"
+                ),
+            ))
+        }
+        (Some(ns), false) => {
+            return Err(loc.err(
+                ns.mass.span(),
+                "nullspace",
+                format!("the arm is not redundant ({n} joints for {m} task coordinates), so it has no null space; remove [nullspace]"),
+            ))
+        }
+        (None, false) => None,
+    };
+    check_equilibrium(loc, t.equilibrium, &chain, task, &equilibrium, threshold)?;
+    Ok(ArmParts {
+        urdf,
+        urdf_record,
+        chain,
+        lock,
+        task,
+        equilibrium,
+        gains,
+        nullspace,
     })
 }
 
