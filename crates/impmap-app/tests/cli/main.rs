@@ -27,5 +27,6 @@ mod small_messages;
 mod suspicious_inputs;
 mod sweep;
 mod unknown_table;
+mod urdf_experiment;
 mod urdf_kinematics_and_map;
 mod urdf_scenarios;

@@ -339,6 +339,16 @@ struct RawRun {
 fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExperiment> {
     let name = file_name(loc, &raw.name, "panda-experiment")?;
     let threshold = singularity_threshold(loc, &raw.controller)?;
+    let kind = raw.task.kind.get_ref().as_str();
+    if kind == "position" || kind == "planar" {
+        return Err(loc.err(
+            raw.task.kind.span(),
+            "task.kind",
+            format!(
+                "an experiment on a URDF arm runs a pose task (its six-axis sensor gives a wrench [f; m]); got \"{kind}\"; use kind = \"pose\""
+            ),
+        ));
+    }
     let arm = build_arm(
         loc,
         ArmTables {
@@ -351,16 +361,6 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
         threshold,
         base_dir,
     )?;
-    if arm.task != TaskKind::Pose {
-        return Err(loc.err(
-            raw.task.kind.span(),
-            "task.kind",
-            format!(
-                "an experiment on a URDF arm runs a pose task (its six-axis sensor gives a wrench [f; m]); got \"{}\"; use kind = \"pose\"",
-                arm.task.name()
-            ),
-        ));
-    }
     check_inertials(loc, &raw.robot, &arm.chain, &arm.urdf)?;
     let names: Vec<String> = arm.chain.joint_names().to_vec();
     let (methods, controller) = build_controller(loc, &raw.controller, threshold, &names)?;
@@ -501,7 +501,9 @@ fn check_inertials(loc: &Locator, r: &RawRobot, chain: &AnyChain, urdf: &Path) -
         .position(|b| !(b.mass > 0.0) && b.inertia.iter().all(|v| *v == 0.0)));
     if let Some(i) = empty {
         let joint = &names[i];
-        let (line, child) = joint_child(&text, joint);
+        let (joint_line, child) = joint_child(&text, joint);
+        // Point at the link itself where it can be found, else at its joint.
+        let line = child.as_deref().and_then(|l| link_line(&text, l)).or(joint_line);
         return Err(loc.err(
             r.urdf.span(),
             "robot.urdf",
@@ -542,6 +544,14 @@ fn joint_child(text: &str, joint: &str) -> (Option<usize>, Option<String>) {
         }
     }
     (None, None)
+}
+
+/// The 1-based line of `<link name="link">` in URDF `text`.
+fn link_line(text: &str, link: &str) -> Option<usize> {
+    ['"', '\''].iter().find_map(|q| {
+        let at = text.find(&format!("<link name={q}{link}{q}"))?;
+        Some(text[..at].bytes().filter(|&b| b == b'\n').count() + 1)
+    })
 }
 
 /// `N` numbers at `key`, each passing `check`.
