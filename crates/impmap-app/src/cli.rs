@@ -142,8 +142,9 @@ pub struct ReplayArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Experiment file whose controller (gains, equilibrium, sensor processing, limits) and
-    /// plant to use [default: the embedded paper experiment].
-    #[arg(long, value_name = "FILE")]
+    /// plant to use [default: the embedded paper experiment]. A URDF experiment (its
+    /// `[robot]` names a URDF) replays a six-axis log `t,Fx,Fy,Fz,Mx,My,Mz` (sensor axes).
+    #[arg(long, alias = "config", value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Robot: the ideal plant, or the experiment file's own plant.
     #[arg(long, value_enum, default_value_t = ReplayPlant::Ideal)]
@@ -154,7 +155,8 @@ pub struct ReplayArgs {
     pub every: u64,
     /// The log's columns read as time [s], x force and y force [N], by header name (any case),
     /// comma-separated; every other column is ignored. `--columns t,Fy,Fz` replays a six-axis
-    /// log's y and z forces as the planar arm's x and y.
+    /// log's y and z forces as the planar arm's x and y. With a URDF experiment, seven names:
+    /// time, then Fx, Fy, Fz, Mx, My, Mz [default there: t,Fx,Fy,Fz,Mx,My,Mz].
     #[arg(long, value_name = "T,X,Y", default_value = "t,Fx,Fy")]
     pub columns: String,
 }

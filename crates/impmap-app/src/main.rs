@@ -165,6 +165,9 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             Ok(verdict::EXIT_OK)
         }
         Command::Replay(args) => {
+            if let Some(f) = args.scenario.as_ref().filter(|f| is_urdf_scenario(f)) {
+                return replay_urdf(&args, f, started, quiet);
+            }
             let exp = match &args.scenario {
                 Some(f) => experiment::config::Experiment::load(f)?,
                 None => experiment::config::Experiment::paper()?,
@@ -219,6 +222,71 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             Ok(verdict::EXIT_OK)
         }
     }
+}
+
+/// `impmap replay` with a URDF experiment: a six-axis log through its controller and arm.
+fn replay_urdf(
+    args: &cli::ReplayArgs,
+    file: &std::path::Path,
+    started: Instant,
+    quiet: bool,
+) -> AppResult<u8> {
+    use chain::experiment::{config::ChainExperiment, replay};
+    let exp = ChainExperiment::load(file)?;
+    let exp = match args.plant {
+        ReplayPlant::Ideal => exp.with_ideal_plant(),
+        ReplayPlant::Scenario => exp,
+    };
+    let method = match args.method {
+        ReplayMethod::Ldmm => Method::Ldmm,
+        ReplayMethod::Smm => Method::Smm,
+        ReplayMethod::Cct => Method::Cct,
+        ReplayMethod::Cic => {
+            return Err(error::AppError::Usage(format!(
+                "--method cic: a replay through the URDF experiment {} runs a joint method (ldmm, smm or cct), each beside its own CIC twin",
+                file.display()
+            )))
+        }
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .log
+            .file_stem()
+            .map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("out").join(format!("replay-{stem}"))
+    });
+    refuse_overwriting_inputs(&out, REPLAY_OUTPUTS, &[&args.log, file, &exp.urdf])?;
+    let names: Vec<&str> = args.columns.split(',').map(str::trim).collect();
+    // The planar default `t,Fx,Fy` stands for the six-axis default here.
+    let columns: [&str; 7] = if args.columns == "t,Fx,Fy" {
+        replay::DEFAULT_COLUMNS
+    } else {
+        match <[&str; 7]>::try_from(&names[..]) {
+            Ok(c) if c.iter().all(|n| !n.is_empty()) => c,
+            _ => {
+                return Err(error::AppError::Usage(format!(
+                    "--columns {}: a URDF experiment reads a six-axis log; expected seven column names, time then Fx, Fy, Fz, Mx, My, Mz, e.g. `t,Fx,Fy,Fz,Mx,My,Mz`",
+                    args.columns
+                )))
+            }
+        }
+    };
+    print!(
+        "{}",
+        replay::command(
+            &exp,
+            method,
+            &args.log,
+            &out,
+            replay::ReplayOptions {
+                every: args.every as usize,
+                columns,
+                quiet,
+            },
+            started,
+        )?
+    );
+    Ok(verdict::EXIT_OK)
 }
 
 /// What `impmap check` was given.

@@ -621,6 +621,33 @@ pub fn read_force_columns(
     file: &str,
     columns: &[&str; 3],
 ) -> AppResult<(SampledForce<2>, usize)> {
+    read_sampled_columns(
+        text,
+        file,
+        columns,
+        "time [s], force [N] along x and y; other columns, such as a six-axis log's Fz,Mx,My,Mz, are ignored",
+    )
+}
+
+/// [`read_force_columns`] for `D` force components: `columns` names the time column, then
+/// the `D` components in order (matched case-insensitively); `what` says in messages what
+/// they are. Every other column is ignored.
+///
+/// # Errors
+/// As [`read_force_columns`]; [`AppError::Usage`] when `columns` does not hold `D + 1` names.
+pub fn read_sampled_columns<const D: usize>(
+    text: &str,
+    file: &str,
+    columns: &[&str],
+    what: &str,
+) -> AppResult<(SampledForce<D>, usize)> {
+    if columns.len() != D + 1 || D > 7 {
+        return Err(AppError::Usage(format!(
+            "{} column names given; expected {} (time, then {D} components)",
+            columns.len(),
+            D + 1
+        )));
+    }
     let csv_err = |line: u64, message: String| AppError::Csv {
         file: file.to_string(),
         line: line as usize,
@@ -637,7 +664,7 @@ pub fn read_force_columns(
         .map_err(|e| csv_err(header_line, format!("cannot read the header: {e}")))?
         .clone();
     let names: Vec<String> = headers.iter().map(str::to_ascii_lowercase).collect();
-    let mut index = [0usize; 3];
+    let mut index = vec![0usize; columns.len()];
     for (slot, want) in index.iter_mut().zip(columns) {
         let found: Vec<usize> = (0..names.len())
             .filter(|&k| names[k] == want.to_ascii_lowercase())
@@ -645,7 +672,7 @@ pub fn read_force_columns(
         match found[..] {
             [k] => *slot = k,
             _ => {
-                let what = if found.is_empty() {
+                let which = if found.is_empty() {
                     "has no"
                 } else {
                     "has more than one"
@@ -653,7 +680,7 @@ pub fn read_force_columns(
                 return Err(csv_err(
                     1,
                     format!(
-                        "header is `{}`, which {what} column `{want}`; expected `{}` (time [s], force [N] along x and y; other columns, such as a six-axis log's Fz,Mx,My,Mz, are ignored)",
+                        "header is `{}`, which {which} column `{want}`; expected `{}` ({what})",
                         headers.iter().collect::<Vec<_>>().join(","),
                         columns.join(","),
                     ),
@@ -661,12 +688,17 @@ pub fn read_force_columns(
             }
         }
     }
-    if index[0] == index[1] || index[0] == index[2] || index[1] == index[2] {
+    if (0..index.len()).any(|a| (a + 1..index.len()).any(|b| index[a] == index[b])) {
         return Err(csv_err(
             1,
             format!(
-                "columns `{}` name the same column twice; name three different columns",
-                columns.join(",")
+                "columns `{}` name the same column twice; name {} different columns",
+                columns.join(","),
+                if columns.len() == 3 {
+                    "three".to_string()
+                } else {
+                    columns.len().to_string()
+                }
             ),
         ));
     }
@@ -702,7 +734,7 @@ pub fn read_force_columns(
                 return Err(csv_err(line, message));
             }
         }
-        let mut vals = [0.0; 3];
+        let mut vals = [0.0; 8];
         for ((v, col), &k) in vals.iter_mut().zip(columns).zip(&index) {
             let cell = record.get(k).unwrap_or("");
             *v = match cell.parse::<f64>() {
@@ -733,11 +765,14 @@ pub fn read_force_columns(
             }
         }
         t.push(vals[0]);
-        f.push(Vector::<2>::new(vals[1], vals[2]));
+        f.push(Vector::<D>::from_fn(|i, _| vals[i + 1]));
         last_line = line;
     }
     if t.is_empty() {
-        return Err(csv_err(1, "the log has no rows; expected rows of t,Fx,Fy".into()));
+        return Err(csv_err(
+            1,
+            format!("the log has no rows; expected rows of {}", columns.join(",")),
+        ));
     }
     let samples = SampledForce::new(t, f).map_err(|e| csv_err(last_line, core_reason(&e)))?;
     Ok((samples, last_line as usize))

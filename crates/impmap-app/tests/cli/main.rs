@@ -29,4 +29,5 @@ mod sweep;
 mod unknown_table;
 mod urdf_experiment;
 mod urdf_kinematics_and_map;
+mod urdf_replay;
 mod urdf_scenarios;

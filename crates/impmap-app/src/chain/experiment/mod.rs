@@ -10,6 +10,7 @@
 //! - this file: the command, the summary, the terminal table and the report.
 
 pub mod config;
+pub mod replay;
 pub mod run;
 
 use crate::chain::summary::{ChainRobotSummary, NullSpaceSummary};

@@ -158,13 +158,13 @@ pub struct LaneStats {
 }
 
 /// The arm of one run.
-enum Arm<'a, const N: usize> {
+pub(crate) enum Arm<'a, const N: usize> {
     Ideal(PhaseState<N>),
     Dynamic(Box<ChainPlant<'a, N>>),
 }
 
 impl<const N: usize> Arm<'_, N> {
-    fn state(&self) -> PhaseState<N> {
+    pub(crate) fn state(&self) -> PhaseState<N> {
         match self {
             Arm::Ideal(s) => *s,
             Arm::Dynamic(p) => *p.state(),
@@ -172,17 +172,82 @@ impl<const N: usize> Arm<'_, N> {
     }
 }
 
-/// One method's run.
-struct Lane<'a, const N: usize> {
-    method: Method,
-    ctrl: Controller<&'a Chain<N>, N, 6>,
-    arm: Arm<'a, N>,
-    hand: Hand,
-    sensor: SensorModel,
-    twin: CicPoseLaw,
-    y: PoseState,
-    out: Output<N, 6, Pose>,
-    stats: LaneStats,
+/// One method's run: its controller, arm, operator, sensor and twin.
+pub(crate) struct Lane<'a, const N: usize> {
+    pub(crate) method: Method,
+    pub(crate) ctrl: Controller<&'a Chain<N>, N, 6>,
+    pub(crate) arm: Arm<'a, N>,
+    pub(crate) hand: Hand,
+    pub(crate) sensor: SensorModel,
+    pub(crate) twin: CicPoseLaw,
+    pub(crate) y: PoseState,
+    pub(crate) out: Output<N, 6, Pose>,
+    /// The raw reading of the last cycle, sensor axes [N, N·m].
+    pub(crate) raw: Vector<6>,
+    pub(crate) stats: LaneStats,
+}
+
+impl<'a, const N: usize> Lane<'a, N> {
+    /// The run of `m` on `c` under `exp`, at rest at `θ₀`.
+    ///
+    /// # Errors
+    /// [`AppError::Core`] when the controller or the plant cannot be built.
+    pub(crate) fn new(exp: &ChainExperiment, c: &'a Chain<N>, m: Method) -> AppResult<Self> {
+        let gains = gains6(exp)?;
+        let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
+        let ctrl = Controller::new(controller_config(exp, c, Mode::Joint(m))?)?;
+        let arm = match exp.plant.kind {
+            PlantKind::Ideal => Arm::Ideal(PhaseState::new(q0, Vector::zeros())),
+            PlantKind::Dynamic => Arm::Dynamic(Box::new(ChainPlant::new(c, plant_config::<N>(exp), q0)?)),
+        };
+        let x0 = *ctrl.equilibrium_task();
+        let twin = CicPoseLaw::new(gains, x0);
+        let y = twin.rest();
+        let out = ctrl.rest_output();
+        Ok(Lane {
+            method: m,
+            ctrl,
+            arm,
+            hand: Hand::new(exp.operator.hand),
+            sensor: SensorModel::new(exp.sensor),
+            twin,
+            y,
+            out,
+            raw: Vector::zeros(),
+            stats: LaneStats {
+                min_singularity_measure: f64::INFINITY,
+                ..LaneStats::default()
+            },
+        })
+    }
+
+    /// One control cycle from `t` [s] (see the module docs).
+    pub(crate) fn step(
+        &mut self,
+        exp: &ChainExperiment,
+        c: &Chain<N>,
+        x0: &Pose,
+        t: f64,
+        source: Source<'_>,
+        vel_limits: &[f64; N],
+    ) {
+        let (solver, substeps) = (exp.controller.solver, exp.controller.substeps);
+        let period = exp.control_period();
+        let h = period / substeps as f64;
+        step_lane(
+            self,
+            c,
+            x0,
+            t,
+            period,
+            source,
+            solver,
+            substeps,
+            h,
+            vel_limits,
+            &exp.operator,
+        );
+    }
 }
 
 /// What a run produced: the figures' outcome (thinned record, per-model statistics in the
@@ -293,33 +358,9 @@ fn run_n<const N: usize>(
     let gains = gains6(exp)?;
     let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
     let period = exp.control_period();
-    let (solver, substeps) = (exp.controller.solver, exp.controller.substeps);
-    let h = period / substeps as f64;
     let mut lanes: Vec<Lane<'_, N>> = Vec::with_capacity(methods.len());
     for &m in methods {
-        let ctrl = Controller::new(controller_config(exp, c, Mode::Joint(m))?)?;
-        let arm = match exp.plant.kind {
-            PlantKind::Ideal => Arm::Ideal(PhaseState::new(q0, Vector::zeros())),
-            PlantKind::Dynamic => Arm::Dynamic(Box::new(ChainPlant::new(c, plant_config::<N>(exp), q0)?)),
-        };
-        let x0 = *ctrl.equilibrium_task();
-        let twin = CicPoseLaw::new(gains, x0);
-        let y = twin.rest();
-        let out = ctrl.rest_output();
-        lanes.push(Lane {
-            method: m,
-            ctrl,
-            arm,
-            hand: Hand::new(exp.operator.hand),
-            sensor: SensorModel::new(exp.sensor),
-            twin,
-            y,
-            out,
-            stats: LaneStats {
-                min_singularity_measure: f64::INFINITY,
-                ..LaneStats::default()
-            },
-        });
+        lanes.push(Lane::new(exp, c, m)?);
     }
     let reference = lanes.iter().position(|l| l.method == Method::Ldmm).unwrap_or(0);
     let x0 = c.pose(&q0);
@@ -382,19 +423,7 @@ fn run_n<const N: usize>(
             if lane.stats.failure.is_some() {
                 continue;
             }
-            step_lane(
-                lane,
-                c,
-                &x0,
-                t,
-                period,
-                source,
-                solver,
-                substeps,
-                h,
-                &vel_limits,
-                &exp.operator,
-            );
+            lane.step(exp, c, &x0, t, source, &vel_limits);
         }
         let r = &lanes[reference];
         if r.stats.failure.is_none() {
@@ -478,6 +507,7 @@ fn step_lane<const N: usize>(
         }
         Source::Log(log) => log.force(t),
     };
+    lane.raw = raw;
     let input = Input {
         wrench: raw,
         q_measured: Some(state.pos),
