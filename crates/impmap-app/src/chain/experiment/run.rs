@@ -578,3 +578,102 @@ fn step_lane<const N: usize>(
     s.min_singularity_measure = s.min_singularity_measure.min(out.singularity_measure);
     s.peak_force = s.peak_force.max(out.force.fixed_rows::<3>(0).norm());
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::operator::HandParams;
+    use impmap::control::wrench::{SensorMount, Tool};
+    use impmap::robot::so3;
+
+    fn operator() -> Operator3 {
+        Operator3 {
+            hand: HandParams {
+                direction: Vector::<2>::new(1.0, 0.0),
+                stiffness: 400.0,
+                damping: 20.0,
+                lateral_stiffness: 30.0,
+                lateral_damping: 3.0,
+                start: 1.0,
+                reach_time: 2.0,
+                reach: 0.2,
+                hold_time: 3.0,
+                release_time: 1.0,
+                retract: 0.02,
+            },
+            direction: Vector::<3>::new(0.0, -1.0, 0.0),
+            twist: Vector::<3>::new(0.2, 0.0, -0.3),
+        }
+    }
+
+    #[test]
+    fn the_operator_is_a_unilateral_spring_damper_along_its_3d_push() {
+        let op = operator();
+        let hand = Hand::new(op.hand);
+        // Hold phase (s = 0.2 m): the tip 0.05 m along −y, 0.01 m off in x and 0.02 m in z.
+        let xe = Vector::<3>::new(0.01, -0.05, 0.02);
+        let xd = Vector::<3>::new(0.1, -0.2, 0.0);
+        let w = operator_wrench(&op, &hand, 4.0, &xe, &xd);
+        // Push: 400 (0.2 − 0.05) + 20 (0 − 0.2) = 56 N along −y; lateral −30 e⊥ − 3 v⊥.
+        let f = Vector::<3>::new(-30.0 * 0.01 - 3.0 * 0.1, -56.0, -30.0 * 0.02);
+        let want = Vector::<6>::new(f[0], f[1], f[2], 0.2, 0.0, -0.3);
+        assert!((w - want).norm() < 1e-12, "{w} vs {want}");
+        // The tip ahead of the target: no contact, no wrench (a hand does not pull).
+        let ahead = Vector::<3>::new(0.0, -0.25, 0.0);
+        assert_eq!(
+            operator_wrench(&op, &hand, 4.0, &ahead, &Vector::<3>::zeros()),
+            Vector::<6>::zeros()
+        );
+        // Before the reach the hand only touches.
+        assert_eq!(
+            operator_wrench(&op, &hand, 0.5, &Vector::<3>::zeros(), &Vector::<3>::zeros()),
+            Vector::<6>::zeros()
+        );
+    }
+
+    #[test]
+    fn the_simulated_reading_is_undone_by_the_cores_compensation() {
+        // The sensor model adds the tool's weight and takes the wrench into sensor axes; the
+        // core's mount and tool (the controller's processing) must give the wrench back.
+        let mount = SensorMount {
+            rotation: so3::from_rpy(0.3, -0.2, -0.7),
+            offset: Vector::<3>::new(0.01, -0.02, -0.05),
+        };
+        let tool = Tool {
+            mass: 1.2,
+            com: Vector::<3>::new(0.0, 0.01, 0.08),
+        };
+        let bias = Vector::<6>::new(0.8, -1.1, 2.4, 0.03, 0.02, -0.04);
+        let mut s = SensorModel::new(SimSensor {
+            mount,
+            tool,
+            bias,
+            noise_std: Vector::<6>::zeros(),
+            seed: 1,
+        });
+        let tip = Pose::new(Vector::<3>::new(0.4, 0.1, 0.5), so3::from_rpy(2.9, 0.4, -1.1));
+        let w = Vector::<6>::new(3.0, -20.0, 1.0, 0.2, -0.1, 0.3);
+        let raw = s.read(&tip, &w);
+        let rs = mount.sensor_rotation(&tip.rotation);
+        let back = mount.to_tip_in_base(&tool.compensate(&(raw - bias), &rs, &GRAVITY), &tip.rotation);
+        assert!((back - w).norm() < 1e-12, "{back} vs {w}");
+        // Seeded noise: the same seed gives the same readings, and it has the spread asked for.
+        let noisy = SimSensor {
+            mount,
+            tool,
+            bias,
+            noise_std: Vector::<6>::repeat(0.1),
+            seed: 7,
+        };
+        let (mut a, mut b) = (SensorModel::new(noisy), SensorModel::new(noisy));
+        let n = 20_000;
+        let mut sq = 0.0;
+        for _ in 0..n {
+            let ra = a.read(&tip, &w);
+            assert_eq!(ra, b.read(&tip, &w));
+            sq += (ra[1] - raw[1]).powi(2);
+        }
+        let sd = (sq / f64::from(n)).sqrt();
+        assert!((sd / 0.1 - 1.0).abs() < 0.03, "σ = {sd}");
+    }
+}
