@@ -18,7 +18,7 @@ use super::super::scenario::{
     build_arm, ArmTables, NullSpaceSpec, RawEquilibrium, RawGains, RawNullSpace, RawRobot, RawTask,
     TaskGains, TaskKind,
 };
-use crate::error::AppResult;
+use crate::error::{AppError, AppResult};
 use crate::experiment::operator::HandParams;
 use crate::provenance::LogRecord;
 use crate::toml_util::{
@@ -30,8 +30,8 @@ use impmap::control::{SensorConfig, DEFAULT_SINGULARITY_WARNING};
 use impmap::integrate::Solver;
 use impmap::law::DEFAULT_SINGULARITY_THRESHOLD;
 use impmap::mapping::Method;
-use impmap::plant::{ChainDrive, PlantKind, PositionGains, SimTiming};
-use impmap::robot::{so3, AnyChain};
+use impmap::plant::{ChainDrive, ChainPlant, ChainPlantConfig, PlantKind, PositionGains, SimTiming};
+use impmap::robot::{so3, AnyChain, GRAVITY};
 use impmap::{with_chain, Matrix, Vector};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -81,6 +81,25 @@ pub struct ChainPlantSettings {
     pub natural_frequency: f64,
     /// Position-controller damping ratio `ζ`.
     pub damping_ratio: f64,
+}
+
+impl ChainPlantSettings {
+    /// The core's plant configuration for `N` joints (the drives and limits are `N` long for
+    /// a validated experiment; missing entries would be the defaults).
+    #[must_use]
+    pub fn config<const N: usize>(&self) -> ChainPlantConfig<N> {
+        ChainPlantConfig {
+            drives: std::array::from_fn(|i| self.drives.get(i).copied().unwrap_or_default()),
+            coulomb_smoothing: self.coulomb_smoothing,
+            effort_limits: Some(std::array::from_fn(|i| {
+                self.effort_limits.get(i).copied().unwrap_or(f64::INFINITY)
+            })),
+            gravity: GRAVITY,
+            omega_n: self.natural_frequency,
+            zeta: self.damping_ratio,
+            timing: self.timing,
+        }
+    }
 }
 
 /// The operator's hand in 3-D: the planar experiment's unilateral spring–damper with a moving
@@ -379,6 +398,7 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
             ));
         }
     }
+    check_plant(loc, &raw, &arm.chain, &arm.equilibrium, &plant)?;
     let operator = build_operator(loc, &raw.operator)?;
     let sensor = build_sim_sensor(loc, &raw.sensor)?;
     let end_time = positive(loc, &raw.run.end_time, "run.end_time", "a run duration [s] > 0")?;
@@ -544,6 +564,30 @@ fn joint_child(text: &str, joint: &str) -> (Option<usize>, Option<String>) {
         }
     }
     (None, None)
+}
+
+/// The core's own check of the simulated arm ([`ChainPlant::new`]): what it refuses that the
+/// reader did not (a mass matrix that is not positive definite at `θ₀`, a moving body of the
+/// URDF without mass or inertia that the other links do not make up for) is reported at the
+/// key it comes from.
+fn check_plant(
+    loc: &Locator,
+    raw: &Raw,
+    chain: &AnyChain,
+    q0: &[f64],
+    p: &ChainPlantSettings,
+) -> AppResult<()> {
+    let result = with_chain!(chain, c, N => {
+        ChainPlant::new(c, p.config::<N>(), Vector::<N>::from_column_slice(q0)).map(|_| ())
+    });
+    result.map_err(|e| match &e {
+        impmap::Error::SingularMass => loc.err(
+            raw.robot.urdf.span(),
+            "robot.urdf",
+            "the arm's mass matrix M(θ0) (from the URDF's inertials, armatures added) is not positive definite: a moving link has no mass or inertia; check the <inertial> elements of the chain's links, or add an armature in [plant]",
+        ),
+        _ => loc.err(raw.plant.kind.span(), "plant", core_reason(&e)),
+    })
 }
 
 /// The 1-based line of `<link name="link">` in URDF `text`.
@@ -777,7 +821,12 @@ fn build_controller(
                 "sensor.mount.offset" => "mount_offset",
                 f => f.strip_prefix("sensor.").unwrap_or(f),
             };
-            loc.table_err(&format!("controller.sensor.{key}"), core_reason(&e))
+            // At the table's header, named by the key.
+            let mut err = loc.table_err("controller.sensor", core_reason(&e));
+            if let AppError::Scenario { key: k, .. } = &mut err {
+                *k = format!("controller.sensor.{key}");
+            }
+            err
         })?;
     }
     let (mut max_velocity, mut max_acceleration) = (None, None);

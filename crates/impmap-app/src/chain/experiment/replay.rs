@@ -308,7 +308,8 @@ fn replay_n<const N: usize, W: std::io::Write>(
     let mut lane = Lane::new(exp, c, method)?;
     let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
     let x0 = c.pose(&q0);
-    let vel_limits: [f64; N] = std::array::from_fn(|i| exp.plant.velocity_limits[i]);
+    let vel_limits: [f64; N] =
+        std::array::from_fn(|i| exp.plant.velocity_limits.get(i).copied().unwrap_or(f64::INFINITY));
     let period = exp.control_period();
     let every = every.max(1);
     let mut line = command_columns(N).join(",");

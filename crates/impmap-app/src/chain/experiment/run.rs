@@ -300,16 +300,7 @@ pub fn controller_config<'a, const N: usize>(
 /// The plant configuration of `exp` for `N` joints.
 #[must_use]
 pub fn plant_config<const N: usize>(exp: &ChainExperiment) -> ChainPlantConfig<N> {
-    let p = &exp.plant;
-    ChainPlantConfig {
-        drives: std::array::from_fn(|i| p.drives[i]),
-        coulomb_smoothing: p.coulomb_smoothing,
-        effort_limits: Some(std::array::from_fn(|i| p.effort_limits[i])),
-        gravity: GRAVITY,
-        omega_n: p.natural_frequency,
-        zeta: p.damping_ratio,
-        timing: p.timing,
-    }
+    exp.plant.config::<N>()
 }
 
 fn gains6(exp: &ChainExperiment) -> AppResult<CartesianGains<6>> {
@@ -377,7 +368,8 @@ fn run_n<const N: usize>(
     .with_coordinates(crate::chain::scenario::TaskKind::Pose.coordinates());
     let mut stream = TimeseriesStream::create(csv, &record, samples)?;
     let mut kin = KinematicState::<N, 6, Pose>::default();
-    let vel_limits: [f64; N] = std::array::from_fn(|i| exp.plant.velocity_limits[i]);
+    let vel_limits: [f64; N] =
+        std::array::from_fn(|i| exp.plant.velocity_limits.get(i).copied().unwrap_or(f64::INFINITY));
     let mut ref_peak = (0.0_f64, 0.0_f64);
 
     let sample =
