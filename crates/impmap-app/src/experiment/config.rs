@@ -865,43 +865,75 @@ fn build_operator(loc: &Locator, o: &RawOperator) -> AppResult<HandParams> {
             "is zero; expected a non-zero push direction [ux, uy]",
         ));
     }
+    hand_params(
+        loc,
+        &HandKeys {
+            stiffness: &o.stiffness,
+            damping: &o.damping,
+            lateral_stiffness: &o.lateral_stiffness,
+            lateral_damping: &o.lateral_damping,
+            start: &o.start,
+            reach_time: &o.reach_time,
+            reach: &o.reach,
+            hold_time: &o.hold_time,
+            release_time: &o.release_time,
+            retract: &o.retract,
+        },
+        Vector::<2>::new(d[0] / norm, d[1] / norm),
+    )
+}
+
+/// The `[operator]` keys the planar and the URDF experiment share, borrowed from either file's
+/// table.
+pub(crate) struct HandKeys<'a> {
+    pub(crate) stiffness: &'a Spanned<f64>,
+    pub(crate) damping: &'a Spanned<f64>,
+    pub(crate) lateral_stiffness: &'a Spanned<f64>,
+    pub(crate) lateral_damping: &'a Spanned<f64>,
+    pub(crate) start: &'a Spanned<f64>,
+    pub(crate) reach_time: &'a Spanned<f64>,
+    pub(crate) reach: &'a Spanned<f64>,
+    pub(crate) hold_time: &'a Spanned<f64>,
+    pub(crate) release_time: &'a Spanned<f64>,
+    pub(crate) retract: &'a Spanned<f64>,
+}
+
+/// The hand's validated parameters from its `[operator]` keys, pushing along `direction`
+/// (a unit vector of the hand's own plane); every error names `operator.<key>`.
+pub(crate) fn hand_params(loc: &Locator, o: &HandKeys, direction: Vector<2>) -> AppResult<HandParams> {
+    let k = |name: &str| format!("operator.{name}");
     Ok(HandParams {
-        direction: Vector::<2>::new(d[0] / norm, d[1] / norm),
+        direction,
         stiffness: positive(
             loc,
-            &o.stiffness,
+            o.stiffness,
             &k("stiffness"),
             "the hand's stiffness along the push [N/m] > 0",
         )?,
-        damping: non_negative(loc, &o.damping, &k("damping"), "the hand's damping [N·s/m] >= 0")?,
+        damping: non_negative(loc, o.damping, &k("damping"), "the hand's damping [N·s/m] >= 0")?,
         lateral_stiffness: non_negative(
             loc,
-            &o.lateral_stiffness,
+            o.lateral_stiffness,
             &k("lateral_stiffness"),
             "a lateral stiffness [N/m] >= 0",
         )?,
         lateral_damping: non_negative(
             loc,
-            &o.lateral_damping,
+            o.lateral_damping,
             &k("lateral_damping"),
             "a lateral damping [N·s/m] >= 0",
         )?,
-        start: non_negative(loc, &o.start, &k("start"), "the time the reach starts [s] >= 0")?,
-        reach_time: positive(loc, &o.reach_time, &k("reach_time"), "a reach duration [s] > 0")?,
-        reach: positive(
-            loc,
-            &o.reach,
-            &k("reach"),
-            "the distance the hand travels [m] > 0",
-        )?,
-        hold_time: non_negative(loc, &o.hold_time, &k("hold_time"), "a hold duration [s] >= 0")?,
+        start: non_negative(loc, o.start, &k("start"), "the time the reach starts [s] >= 0")?,
+        reach_time: positive(loc, o.reach_time, &k("reach_time"), "a reach duration [s] > 0")?,
+        reach: positive(loc, o.reach, &k("reach"), "the distance the hand travels [m] > 0")?,
+        hold_time: non_negative(loc, o.hold_time, &k("hold_time"), "a hold duration [s] >= 0")?,
         release_time: positive(
             loc,
-            &o.release_time,
+            o.release_time,
             &k("release_time"),
             "a release duration [s] > 0",
         )?,
-        retract: non_negative(loc, &o.retract, &k("retract"), "a withdrawal distance [m] >= 0")?,
+        retract: non_negative(loc, o.retract, &k("retract"), "a withdrawal distance [m] >= 0")?,
     })
 }
 

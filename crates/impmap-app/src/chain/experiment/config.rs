@@ -19,6 +19,7 @@ use super::super::scenario::{
     TaskGains, TaskKind,
 };
 use crate::error::{AppError, AppResult};
+use crate::experiment::config::{hand_params, HandKeys};
 use crate::experiment::operator::HandParams;
 use crate::provenance::LogRecord;
 use crate::toml_util::{
@@ -1055,44 +1056,23 @@ fn build_operator(loc: &Locator, o: &RawOperator) -> AppResult<Operator3> {
             "is zero; expected a non-zero push direction [ux, uy, uz]",
         ));
     }
-    let hand = HandParams {
-        direction: Vector::<2>::new(1.0, 0.0),
-        stiffness: positive(
-            loc,
-            &o.stiffness,
-            &k("stiffness"),
-            "the hand's stiffness along the push [N/m] > 0",
-        )?,
-        damping: non_negative(loc, &o.damping, &k("damping"), "the hand's damping [N·s/m] >= 0")?,
-        lateral_stiffness: non_negative(
-            loc,
-            &o.lateral_stiffness,
-            &k("lateral_stiffness"),
-            "a lateral stiffness [N/m] >= 0",
-        )?,
-        lateral_damping: non_negative(
-            loc,
-            &o.lateral_damping,
-            &k("lateral_damping"),
-            "a lateral damping [N·s/m] >= 0",
-        )?,
-        start: non_negative(loc, &o.start, &k("start"), "the time the reach starts [s] >= 0")?,
-        reach_time: positive(loc, &o.reach_time, &k("reach_time"), "a reach duration [s] > 0")?,
-        reach: positive(
-            loc,
-            &o.reach,
-            &k("reach"),
-            "the distance the hand travels [m] > 0",
-        )?,
-        hold_time: non_negative(loc, &o.hold_time, &k("hold_time"), "a hold duration [s] >= 0")?,
-        release_time: positive(
-            loc,
-            &o.release_time,
-            &k("release_time"),
-            "a release duration [s] > 0",
-        )?,
-        retract: non_negative(loc, &o.retract, &k("retract"), "a withdrawal distance [m] >= 0")?,
-    };
+    // The hand's profile along its own push axis; the 3-D direction is applied by the run.
+    let hand = hand_params(
+        loc,
+        &HandKeys {
+            stiffness: &o.stiffness,
+            damping: &o.damping,
+            lateral_stiffness: &o.lateral_stiffness,
+            lateral_damping: &o.lateral_damping,
+            start: &o.start,
+            reach_time: &o.reach_time,
+            reach: &o.reach,
+            hold_time: &o.hold_time,
+            release_time: &o.release_time,
+            retract: &o.retract,
+        },
+        Vector::<2>::new(1.0, 0.0),
+    )?;
     Ok(Operator3 {
         hand,
         direction: u / norm,
