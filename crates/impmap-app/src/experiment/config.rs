@@ -647,7 +647,21 @@ fn build_controller(
     ))
 }
 
-fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult<PlantSettings> {
+/// The `[plant]` keys of its kind and timing, which the planar and the URDF experiment share.
+pub(crate) struct PlantKeys<'a> {
+    pub(crate) kind: &'a Spanned<String>,
+    pub(crate) plant_step: &'a Spanned<f64>,
+    pub(crate) control_period: &'a Spanned<f64>,
+    pub(crate) solver: &'a Option<Spanned<String>>,
+}
+
+/// The plant's kind, its timing and the plant steps per control period, validated; every error
+/// names `plant.<key>`. `dynamic` says what the dynamic plant is, for the unknown-kind message.
+pub(crate) fn plant_timing(
+    loc: &Locator,
+    p: &PlantKeys,
+    dynamic: &str,
+) -> AppResult<(PlantKind, SimTiming, usize)> {
     let kind = match p.kind.get_ref().as_str() {
         "dynamic" => PlantKind::Dynamic,
         "ideal" => PlantKind::Ideal,
@@ -655,23 +669,23 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
             return Err(loc.err(
                 p.kind.span(),
                 "plant.kind",
-                format!("unknown plant `{other}`; valid kinds: \"dynamic\" (rigid-body arm under its position controller), \"ideal\" (follows the command exactly)"),
+                format!("unknown plant `{other}`; valid kinds: \"dynamic\" ({dynamic}), \"ideal\" (follows the command exactly)"),
             ))
         }
     };
     let plant_step = positive(
         loc,
-        &p.plant_step,
+        p.plant_step,
         "plant.plant_step",
         "a plant integration step [s] > 0",
     )?;
     let control_period = positive(
         loc,
-        &p.control_period,
+        p.control_period,
         "plant.control_period",
         "a control period [s] > 0",
     )?;
-    let solver = solver_named(loc, &p.solver, "plant.solver", Solver::Ode4)?;
+    let solver = solver_named(loc, p.solver, "plant.solver", Solver::Ode4)?;
     let timing = SimTiming {
         plant_step,
         control_period,
@@ -686,6 +700,20 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         };
         loc.err(span, key, core_reason(&e))
     })?;
+    Ok((kind, timing, steps_per_period))
+}
+
+fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult<PlantSettings> {
+    let (kind, timing, steps_per_period) = plant_timing(
+        loc,
+        &PlantKeys {
+            kind: &p.kind,
+            plant_step: &p.plant_step,
+            control_period: &p.control_period,
+            solver: &p.solver,
+        },
+        "rigid-body arm under its position controller",
+    )?;
 
     let mut params = PlantParams::fum_scara();
     params.link_lengths = link_lengths;
@@ -814,13 +842,15 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
             positive,
         )?,
     };
-    gains.check_sampled_stability(control_period).map_err(|e| {
-        loc.err(
-            pc.natural_frequency.span(),
-            "plant.position_controller.natural_frequency",
-            core_reason(&e),
-        )
-    })?;
+    gains
+        .check_sampled_stability(timing.control_period)
+        .map_err(|e| {
+            loc.err(
+                pc.natural_frequency.span(),
+                "plant.position_controller.natural_frequency",
+                core_reason(&e),
+            )
+        })?;
     let scale = match &pc.model_mass_scale {
         None => 1.0,
         Some(v) => positive(

@@ -19,7 +19,7 @@ use super::super::scenario::{
     TaskGains, TaskKind,
 };
 use crate::error::{AppError, AppResult};
-use crate::experiment::config::{hand_params, HandKeys};
+use crate::experiment::config::{hand_params, plant_timing, HandKeys, PlantKeys};
 use crate::experiment::operator::HandParams;
 use crate::provenance::LogRecord;
 use crate::toml_util::{
@@ -902,44 +902,16 @@ fn build_plant(
     chain: &AnyChain,
     names: &[String],
 ) -> AppResult<ChainPlantSettings> {
-    let kind = match p.kind.get_ref().as_str() {
-        "dynamic" => PlantKind::Dynamic,
-        "ideal" => PlantKind::Ideal,
-        other => {
-            return Err(loc.err(
-                p.kind.span(),
-                "plant.kind",
-                format!("unknown plant `{other}`; valid kinds: \"dynamic\" (rigid-body arm from the URDF under its position controller), \"ideal\" (follows the command exactly)"),
-            ))
-        }
-    };
-    let plant_step = positive(
+    let (kind, timing, _) = plant_timing(
         loc,
-        &p.plant_step,
-        "plant.plant_step",
-        "a plant integration step [s] > 0",
+        &PlantKeys {
+            kind: &p.kind,
+            plant_step: &p.plant_step,
+            control_period: &p.control_period,
+            solver: &p.solver,
+        },
+        "rigid-body arm from the URDF under its position controller",
     )?;
-    let control_period = positive(
-        loc,
-        &p.control_period,
-        "plant.control_period",
-        "a control period [s] > 0",
-    )?;
-    let solver = solver_named(loc, &p.solver, "plant.solver", Solver::Ode4)?;
-    let timing = SimTiming {
-        plant_step,
-        control_period,
-        solver,
-    };
-    timing.steps_per_period().map_err(|e| {
-        let (key, span) = match &e {
-            impmap::Error::InvalidParameter {
-                field: "plant_step", ..
-            } => ("plant.plant_step", p.plant_step.span()),
-            _ => ("plant.control_period", p.control_period.span()),
-        };
-        loc.err(span, key, core_reason(&e))
-    })?;
     let n = names.len();
     let mut drives = vec![ChainDrive::default(); n];
     per_joint(
@@ -1019,7 +991,7 @@ fn build_plant(
         natural_frequency: [natural_frequency; 2],
         damping_ratio: [damping_ratio; 2],
     }
-    .check_sampled_stability(control_period)
+    .check_sampled_stability(timing.control_period)
     .map_err(|e| {
         loc.err(
             pc.natural_frequency.span(),
