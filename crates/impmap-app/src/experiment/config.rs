@@ -483,28 +483,7 @@ fn build_controller(
     c: &RawController,
     period: f64,
 ) -> AppResult<(Vec<Method>, ControllerSettings)> {
-    let methods = methods_named(
-        loc,
-        &c.methods,
-        "controller.methods",
-        "each run is compared with its own CIC twin",
-    )?;
-    let solver = solver_named(loc, &c.solver, "controller.solver", Solver::Ode3)?;
-    let substeps = match &c.substeps {
-        None => 1,
-        Some(s) => {
-            let n = *s.get_ref();
-            let max = impmap::control::MAX_SUBSTEPS;
-            if !(1..=max as i64).contains(&n) {
-                return Err(loc.err(
-                    s.span(),
-                    "controller.substeps",
-                    format!("{n} is not in 1..={max}; expected solver steps per control cycle"),
-                ));
-            }
-            n as usize
-        }
-    };
+    let (methods, solver, substeps) = controller_cycle(loc, &c.methods, &c.solver, &c.substeps)?;
     let threshold = match &c.singularity_threshold {
         None => DEFAULT_SINGULARITY_THRESHOLD,
         Some(v) => {
@@ -645,6 +624,40 @@ fn build_controller(
             singularity_warning: warning,
         },
     ))
+}
+
+/// The `[controller]` keys the planar and the URDF experiment share: the methods, the solver
+/// of one control cycle (default ode3) and its steps per cycle (default 1, at most
+/// [`impmap::control::MAX_SUBSTEPS`]); every error names `controller.<key>`.
+pub(crate) fn controller_cycle(
+    loc: &Locator,
+    methods: &Option<Spanned<Vec<Spanned<String>>>>,
+    solver: &Option<Spanned<String>>,
+    substeps: &Option<Spanned<i64>>,
+) -> AppResult<(Vec<Method>, Solver, usize)> {
+    let methods = methods_named(
+        loc,
+        methods,
+        "controller.methods",
+        "each run is compared with its own CIC twin",
+    )?;
+    let solver = solver_named(loc, solver, "controller.solver", Solver::Ode3)?;
+    let substeps = match substeps {
+        None => 1,
+        Some(s) => {
+            let n = *s.get_ref();
+            let max = impmap::control::MAX_SUBSTEPS;
+            if !(1..=max as i64).contains(&n) {
+                return Err(loc.err(
+                    s.span(),
+                    "controller.substeps",
+                    format!("{n} is not in 1..={max}; expected solver steps per control cycle"),
+                ));
+            }
+            n as usize
+        }
+    };
+    Ok((methods, solver, substeps))
 }
 
 /// The `[plant]` keys of its kind and timing, which the planar and the URDF experiment share.

@@ -19,12 +19,11 @@ use super::super::scenario::{
     TaskGains, TaskKind,
 };
 use crate::error::{AppError, AppResult};
-use crate::experiment::config::{hand_params, plant_timing, HandKeys, PlantKeys};
+use crate::experiment::config::{controller_cycle, hand_params, plant_timing, HandKeys, PlantKeys};
 use crate::experiment::operator::HandParams;
 use crate::provenance::LogRecord;
 use crate::toml_util::{
-    core_reason, file_name, finite, methods_named, non_negative, numbers, positive, solver_named, Locator,
-    MAX_OUTPUT_ROWS, MAX_STEPS,
+    core_reason, file_name, finite, non_negative, numbers, positive, Locator, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::control::wrench::{SensorMount, Tool};
 use impmap::control::{SensorConfig, DEFAULT_SINGULARITY_WARNING};
@@ -698,28 +697,7 @@ fn build_controller(
     names: &[String],
 ) -> AppResult<(Vec<Method>, ChainControllerSettings)> {
     let n = names.len();
-    let methods = methods_named(
-        loc,
-        &c.methods,
-        "controller.methods",
-        "each run is compared with its own CIC twin",
-    )?;
-    let solver = solver_named(loc, &c.solver, "controller.solver", Solver::Ode3)?;
-    let substeps = match &c.substeps {
-        None => 1,
-        Some(s) => {
-            let k = *s.get_ref();
-            let max = impmap::control::MAX_SUBSTEPS;
-            if !(1..=max as i64).contains(&k) {
-                return Err(loc.err(
-                    s.span(),
-                    "controller.substeps",
-                    format!("{k} is not in 1..={max}; expected solver steps per control cycle"),
-                ));
-            }
-            k as usize
-        }
-    };
+    let (methods, solver, substeps) = controller_cycle(loc, &c.methods, &c.solver, &c.substeps)?;
     let warning = match &c.singularity_warning {
         None => DEFAULT_SINGULARITY_WARNING.max(threshold * 2.0),
         Some(v) => {
