@@ -291,12 +291,8 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         }
         let mut prepared = Prepared::default();
         self.prepare_from_kinematics(robot, gains, q, qd, kin, measure, gram, &mut prepared);
-        let extra = if self.method == Method::Cct {
-            kin.k_g * (q - self.q0)
-        } else {
-            Vector::<N>::zeros()
-        };
-        prepared.finish(f, &extra)
+        let extra = (self.method == Method::Cct).then(|| kin.k_g * (q - self.q0));
+        prepared.finish(f, extra.as_ref())
     }
 
     /// Everything of [`JointLawParams::acceleration_from_kinematics`] that does not depend on
@@ -328,17 +324,53 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         let (m, d, k) = (gains.mass(), gains.damping(), gains.stiffness());
         let j = &kin.j;
         let xd = j * qd;
-        out.j = *j;
         out.damping_term = d * xd;
         out.method_term = match self.method {
             Method::Smm | Method::Cct => k * (j * (q - self.q0)),
             Method::Ldmm => m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
         };
-        let mut m_theta = j.tr_mul(&(m * j));
         out.nullspace_term = None;
-        if let (true, Some(ns)) = (N > M, &self.nullspace) {
-            let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
-            let lambda2 = nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale);
+        let (ns, lambda2) = match (N > M, &self.nullspace) {
+            (true, Some(ns)) => {
+                let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
+                (
+                    Some(ns),
+                    nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale),
+                )
+            }
+            _ => (None, 0.0),
+        };
+        // The orthonormal form, where it applies: the exact factor of J Jᵀ is known, and a
+        // redundant arm's projector is exact and its M_n scalar.
+        let null_inv = match ns {
+            None => Some(0.0),
+            Some(ns) => ns.mass_scalar().filter(|_| lambda2 == 0.0).map(|m_n| 1.0 / m_n),
+        };
+        if let (Some(l), Some(null_inv)) = (gram, null_inv) {
+            let mut y = *j;
+            if crate::small::solve_lower(l, &mut y) {
+                if let Some(ns) = ns {
+                    // P v = v − Yᵀ(Y v), and the null-space torque P (D_n P θ̇ + K_n P (θ − θ₀)),
+                    // which is P (d θ̇ + k (θ − θ₀)) for scalar D_n = d I and K_n = k I (P² = P).
+                    let project = |v: Vector<N>| v - y.tr_mul(&(y * v));
+                    let e = q - self.q0;
+                    out.nullspace_term = Some(match ns.damping_stiffness_scalars() {
+                        Some((d_n, k_n)) => project(qd * d_n + e * k_n),
+                        None => project(ns.damping() * project(*qd) + ns.stiffness() * project(e)),
+                    });
+                }
+                out.mass = MassSolve::Orthonormal {
+                    y,
+                    l: *l,
+                    mass_inv: *gains.mass_inverse(),
+                    null_inv,
+                };
+                return;
+            }
+        }
+        out.j = *j;
+        let mut m_theta = j.tr_mul(&(m * j));
+        if let Some(ns) = ns {
             // The exact projector from the factor of J Jᵀ the measure computed, if it did.
             let p = match gram.filter(|_| lambda2 == 0.0) {
                 Some(l) => nullspace::projector_from_factor(j, l),
@@ -360,9 +392,10 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
 }
 
 /// How `M_θ θ̈ = τ` is solved: by the Cholesky factor of `M_θ`, or, where `M_θ` is not
-/// positive definite, by its inverse.
+/// positive definite, by its inverse; or, where the factor of `J Jᵀ` is known, in the
+/// orthonormal form that never forms `M_θ` ([`MassSolve::Orthonormal`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum MassSolve<const N: usize> {
+pub(crate) enum MassSolve<const N: usize, const M: usize> {
     /// The lower Cholesky factor `L` of `M_θ = L Lᵀ`.
     Cholesky(Matrix<N, N>),
     /// `M_θ⁻¹`.
@@ -371,9 +404,22 @@ pub(crate) enum MassSolve<const N: usize> {
     Singular,
     /// The 2×2 `M_θ` itself, solved in closed form.
     TwoByTwo(Matrix<N, N>),
+    /// `J = L Y` with `L Lᵀ = J Jᵀ` (lower triangular, `M×M`) and `Y = L⁻¹J` (`M×N`, rows
+    /// orthonormal), the task mass's inverse `M_x⁻¹`, and `1/m` of a scalar null-space mass
+    /// `M_n = m I` (0 for a square arm, which has no null space). Then
+    /// `M_θ = Yᵀ (Lᵀ M_x L) Y + m (I − YᵀY)`, so
+    /// `M_θ⁻¹ = Yᵀ L⁻¹ M_x⁻¹ L⁻ᵀ Y + (1/m)(I − YᵀY)` exactly, and for `τ = Jᵀw − e − n`
+    /// (`n` the null-space torque, which `P = I − YᵀY` leaves unchanged, and `Y n = 0`):
+    /// `θ̈ = Yᵀ L⁻¹ M_x⁻¹ (w − L⁻ᵀ Y e) − (n + P e)/m`: no `N×N` matrix is formed or factored.
+    Orthonormal {
+        y: Matrix<M, N>,
+        l: Matrix<M, M>,
+        mass_inv: Matrix<M, M>,
+        null_inv: f64,
+    },
 }
 
-impl<const N: usize> MassSolve<N> {
+impl<const N: usize, const M: usize> MassSolve<N, M> {
     #[inline(always)]
     fn new(m_theta: Matrix<N, N>) -> Self {
         if N == 2 {
@@ -393,7 +439,7 @@ impl<const N: usize> MassSolve<N> {
             MassSolve::TwoByTwo(m) => solve_mass(m, tau),
             MassSolve::Cholesky(l) => Some(nalgebra::linalg::Cholesky::pack_dirty(*l).solve(tau)),
             MassSolve::Inverse(inv) => Some(inv * tau),
-            MassSolve::Singular => None,
+            MassSolve::Singular | MassSolve::Orthonormal { .. } => None,
         }
     }
 }
@@ -408,7 +454,7 @@ pub(crate) struct Prepared<const N: usize, const M: usize> {
     damping_term: Vector<M>,
     method_term: Vector<M>,
     nullspace_term: Option<Vector<N>>,
-    mass: MassSolve<N>,
+    mass: MassSolve<N, M>,
     error: Option<Error>,
 }
 
@@ -433,7 +479,7 @@ impl<const N: usize, const M: usize> Prepared<N, M> {
     /// As [`JointLawParams::acceleration_from_kinematics`], in its order: a non-finite force
     /// first, then the prepared state's error, a singular `M_θ`, a non-finite result.
     #[inline(always)]
-    pub(crate) fn finish(&self, f: &Vector<M>, extra: &Vector<N>) -> Result<Vector<N>> {
+    pub(crate) fn finish(&self, f: &Vector<M>, extra: Option<&Vector<N>>) -> Result<Vector<N>> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
@@ -442,11 +488,44 @@ impl<const N: usize, const M: usize> Prepared<N, M> {
         }
         let mut w = f - self.damping_term;
         w -= self.method_term;
-        let mut tau = self.j.tr_mul(&w) - extra;
-        if let Some(ns) = &self.nullspace_term {
-            tau -= ns;
-        }
-        let qdd = self.mass.solve(&tau).ok_or(Error::SingularMass)?;
+        let qdd = match &self.mass {
+            MassSolve::Orthonormal {
+                y,
+                l,
+                mass_inv,
+                null_inv,
+            } => {
+                // θ̈ = Yᵀ L⁻¹ M_x⁻¹ (w − L⁻ᵀ Y e) − (n + P e)/m (see MassSolve::Orthonormal).
+                let mut r = self.nullspace_term.unwrap_or_else(Vector::zeros);
+                if let Some(e) = extra {
+                    let mut z = y * e;
+                    r += e - y.tr_mul(&z);
+                    if !crate::small::solve_lower_transposed(l, &mut z) {
+                        return Err(Error::SingularMass);
+                    }
+                    w -= z;
+                }
+                let mut a = mass_inv * w;
+                if !crate::small::solve_lower(l, &mut a) {
+                    return Err(Error::SingularMass);
+                }
+                let mut qdd = y.tr_mul(&a);
+                if N > M {
+                    qdd -= r * *null_inv;
+                }
+                qdd
+            }
+            mass => {
+                let mut tau = self.j.tr_mul(&w);
+                if let Some(e) = extra {
+                    tau -= e;
+                }
+                if let Some(ns) = &self.nullspace_term {
+                    tau -= ns;
+                }
+                mass.solve(&tau).ok_or(Error::SingularMass)?
+            }
+        };
         if qdd.iter().all(|v| v.is_finite()) {
             Ok(qdd)
         } else {

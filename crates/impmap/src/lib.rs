@@ -48,6 +48,7 @@ pub mod plant;
 pub mod robot;
 pub mod sim;
 pub mod simd;
+mod small;
 
 pub use error::{Error, GainProblem, Result};
 pub use gains::{CartesianGains, CartesianImpedance};

@@ -807,7 +807,7 @@ where
             .then(|| {
                 state
                     .prepared
-                    .finish(f, &Vector::zeros())
+                    .finish(f, None)
                     .map(|qdd| PhaseState::new(state.joint.vel, qdd))
             });
         let y = integrate_cycle(self.solver, self.substeps, &sys, state.joint, t0, dt, k1)?;
@@ -839,12 +839,11 @@ where
             gram.as_ref(),
             &mut state.prepared,
         );
-        let extra = if params.method == Method::Cct {
-            kin.k_g * (q - params.q0)
-        } else {
-            Vector::zeros()
-        };
-        let mut qdd = state.prepared.finish(f, &extra).map_err(|e| held_flag(&e))?;
+        let extra = (params.method == Method::Cct).then(|| kin.k_g * (q - params.q0));
+        let mut qdd = state
+            .prepared
+            .finish(f, extra.as_ref())
+            .map_err(|e| held_flag(&e))?;
         if self.leaves_safe_region(state, measure) || self.crosses_branch(&kin.j) {
             return Err(Status::HELD_SINGULAR);
         }

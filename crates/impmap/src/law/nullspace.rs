@@ -31,6 +31,8 @@ pub struct NullSpaceGains<const N: usize> {
     stiffness: Matrix<N, N>,
     /// `Some(m)` when `M_n = m I`: `P M_n P` is then `(m P) P`, one product instead of two.
     mass_scalar: Option<f64>,
+    /// `Some((d, k))` when `D_n = d I` and `K_n = k I`.
+    damping_stiffness_scalars: Option<(f64, f64)>,
 }
 
 impl<const N: usize> NullSpaceGains<N> {
@@ -43,13 +45,12 @@ impl<const N: usize> NullSpaceGains<N> {
         check_matrix("nullspace.mass", &mass, true)?;
         check_matrix("nullspace.damping", &damping, false)?;
         check_matrix("nullspace.stiffness", &stiffness, false)?;
-        let m = if N > 0 { mass[(0, 0)] } else { 0.0 };
-        let scalar = N > 0 && (0..N).all(|r| (0..N).all(|c| mass[(r, c)] == if r == c { m } else { 0.0 }));
         Ok(Self {
             mass,
             damping,
             stiffness,
-            mass_scalar: scalar.then_some(m),
+            mass_scalar: scalar_of(&mass),
+            damping_stiffness_scalars: scalar_of(&damping).zip(scalar_of(&stiffness)),
         })
     }
 
@@ -87,6 +88,18 @@ impl<const N: usize> NullSpaceGains<N> {
         &self.stiffness
     }
 
+    /// `Some(m)` when `M_n = m I` [kg·m²], `None` otherwise.
+    #[must_use]
+    pub fn mass_scalar(&self) -> Option<f64> {
+        self.mass_scalar
+    }
+
+    /// `Some((d, k))` when `D_n = d I` [N·m·s/rad] and `K_n = k I` [N·m/rad], `None` otherwise.
+    #[must_use]
+    pub fn damping_stiffness_scalars(&self) -> Option<(f64, f64)> {
+        self.damping_stiffness_scalars
+    }
+
     /// `P M_n P` [kg·m²] for a symmetric `N×N` projector `p`.
     #[must_use]
     #[inline]
@@ -97,6 +110,13 @@ impl<const N: usize> NullSpaceGains<N> {
             None => p * self.mass * p,
         }
     }
+}
+
+/// `Some(s)` when `a = s I` exactly, `None` otherwise (and for `N = 0`).
+fn scalar_of<const N: usize>(a: &Matrix<N, N>) -> Option<f64> {
+    let s = if N > 0 { a[(0, 0)] } else { 0.0 };
+    let scalar = N > 0 && (0..N).all(|r| (0..N).all(|c| a[(r, c)] == if r == c { s } else { 0.0 }));
+    scalar.then_some(s)
 }
 
 /// The null-space projector `P = I − J⁺J` of a task Jacobian `j` (`M×N`, `N > M`), with the

@@ -755,7 +755,7 @@ pub fn sigma_min_above_with_factor<const M: usize, const N: usize>(
         (sum.is_finite() && sum > 0.0).then(|| (1.0 / sum).sqrt())
     }
     let (lower, factor) = if M <= N {
-        let l = (a * a.transpose()).cholesky().map(|c| c.unpack());
+        let l = crate::small::cholesky(&crate::small::gram(a));
         (l.as_ref().and_then(bound), l)
     } else {
         (

@@ -13,6 +13,7 @@ mod controller_tool_gravity;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
 mod kinematics_allocates_nothing;
+mod law_matches_assembled_mass;
 mod ldmm_matches_cic_on_se3;
 mod nullspace_projector;
 mod panda_software_experiment;
