@@ -68,3 +68,32 @@ impl AppError {
 
 /// Result alias of the application.
 pub type AppResult<T> = Result<T, AppError>;
+
+/// `text` with every number longer than 24 characters (Rust prints `1e-300` in full as a
+/// 300-digit decimal) rewritten in its shortest round-trip form (`1e-300`): messages quote
+/// user values, and a value must never turn into a wall of digits.
+#[must_use]
+pub fn tidy_numbers(text: &str) -> String {
+    let is_num = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E');
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '-' || c == '.') {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let len = tail.find(|c: char| !is_num(c)).unwrap_or(tail.len());
+        let token = &tail[..len];
+        match token.parse::<f64>() {
+            Ok(v) if token.len() > 24 => out.push_str(&format!("{v:?}")),
+            _ => out.push_str(token),
+        }
+        rest = &tail[len..];
+        if len == 0 {
+            // A lone character that starts no number: keep it and move on.
+            let c = rest.chars().next().map_or(0, char::len_utf8);
+            out.push_str(&rest[..c]);
+            rest = &rest[c..];
+        }
+    }
+    out.push_str(rest);
+    out
+}

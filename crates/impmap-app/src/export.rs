@@ -29,17 +29,8 @@
 //! quasi-stiffness is `N×M`.
 
 use crate::error::{AppError, AppResult};
+pub use crate::record::task_coordinate_names;
 use crate::record::{MatrixKind, ModelSeries, RunRecord};
-
-/// Names of the `dim` task coordinates: `x`, `y` for a 2-D task, else `x1` … `x<dim>`.
-#[must_use]
-pub fn task_coordinate_names(dim: usize) -> Vec<String> {
-    if dim == 2 {
-        vec!["x".to_string(), "y".to_string()]
-    } else {
-        (1..=dim).map(|i| format!("x{i}")).collect()
-    }
-}
 
 /// The name of element `(i, j)` (0-based) of matrix `symbol`: `M12` (1-based, no separator)
 /// when both dimensions are at most 9, else `M1_2`.

@@ -35,6 +35,8 @@ pub mod verdict;
 pub use error::{AppError, AppResult};
 
 #[cfg(test)]
+mod any_size_tests;
+#[cfg(test)]
 pub(crate) mod test_heap;
 
 use chain::scenario::ChainScenario;

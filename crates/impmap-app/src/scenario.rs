@@ -34,30 +34,7 @@ pub const CANONICAL_FILE: &str = "<embedded>/paper-simulation.toml";
 /// Default output interval [s] when a scenario gives none (rounded to a whole number of steps).
 pub const DEFAULT_OUTPUT_INTERVAL: f64 = 0.01;
 
-/// Which robot a scenario names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RobotKind {
-    /// The FUM SCARA's planar part: 2R, `l₁ = 0.4 m`, `l₂ = 0.3 m`.
-    FumScara,
-    /// A planar 2R arm with the scenario's `link_lengths`.
-    Planar2R,
-    /// A planar arm with the scenario's `link_lengths = [l1, …, lN]`; only `N = 2` can be
-    /// simulated (`N = 1` is under-actuated for the 2-D tip task, `N > 2` redundant, which
-    /// needs null-space gains).
-    Planar,
-}
-
-impl RobotKind {
-    /// The name used in scenario files (`"fum-scara"`, `"planar-2r"`, `"planar"`).
-    #[must_use]
-    pub const fn name(self) -> &'static str {
-        match self {
-            RobotKind::FumScara => "fum-scara",
-            RobotKind::Planar2R => "planar-2r",
-            RobotKind::Planar => "planar",
-        }
-    }
-}
+pub use crate::toml_util::RobotKind;
 
 /// The external force of a scenario, in base-frame task coordinates [N].
 #[derive(Debug, Clone, PartialEq)]

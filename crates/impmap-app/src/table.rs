@@ -1,5 +1,6 @@
 //! Plain-text tables for the terminal: the run summary and `impmap map`'s matrices.
 
+pub use crate::error::tidy_numbers;
 use crate::summary::Summary;
 
 /// Aligns `rows` (the first is the header) into columns separated by two spaces, with a rule
@@ -59,35 +60,6 @@ pub fn sig6(v: f64) -> String {
     } else {
         format!("{v:.5e}")
     }
-}
-
-/// `text` with every number longer than 24 characters (Rust prints `1e-300` in full as a
-/// 300-digit decimal) rewritten in its shortest round-trip form (`1e-300`): messages quote
-/// user values, and a value must never turn into a wall of digits.
-#[must_use]
-pub fn tidy_numbers(text: &str) -> String {
-    let is_num = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E');
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(start) = rest.find(|c: char| c.is_ascii_digit() || c == '-' || c == '.') {
-        out.push_str(&rest[..start]);
-        let tail = &rest[start..];
-        let len = tail.find(|c: char| !is_num(c)).unwrap_or(tail.len());
-        let token = &tail[..len];
-        match token.parse::<f64>() {
-            Ok(v) if token.len() > 24 => out.push_str(&format!("{v:?}")),
-            _ => out.push_str(token),
-        }
-        rest = &tail[len..];
-        if len == 0 {
-            // A lone character that starts no number: keep it and move on.
-            let c = rest.chars().next().map_or(0, char::len_utf8);
-            out.push_str(&rest[..c]);
-            rest = &rest[c..];
-        }
-    }
-    out.push_str(rest);
-    out
 }
 
 /// A length in metres in scientific notation, e.g. `1.234e-2`.

@@ -7,7 +7,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::{AppError, AppResult};
-use crate::scenario::RobotKind;
 use impmap::integrate::Solver;
 use impmap::mapping::Method;
 use impmap::robot::{PlanarArm, SerialChain};
@@ -78,7 +77,7 @@ impl Locator<'_> {
             file: self.file.to_string(),
             line: self.line(span.start),
             key: key.to_string(),
-            message: crate::table::tidy_numbers(&message.into()),
+            message: crate::error::tidy_numbers(&message.into()),
         }
     }
 
@@ -93,7 +92,7 @@ impl Locator<'_> {
             file: self.file.to_string(),
             line,
             key: table.to_string(),
-            message: crate::table::tidy_numbers(&message.into()),
+            message: crate::error::tidy_numbers(&message.into()),
         }
     }
 
@@ -221,6 +220,34 @@ fn key_of(line: &str) -> Option<String> {
         && k.chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
     ok.then(|| k.replace(['"', '\''], ""))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Robots
+
+/// Which robot a scenario names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotKind {
+    /// The FUM SCARA's planar part: 2R, `l₁ = 0.4 m`, `l₂ = 0.3 m`.
+    FumScara,
+    /// A planar 2R arm with the scenario's `link_lengths`.
+    Planar2R,
+    /// A planar arm with the scenario's `link_lengths = [l1, …, lN]`; only `N = 2` can be
+    /// simulated (`N = 1` is under-actuated for the 2-D tip task, `N > 2` redundant, which
+    /// needs null-space gains).
+    Planar,
+}
+
+impl RobotKind {
+    /// The name used in scenario files (`"fum-scara"`, `"planar-2r"`, `"planar"`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            RobotKind::FumScara => "fum-scara",
+            RobotKind::Planar2R => "planar-2r",
+            RobotKind::Planar => "planar",
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ pub use chain::{
     JointLimits, JointSpec, MAX_JOINTS,
 };
 pub use dynamics::{BodyInertia, GRAVITY};
+pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};
 pub use planar::{PlanarArm, PlanarPoseArm};
 pub use plane::PlanarChain;
 pub use pose::{Pose, TaskPose};

@@ -33,6 +33,7 @@ mod law_errors;
 mod law_matches_mapping;
 mod ldmm_matches_cic;
 mod mapping_round_trip;
+mod module_layering;
 mod plant_allocates_nothing;
 mod plant_dynamics;
 mod plant_energy;
