@@ -84,16 +84,15 @@ pub(crate) fn solve_lower_transposed<const K: usize>(l: &Matrix<K, K>, b: &mut M
 pub(crate) fn gram<const K: usize, const N: usize>(a: &Matrix<K, N>) -> Matrix<K, K> {
     let a = &a.data.0;
     let mut g = [[0.0f64; K]; K];
+    // Every entry, both triangles: entry (r, c) and (c, r) are the same products summed in the
+    // same order, so the result is exactly symmetric, and the inner loop runs over contiguous
+    // columns, which the compiler vectorises.
     for col in a {
         for c in 0..K {
-            for r in c..K {
-                g[c][r] += col[r] * col[c];
+            let x = col[c];
+            for r in 0..K {
+                g[c][r] += col[r] * x;
             }
-        }
-    }
-    for c in 0..K {
-        for r in c + 1..K {
-            g[r][c] = g[c][r];
         }
     }
     Matrix::from_data(nalgebra::ArrayStorage(g))
