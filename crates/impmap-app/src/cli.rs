@@ -135,9 +135,10 @@ pub struct ReplayArgs {
     /// six-axis log's Fz,Mx,My,Mz, are ignored; times strictly increasing; # starts a comment).
     #[arg(value_name = "FORCE.csv")]
     pub log: PathBuf,
-    /// Controller mode.
-    #[arg(long, value_enum, default_value_t = ReplayMethod::Ldmm)]
-    pub method: ReplayMethod,
+    /// Controller mode. With a URDF experiment, a comma-separated list (`ldmm,cic`): each mode
+    /// runs on its own arm beside its own CIC twin, and commands.csv holds them side by side.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "ldmm")]
+    pub method: Vec<ReplayMethod>,
     /// Output folder [default: out/replay-<log file stem>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

@@ -176,11 +176,14 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 ReplayPlant::Ideal => exp.with_ideal_plant(),
                 ReplayPlant::Scenario => exp,
             };
-            let mode = match args.method {
-                ReplayMethod::Ldmm => Mode::Joint(Method::Ldmm),
-                ReplayMethod::Smm => Mode::Joint(Method::Smm),
-                ReplayMethod::Cct => Mode::Joint(Method::Cct),
-                ReplayMethod::Cic => Mode::Cic,
+            let mode = match args.method[..] {
+                [m] => replay_mode(m),
+                _ => {
+                    return Err(error::AppError::Usage(format!(
+                        "--method {}: a planar replay runs one mode (ldmm, smm, cct or cic); several side by side need a URDF experiment (--config)",
+                        method_list(&args.method)
+                    )))
+                }
             };
             let out = args.out.unwrap_or_else(|| {
                 let stem = args
@@ -224,6 +227,25 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
     }
 }
 
+/// The controller mode of a `--method` value.
+fn replay_mode(m: ReplayMethod) -> Mode {
+    match m {
+        ReplayMethod::Ldmm => Mode::Joint(Method::Ldmm),
+        ReplayMethod::Smm => Mode::Joint(Method::Smm),
+        ReplayMethod::Cct => Mode::Joint(Method::Cct),
+        ReplayMethod::Cic => Mode::Cic,
+    }
+}
+
+/// `--method`'s values as given, comma-separated, for messages.
+fn method_list(methods: &[ReplayMethod]) -> String {
+    methods
+        .iter()
+        .map(|&m| chain::experiment::run::mode_label(replay_mode(m)).to_lowercase())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 /// `impmap replay` with a URDF experiment: a six-axis log through its controller and arm.
 fn replay_urdf(
     args: &cli::ReplayArgs,
@@ -237,17 +259,18 @@ fn replay_urdf(
         ReplayPlant::Ideal => exp.with_ideal_plant(),
         ReplayPlant::Scenario => exp,
     };
-    let method = match args.method {
-        ReplayMethod::Ldmm => Method::Ldmm,
-        ReplayMethod::Smm => Method::Smm,
-        ReplayMethod::Cct => Method::Cct,
-        ReplayMethod::Cic => {
+    let mut modes: Vec<Mode> = Vec::with_capacity(args.method.len());
+    for &m in &args.method {
+        let mode = replay_mode(m);
+        if modes.contains(&mode) {
             return Err(error::AppError::Usage(format!(
-                "--method cic: a replay through the URDF experiment {} runs a joint method (ldmm, smm or cct), each beside its own CIC twin",
-                file.display()
-            )))
+                "--method {}: `{}` is listed twice; give each mode once",
+                method_list(&args.method),
+                chain::experiment::run::mode_label(mode).to_lowercase()
+            )));
         }
-    };
+        modes.push(mode);
+    }
     let out = args.out.clone().unwrap_or_else(|| {
         let stem = args
             .log
@@ -275,7 +298,7 @@ fn replay_urdf(
         "{}",
         replay::command(
             &exp,
-            method,
+            &modes,
             &args.log,
             &out,
             replay::ReplayOptions {

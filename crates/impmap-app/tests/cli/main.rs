@@ -29,5 +29,6 @@ mod sweep;
 mod unknown_table;
 mod urdf_experiment;
 mod urdf_kinematics_and_map;
+mod urdf_position_task;
 mod urdf_replay;
 mod urdf_scenarios;

@@ -287,10 +287,10 @@ fn bad_experiment_keys_are_refused_at_file_line_and_key() {
         "expected 7",
     );
     refused(
-        &replace_line(&s, "kind = \"pose\"", "kind = \"position\""),
-        "kind = \"position\"",
+        &replace_line(&s, "kind = \"pose\"", "kind = \"planar\""),
+        "kind = \"planar\"",
         "task.kind",
-        "pose task",
+        "runs a pose or a position task",
     );
 }
 

@@ -4,7 +4,7 @@
 //! compensated and the command does not move; LDMM's command stays on its twin; the push moves
 //! the hand along −y; `commands.csv` has the seven joints and the pose; extra and reordered
 //! columns are ignored, `--columns` maps renamed ones, to the same bytes; a missing column is
-//! refused on line 1.
+//! refused on line 1; `--method cic` replays through the controller's CIC mode.
 
 use crate::common;
 use common::*;
@@ -224,12 +224,19 @@ fn a_log_without_a_moment_column_is_refused_and_writes_nothing() {
         "{}",
         stderr(&o)
     );
+    // CIC alone is a mode like the others: its columns carry no suffix.
     let o = replay(
         dir.path(),
         "cic",
         "t,Fx,Fy,Fz,Mx,My,Mz\n0,0,0,0,0,0,0\n1,1,1,1,1,1,1\n",
         &["--method", "cic"],
     );
-    assert!(!o.status.success());
-    assert!(stderr(&o).contains("joint method"), "{}", stderr(&o));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("cic/commands.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.starts_with("t,Fx_raw,") && header.ends_with(",q7,status,held,flags"),
+        "{header}"
+    );
+    assert_eq!(summary(&dir.path().join("cic"))["method"], "CIC");
 }

@@ -154,11 +154,11 @@ pub struct ChainExperiment {
     pub lock: BTreeMap<String, f64>,
     /// The compiled chain (singularity measure normalised at `θ₀`).
     pub chain: AnyChain,
-    /// The task (pose).
+    /// The task: a pose, or a position (the force part of the sensor's wrench drives it).
     pub task: TaskKind,
     /// Equilibrium joint positions `θ₀` [rad, m]; every run starts there at rest.
     pub equilibrium: Vec<f64>,
-    /// 6×6 Cartesian gains `[linear; angular]`.
+    /// Cartesian gains of the task: 6×6 `[linear; angular]` for a pose, 3×3 for a position.
     pub gains: TaskGains,
     /// Null-space gains of a redundant arm.
     pub nullspace: Option<NullSpaceSpec>,
@@ -359,12 +359,12 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
     let name = file_name(loc, &raw.name, "panda-experiment")?;
     let threshold = singularity_threshold(loc, &raw.controller)?;
     let kind = raw.task.kind.get_ref().as_str();
-    if kind == "position" || kind == "planar" {
+    if kind == "planar" {
         return Err(loc.err(
             raw.task.kind.span(),
             "task.kind",
             format!(
-                "an experiment on a URDF arm runs a pose task (its six-axis sensor gives a wrench [f; m]); got \"{kind}\"; use kind = \"pose\""
+                "an experiment on a URDF arm runs a pose or a position task (its six-axis sensor gives a wrench [f; m]); got \"{kind}\"; use kind = \"pose\" or \"position\""
             ),
         ));
     }
@@ -383,6 +383,20 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
     check_inertials(loc, &raw.robot, &arm.chain, &arm.urdf)?;
     let names: Vec<String> = arm.chain.joint_names().to_vec();
     let (methods, controller) = build_controller(loc, &raw.controller, threshold, &names)?;
+    if arm.task == TaskKind::Position {
+        if let (Some(k), Some(spanned)) = (
+            controller.sensor.keep_axes,
+            raw.controller.sensor.as_ref().and_then(|s| s.keep_axes.as_ref()),
+        ) {
+            if !k[..3].iter().any(|&a| a) {
+                return Err(loc.err(
+                    spanned.span(),
+                    "controller.sensor.keep_axes",
+                    "keeps no force axis; a position task is driven by the force [fx, fy, fz] alone (moments are not part of it), so keep at least one of the first three",
+                ));
+            }
+        }
+    }
     let plant = build_plant(loc, &raw.plant, &arm.chain, &names)?;
     let period = plant.timing.control_period;
     if let Some(s) = raw.controller.sensor.as_ref().and_then(|s| s.cutoff_hz.as_ref()) {

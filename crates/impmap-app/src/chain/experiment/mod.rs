@@ -1,5 +1,5 @@
 //! `impmap experiment` on a URDF arm (`[robot] urdf = …`): the admittance controller with a
-//! pose task (and null space on a redundant arm) on a simulated arm whose rigid-body dynamics
+//! pose or a position task (and null space on a redundant arm) on a simulated arm whose rigid-body dynamics
 //! come from the URDF, an operator pushing in 3-D through a simulated six-axis sensor with a
 //! tool, each method beside its own CIC twin; the outputs of a URDF simulation
 //! (`timeseries.csv`, `summary.json`, figures, `report.html`) and a copy of the input,
@@ -7,12 +7,15 @@
 //!
 //! - `config`: the file format and its validation;
 //! - `run`: the closed loop, streamed;
+//! - `task`: the pose and the position task, and the one dispatch on the chain and task;
 //! - this file: the command, the summary, the terminal table and the report.
 
 pub mod config;
 pub mod replay;
 pub mod run;
+pub mod task;
 
+use crate::chain::scenario::TaskKind;
 use crate::chain::summary::{ChainRobotSummary, NullSpaceSummary};
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
@@ -38,16 +41,19 @@ use std::time::Instant;
 pub struct ExperimentModelSummary {
     /// `max |p(θ_cmd) − p_twin|` over every control cycle [m].
     pub max_error_norm: f64,
-    /// `max |log(R(θ_cmd) R_twinᵀ)^∨|` [rad].
-    pub max_rotation_error: f64,
+    /// `max |log(R(θ_cmd) R_twinᵀ)^∨|` [rad]; absent for a position task.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_rotation_error: Option<f64>,
     /// The same at the last cycle [m].
     pub final_error_norm: f64,
-    /// [rad].
-    pub final_rotation_error: f64,
+    /// [rad]; absent for a position task.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_rotation_error: Option<f64>,
     /// `max |p(θ) − p(θ_cmd)|`: how far the simulated arm lags its command [m].
     pub max_tracking_error: f64,
-    /// `max |log(R(θ) R(θ_cmd)ᵀ)^∨|` [rad].
-    pub max_tracking_rotation: f64,
+    /// `max |log(R(θ) R(θ_cmd)ᵀ)^∨|` [rad]; absent for a position task.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tracking_rotation: Option<f64>,
     /// Largest displacement of the command along the push direction [m].
     pub max_displacement_along_push: f64,
     /// Largest displacement of the command across the push direction [m].
@@ -71,14 +77,16 @@ pub struct ExperimentModelSummary {
 }
 
 impl ExperimentModelSummary {
-    fn of(s: &LaneStats) -> Self {
+    /// The entry of one run's statistics; `rotation` says whether the task has an orientation
+    /// (a pose task), else the rotation fields are left out.
+    fn of(s: &LaneStats, rotation: bool) -> Self {
         Self {
             max_error_norm: s.max_error_norm,
-            max_rotation_error: s.max_rotation_error,
+            max_rotation_error: rotation.then_some(s.max_rotation_error),
             final_error_norm: s.final_error_norm,
-            final_rotation_error: s.final_rotation_error,
+            final_rotation_error: rotation.then_some(s.final_rotation_error),
             max_tracking_error: s.max_tracking_error,
-            max_tracking_rotation: s.max_tracking_rotation,
+            max_tracking_rotation: rotation.then_some(s.max_tracking_rotation),
             max_displacement_along_push: s.max_along,
             max_off_axis_drift: s.max_off_axis,
             min_singularity_measure: s.min_singularity_measure,
@@ -205,7 +213,12 @@ fn summary(
         models: out
             .lanes
             .iter()
-            .map(|(m, s)| (m.label().to_string(), ExperimentModelSummary::of(s)))
+            .map(|(m, s)| {
+                (
+                    m.label().to_string(),
+                    ExperimentModelSummary::of(s, exp.task == TaskKind::Pose),
+                )
+            })
             .collect(),
         timing: TimingSummary {
             integration_seconds: out.chain.integration.as_secs_f64(),
@@ -283,27 +296,29 @@ fn table(exp: &ChainExperiment, s: &ExperimentSummary) -> String {
         exp.control_period(),
         plant_kind(exp.plant.kind),
     );
-    let mut rows = vec![[
-        "method",
-        "max |p_cmd − p_twin| [m]",
-        "max rot. [rad]",
+    let pose = exp.task == TaskKind::Pose;
+    let mut header = vec!["method", "max |p_cmd − p_twin| [m]"];
+    if pose {
+        header.push("max rot. [rad]");
+    }
+    header.extend([
         "max |p − p_cmd| [m]",
         "off-axis [m]",
         "peak |f| [N]",
         "held",
         "saturated",
         "status",
-    ]
-    .map(String::from)
-    .to_vec()];
+    ]);
+    let mut rows = vec![header.into_iter().map(String::from).collect::<Vec<_>>()];
     for m in &exp.methods {
         let Some(r) = s.models.get(m.label()) else {
             continue;
         };
-        rows.push(vec![
-            m.label().to_string(),
-            crate::table::sci(r.max_error_norm),
-            crate::table::sci(r.max_rotation_error),
+        let mut row = vec![m.label().to_string(), crate::table::sci(r.max_error_norm)];
+        if let Some(rot) = r.max_rotation_error {
+            row.push(crate::table::sci(rot));
+        }
+        row.extend([
             crate::table::sci(r.max_tracking_error),
             crate::table::sci(r.max_off_axis_drift),
             format!("{:.2}", r.peak_force),
@@ -313,6 +328,7 @@ fn table(exp: &ChainExperiment, s: &ExperimentSummary) -> String {
                 .as_ref()
                 .map_or_else(|| "ok".into(), |f| format!("stopped at t = {:.3} s", f.time)),
         ]);
+        rows.push(row);
     }
     out.push_str(&crate::table::render(&rows, 1));
     out.push_str("each run's command against the CIC response to its own processed wrench\n");
@@ -338,13 +354,14 @@ pub fn check_summary(exp: &ChainExperiment) -> String {
         },
     );
     let mut s = format!(
-        "OK: {}: URDF experiment `{}`: {} joints of {} from `{}` to `{}`, pose task{}; the admittance controller with {} on the {} plant (control every {} s, plant step {} s), each run beside its own CIC twin; the operator pushes along [{:.3}, {:.3}, {:.3}] through a six-axis sensor ({} kg tool), processing keeps {}; {} s, output every {} s\n",
+        "OK: {}: URDF experiment `{}`: {} joints of {} from `{}` to `{}`, {} task{}; the admittance controller with {} on the {} plant (control every {} s, plant step {} s), each run beside its own CIC twin; the operator pushes along [{:.3}, {:.3}, {:.3}] through a six-axis sensor ({} kg tool), processing keeps {}; {} s, output every {} s\n",
         exp.file,
         exp.name,
         exp.dof(),
         exp.urdf.display(),
         exp.base.as_deref().unwrap_or("<root>"),
         exp.tip,
+        exp.task.name(),
         if exp.nullspace.is_some() { " with null-space impedance" } else { "" },
         methods.join(", "),
         plant_kind(exp.plant.kind),
@@ -378,11 +395,17 @@ fn report(
     provenance_line(&mut h, &s.provenance);
     let _ = writeln!(
         h,
-        "<p class=\"sub\">{} joints ({}) to <code>{}</code> of <code>{}</code>; pose task; {} plant, control every {} s; {} output samples{}. Each method runs on its own simulated arm beside its own CIC twin fed that run's processed wrench; the paths show the measured arm, the reference path (CIC) and the <code>cic_*</code> columns are the twin of the {} run; the errors are each command against its own twin.</p>",
+        "<p class=\"sub\">{} joints ({}) to <code>{}</code> of <code>{}</code>; {} task{}; {} plant, control every {} s; {} output samples{}. Each method runs on its own simulated arm beside its own CIC twin fed that run's processed wrench; the paths show the measured arm, the reference path (CIC) and the <code>cic_*</code> columns are the twin of the {} run; the errors are each command against its own twin.</p>",
         s.robot.n_joints,
         escape(&s.robot.joints.join(", ")),
         escape(&s.robot.tip),
         escape(&exp.urdf.display().to_string()),
+        exp.task.name(),
+        if exp.task == TaskKind::Position {
+            " (the sensor's force drives it; its moments are not part of the task)"
+        } else {
+            ""
+        },
         plant_kind(exp.plant.kind),
         exp.control_period(),
         out.chain.record.rows,
@@ -390,17 +413,23 @@ fn report(
         escape(&s.reference_run),
     );
     figure_nav(&mut h, figures);
-    h.push_str("<h2>Each run against its twin</h2>\n<table><tr><th>method</th><th>max |p<sub>cmd</sub> − p<sub>twin</sub>| [m]</th><th>max rotation [rad]</th><th>max |p − p<sub>cmd</sub>| [m]</th><th>off-axis drift [m]</th><th>peak |f| [N]</th><th>held</th><th>limited</th><th>saturated</th><th>status</th></tr>\n");
+    let pose = exp.task == TaskKind::Pose;
+    let _ = writeln!(
+        h,
+        "<h2>Each run against its twin</h2>\n<table><tr><th>method</th><th>max |p<sub>cmd</sub> − p<sub>twin</sub>| [m]</th>{}<th>max |p − p<sub>cmd</sub>| [m]</th><th>off-axis drift [m]</th><th>peak |f| [N]</th><th>held</th><th>limited</th><th>saturated</th><th>status</th></tr>",
+        if pose { "<th>max rotation [rad]</th>" } else { "" }
+    );
     for m in &exp.methods {
         let Some(r) = s.models.get(m.label()) else {
             continue;
         };
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td>",
+            "<tr><td>{}</td><td>{}</td>{}<td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{}</td><td>{}</td>",
             m.label(),
             sci(r.max_error_norm),
-            sci(r.max_rotation_error),
+            r.max_rotation_error
+                .map_or_else(String::new, |v| format!("<td>{}</td>", sci(v))),
             sci(r.max_tracking_error),
             sci(r.max_off_axis_drift),
             r.peak_force,

@@ -2,22 +2,27 @@
 //! (`t,Fx,Fy,Fz,Mx,My,Mz`, sensor axes about the sensor origin, as the sensor gives them)
 //! through the URDF experiment's controller — its mount, tool gravity compensation, bias,
 //! filter, dead band and axis selection — and its arm (the ideal plant by default, the file's
-//! own on request), beside a CIC twin fed the processed wrench. Extra columns are ignored;
-//! `--columns` names the seven read (time, then the six components) by header. `commands.csv`
-//! holds every `every`-th cycle (and the last) with the `N` joint commands and the commanded
-//! pose; it is streamed, so memory does not grow with the log.
+//! own on request), beside a CIC twin fed the processed wrench. Each mode given
+//! (`--method ldmm,cic`: any of the joint methods and CIC, the controller's Cartesian mode with
+//! damped least-squares inverse kinematics) runs on its own arm and twin. A position task is
+//! driven by the force part of the wrench only. Extra columns are ignored; `--columns` names
+//! the seven read (time, then the six components) by header. `commands.csv` holds every
+//! `every`-th cycle (and the last) with the `N` joint commands and the commanded pose or
+//! position of each mode; it is streamed, so memory does not grow with the log.
 
 use super::config::ChainExperiment;
-use super::run::{Lane, Source};
+use super::run::{mode_label, Lane, LaneStats, Source};
+use super::task::{on_task, ExperimentTask, TaskRun};
 use super::{ExperimentModelSummary, ExperimentPlantSummary};
+use crate::chain::scenario::TaskKind;
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
 use crate::provenance::{InputRecord, LogRecord, Provenance};
 use crate::summary::TimingSummary;
-use impmap::force::SampledForce;
-use impmap::mapping::Method;
-use impmap::robot::{Chain, Pose, SerialChain, TaskPose};
-use impmap::{with_chain, Vector};
+use impmap::control::Mode;
+use impmap::force::{ForceInput, SampledForce};
+use impmap::robot::{Chain, SerialChain};
+use impmap::Vector;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -85,28 +90,36 @@ pub fn read_log6(path: &Path, columns: &[&str; 7]) -> AppResult<Log6> {
     })
 }
 
-/// The header of `commands.csv` for `n` joints: `t`, the raw reading `Fx_raw … Mz_raw`, the
-/// processed wrench `Fx … Mz` (base axes, at the tip), `q<i>_cmd`, `qd<i>_cmd`, `qdd<i>_cmd`,
-/// the commanded pose `x_cmd, y_cmd, z_cmd, rx_cmd, ry_cmd, rz_cmd` (position [m], rotation
-/// vector [rad]), its error against the twin `ex_cmd … erz_cmd`, the arm's `q<i>`, and the
-/// controller's `status` bits, `held` (0/1) and `flags`.
+/// The header of `commands.csv` for `n` joints, a `task` and the modes `labels`: `t`, the raw
+/// reading `Fx_raw … Mz_raw`, then for each mode the processed wrench `Fx … Mz` (base axes, at
+/// the tip; `Fx, Fy, Fz` for a position task), `q<i>_cmd`, `qd<i>_cmd`, `qdd<i>_cmd`, the
+/// commanded pose `x_cmd, y_cmd, z_cmd, rx_cmd, ry_cmd, rz_cmd` (position [m], rotation vector
+/// [rad]; `x_cmd, y_cmd, z_cmd` for a position task), its error against the mode's twin
+/// `ex_cmd …`, the arm's `q<i>`, and the controller's `status` bits, `held` (0/1) and `flags`.
+/// With more than one mode every per-mode column ends in `_<mode>` (`q1_cmd_ldmm`,
+/// `x_cmd_cic`, …).
 #[must_use]
-pub fn command_columns(n: usize) -> Vec<String> {
+pub fn command_columns(n: usize, task: TaskKind, labels: &[&str]) -> Vec<String> {
     let axes = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    let coords = task.coordinates();
     let mut c = vec!["t".to_string()];
     c.extend(axes.iter().map(|a| format!("{a}_raw")));
-    c.extend(axes.iter().map(|a| (*a).to_string()));
-    for p in ["q", "qd", "qdd"] {
-        c.extend((1..=n).map(|i| format!("{p}{i}_cmd")));
+    for label in labels {
+        let mut own: Vec<String> = axes[..task.dim()].iter().map(|a| (*a).to_string()).collect();
+        for p in ["q", "qd", "qdd"] {
+            own.extend((1..=n).map(|i| format!("{p}{i}_cmd")));
+        }
+        own.extend(coords.iter().map(|x| format!("{x}_cmd")));
+        own.extend(coords.iter().map(|x| format!("e{x}_cmd")));
+        own.extend((1..=n).map(|i| format!("q{i}")));
+        own.extend(["status", "held", "flags"].map(String::from));
+        if labels.len() > 1 {
+            let suffix = label.to_lowercase();
+            c.extend(own.into_iter().map(|o| format!("{o}_{suffix}")));
+        } else {
+            c.extend(own);
+        }
     }
-    for x in ["x", "y", "z", "rx", "ry", "rz"] {
-        c.push(format!("{x}_cmd"));
-    }
-    for x in ["ex", "ey", "ez", "erx", "ery", "erz"] {
-        c.push(format!("{x}_cmd"));
-    }
-    c.extend((1..=n).map(|i| format!("q{i}")));
-    c.extend(["status", "held", "flags"].map(String::from));
     c
 }
 
@@ -119,7 +132,7 @@ pub struct ChainReplaySummary {
     pub log: LogRecord,
     /// The experiment whose controller and arm were used.
     pub experiment: String,
-    /// The method.
+    /// The modes, comma-separated upper-case labels (`LDMM`, `LDMM,CIC`).
     pub method: String,
     /// The arm, as run.
     pub plant: ExperimentPlantSummary,
@@ -129,9 +142,9 @@ pub struct ChainReplaySummary {
     pub t_start: f64,
     /// [s].
     pub t_end: f64,
-    /// The last joint command [rad, m].
+    /// The last joint command of the first mode [rad, m].
     pub final_q_cmd: Vec<f64>,
-    /// The run's statistics by method label (the same entry as an experiment's).
+    /// Each mode's statistics by label (the same entry as an experiment's).
     pub models: std::collections::BTreeMap<String, ExperimentModelSummary>,
     /// Wall times.
     pub timing: TimingSummary,
@@ -175,47 +188,64 @@ pub fn replay_cycles(exp: &ChainExperiment, log: &Log6) -> AppResult<usize> {
     Ok(periods as usize)
 }
 
-/// The whole command: read the log, run `method` through `exp`'s controller and arm, write
-/// `commands.csv` and `summary.json` into `out` as one set; returns the terminal summary.
+/// What one mode's replay left: its mode, statistics and last joint command.
+type ModeResult = (Mode, LaneStats, Vec<f64>);
+
+/// The whole command: read the log, run each of `modes` through `exp`'s controller and its own
+/// arm and twin, write `commands.csv` and `summary.json` into `out` as one set; returns the
+/// terminal summary.
 ///
 /// # Errors
 /// Any read, validation or write error; nothing is written unless the inputs are valid.
 pub fn command(
     exp: &ChainExperiment,
-    method: Method,
+    modes: &[Mode],
     log_path: &Path,
     out: &Path,
     opts: ReplayOptions<'_>,
     started: Instant,
 ) -> AppResult<String> {
+    if modes.is_empty() {
+        return Err(AppError::Usage("replay: give at least one --method".into()));
+    }
     let staged = Staged::new(out)?;
     let log = read_log6(log_path, &opts.columns)?;
     let cycles = replay_cycles(exp, &log)?;
     let path = staged.dir().join("commands.csv");
-    let mut result: Option<(super::run::LaneStats, Vec<f64>)> = None;
+    let mut result: Option<Vec<ModeResult>> = None;
     crate::output::write_atomic_with(&path, ".csv", |tmp| {
         let mut w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         let io = |source: std::io::Error| AppError::Io {
             path: path.clone(),
             source,
         };
-        let r = crate::progress::with_bar(
-            cycles as u64,
-            &log.file,
-            !opts.quiet,
-            |p| with_chain!(&exp.chain, c, N => replay_n::<N, _>(exp, c, method, &log, cycles, opts.every, &mut w, p)),
-        )?;
+        let r = crate::progress::with_bar(cycles as u64, &log.file, !opts.quiet, |p| {
+            on_task(
+                exp,
+                Replayed {
+                    exp,
+                    modes,
+                    log: &log,
+                    cycles,
+                    every: opts.every,
+                    w: &mut w,
+                    progress: p,
+                },
+            )
+        })?;
         w.flush().map_err(io)?;
         result = Some(r.map_err(io)?);
         Ok(())
     })?;
-    let Some((stats, final_q_cmd)) = result else {
+    let Some(runs) = result else {
         return Err(AppError::Usage(
             "replay: the run produced no result (a defect)".into(),
         ));
     };
     let p = &exp.plant;
     let times = log.force.times();
+    let labels: Vec<&str> = modes.iter().map(|m| mode_label(*m)).collect();
+    let rotation = exp.task == TaskKind::Pose;
     let summary = ChainReplaySummary {
         provenance: Provenance::now(
             "replay",
@@ -228,7 +258,7 @@ pub fn command(
         ),
         log: log.record.clone(),
         experiment: exp.name.clone(),
-        method: method.label().to_string(),
+        method: labels.join(","),
         plant: ExperimentPlantSummary {
             kind: if p.kind == impmap::plant::PlantKind::Ideal {
                 "ideal"
@@ -250,8 +280,16 @@ pub fn command(
                 .copied()
                 .unwrap_or(0.0)
                 .min(cycles as f64 * exp.control_period()),
-        final_q_cmd,
-        models: std::iter::once((method.label().to_string(), ExperimentModelSummary::of(&stats))).collect(),
+        final_q_cmd: runs.first().map(|r| r.2.clone()).unwrap_or_default(),
+        models: runs
+            .iter()
+            .map(|(m, s, _)| {
+                (
+                    mode_label(*m).to_string(),
+                    ExperimentModelSummary::of(s, rotation),
+                )
+            })
+            .collect(),
         timing: TimingSummary {
             integration_seconds: 0.0,
             total_seconds: started.elapsed().as_secs_f64(),
@@ -263,57 +301,93 @@ pub fn command(
     write_atomic(&staged.dir().join("summary.json"), &json)?;
     staged.commit()?;
     let mut text = format!(
-        "replay of {} ({} cycles of {} s) through `{}` ({} joints, {} plant), {}\n",
+        "replay of {} ({} cycles of {} s) through `{}` ({} joints, {} task, {} plant), {}\n",
         log.file,
         cycles,
         exp.control_period(),
         exp.name,
         exp.dof(),
+        exp.task.name(),
         summary.plant.kind,
-        method.label()
+        summary.method
     );
-    let m = &summary.models[method.label()];
-    let _ = writeln!(
-        text,
-        "max |p_cmd − p_twin| = {} m, max rotation {} rad, max |p − p_cmd| = {} m, peak |f| = {:.2} N, held {} cycles, limited {}, saturated {}",
-        crate::table::sci(m.max_error_norm),
-        crate::table::sci(m.max_rotation_error),
-        crate::table::sci(m.max_tracking_error),
-        m.peak_force,
-        m.held_cycles,
-        m.limited_cycles,
-        m.torque_saturated_periods
-    );
+    for label in &labels {
+        let m = &summary.models[*label];
+        let _ = writeln!(
+            text,
+            "{label}: max |p_cmd − p_twin| = {} m{}, max |p − p_cmd| = {} m, peak |f| = {:.2} N, held {} cycles, limited {}, saturated {}",
+            crate::table::sci(m.max_error_norm),
+            m.max_rotation_error
+                .map_or_else(String::new, |r| format!(", max rotation {} rad", crate::table::sci(r))),
+            crate::table::sci(m.max_tracking_error),
+            m.peak_force,
+            m.held_cycles,
+            m.limited_cycles,
+            m.torque_saturated_periods
+        );
+    }
     let _ = writeln!(text, "wrote {} (commands.csv, summary.json)", out.display());
     Ok(text)
 }
 
-/// A pose's six coordinates: position [m], then the rotation vector [rad].
-fn coordinates(p: &Pose) -> Vector<6> {
-    p.deviation_from(&Pose::origin())
-}
-
-/// The replay loop on `N` joints, streaming rows into `w`.
-#[allow(clippy::too_many_arguments)]
-fn replay_n<const N: usize, W: std::io::Write>(
-    exp: &ChainExperiment,
-    c: &Chain<N>,
-    method: Method,
-    log: &Log6,
+/// The replay loop's arguments, run on the chain and task by [`on_task`].
+struct Replayed<'x, W> {
+    exp: &'x ChainExperiment,
+    modes: &'x [Mode],
+    log: &'x Log6,
     cycles: usize,
     every: usize,
-    w: &mut W,
-    progress: &mut dyn FnMut(u64),
-) -> AppResult<std::io::Result<(super::run::LaneStats, Vec<f64>)>> {
-    let mut lane = Lane::new(exp, c, method)?;
+    w: &'x mut W,
+    progress: &'x mut dyn FnMut(u64),
+}
+
+impl<W: std::io::Write> TaskRun for Replayed<'_, W> {
+    type Output = std::io::Result<Vec<ModeResult>>;
+
+    fn run<const N: usize, const M: usize, P>(self, c: &Chain<N>) -> AppResult<Self::Output>
+    where
+        P: ExperimentTask<M>,
+        Chain<N>: SerialChain<N, M, Pose = P>,
+    {
+        replay_n::<N, M, P, W>(self, c)
+    }
+}
+
+/// The replay loop on `N` joints and the task `P`, streaming rows into `w`: every mode steps
+/// each cycle; a mode whose run stopped leaves its cells empty, and the loop ends when every
+/// mode has stopped.
+fn replay_n<const N: usize, const M: usize, P, W: std::io::Write>(
+    a: Replayed<'_, W>,
+    c: &Chain<N>,
+) -> AppResult<std::io::Result<Vec<ModeResult>>>
+where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    let Replayed {
+        exp,
+        modes,
+        log,
+        cycles,
+        every,
+        w,
+        progress,
+    } = a;
+    let mut lanes: Vec<Lane<'_, N, M, P>> = Vec::with_capacity(modes.len());
+    for &m in modes {
+        lanes.push(Lane::new(exp, c, m)?);
+    }
     let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
     let x0 = c.pose(&q0);
     let vel_limits: [f64; N] =
         std::array::from_fn(|i| exp.plant.velocity_limits.get(i).copied().unwrap_or(f64::INFINITY));
     let period = exp.control_period();
     let every = every.max(1);
-    let mut line = command_columns(N).join(",");
+    let labels: Vec<&str> = modes.iter().map(|m| mode_label(*m)).collect();
+    let mut line = command_columns(N, P::KIND, &labels).join(",");
     line.push('\n');
+    // Cells of one mode: processed force, q/qd/qdd commands, pose, error, arm, status.
+    let per_mode = M + 3 * N + 2 * M + N + 3;
     let mut fmt = ryu::Buffer::new();
     let write = (|| -> std::io::Result<()> {
         w.write_all(line.as_bytes())?;
@@ -321,15 +395,19 @@ fn replay_n<const N: usize, W: std::io::Write>(
             if k % 1000 == 0 {
                 progress(k as u64);
             }
-            lane.step(
-                exp,
-                c,
-                &x0,
-                k as f64 * period,
-                Source::Log(&log.force),
-                &vel_limits,
-            );
-            if lane.stats.failure.is_some() {
+            for lane in &mut lanes {
+                if lane.stats.failure.is_none() {
+                    lane.step(
+                        exp,
+                        c,
+                        &x0,
+                        k as f64 * period,
+                        Source::Log(&log.force),
+                        &vel_limits,
+                    );
+                }
+            }
+            if lanes.iter().all(|l| l.stats.failure.is_some()) {
                 break;
             }
             if !((k + 1) % every == 0 || k + 1 == cycles) {
@@ -342,41 +420,55 @@ fn replay_n<const N: usize, W: std::io::Write>(
                 }
                 line.push(',');
             };
-            let out = &lane.out;
             put(&mut line, log.t0 + (k + 1) as f64 * period);
-            for v in lane.raw.iter().chain(out.force.iter()) {
+            let raw = log.force.force(k as f64 * period);
+            for v in &raw {
                 put(&mut line, *v);
             }
-            for v in out
-                .q_cmd
-                .iter()
-                .chain(out.qd_cmd.iter())
-                .chain(out.qdd_cmd.iter())
-            {
-                put(&mut line, *v);
-            }
-            let cmd = c.pose(&out.q_cmd);
-            for v in coordinates(&cmd).iter() {
-                put(&mut line, *v);
-            }
-            let e: Vector<6> =
-                SerialChain::<N, 6>::task_error(c, &cmd, &impmap::law::se3::CicPoseLaw::pose(&lane.y));
-            for v in e.iter().chain(lane.arm.state().pos.iter()) {
-                put(&mut line, *v);
-            }
-            let status = out.status;
-            let _ = write!(line, "{},{},", status.bits(), u8::from(status.is_held()));
-            for (i, name) in status.names().enumerate() {
-                if i > 0 {
-                    line.push('|');
+            for lane in &lanes {
+                if lane.stats.failure.is_some() {
+                    line.extend(std::iter::repeat_n(',', per_mode));
+                    continue;
                 }
-                line.push_str(name);
+                let out = &lane.out;
+                for v in out
+                    .force
+                    .iter()
+                    .chain(out.q_cmd.iter())
+                    .chain(out.qd_cmd.iter())
+                    .chain(out.qdd_cmd.iter())
+                {
+                    put(&mut line, *v);
+                }
+                let cmd = P::of_pose(&c.pose(&out.q_cmd));
+                for v in cmd.coordinates().iter() {
+                    put(&mut line, *v);
+                }
+                let e = SerialChain::<N, M>::task_error(c, &cmd, &lane.twin());
+                for v in e.iter().chain(lane.arm.state().pos.iter()) {
+                    put(&mut line, *v);
+                }
+                let status = out.status;
+                let _ = write!(line, "{},{},", status.bits(), u8::from(status.is_held()));
+                for (i, name) in status.names().enumerate() {
+                    if i > 0 {
+                        line.push('|');
+                    }
+                    line.push_str(name);
+                }
+                line.push(',');
             }
+            line.pop();
             line.push('\n');
             w.write_all(line.as_bytes())?;
         }
         progress(cycles as u64);
         Ok(())
     })();
-    Ok(write.map(|()| (lane.stats, lane.out.q_cmd.iter().copied().collect())))
+    Ok(write.map(|()| {
+        lanes
+            .into_iter()
+            .map(|l| (l.mode, l.stats, l.out.q_cmd.iter().copied().collect()))
+            .collect()
+    }))
 }

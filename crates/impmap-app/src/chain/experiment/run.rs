@@ -11,12 +11,18 @@
 //!    ([`SensorModel::read`]).
 //! 3. The controller processes the reading (mount, tool gravity, bias, low-pass, dead band,
 //!    axis selection), integrates the admittance model over `T` and returns the joint
-//!    command; the measured `θ(t_k)` goes in for monitoring.
+//!    command; the measured `θ(t_k)` goes in for monitoring. For a position task only the
+//!    force part of the wrench acts: it is taken to the tip in base axes first
+//!    ([`ExperimentTask::controller_input`]), and the controller processes three axes.
 //! 4. The arm follows the command for one period: the rigid-body dynamics of the URDF under
 //!    computed-torque position control at the control rate ([`ChainPlant`]), or exactly (the
 //!    ideal plant).
-//! 5. The twin integrates CIC on SE(3) over `T`, with the controller's solver and substeps, fed
-//!    the processed wrench the controller used.
+//! 5. The twin integrates CIC over `T` (on SE(3) for a pose task, on the position for a
+//!    position task), with the controller's solver and substeps, fed the processed wrench (or
+//!    force) the controller used.
+//!
+//! The loop is written once, generic in the joint count and the task (`M = 6` or `3`);
+//! [`on_task`] picks both.
 //!
 //! The runs are independent (each has its own arm, operator and a sensor started from the same
 //! seed); they are advanced in lockstep only so that one `timeseries.csv` row holds every
@@ -27,20 +33,21 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::config::{ChainExperiment, Operator3, SimSensor};
+use super::task::{on_task, ExperimentTask, TaskRun};
 use crate::chain::run::{ChainModelOutcome, ChainOutcome};
-use crate::chain::scenario::TaskGains;
+use crate::chain::scenario::TaskKind;
 use crate::error::{AppError, AppResult};
 use crate::experiment::operator::Hand;
 use crate::export::{record_capacity, TimeseriesStream};
 use crate::record::{FailureRecord, RunRecord};
+use impmap::control::ik::DampedLeastSquares;
 use impmap::control::{Controller, ControllerConfig, Input, Limits, Mode, Output, Status};
-use impmap::force::{ConstantForce, ForceInput};
+use impmap::force::ForceInput;
 use impmap::integrate::PhaseState;
-use impmap::law::se3::{CicPoseLaw, PoseState};
 use impmap::mapping::{map_to_joint, Method};
 use impmap::plant::{ChainCommand, ChainPlant, ChainPlantConfig, PlantKind};
 use impmap::robot::{Chain, KinematicState, Pose, SerialChain, TaskPose, GRAVITY};
-use impmap::{with_chain, CartesianGains, Vector};
+use impmap::{CartesianGains, Vector};
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -120,7 +127,8 @@ pub enum Source<'a> {
     Log(&'a impmap::force::SampledForce<6>),
 }
 
-/// Statistics of one run, folded every control cycle.
+/// Statistics of one run, folded every control cycle. The rotation fields stay 0 for a
+/// position task (its summary leaves them out).
 #[derive(Debug, Clone, Default)]
 pub struct LaneStats {
     /// `max |p_cmd − p_twin|` [m].
@@ -172,45 +180,74 @@ impl<const N: usize> Arm<'_, N> {
     }
 }
 
-/// One method's run: its controller, arm, operator, sensor and twin.
-pub(crate) struct Lane<'a, const N: usize> {
-    pub(crate) method: Method,
-    pub(crate) ctrl: Controller<&'a Chain<N>, N, 6>,
+/// The label of a controller mode in outputs: `SMM`, `CCT`, `LDMM` or `CIC`.
+#[must_use]
+pub fn mode_label(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Joint(m) => m.label(),
+        Mode::Cic => "CIC",
+    }
+}
+
+/// The controller of one run: any mode, with damped least squares as the inverse kinematics
+/// of [`Mode::Cic`] (the joint modes never call it).
+pub(crate) type LaneController<'a, const N: usize, const M: usize> =
+    Controller<&'a Chain<N>, N, M, DampedLeastSquares<&'a Chain<N>>>;
+
+/// One run of a controller mode: its controller, arm, operator, sensor and CIC twin, for a
+/// task of `M` coordinates with pose type `P`.
+pub(crate) struct Lane<'a, const N: usize, const M: usize, P>
+where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    pub(crate) mode: Mode,
+    pub(crate) ctrl: LaneController<'a, N, M>,
     pub(crate) arm: Arm<'a, N>,
     pub(crate) hand: Hand,
     pub(crate) sensor: SensorModel,
-    pub(crate) twin: CicPoseLaw,
-    pub(crate) y: PoseState,
-    pub(crate) out: Output<N, 6, Pose>,
+    /// The twin's gains and equilibrium `X₀`.
+    pub(crate) gains: CartesianGains<M>,
+    pub(crate) x0: P,
+    /// The twin's state.
+    pub(crate) y: P::State,
+    pub(crate) out: Output<N, M, P>,
     /// The raw reading of the last cycle, sensor axes [N, N·m].
     pub(crate) raw: Vector<6>,
     pub(crate) stats: LaneStats,
 }
 
-impl<'a, const N: usize> Lane<'a, N> {
-    /// The run of `m` on `c` under `exp`, at rest at `θ₀`.
+impl<'a, const N: usize, const M: usize, P> Lane<'a, N, M, P>
+where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    /// The run of `mode` on `c` under `exp`, at rest at `θ₀`.
     ///
     /// # Errors
     /// [`AppError::Core`] when the controller or the plant cannot be built.
-    pub(crate) fn new(exp: &ChainExperiment, c: &'a Chain<N>, m: Method) -> AppResult<Self> {
-        let gains = gains6(exp)?;
+    pub(crate) fn new(exp: &ChainExperiment, c: &'a Chain<N>, mode: Mode) -> AppResult<Self> {
+        let gains = task_gains::<M, P>(exp)?;
         let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
-        let ctrl = Controller::new(controller_config(exp, c, Mode::Joint(m))?)?;
+        let ctrl = Controller::with_inverse_kinematics(
+            controller_config::<N, M, P>(exp, c, mode)?,
+            DampedLeastSquares::new(c),
+        )?;
         let arm = match exp.plant.kind {
             PlantKind::Ideal => Arm::Ideal(PhaseState::new(q0, Vector::zeros())),
             PlantKind::Dynamic => Arm::Dynamic(Box::new(ChainPlant::new(c, plant_config::<N>(exp), q0)?)),
         };
         let x0 = *ctrl.equilibrium_task();
-        let twin = CicPoseLaw::new(gains, x0);
-        let y = twin.rest();
+        let y = P::cic_state(&x0, &x0, &Vector::zeros());
         let out = ctrl.rest_output();
         Ok(Lane {
-            method: m,
+            mode,
             ctrl,
             arm,
             hand: Hand::new(exp.operator.hand),
             sensor: SensorModel::new(exp.sensor),
-            twin,
+            gains,
+            x0,
             y,
             out,
             raw: Vector::zeros(),
@@ -221,7 +258,12 @@ impl<'a, const N: usize> Lane<'a, N> {
         })
     }
 
-    /// One control cycle from `t` [s] (see the module docs).
+    /// The twin's pose.
+    pub(crate) fn twin(&self) -> P {
+        P::cic_pose(&self.x0, &self.y)
+    }
+
+    /// One control cycle from `t` [s] (see the module docs); `x0` is the tip's pose at `θ₀`.
     pub(crate) fn step(
         &mut self,
         exp: &ChainExperiment,
@@ -231,22 +273,7 @@ impl<'a, const N: usize> Lane<'a, N> {
         source: Source<'_>,
         vel_limits: &[f64; N],
     ) {
-        let (solver, substeps) = (exp.controller.solver, exp.controller.substeps);
-        let period = exp.control_period();
-        let h = period / substeps as f64;
-        step_lane(
-            self,
-            c,
-            x0,
-            t,
-            period,
-            source,
-            solver,
-            substeps,
-            h,
-            vel_limits,
-            &exp.operator,
-        );
+        step_lane(self, exp, c, x0, t, source, vel_limits);
     }
 }
 
@@ -262,24 +289,29 @@ pub struct ExperimentOutcome {
     pub reference: Method,
 }
 
-/// The controller configuration of one run of `exp` in `mode` on `c`.
+/// The controller configuration of one run of `exp` in `mode` on `c`, for the task of pose
+/// type `P` (`M` coordinates): the experiment's gains, solver, limits and null space, and its
+/// sensor processing for that task ([`ExperimentTask::controller_sensor`]).
 ///
 /// # Errors
-/// [`AppError::Core`] for gains or null-space gains of the wrong size.
-pub fn controller_config<'a, const N: usize>(
+/// [`AppError::Usage`] for gains of another task; [`AppError::Core`] for null-space gains of
+/// the wrong size.
+pub fn controller_config<'a, const N: usize, const M: usize, P>(
     exp: &ChainExperiment,
     c: &'a Chain<N>,
     mode: Mode,
-) -> AppResult<ControllerConfig<&'a Chain<N>, N, 6>> {
-    let TaskGains::Pose(g) = exp.gains else {
-        return Err(AppError::Usage("a URDF experiment needs 6×6 pose gains".into()));
-    };
+) -> AppResult<ControllerConfig<&'a Chain<N>, N, M>>
+where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    let g = task_gains::<M, P>(exp)?;
     let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
     let s = &exp.controller;
     let mut cfg = ControllerConfig::new(c, mode, g, q0);
     cfg.solver = s.solver;
     cfg.substeps = s.substeps;
-    cfg.sensor = s.sensor;
+    cfg.sensor = P::controller_sensor(&s.sensor);
     cfg.limits = Limits {
         max_velocity: s.max_velocity.as_ref().map(|v| Vector::<N>::from_column_slice(v)),
         max_acceleration: s
@@ -303,16 +335,27 @@ pub fn plant_config<const N: usize>(exp: &ChainExperiment) -> ChainPlantConfig<N
     exp.plant.config::<N>()
 }
 
-fn gains6(exp: &ChainExperiment) -> AppResult<CartesianGains<6>> {
-    match exp.gains {
-        TaskGains::Pose(g) => Ok(g),
-        _ => Err(AppError::Usage("a URDF experiment needs 6×6 pose gains".into())),
-    }
+fn task_gains<const M: usize, P: ExperimentTask<M>>(exp: &ChainExperiment) -> AppResult<CartesianGains<M>> {
+    P::gains(&exp.gains).ok_or_else(|| {
+        AppError::Usage(format!(
+            "the gains do not match the {} task (a defect: the reader sizes them)",
+            P::KIND.name()
+        ))
+    })
 }
 
-/// A pose's six coordinates: position [m], then the rotation vector `log(R)^∨` [rad].
-fn coordinates(p: &Pose) -> Vector<6> {
-    p.deviation_from(&Pose::origin())
+/// The first three components of `v` (the position or force part).
+fn head3<const M: usize>(v: &Vector<M>) -> Vector<3> {
+    Vector::<3>::new(v[0], v[1], v[2])
+}
+
+/// The norm of components 3..6 of `v`, 0 when it has fewer (the rotation part of a pose).
+fn tail3_norm<const M: usize>(v: &Vector<M>) -> f64 {
+    if M >= 6 {
+        Vector::<3>::new(v[3], v[4], v[5]).norm()
+    } else {
+        0.0
+    }
 }
 
 /// Control cycles between two progress reports.
@@ -333,27 +376,63 @@ pub fn run_streamed(
     csv: &Path,
     progress: &mut dyn FnMut(u64),
 ) -> AppResult<ExperimentOutcome> {
-    with_chain!(&exp.chain, c, N => run_n::<N>(exp, c, methods, source, cycles, csv, progress))
+    on_task(
+        exp,
+        Streamed {
+            exp,
+            methods,
+            source,
+            cycles,
+            csv,
+            progress,
+        },
+    )
+}
+
+/// [`run_streamed`]'s arguments, run on the chain and task by [`on_task`].
+struct Streamed<'x> {
+    exp: &'x ChainExperiment,
+    methods: &'x [Method],
+    source: Source<'x>,
+    cycles: usize,
+    csv: &'x Path,
+    progress: &'x mut dyn FnMut(u64),
+}
+
+impl TaskRun for Streamed<'_> {
+    type Output = ExperimentOutcome;
+
+    fn run<const N: usize, const M: usize, P>(self, c: &Chain<N>) -> AppResult<ExperimentOutcome>
+    where
+        P: ExperimentTask<M>,
+        Chain<N>: SerialChain<N, M, Pose = P>,
+    {
+        run_n::<N, M, P>(self, c)
+    }
 }
 
 #[allow(clippy::too_many_lines)]
-fn run_n<const N: usize>(
-    exp: &ChainExperiment,
-    c: &Chain<N>,
-    methods: &[Method],
-    source: Source<'_>,
-    cycles: usize,
-    csv: &Path,
-    progress: &mut dyn FnMut(u64),
-) -> AppResult<ExperimentOutcome> {
-    let gains = gains6(exp)?;
+fn run_n<const N: usize, const M: usize, P>(a: Streamed<'_>, c: &Chain<N>) -> AppResult<ExperimentOutcome>
+where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    let Streamed {
+        exp,
+        methods,
+        source,
+        cycles,
+        csv,
+        progress,
+    } = a;
+    let gains = task_gains::<M, P>(exp)?;
     let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
     let period = exp.control_period();
-    let mut lanes: Vec<Lane<'_, N>> = Vec::with_capacity(methods.len());
+    let mut lanes: Vec<Lane<'_, N, M, P>> = Vec::with_capacity(methods.len());
     for &m in methods {
-        lanes.push(Lane::new(exp, c, m)?);
+        lanes.push(Lane::new(exp, c, Mode::Joint(m))?);
     }
-    let reference = lanes.iter().position(|l| l.method == Method::Ldmm).unwrap_or(0);
+    let reference = methods.iter().position(|&m| m == Method::Ldmm).unwrap_or(0);
     let x0 = c.pose(&q0);
     let stride = exp.output_stride();
     let samples = cycles / stride + 1;
@@ -361,40 +440,46 @@ fn run_n<const N: usize>(
         &exp.name,
         Vec::new(),
         q0.as_slice(),
-        coordinates(&x0).as_slice(),
+        P::of_pose(&x0).coordinates().as_slice(),
         methods,
         record_capacity(samples, true),
     )
-    .with_coordinates(crate::chain::scenario::TaskKind::Pose.coordinates());
+    .with_coordinates(P::KIND.coordinates());
     let mut stream = TimeseriesStream::create(csv, &record, samples)?;
-    let mut kin = KinematicState::<N, 6, Pose>::default();
+    let mut kin = KinematicState::<N, M, P>::default();
     let vel_limits: [f64; N] =
         std::array::from_fn(|i| exp.plant.velocity_limits.get(i).copied().unwrap_or(f64::INFINITY));
     let mut ref_peak = (0.0_f64, 0.0_f64);
 
     let sample =
-        |lanes: &[Lane<'_, N>], t: f64, rec: &mut RunRecord, kin: &mut KinematicState<N, 6, Pose>| {
+        |lanes: &[Lane<'_, N, M, P>], t: f64, rec: &mut RunRecord, kin: &mut KinematicState<N, M, P>| {
             let r = &lanes[reference];
             let twin = if r.stats.failure.is_none() {
-                coordinates(&CicPoseLaw::pose(&r.y))
+                r.twin().coordinates()
             } else {
-                Vector::<6>::repeat(f64::NAN)
+                Vector::<M>::repeat(f64::NAN)
             };
             rec.push_reference(t, &r.out.force, &twin);
-            for (m, lane) in rec.models.iter_mut().zip(lanes) {
+            for ((m, lane), method) in rec.models.iter_mut().zip(lanes).zip(methods) {
                 if lane.stats.failure.is_some() {
                     continue;
                 }
                 let st = lane.arm.state();
-                let tw = CicPoseLaw::pose(&lane.y);
-                c.kinematic_state_into(&lane.out.q_cmd, &lane.out.qd_cmd, &lane.out.force, kin);
-                let error = c.task_error(&kin.x, &tw);
-                let measure = SerialChain::<N, 6>::singularity_measure(c, &kin.j);
-                let imp = map_to_joint(lane.method, kin, gains.impedance());
+                let tw = lane.twin();
+                SerialChain::<N, M>::kinematic_state_into(
+                    c,
+                    &lane.out.q_cmd,
+                    &lane.out.qd_cmd,
+                    &lane.out.force,
+                    kin,
+                );
+                let error = SerialChain::<N, M>::task_error(c, &kin.x, &tw);
+                let measure = SerialChain::<N, M>::singularity_measure(c, &kin.j);
+                let imp = map_to_joint(*method, kin, gains.impedance());
                 m.series.push(
                     &st.pos,
                     &st.vel,
-                    &coordinates(&c.pose(&st.pos)),
+                    &P::of_pose(&c.pose(&st.pos)).coordinates(),
                     &error,
                     measure,
                     &imp,
@@ -419,9 +504,9 @@ fn run_n<const N: usize>(
         }
         let r = &lanes[reference];
         if r.stats.failure.is_none() {
-            let d = CicPoseLaw::pose(&r.y).deviation_from(&x0);
-            ref_peak.0 = ref_peak.0.max(d.fixed_rows::<3>(0).norm());
-            ref_peak.1 = ref_peak.1.max(d.fixed_rows::<3>(3).norm());
+            let d = P::cic_deviation(&r.x0, &r.y);
+            ref_peak.0 = ref_peak.0.max(head3(&d).norm());
+            ref_peak.1 = ref_peak.1.max(tail3_norm(&d));
         }
         if (k + 1) % stride == 0 {
             let t_hand = Instant::now();
@@ -437,27 +522,28 @@ fn run_n<const N: usize>(
         rec.failure.clone_from(&lane.stats.failure);
     }
     let arm = crate::chain::run::arm_points(c, &q0);
+    let pose = P::KIND == TaskKind::Pose;
     let models = lanes
         .iter()
-        .map(|l| ChainModelOutcome {
-            method: l.method,
+        .zip(methods)
+        .map(|(l, &method)| ChainModelOutcome {
+            method,
             max_position_error: l.stats.max_error_norm,
             max_error_abs: Vec::new(),
-            max_rotation_error: Some(l.stats.max_rotation_error),
+            max_rotation_error: pose.then_some(l.stats.max_rotation_error),
             windows: Vec::new(),
             final_position_error: l.stats.final_error_norm,
-            final_rotation_error: Some(l.stats.final_rotation_error),
+            final_rotation_error: pose.then_some(l.stats.final_rotation_error),
             min_singularity_measure: l.stats.min_singularity_measure,
             failure: l.stats.failure.clone(),
         })
         .collect();
-    let reference_method = lanes[reference].method;
     Ok(ExperimentOutcome {
         chain: ChainOutcome {
             record,
             models,
             cic_peak_displacement: ref_peak.0,
-            cic_peak_rotation: Some(ref_peak.1),
+            cic_peak_rotation: pose.then_some(ref_peak.1),
             cic_failure: None,
             cic_left_workspace: None,
             arm,
@@ -465,26 +551,32 @@ fn run_n<const N: usize>(
             steps: cycles as u64,
             integration,
         },
-        lanes: lanes.into_iter().map(|l| (l.method, l.stats)).collect(),
-        reference: reference_method,
+        lanes: lanes
+            .into_iter()
+            .zip(methods)
+            .map(|(l, &m)| (m, l.stats))
+            .collect(),
+        reference: methods[reference],
     })
 }
 
 /// One control cycle of one run (see the module docs).
-#[allow(clippy::too_many_arguments)]
-fn step_lane<const N: usize>(
-    lane: &mut Lane<'_, N>,
+fn step_lane<const N: usize, const M: usize, P>(
+    lane: &mut Lane<'_, N, M, P>,
+    exp: &ChainExperiment,
     c: &Chain<N>,
     x0: &Pose,
     t: f64,
-    period: f64,
     source: Source<'_>,
-    solver: impmap::integrate::Solver,
-    substeps: usize,
-    h: f64,
     vel_limits: &[f64; N],
-    op: &Operator3,
-) {
+) where
+    P: ExperimentTask<M>,
+    Chain<N>: SerialChain<N, M, Pose = P>,
+{
+    let (solver, substeps) = (exp.controller.solver, exp.controller.substeps);
+    let period = exp.control_period();
+    let h = period / substeps as f64;
+    let op = &exp.operator;
     let u = &op.direction;
     let state = lane.arm.state();
     let raw = match source {
@@ -500,8 +592,9 @@ fn step_lane<const N: usize>(
         Source::Log(log) => log.force(t),
     };
     lane.raw = raw;
+    let q_cmd = lane.out.q_cmd;
     let input = Input {
-        wrench: raw,
+        wrench: P::controller_input(&exp.controller.sensor, &raw, || c.pose(&q_cmd).rotation),
         q_measured: Some(state.pos),
         dt: period,
     };
@@ -527,9 +620,16 @@ fn step_lane<const N: usize>(
             s.torque_saturated_periods += p.saturated_periods() - before;
         }
     }
-    let force = ConstantForce(out.force);
     for i in 0..substeps {
-        match solver.step_group(&lane.twin.driven_by(&force), t + i as f64 * h, &lane.y, h) {
+        match P::cic_step(
+            solver,
+            &lane.gains,
+            &lane.x0,
+            &lane.y,
+            &out.force,
+            t + i as f64 * h,
+            h,
+        ) {
             Ok(y) => lane.y = y,
             Err(e) => {
                 s.failure = Some(FailureRecord {
@@ -554,21 +654,24 @@ fn step_lane<const N: usize>(
         s.velocity_limit_periods += 1;
     }
     let cmd_pose = c.pose(&out.q_cmd);
-    let tw = CicPoseLaw::pose(&lane.y);
-    let (pe, re) = (cmd_pose.position_distance(&tw), cmd_pose.rotation_distance(&tw));
+    let cmd_task = P::of_pose(&cmd_pose);
+    let tw = P::cic_pose(&lane.x0, &lane.y);
+    let (pe, re) = (cmd_task.position_distance(&tw), cmd_task.rotation_distance(&tw));
     s.max_error_norm = s.max_error_norm.max(pe);
     s.max_rotation_error = s.max_rotation_error.max(re);
     s.final_error_norm = pe;
     s.final_rotation_error = re;
     let arm_pose = c.pose(&st.pos);
     s.max_tracking_error = s.max_tracking_error.max(arm_pose.position_distance(&cmd_pose));
-    s.max_tracking_rotation = s.max_tracking_rotation.max(arm_pose.rotation_distance(&cmd_pose));
+    if P::KIND == TaskKind::Pose {
+        s.max_tracking_rotation = s.max_tracking_rotation.max(arm_pose.rotation_distance(&cmd_pose));
+    }
     let d = cmd_pose.position - x0.position;
     let along = u.dot(&d);
     s.max_along = s.max_along.max(along);
     s.max_off_axis = s.max_off_axis.max((d - u * along).norm());
     s.min_singularity_measure = s.min_singularity_measure.min(out.singularity_measure);
-    s.peak_force = s.peak_force.max(out.force.fixed_rows::<3>(0).norm());
+    s.peak_force = s.peak_force.max(head3(&out.force).norm());
 }
 
 #[cfg(test)]
