@@ -293,6 +293,35 @@ fn tick_step(span: f64, n: usize) -> f64 {
         .unwrap_or(20.0 * p)
 }
 
+/// Width of one character of a tick label, as a fraction of the font size (the sans-serif
+/// digits and the point are at most this wide).
+const TICK_CHAR_WIDTH: f64 = 0.6;
+
+/// The most labels, up to `n`, that an abscissa over `range` can carry on `width_px` pixels
+/// without two labels touching: each label (formatted as [`tick_formatter`] formats it) needs
+/// its width plus one character of space. A narrow view of a zoomed range (long labels such as
+/// `0.4185`) gets fewer, wider-spaced ticks; a wide one keeps `n`.
+pub fn fitting_labels(range: (f64, f64), n: usize, width_px: u32) -> usize {
+    let mut n = n.max(2);
+    while n > 2 && labels_width(range, n) > f64::from(width_px) {
+        n -= 1;
+    }
+    n
+}
+
+/// The estimated width [px] of the labels of an axis over `range` with at most `n` labels: the
+/// ticks plotters places, formatted by [`tick_formatter`], each with one character of space.
+fn labels_width(range: (f64, f64), n: usize) -> f64 {
+    use plotters::coord::ranged1d::Ranged;
+    if !(range.0.is_finite() && range.1.is_finite()) {
+        return 0.0;
+    }
+    let ticks = RangedCoordf64::from(range.0..range.1).key_points(n);
+    let fmt = tick_formatter(range.0, range.1, n);
+    let widest = ticks.iter().map(|t| fmt(t).chars().count()).max().unwrap_or(0);
+    ticks.len() as f64 * (widest as f64 + 1.0) * TICK_CHAR_WIDTH * f64::from(TICK_SIZE)
+}
+
 /// Tick label formatter for an axis spanning `[lo, hi]` with at most `n` labels: decimals
 /// matched to the tick step, or scientific notation for very small or very large magnitudes.
 /// A value the chosen precision would misstate gets one more digit.
@@ -575,11 +604,12 @@ fn draw_mesh<DB: DrawingBackend>(
     x_desc: &str,
     y_desc: &str,
 ) -> DrawResult {
-    let fx = tick_formatter(x.0 .0, x.0 .1, x.1);
+    let nx = fitting_labels(x.0, x.1, chart.plotting_area().dim_in_pixel().0);
+    let fx = tick_formatter(x.0 .0, x.0 .1, nx);
     let fy = tick_formatter(y.0 .0, y.0 .1, y.1);
     chart
         .configure_mesh()
-        .x_labels(x.1)
+        .x_labels(nx)
         .y_labels(y.1)
         .max_light_lines(4)
         .bold_line_style(GRID_BOLD)
@@ -718,4 +748,36 @@ fn draw_view<DB: DrawingBackend>(
             .map_err(de)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wide_axis_keeps_its_labels() {
+        assert_eq!(fitting_labels((-0.15, 0.45), VIEW_LABELS, 600), VIEW_LABELS);
+        assert_eq!(fitting_labels((0.0, 20.0), X_LABELS, 700), X_LABELS);
+    }
+
+    #[test]
+    fn a_narrow_zoomed_axis_gets_as_many_labels_as_fit() {
+        // The Panda experiment's zoom: x from 0.4155 m to 0.4295 m on about 190 px.
+        let (range, width) = ((0.4155, 0.4295), 190);
+        let n = fitting_labels(range, VIEW_LABELS, width);
+        assert!(n < VIEW_LABELS, "{n}");
+        assert!(
+            labels_width(range, n) <= f64::from(width),
+            "{n} labels do not fit"
+        );
+        // The most that fit: one more would not.
+        assert!(
+            labels_width(range, n + 1) > f64::from(width),
+            "{} labels would fit",
+            n + 1
+        );
+        // The labels themselves: plotters' ticks, at least two of them.
+        use plotters::coord::ranged1d::Ranged;
+        assert!(RangedCoordf64::from(range.0..range.1).key_points(n).len() >= 2);
+    }
 }
