@@ -821,10 +821,16 @@ where
         }
         // The law's measure, and the controller's: exact at or below the warning threshold,
         // where the stop and the warning are decided; above it a chain may answer with a
-        // cheaper lower bound (still above the warning). One computation when they agree.
+        // cheaper lower bound (still above the warning). One computation when they agree, or
+        // when the law's floor is below the warning and its answer above it: that answer is
+        // then what the warning's query gives too (the same bound when the bound is above the
+        // warning; the exact value when the bound is at or below the law's floor, where the
+        // warning's query is exact as well), so the measure keeps its bits. The margin keeps
+        // the comparison clear of rounding: a chain compares in its own scaled units.
         let floor = params.measure_floor();
         let (law_measure, gram) = self.robot.singularity_measure_above_with_gram(&kin.j, floor);
-        let measure = if self.warn == floor {
+        let clear = self.warn > floor && law_measure > self.warn * (1.0 + 1e-9);
+        let measure = if self.warn == floor || clear {
             law_measure
         } else {
             self.robot.singularity_measure_above(&kin.j, self.warn)

@@ -3,15 +3,18 @@
 //! wrench held, and the acceleration command is the law's acceleration at the new command. The
 //! controller reuses the last cycle's final evaluation as the next cycle's first stage; the
 //! run includes what must invalidate it (a rejected wrench that stops the command, a gain
-//! change), so a stale reuse would show here as a differing bit.
+//! change), so a stale reuse would show here as a differing bit. The reported singularity
+//! measure is, bit for bit, the chain's answer to the warning threshold's query at the command
+//! (the controller takes it from the law's own computation where that gives the same bits).
 
 use super::common::pose_gains;
 use super::controller_pose_task::{nullspace7, panda_chain, panda_q0};
-use impmap::control::{Controller, ControllerConfig, Input, Mode};
+use impmap::control::{Controller, ControllerConfig, Input, Mode, DEFAULT_SINGULARITY_WARNING};
 use impmap::force::ConstantForce;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::law::JointLaw;
 use impmap::mapping::Method;
+use impmap::robot::SerialChain;
 use impmap::{CartesianGains, Vector};
 
 fn wrench(k: usize) -> Vector<6> {
@@ -66,6 +69,9 @@ fn check(method: Method) {
         assert_eq!(out.q_cmd, y.pos, "{method:?} cycle {k}: position");
         assert_eq!(out.qd_cmd, y.vel, "{method:?} cycle {k}: velocity");
         assert_eq!(out.qdd_cmd, qdd, "{method:?} cycle {k}: acceleration");
+        let j = SerialChain::<7, 6>::jacobian(&chain, &y.pos);
+        let measure = SerialChain::<7, 6>::singularity_measure_above(&chain, &j, DEFAULT_SINGULARITY_WARNING);
+        assert_eq!(out.singularity_measure, measure, "{method:?} cycle {k}: measure");
         moved = moved.max((y.pos - q0).amax());
     }
     // Not a trivial run: the joints moved by a tenth of a radian or so.
