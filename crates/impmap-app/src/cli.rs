@@ -87,8 +87,9 @@ pub enum Command {
     Replay(ReplayArgs),
     /// Workspace error maps: run a sweep file (a planar scenario plus a [sweep] table of axes:
     /// equilibrium poses on a joint or Cartesian grid, force amplitudes and directions, gain
-    /// scales, solver steps; see scenarios/sweep-fum-scara.toml) cell by cell in parallel, and
-    /// write sweep.csv (one row per cell), summary.json (worst and median cells), heat maps
+    /// scales, solver steps; see scenarios/sweep-fum-scara.toml), or a URDF pose-task scenario
+    /// plus a grid of tip positions at a fixed orientation (scenarios/sweep-ur5.toml), cell by
+    /// cell in parallel, and write sweep.csv (one row per cell), summary.json (worst and median cells), heat maps
     /// over the workspace, the error-versus-amplitude figure and report.html. Exit codes as
     /// for simulate over all cells; 5 after --max-cells, 130 after Ctrl-C (the finished cells
     /// are kept for --resume).

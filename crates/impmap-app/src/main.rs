@@ -91,8 +91,8 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     return Ok(verdict::EXIT_OK);
                 }
                 InputKind::Sweep => {
-                    let sw = sweep::load(&file, allow_unstable)?;
-                    print!("{}", sweep::check_summary(&sw));
+                    let text = sweep::check(&file, allow_unstable)?;
+                    print!("{text}");
                     return Ok(verdict::EXIT_OK);
                 }
                 InputKind::Scenario => {}

@@ -56,7 +56,12 @@ type AmpLine = (String, RGBColor, bool, Vec<(f64, f64)>);
 /// A heat map, prepared.
 struct HeatMap {
     title: String,
-    reach: (f64, f64),
+    /// The reachable annulus `(inner, outer)` [m] of a planar arm, drawn with the base.
+    reach: Option<(f64, f64)>,
+    /// The plotted ranges `(x, y)` [m].
+    view: ((f64, f64), (f64, f64)),
+    /// The axis labels.
+    axes: (String, String),
     /// Per cell: polygon corners [m] and colour (or failed).
     cells: Vec<HeatCell>,
     /// Iso-lines: (threshold [m], segments [m]).
@@ -273,7 +278,12 @@ fn heat_map(
     let over = over_text(sweep);
     HeatMap {
         title: format!("{}: max position error vs CIC{over}", method.label()),
-        reach: (sweep.base.robot.inner_reach(), sweep.base.robot.reach()),
+        reach: Some((sweep.base.robot.inner_reach(), sweep.base.robot.reach())),
+        view: {
+            let r = sweep.base.robot.reach() * 1.06;
+            ((-r, r), (-r, r))
+        },
+        axes: ("x [m]".into(), "y [m]".into()),
         cells: out_cells,
         iso,
         scale: (lo, hi),
@@ -501,19 +511,19 @@ fn draw_heat<DB: DrawingBackend>(h: &HeatMap, root: &DrawingArea<DB, Shift>) -> 
     root.fill(&WHITE).map_err(de)?;
     let (w, _) = root.dim_in_pixel();
     let (left, right) = root.split_horizontally(w.saturating_sub(BAR_STRIP));
-    let r = h.reach.1 * 1.06;
+    let ((x0, x1), (y0, y1)) = h.view;
     let mut chart = ChartBuilder::on(&left)
         .margin(12)
         .caption(&h.title, (FONT, 19).into_font())
         .x_label_area_size(42)
         .y_label_area_size(58)
-        .build_cartesian_2d(-r..r, -r..r)
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(de)?;
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
+        .x_desc(h.axes.0.as_str())
+        .y_desc(h.axes.1.as_str())
         .axis_desc_style((FONT, 16).into_font())
         .label_style((FONT, 13).into_font())
         .draw()
@@ -553,19 +563,21 @@ fn draw_heat<DB: DrawingBackend>(h: &HeatMap, root: &DrawingArea<DB, Shift>) -> 
             .collect()
     };
     let bstyle = ShapeStyle::from(&BOUNDARY).stroke_width(2);
-    chart
-        .draw_series(std::iter::once(PathElement::new(circle(h.reach.1), bstyle)))
-        .map_err(de)?
-        .label("reachable workspace")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], bstyle));
-    if h.reach.0 > 0.0 {
+    if let Some((inner, outer)) = h.reach {
         chart
-            .draw_series(std::iter::once(PathElement::new(circle(h.reach.0), bstyle)))
+            .draw_series(std::iter::once(PathElement::new(circle(outer), bstyle)))
+            .map_err(de)?
+            .label("reachable workspace")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], bstyle));
+        if inner > 0.0 {
+            chart
+                .draw_series(std::iter::once(PathElement::new(circle(inner), bstyle)))
+                .map_err(de)?;
+        }
+        chart
+            .draw_series(std::iter::once(Circle::new(h.base, 4, BLACK.filled())))
             .map_err(de)?;
     }
-    chart
-        .draw_series(std::iter::once(Circle::new(h.base, 4, BLACK.filled())))
-        .map_err(de)?;
     for (n, (t, segs)) in h.iso.iter().enumerate() {
         let style = ShapeStyle::from(&if n == 0 { WHITE } else { BLACK }).stroke_width(2);
         let label = format!("error = {}", length_label(*t));
@@ -744,6 +756,100 @@ fn render(name: &str, title: &str, fig: &SweepFigure, size: (u32, u32), dir: &Pa
         svg: svg_path,
         png: png_path,
     })
+}
+
+/// A heat map over a rectangular grid of one plane, for sweeps whose poses are not those of
+/// a planar arm (a slice of a URDF arm's tip grid).
+pub(crate) struct GridHeat<'a> {
+    /// File stem of the figure.
+    pub(crate) name: String,
+    /// Title.
+    pub(crate) title: String,
+    /// Abscissas of the grid [m], at least two, ascending.
+    pub(crate) xs: &'a [f64],
+    /// Ordinates of the grid [m], at least two, ascending.
+    pub(crate) ys: &'a [f64],
+    /// Per grid point, `xs` fastest: `(worst max error [m], failed or lost its equilibrium
+    /// in some cell)`, the error NaN where the model never ran to the end; `None` where the
+    /// point has no cell (unreachable).
+    pub(crate) values: Vec<Option<(f64, bool)>>,
+    /// Iso-line thresholds [m].
+    pub(crate) thresholds: &'a [f64],
+    /// Axis labels.
+    pub(crate) axes: (String, String),
+}
+
+/// Renders `g` into `dir` as SVG and PNG, with the colour scale, iso-lines and failure marks
+/// of the planar heat maps.
+///
+/// # Errors
+/// [`AppError::Io`] when a file cannot be written, [`AppError::Plot`] when rendering fails.
+pub(crate) fn write_grid_heat(g: &GridHeat<'_>, dir: &Path) -> AppResult<Figure> {
+    crate::plots::register_embedded_font()?;
+    let (cols, rows) = (g.xs.len(), g.ys.len());
+    let spacing = |v: &[f64]| if v.len() >= 2 { v[1] - v[0] } else { 0.1 };
+    let (dx, dy) = (spacing(g.xs), spacing(g.ys));
+    let at = |u: f64, v: f64| (g.xs[0] + dx * u, g.ys[0] + dy * v);
+    let logs: Vec<f64> = g
+        .values
+        .iter()
+        .map(|v| match v {
+            Some((e, _)) if e.is_finite() => e.max(1e-300).log10(),
+            _ => f64::NAN,
+        })
+        .collect();
+    let (mut lo, mut hi) = logs
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        (lo, hi) = (-6.0, -1.0);
+    }
+    if hi - lo < 0.5 {
+        let mid = 0.5 * (lo + hi);
+        (lo, hi) = (mid - 0.25, mid + 0.25);
+    }
+    let mut cells = Vec::new();
+    for (n, v) in g.values.iter().enumerate() {
+        let Some((_, failed)) = v else { continue };
+        let (u, w) = ((n % cols) as f64, (n / cols) as f64);
+        let ring = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+            .iter()
+            .map(|(a, b)| at(u + a, w + b))
+            .collect();
+        let l = logs[n];
+        let color = if l.is_finite() {
+            viridis((l - lo) / (hi - lo))
+        } else {
+            FAILED_FILL
+        };
+        cells.push((ring, color, *failed));
+    }
+    let iso = g
+        .thresholds
+        .iter()
+        .map(|&t| {
+            let segs = iso_segments(&logs, cols, rows, t.log10())
+                .into_iter()
+                .map(|(a, b)| (at(a.0, a.1), at(b.0, b.1)))
+                .collect();
+            (t, segs)
+        })
+        .collect();
+    let pad = |a: f64, b: f64, d: f64| (a.min(b) - 0.5 * d.abs(), a.max(b) + 0.5 * d.abs());
+    let h = HeatMap {
+        title: g.title.clone(),
+        reach: None,
+        view: (pad(g.xs[0], g.xs[cols - 1], dx), pad(g.ys[0], g.ys[rows - 1], dy)),
+        axes: g.axes.clone(),
+        cells,
+        iso,
+        scale: (lo, hi),
+        base: (0.0, 0.0),
+    };
+    render(&g.name, &g.title, &SweepFigure::Heat(h), HEAT_SIZE, dir)
 }
 
 /// Renders the sweep's figures into `dir`: a heat map per joint model when the pose grid has

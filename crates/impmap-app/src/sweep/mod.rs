@@ -14,7 +14,12 @@
 //!   Slurm's `SLURM_ARRAY_TASK_ID` of `--array=0-(N-1)`) and writes their rows, the summary of
 //!   the shard and the sweep file; [`merge`] joins the shards' folders into exactly the output
 //!   of the unsharded run.
+//!
+//! The machinery above (cells, resume, shards, merge, the table's round trip) is written once
+//! over [`Job`]: the planar sweep ([`spec::Sweep`]) and the sweep of a URDF arm's pose task
+//! ([`chain::ChainSweep`]) implement it with their own cells, columns, summary and figures.
 
+pub mod chain;
 pub mod figures;
 pub mod report;
 pub mod run;
@@ -24,11 +29,136 @@ pub mod table;
 
 use crate::error::{AppError, AppResult};
 use crate::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
+use crate::plots::Figure;
 use crate::provenance::sha256_hex;
 use run::CellResult;
 use spec::{Cell, Sweep};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+
+/// A kind of sweep: its cells, how they run, their table columns, summary, figures and
+/// report. The command, resume, shards and merge are written once over it.
+pub trait Job: Sync + Sized {
+    /// One runnable cell.
+    type Cell: Clone + Send + Sync;
+    /// What one cell gave.
+    type Result: Clone + Send + Sync;
+
+    /// The sweep's name.
+    fn name(&self) -> &str;
+    /// The sweep file's full text.
+    fn text(&self) -> &str;
+    /// The runnable cells, numbered from 0, and the number of cells skipped (poses outside
+    /// the workspace or unreachable).
+    fn cells(&self) -> (Vec<Self::Cell>, usize);
+    /// The index of `cell` among the runnable cells.
+    fn cell_index(cell: &Self::Cell) -> usize;
+    /// Model-steps of `cell`: its integration steps times (methods + 1, for CIC).
+    fn model_steps(&self, cell: &Self::Cell) -> u64;
+    /// Runs `cells` in parallel on the current rayon pool, results in the order of `cells`,
+    /// `None` for a cell not started because `stop` was set; `done(n)` after each finishes.
+    ///
+    /// # Errors
+    /// The first error of a cell, in cell order.
+    fn run_cells(
+        &self,
+        cells: &[Self::Cell],
+        stop: &AtomicBool,
+        done: &(dyn Fn(u64) + Sync),
+    ) -> AppResult<Vec<Option<Self::Result>>>;
+    /// The header of `sweep.csv`.
+    fn header(&self) -> Vec<String>;
+    /// The row of `cell` with its result, one text per [`Job::header`] column.
+    fn row(&self, cell: &Self::Cell, r: &Self::Result) -> Vec<String>;
+    /// The result of a row read back (the inverse of [`Job::row`]).
+    ///
+    /// # Errors
+    /// [`AppError::Csv`] naming the file, line and column of a bad value.
+    fn parse_row(&self, row: &table::Row<'_>) -> AppResult<Self::Result>;
+    /// `summary.json` of the finished cells (`shard` for a shard's own summary).
+    fn summary(
+        &self,
+        sha: &str,
+        cells: &[Self::Cell],
+        results: &[Option<Self::Result>],
+        skipped: usize,
+        shard: Option<(usize, usize)>,
+    ) -> serde_json::Value;
+    /// Renders the figures into `dir`.
+    ///
+    /// # Errors
+    /// [`AppError::Io`], [`AppError::Plot`].
+    fn figures(
+        &self,
+        cells: &[Self::Cell],
+        results: &[Option<Self::Result>],
+        dir: &Path,
+    ) -> AppResult<Vec<Figure>>;
+    /// Whether the reference failed and whether some joint model failed, in `r`.
+    fn failures(r: &Self::Result) -> (bool, bool);
+    /// What the skipped cells are, for the closing line ("outside the workspace").
+    fn skipped_what(&self) -> &'static str;
+}
+
+impl Job for Sweep {
+    type Cell = Cell;
+    type Result = CellResult;
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn text(&self) -> &str {
+        &self.toml
+    }
+    fn cells(&self) -> (Vec<Cell>, usize) {
+        Sweep::cells(self)
+    }
+    fn cell_index(cell: &Cell) -> usize {
+        cell.index
+    }
+    fn model_steps(&self, cell: &Cell) -> u64 {
+        run::model_steps(self, cell)
+    }
+    fn run_cells(
+        &self,
+        cells: &[Cell],
+        stop: &AtomicBool,
+        done: &(dyn Fn(u64) + Sync),
+    ) -> AppResult<Vec<Option<CellResult>>> {
+        run::run_cells(self, cells, stop, done)
+    }
+    fn header(&self) -> Vec<String> {
+        table::header(&self.base.methods)
+    }
+    fn row(&self, cell: &Cell, r: &CellResult) -> Vec<String> {
+        table::planar_row(self, cell, r)
+    }
+    fn parse_row(&self, row: &table::Row<'_>) -> AppResult<CellResult> {
+        table::planar_result(self.base.methods.len(), row)
+    }
+    fn summary(
+        &self,
+        sha: &str,
+        cells: &[Cell],
+        results: &[Option<CellResult>],
+        skipped: usize,
+        shard: Option<(usize, usize)>,
+    ) -> serde_json::Value {
+        summary::build(self, sha, cells, results, skipped, shard)
+    }
+    fn figures(&self, cells: &[Cell], results: &[Option<CellResult>], dir: &Path) -> AppResult<Vec<Figure>> {
+        figures::write_figures(self, cells, results, dir)
+    }
+    fn failures(r: &CellResult) -> (bool, bool) {
+        (
+            r.cic_failure.is_some(),
+            r.models.iter().any(|m| m.failure.is_some()),
+        )
+    }
+    fn skipped_what(&self) -> &'static str {
+        "outside the workspace"
+    }
+}
 
 /// The fixed output files of `sweep` (figures and the report aside).
 pub const OUTPUTS: &[&str] = &[table::CSV_FILE, "summary.json", SWEEP_FILE, table::PARTIAL_FILE];
@@ -78,39 +208,39 @@ pub fn parse_shard(s: &str) -> AppResult<(usize, usize)> {
 /// Writes the outputs of the finished cells into `dir`: `sweep.csv`, `sweep.toml` and
 /// `summary.json`, and for a whole (unsharded) sweep the figures and `report.html`. Returns
 /// the summary and the number of figures.
-fn write_outputs(
-    sweep: &Sweep,
+fn write_outputs<J: Job>(
+    job: &J,
     sha: &str,
-    cells: &[Cell],
-    results: &[Option<CellResult>],
+    cells: &[J::Cell],
+    results: &[Option<J::Result>],
     skipped: usize,
     shard: Option<(usize, usize)>,
     dir: &Path,
 ) -> AppResult<(serde_json::Value, usize)> {
     write_atomic(
         &dir.join(table::CSV_FILE),
-        &table::render(sweep, cells, results, None)?,
+        &table::render(job, cells, results, None)?,
     )?;
-    write_atomic(&dir.join(SWEEP_FILE), sweep.toml.as_bytes())?;
-    let value = summary::build(sweep, sha, cells, results, skipped, shard);
+    write_atomic(&dir.join(SWEEP_FILE), job.text().as_bytes())?;
+    let value = job.summary(sha, cells, results, skipped, shard);
     let json = crate::commands::pretty_json(&value)?;
     let mut n = 0;
     if shard.is_none() {
-        let figs = figures::write_figures(sweep, cells, results, dir)?;
+        let figs = job.figures(cells, results, dir)?;
         n = figs.len();
-        report::write_report(&value, &figs, &json, &sweep.toml, dir)?;
+        report::write_report(&value, &figs, &json, job.text(), dir)?;
     }
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     Ok((value, n))
 }
 
 /// The exit code of finished cells: [`crate::verdict::exit_code`] over all of them.
-fn exit_code(results: &[Option<CellResult>]) -> u8 {
-    let done = results.iter().flatten();
-    let cic = done.clone().any(|r| r.cic_failure.is_some());
-    let model = done
-        .into_iter()
-        .any(|r| r.models.iter().any(|m| m.failure.is_some()));
+fn exit_code<J: Job>(results: &[Option<J::Result>]) -> u8 {
+    let (cic, model) = results
+        .iter()
+        .flatten()
+        .map(J::failures)
+        .fold((false, false), |a, b| (a.0 | b.0, a.1 | b.1));
     crate::verdict::exit_code(cic, model)
 }
 
@@ -182,10 +312,47 @@ pub fn check_summary(sweep: &Sweep) -> String {
 /// errors.
 pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u8> {
     let started = Instant::now();
+    if is_chain_sweep(file)? {
+        let job = chain::ChainSweep::load(file, allow_unstable)?;
+        refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file, &job.base.urdf])?;
+        return run_job(&job, opts, started);
+    }
     let sweep = load(file, allow_unstable)?;
     refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file])?;
-    let sha = sha256_hex(sweep.toml.as_bytes());
-    let (cells, skipped) = sweep.cells();
+    run_job(&sweep, opts, started)
+}
+
+/// Whether the sweep file at `path` is one of a URDF arm (its `[robot]` has `urdf`).
+///
+/// # Errors
+/// [`AppError::Io`] when it cannot be read.
+pub fn is_chain_sweep(path: &Path) -> AppResult<bool> {
+    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(crate::chain::scenario::ChainScenario::is_urdf_scenario(&text))
+}
+
+/// What `impmap check` says about the sweep file at `path`, planar or URDF.
+///
+/// # Errors
+/// The sweep file's located errors.
+pub fn check(path: &Path, allow_unstable: bool) -> AppResult<String> {
+    if is_chain_sweep(path)? {
+        Ok(chain::check_summary(&chain::ChainSweep::load(
+            path,
+            allow_unstable,
+        )?))
+    } else {
+        Ok(check_summary(&load(path, allow_unstable)?))
+    }
+}
+
+/// Runs the cells of `job` (all, or this shard's) with `opts` and writes its outputs.
+fn run_job<J: Job>(job: &J, opts: &Options, started: Instant) -> AppResult<u8> {
+    let sha = sha256_hex(job.text().as_bytes());
+    let (cells, skipped) = job.cells();
     let shard_of = opts.shard.unwrap_or((0, 1));
     let mine: Vec<usize> = (0..cells.len())
         .filter(|i| i % shard_of.1 == shard_of.0)
@@ -196,14 +363,14 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     let staged = Staged::new(&opts.out)?;
     let partial_path = opts.out.join(table::PARTIAL_FILE);
     let preamble = table::partial_preamble(&sha, shard_of);
-    let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+    let mut results: Vec<Option<J::Result>> = vec![None; cells.len()];
     if opts.resume && partial_path.is_file() {
         let text = std::fs::read_to_string(&partial_path).map_err(|source| AppError::Io {
             path: partial_path.clone(),
             source,
         })?;
         results = table::read(
-            &sweep,
+            job,
             &cells,
             &text,
             &partial_path.display().to_string(),
@@ -211,10 +378,10 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
         )?;
     }
     let resumed = results.iter().flatten().count();
-    let mut pending: Vec<Cell> = mine
+    let mut pending: Vec<J::Cell> = mine
         .iter()
         .filter(|&&i| results[i].is_none())
-        .map(|&i| cells[i])
+        .map(|&i| cells[i].clone())
         .collect();
     let limited = opts.max_cells.is_some_and(|k| k < pending.len());
     if let Some(k) = opts.max_cells {
@@ -222,7 +389,7 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     }
     let pool = run::pool(opts.threads)?;
     let threads = pool.current_num_threads();
-    let bar = crate::progress::Progress::cells(mine.len() as u64, &sweep.name, !opts.quiet);
+    let bar = crate::progress::Progress::cells(mine.len() as u64, job.name(), !opts.quiet);
     bar.set(resumed as u64);
     let run_started = Instant::now();
     let mut last_checkpoint = Instant::now();
@@ -231,19 +398,19 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     let mut done_so_far = resumed as u64;
     for part in pending.chunks(chunk) {
         let base = done_so_far;
-        let got = pool.install(|| run::run_cells(&sweep, part, interrupt.flag(), &|n| bar.set(base + n)))?;
+        let got = pool.install(|| job.run_cells(part, interrupt.flag(), &|n| bar.set(base + n)))?;
         for (c, r) in part.iter().zip(got) {
             if let Some(r) = r {
-                new_steps += run::model_steps(&sweep, c);
+                new_steps += job.model_steps(c);
                 done_so_far += 1;
-                results[c.index] = Some(r);
+                results[J::cell_index(c)] = Some(r);
             }
         }
         if interrupt.interrupted() {
             break;
         }
         if last_checkpoint.elapsed().as_secs_f64() >= CHECKPOINT_SECONDS {
-            write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
+            write_partial(job, &cells, &results, &preamble, &partial_path)?;
             last_checkpoint = Instant::now();
         }
     }
@@ -259,7 +426,7 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
         )
     };
     if done < mine.len() {
-        write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
+        write_partial(job, &cells, &results, &preamble, &partial_path)?;
         drop(staged);
         let code = if interrupt.interrupted() {
             crate::verdict::EXIT_INTERRUPTED
@@ -280,9 +447,9 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     }
     // Every cell is done: keep them before the outputs are written, so a signal that ends
     // the run while it writes them loses no cell (--resume then only writes the outputs).
-    write_partial(&sweep, &cells, &results, &preamble, &partial_path)?;
+    write_partial(job, &cells, &results, &preamble, &partial_path)?;
     drop(interrupt);
-    let (value, nfig) = write_outputs(&sweep, &sha, &cells, &results, skipped, opts.shard, staged.dir())?;
+    let (value, nfig) = write_outputs(job, &sha, &cells, &results, skipped, opts.shard, staged.dir())?;
     let has_report = staged.dir().join(crate::report::REPORT_FILE).is_file();
     staged.commit()?;
     if partial_path.is_file() {
@@ -293,8 +460,9 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
     }
     print_summary(&value);
     println!(
-        "{}; {skipped} cells skipped outside the workspace",
-        rate(new_steps)
+        "{}; {skipped} cells skipped {}",
+        rate(new_steps),
+        job.skipped_what()
     );
     println!(
         "wrote {} (sweep.csv, summary.json, sweep.toml{}{}) in {:.2} s",
@@ -307,19 +475,19 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
         if has_report { ", report.html" } else { "" },
         started.elapsed().as_secs_f64()
     );
-    let mine_results: Vec<Option<CellResult>> = mine.iter().map(|&i| results[i].clone()).collect();
-    Ok(exit_code(&mine_results))
+    let mine_results: Vec<Option<J::Result>> = mine.iter().map(|&i| results[i].clone()).collect();
+    Ok(exit_code::<J>(&mine_results))
 }
 
 /// Writes the finished cells as partial results, whole or not at all.
-fn write_partial(
-    sweep: &Sweep,
-    cells: &[Cell],
-    results: &[Option<CellResult>],
+fn write_partial<J: Job>(
+    job: &J,
+    cells: &[J::Cell],
+    results: &[Option<J::Result>],
     preamble: &str,
     path: &Path,
 ) -> AppResult<()> {
-    write_atomic(path, &table::render(sweep, cells, results, Some(preamble))?)
+    write_atomic(path, &table::render(job, cells, results, Some(preamble))?)
 }
 
 /// `impmap sweep merge DIR…`: joins the output folders of the shards `0/N … N−1/N` of one
@@ -330,6 +498,7 @@ fn write_partial(
 /// [`AppError::Usage`] when the folders are not the complete, distinct shards of one sweep
 /// (naming the folder and what is wrong); the CSV errors of a shard's table (file, line).
 pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8> {
+    let _ = quiet;
     let started = Instant::now();
     let read = |p: PathBuf| std::fs::read_to_string(&p).map_err(|source| AppError::Io { path: p, source });
     let mut shards = Vec::new();
@@ -391,18 +560,43 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
             "shard {missing}/{count} is missing; give all {count} shards' folders"
         )));
     }
+    if crate::chain::scenario::ChainScenario::is_urdf_scenario(&text) {
+        // The URDF path is relative to the sweep file as it was run.
+        let dir = Path::new(&label).parent().map(Path::to_path_buf);
+        let mut job = chain::ChainSweep::parse_with(&text, &label, dir.as_deref(), true)?;
+        if job.name.is_empty() {
+            job.name.clone_from(&name);
+        }
+        return merge_job(&job, &shards, count, out, dirs, started);
+    }
     let mut sweep = Sweep::parse_with(&text, &label, None, true)?;
     if sweep.name.is_empty() {
         sweep.name = name.clone();
         sweep.base.name = name;
     }
-    let sha = sha256_hex(sweep.toml.as_bytes());
-    let (cells, skipped) = sweep.cells();
-    let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
-    for (d, _, _, i, n) in &shards {
+    merge_job(&sweep, &shards, count, out, dirs, started)
+}
+
+/// A shard's folder, its sweep text, its summary, and its `(index, count)`.
+type ShardDir = (PathBuf, String, serde_json::Value, usize, usize);
+
+/// Joins the checked shards of `job` into `out`.
+fn merge_job<J: Job>(
+    job: &J,
+    shards: &[ShardDir],
+    count: usize,
+    out: Option<&Path>,
+    dirs: &[PathBuf],
+    started: Instant,
+) -> AppResult<u8> {
+    let read = |p: PathBuf| std::fs::read_to_string(&p).map_err(|source| AppError::Io { path: p, source });
+    let sha = sha256_hex(job.text().as_bytes());
+    let (cells, skipped) = job.cells();
+    let mut results: Vec<Option<J::Result>> = vec![None; cells.len()];
+    for (d, _, _, i, n) in shards {
         let path = d.join(table::CSV_FILE);
         let part = table::read(
-            &sweep,
+            job,
             &cells,
             &read(path.clone())?,
             &path.display().to_string(),
@@ -426,7 +620,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
             k % count
         )));
     }
-    let out = out.map_or_else(|| PathBuf::from("out").join(&sweep.name), Path::to_path_buf);
+    let out = out.map_or_else(|| PathBuf::from("out").join(job.name()), Path::to_path_buf);
     let inputs: Vec<PathBuf> = dirs
         .iter()
         .flat_map(|d| {
@@ -440,9 +634,8 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
     let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     refuse_overwriting_inputs(&out, OUTPUTS, &inputs)?;
     let staged = Staged::new(&out)?;
-    let (value, nfig) = write_outputs(&sweep, &sha, &cells, &results, skipped, None, staged.dir())?;
+    let (value, nfig) = write_outputs(job, &sha, &cells, &results, skipped, None, staged.dir())?;
     staged.commit()?;
-    let _ = quiet;
     print_summary(&value);
     println!(
         "merged {count} shards, {} cells, into {} (sweep.csv, summary.json, sweep.toml, {nfig} figures, report.html) in {:.2} s",
@@ -450,5 +643,5 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
         out.display(),
         started.elapsed().as_secs_f64()
     );
-    Ok(exit_code(&results))
+    Ok(exit_code::<J>(&results))
 }

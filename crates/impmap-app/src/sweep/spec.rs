@@ -39,7 +39,7 @@ pub const DEFAULT_REST_SPEED: f64 = 1e-3;
 /// Default error thresholds of the iso-lines [m]: 1 mm and 1 cm.
 pub const DEFAULT_THRESHOLDS: [f64; 2] = [1e-3, 1e-2];
 
-type SList = Spanned<Vec<Spanned<f64>>>;
+pub(crate) type SList = Spanned<Vec<Spanned<f64>>>;
 
 #[derive(Debug, Deserialize)]
 struct RawFile {
@@ -185,7 +185,7 @@ pub struct Sweep {
 
 /// The text `src` with every line of the `[sweep]` tables (`[sweep]`, `[sweep.*]`,
 /// `[[sweep.*]]`) replaced by an empty line, so the rest keeps its line numbers.
-fn without_sweep_tables(src: &str) -> String {
+pub(crate) fn without_sweep_tables(src: &str) -> String {
     let mut out = String::with_capacity(src.len());
     let mut inside = false;
     for line in src.split_inclusive('\n') {
@@ -295,46 +295,10 @@ impl Sweep {
                 )
             })
             .transpose()?;
-        let gains_scale = match &raw.gains_scale {
-            Some(l) => list(&loc, l, "sweep.gains_scale", "gain scales, each > 0", |v| v > 0.0)?,
-            None => vec![1.0],
-        };
-        let steps = match &raw.steps {
-            Some(l) => {
-                let v = list(&loc, l, "sweep.steps", "solver steps [s], each > 0", |v| v > 0.0)?;
-                for (s, h) in l.get_ref().iter().zip(&v) {
-                    let n = base.end_time / h;
-                    if n > crate::toml_util::MAX_STEPS || *h > base.end_time {
-                        return Err(loc.err(
-                            s.span(),
-                            "sweep.steps",
-                            format!("h = {h} s gives {n:.3e} steps over the run's {} s; choose 0 < h <= end_time with at most 1e9 steps", base.end_time),
-                        ));
-                    }
-                }
-                v
-            }
-            None => vec![base.step],
-        };
-        let thresholds = match &raw.thresholds {
-            Some(l) => {
-                let mut v = list(
-                    &loc,
-                    l,
-                    "sweep.thresholds",
-                    "error thresholds [m], each > 0",
-                    |v| v > 0.0,
-                )?;
-                v.sort_by(f64::total_cmp);
-                v.dedup();
-                v
-            }
-            None => DEFAULT_THRESHOLDS.to_vec(),
-        };
-        let rest_speed = match &raw.rest_speed {
-            Some(v) => crate::toml_util::positive(&loc, v, "sweep.rest_speed", "a speed [m/s] > 0")?,
-            None => DEFAULT_REST_SPEED,
-        };
+        let gains_scale = gains_scale_axis(&loc, raw.gains_scale.as_ref())?;
+        let steps = steps_axis(&loc, raw.steps.as_ref(), base.end_time, base.step)?;
+        let thresholds = thresholds_axis(&loc, raw.thresholds.as_ref())?;
+        let rest_speed = rest_speed(&loc, raw.rest_speed.as_ref())?;
         let sweep = Sweep {
             name: base.name.clone(),
             file: file.to_string(),
@@ -373,44 +337,20 @@ impl Sweep {
     /// Refuses a (step, gains scale) pair whose run would diverge, at `sweep.steps` (or
     /// `simulation.step` when the steps are the scenario's).
     fn check_stability(&self, loc: &Locator, raw: &RawSweep, allow_unstable: bool) -> AppResult<()> {
-        for (k, &h) in self.steps.iter().enumerate() {
-            for (g, _) in self.gains_scale.iter().enumerate() {
-                let gains = self.gains(g)?;
-                let step_line = raw
-                    .steps
-                    .as_ref()
-                    .map_or(self.base.step_line, |l| loc.line(l.get_ref()[k].span().start));
-                let p = crate::verdict::Preflight {
-                    file: &self.file,
-                    step_line,
-                    solver: self.base.solver,
-                    step: h,
-                    steps: (self.base.end_time / h).round() as u64,
-                    stability: impmap::integrate::stability::check(self.base.solver, h, &gains),
-                    pulses: Vec::new(),
-                    log_interval: None,
-                };
-                crate::verdict::preflight(&p, allow_unstable).map_err(|e| match e {
-                    AppError::Scenario {
-                        file,
-                        line,
-                        key,
-                        message,
-                    } => AppError::Scenario {
-                        file,
-                        line,
-                        key: if raw.steps.is_some() {
-                            "sweep.steps".into()
-                        } else {
-                            key
-                        },
-                        message: format!("{message} (gains scale {})", self.gains_scale[g]),
-                    },
-                    other => other,
-                })?;
-            }
-        }
-        Ok(())
+        check_stability(
+            &Stability {
+                loc,
+                file: &self.file,
+                solver: self.base.solver,
+                end_time: self.base.end_time,
+                step_line: self.base.step_line,
+                steps: &self.steps,
+                steps_key: raw.steps.as_ref(),
+                scales: &self.gains_scale,
+            },
+            |g| self.gains(g),
+            allow_unstable,
+        )
     }
 
     /// The gains of gains-scale index `g`: `K_x → s K_x`, `D_x → √s D_x`, `M_x` kept.
@@ -418,16 +358,7 @@ impl Sweep {
     /// # Errors
     /// [`AppError::Core`] if the scaled gains are refused (not for validated scales).
     pub fn gains(&self, g: usize) -> AppResult<CartesianGains<2>> {
-        let s = self.gains_scale.get(g).copied().unwrap_or(1.0);
-        if s == 1.0 {
-            return Ok(self.base.gains);
-        }
-        let imp = self.base.gains.impedance();
-        Ok(CartesianGains::new(CartesianImpedance {
-            mass: imp.mass,
-            damping: imp.damping * s.sqrt(),
-            stiffness: imp.stiffness * s,
-        })?)
+        scale_gains(&self.base.gains, self.gains_scale.get(g).copied().unwrap_or(1.0))
     }
 
     /// Every point of the pose grid, skipped ones included, in index order.
@@ -588,8 +519,149 @@ impl Sweep {
     }
 }
 
+/// `gains` with `K_x → s K_x`, `D_x → √s D_x`, `M_x` kept (`gains` itself for `s = 1`).
+///
+/// # Errors
+/// [`AppError::Core`] if the scaled gains are refused (not for scales `s > 0`).
+pub(crate) fn scale_gains<const M: usize>(gains: &CartesianGains<M>, s: f64) -> AppResult<CartesianGains<M>> {
+    if s == 1.0 {
+        return Ok(*gains);
+    }
+    let imp = gains.impedance();
+    Ok(CartesianGains::new(CartesianImpedance {
+        mass: imp.mass,
+        damping: imp.damping * s.sqrt(),
+        stiffness: imp.stiffness * s,
+    })?)
+}
+
+/// `sweep.gains_scale`: scales `> 0`, `[1]` when absent.
+pub(crate) fn gains_scale_axis(loc: &Locator, l: Option<&SList>) -> AppResult<Vec<f64>> {
+    match l {
+        Some(l) => list(loc, l, "sweep.gains_scale", "gain scales, each > 0", |v| v > 0.0),
+        None => Ok(vec![1.0]),
+    }
+}
+
+/// `sweep.steps`: solver steps `0 < h ≤ end_time` with at most 1e9 steps each, the
+/// scenario's `default` when absent.
+pub(crate) fn steps_axis(
+    loc: &Locator,
+    l: Option<&SList>,
+    end_time: f64,
+    default: f64,
+) -> AppResult<Vec<f64>> {
+    let Some(l) = l else {
+        return Ok(vec![default]);
+    };
+    let v = list(loc, l, "sweep.steps", "solver steps [s], each > 0", |v| v > 0.0)?;
+    for (s, h) in l.get_ref().iter().zip(&v) {
+        let n = end_time / h;
+        if n > crate::toml_util::MAX_STEPS || *h > end_time {
+            return Err(loc.err(
+                s.span(),
+                "sweep.steps",
+                format!("h = {h} s gives {n:.3e} steps over the run's {end_time} s; choose 0 < h <= end_time with at most 1e9 steps"),
+            ));
+        }
+    }
+    Ok(v)
+}
+
+/// `sweep.thresholds`: ascending, distinct, each `> 0` [m]; 1 mm and 1 cm when absent.
+pub(crate) fn thresholds_axis(loc: &Locator, l: Option<&SList>) -> AppResult<Vec<f64>> {
+    let Some(l) = l else {
+        return Ok(DEFAULT_THRESHOLDS.to_vec());
+    };
+    let mut v = list(
+        loc,
+        l,
+        "sweep.thresholds",
+        "error thresholds [m], each > 0",
+        |v| v > 0.0,
+    )?;
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    Ok(v)
+}
+
+/// `sweep.rest_speed` [m/s] `> 0`, [`DEFAULT_REST_SPEED`] when absent.
+pub(crate) fn rest_speed(loc: &Locator, v: Option<&Spanned<f64>>) -> AppResult<f64> {
+    match v {
+        Some(v) => crate::toml_util::positive(loc, v, "sweep.rest_speed", "a speed [m/s] > 0"),
+        None => Ok(DEFAULT_REST_SPEED),
+    }
+}
+
+/// What the stability check of a sweep's (step, gains scale) pairs needs.
+pub(crate) struct Stability<'a> {
+    pub(crate) loc: &'a Locator<'a>,
+    pub(crate) file: &'a str,
+    pub(crate) solver: impmap::integrate::Solver,
+    pub(crate) end_time: f64,
+    /// Line of `simulation.step`.
+    pub(crate) step_line: usize,
+    pub(crate) steps: &'a [f64],
+    /// The `sweep.steps` list, when given.
+    pub(crate) steps_key: Option<&'a SList>,
+    pub(crate) scales: &'a [f64],
+}
+
+/// Refuses a (step, gains scale) pair whose run would diverge (unless `allow_unstable`), at
+/// `sweep.steps` (or `simulation.step` when the steps are the scenario's); `gains(g)` are
+/// the gains of scale index `g`.
+pub(crate) fn check_stability<const M: usize>(
+    st: &Stability<'_>,
+    gains: impl Fn(usize) -> AppResult<CartesianGains<M>>,
+    allow_unstable: bool,
+) -> AppResult<()> {
+    for (k, &h) in st.steps.iter().enumerate() {
+        for (g, scale) in st.scales.iter().enumerate() {
+            let gains = gains(g)?;
+            let step_line = st
+                .steps_key
+                .map_or(st.step_line, |l| st.loc.line(l.get_ref()[k].span().start));
+            let p = crate::verdict::Preflight {
+                file: st.file,
+                step_line,
+                solver: st.solver,
+                step: h,
+                steps: (st.end_time / h).round() as u64,
+                stability: impmap::integrate::stability::check(st.solver, h, &gains),
+                pulses: Vec::new(),
+                log_interval: None,
+            };
+            crate::verdict::preflight(&p, allow_unstable).map_err(|e| match e {
+                AppError::Scenario {
+                    file,
+                    line,
+                    key,
+                    message,
+                } => AppError::Scenario {
+                    file,
+                    line,
+                    key: if st.steps_key.is_some() {
+                        "sweep.steps".into()
+                    } else {
+                        key
+                    },
+                    message: format!("{message} (gains scale {scale})"),
+                },
+                other => other,
+            })?;
+        }
+    }
+    Ok(())
+}
+
 /// A list of finite numbers, each satisfying `ok`, at least one.
-fn list(loc: &Locator, l: &SList, key: &str, what: &str, ok: impl Fn(f64) -> bool) -> AppResult<Vec<f64>> {
+pub(crate) fn list(
+    loc: &Locator,
+    l: &SList,
+    key: &str,
+    what: &str,
+    ok: impl Fn(f64) -> bool,
+) -> AppResult<Vec<f64>> {
     if l.get_ref().is_empty() {
         return Err(loc.err(l.span(), key, format!("is empty; expected {what}")));
     }
@@ -614,7 +686,7 @@ fn list(loc: &Locator, l: &SList, key: &str, what: &str, ok: impl Fn(f64) -> boo
 }
 
 /// A grid axis `[from, to, count]`, in `scale` units per given unit.
-fn axis(loc: &Locator, l: &SList, key: &str, unit: &str, scale: f64) -> AppResult<GridAxis> {
+pub(crate) fn axis(loc: &Locator, l: &SList, key: &str, unit: &str, scale: f64) -> AppResult<GridAxis> {
     let v = l.get_ref();
     let what =
         format!("[from, to, count]: two finite bounds [{unit}] and a whole count in 1..={MAX_AXIS_POINTS}");

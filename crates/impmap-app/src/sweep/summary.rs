@@ -6,6 +6,7 @@
 use super::run::CellResult;
 use super::spec::{Cell, PoseGrid, Sweep};
 use impmap::control::ik::Elbow;
+use impmap::mapping::Method;
 use serde_json::{json, Value};
 
 /// The JSON of one cell and one model's result in it.
@@ -28,6 +29,65 @@ fn cell_json(sweep: &Sweep, cell: &Cell, r: &CellResult, k: usize) -> Value {
     })
 }
 
+/// One joint model's numbers in one cell that rank and count it.
+pub(crate) struct Rank {
+    /// Max position error [m].
+    pub(crate) max_error: f64,
+    /// The model failed.
+    pub(crate) failed: bool,
+    /// The model kept a static equilibrium.
+    pub(crate) equilibrium: bool,
+}
+
+/// For each joint model `methods[k]`: its worst and median cells by max position error (ties
+/// by cell index), the cells it failed or lost its equilibrium in, and the cells over each
+/// threshold; `done` are the finished cells with their results.
+pub(crate) fn models_json<C, R>(
+    methods: &[Method],
+    thresholds: &[f64],
+    done: &[(&C, &R)],
+    index: impl Fn(&C) -> usize,
+    rank: impl Fn(&R, usize) -> Rank,
+    cell_json: impl Fn(&C, &R, usize) -> Value,
+) -> serde_json::Map<String, Value> {
+    let mut models = serde_json::Map::new();
+    for (k, method) in methods.iter().enumerate() {
+        let mut order: Vec<&(&C, &R)> = done.iter().collect();
+        order.sort_by(|a, b| {
+            rank(a.1, k)
+                .max_error
+                .total_cmp(&rank(b.1, k).max_error)
+                .then(index(a.0).cmp(&index(b.0)))
+        });
+        let worst = order.last().map(|(c, r)| cell_json(c, r, k));
+        let median = order
+            .get(order.len().saturating_sub(1) / 2)
+            .map(|(c, r)| cell_json(c, r, k));
+        let failed = done.iter().filter(|(_, r)| rank(r, k).failed).count();
+        let lost = done.iter().filter(|(_, r)| !rank(r, k).equilibrium).count();
+        let over: Vec<Value> = thresholds
+            .iter()
+            .map(|&t| {
+                json!({
+                    "threshold": t,
+                    "cells": done.iter().filter(|(_, r)| rank(r, k).max_error > t).count(),
+                })
+            })
+            .collect();
+        models.insert(
+            method.name().to_string(),
+            json!({
+                "worst": worst,
+                "median": median,
+                "failed_cells": failed,
+                "no_equilibrium_cells": lost,
+                "cells_over_threshold": over,
+            }),
+        );
+    }
+    models
+}
+
 /// The summary of the finished cells `results` (by cell index) of `sweep`, whose file text has
 /// SHA-256 `sha256`; `skipped` cells lay outside the workspace; `shard` is `Some((index,
 /// count))` for a shard's own summary.
@@ -46,42 +106,18 @@ pub fn build(
         .filter_map(|(c, r)| r.as_ref().map(|r| (c, r)))
         .collect();
     let base = &sweep.base;
-    let mut models = serde_json::Map::new();
-    for (k, method) in base.methods.iter().enumerate() {
-        let mut order: Vec<&(&Cell, &CellResult)> = done.iter().collect();
-        order.sort_by(|a, b| {
-            a.1.models[k]
-                .max_error
-                .total_cmp(&b.1.models[k].max_error)
-                .then(a.0.index.cmp(&b.0.index))
-        });
-        let worst = order.last().map(|(c, r)| cell_json(sweep, c, r, k));
-        let median = order
-            .get(order.len().saturating_sub(1) / 2)
-            .map(|(c, r)| cell_json(sweep, c, r, k));
-        let failed = done.iter().filter(|(_, r)| r.models[k].failure.is_some()).count();
-        let lost = done.iter().filter(|(_, r)| !r.models[k].equilibrium).count();
-        let over: Vec<Value> = sweep
-            .thresholds
-            .iter()
-            .map(|&t| {
-                json!({
-                    "threshold": t,
-                    "cells": done.iter().filter(|(_, r)| r.models[k].max_error > t).count(),
-                })
-            })
-            .collect();
-        models.insert(
-            method.name().to_string(),
-            json!({
-                "worst": worst,
-                "median": median,
-                "failed_cells": failed,
-                "no_equilibrium_cells": lost,
-                "cells_over_threshold": over,
-            }),
-        );
-    }
+    let models = models_json(
+        &base.methods,
+        &sweep.thresholds,
+        &done,
+        |c| c.index,
+        |r, k| Rank {
+            max_error: r.models[k].max_error,
+            failed: r.models[k].failure.is_some(),
+            equilibrium: r.models[k].equilibrium,
+        },
+        |c, r, k| cell_json(sweep, c, r, k),
+    );
     let grid = match &sweep.grid {
         PoseGrid::Fixed => {
             json!({"kind": "fixed", "q_deg": [base.equilibrium[0].to_degrees(), base.equilibrium[1].to_degrees()]})

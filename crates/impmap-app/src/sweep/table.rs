@@ -13,6 +13,7 @@
 
 use super::run::{CellResult, ModelCell};
 use super::spec::{Cell, Sweep};
+use super::Job;
 use crate::error::{AppError, AppResult};
 use crate::record::FailureRecord;
 use impmap::mapping::Method;
@@ -65,16 +66,18 @@ pub fn header(methods: &[Method]) -> Vec<String> {
     h
 }
 
-fn num(v: f64) -> String {
+/// `v` in shortest round-trip form.
+pub(crate) fn num(v: f64) -> String {
     ryu::Buffer::new().format(v).to_string()
 }
 
-fn opt(v: Option<f64>) -> String {
+/// `v` in shortest round-trip form, empty for `None`.
+pub(crate) fn opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, num)
 }
 
 /// The row of `cell` with its result.
-fn row(sweep: &Sweep, cell: &Cell, r: &CellResult) -> Vec<String> {
+pub(crate) fn planar_row(sweep: &Sweep, cell: &Cell, r: &CellResult) -> Vec<String> {
     let mut out = vec![
         cell.index.to_string(),
         cell.pose.to_string(),
@@ -106,15 +109,15 @@ fn row(sweep: &Sweep, cell: &Cell, r: &CellResult) -> Vec<String> {
     out
 }
 
-/// The CSV text of the finished cells `results` (by cell index; `None` = not run), in cell
-/// order, after the optional first line `preamble`.
+/// The CSV text of the finished cells `results` (by cell index; `None` = not run) of any
+/// kind of sweep `job`, in cell order, after the optional first line `preamble`.
 ///
 /// # Errors
 /// [`AppError::Usage`] if the CSV writer fails (it writes to memory).
-pub fn render(
-    sweep: &Sweep,
-    cells: &[Cell],
-    results: &[Option<CellResult>],
+pub fn render<J: Job>(
+    job: &J,
+    cells: &[J::Cell],
+    results: &[Option<J::Result>],
     preamble: Option<&str>,
 ) -> AppResult<Vec<u8>> {
     let mut buf = Vec::new();
@@ -124,10 +127,10 @@ pub fn render(
     }
     let mut w = csv::WriterBuilder::new().from_writer(buf);
     let err = |e: csv::Error| AppError::Usage(format!("sweep.csv: {e}"));
-    w.write_record(header(&sweep.base.methods)).map_err(err)?;
+    w.write_record(job.header()).map_err(err)?;
     for (cell, r) in cells.iter().zip(results) {
         if let Some(r) = r {
-            w.write_record(row(sweep, cell, r)).map_err(err)?;
+            w.write_record(job.row(cell, r)).map_err(err)?;
         }
     }
     w.into_inner()
@@ -143,6 +146,87 @@ pub fn partial_preamble(sweep_sha256: &str, shard: (usize, usize)) -> String {
     )
 }
 
+/// One data row of a table being read back, with typed, located accessors: every error names
+/// the file, the line and the column.
+pub struct Row<'a> {
+    rec: &'a csv::StringRecord,
+    header: &'a [String],
+    file: &'a str,
+    line: u64,
+}
+
+impl Row<'_> {
+    /// An [`AppError::Csv`] at this row.
+    #[must_use]
+    pub fn err(&self, message: String) -> AppError {
+        AppError::Csv {
+            file: self.file.to_string(),
+            line: self.line as usize,
+            message,
+        }
+    }
+
+    /// The text of column `i` (empty when absent).
+    #[must_use]
+    pub fn text(&self, i: usize) -> String {
+        self.rec.get(i).unwrap_or("").to_string()
+    }
+
+    /// Column `i` as a number.
+    ///
+    /// # Errors
+    /// [`AppError::Csv`] naming the column when it is not a number.
+    pub fn num(&self, i: usize) -> AppResult<f64> {
+        let s = self.rec.get(i).unwrap_or("");
+        s.parse::<f64>().map_err(|_| {
+            self.err(format!(
+                "`{}` = `{s}` is not a number",
+                self.header.get(i).map_or("?", String::as_str)
+            ))
+        })
+    }
+
+    /// Column `i` as a number, `None` when empty.
+    ///
+    /// # Errors
+    /// As [`Row::num`].
+    pub fn opt(&self, i: usize) -> AppResult<Option<f64>> {
+        if self.rec.get(i).unwrap_or("").is_empty() {
+            Ok(None)
+        } else {
+            self.num(i).map(Some)
+        }
+    }
+
+    /// Column `i` as `yes` / `no`.
+    ///
+    /// # Errors
+    /// [`AppError::Csv`] naming the column for anything else.
+    pub fn yes_no(&self, i: usize) -> AppResult<bool> {
+        match self.rec.get(i) {
+            Some("yes") => Ok(true),
+            Some("no") => Ok(false),
+            other => Err(self.err(format!(
+                "`{}` = `{}` is not yes or no",
+                self.header.get(i).map_or("?", String::as_str),
+                other.unwrap_or("")
+            ))),
+        }
+    }
+
+    /// A failure from a time column `t` and a reason column `t + 1` (`None` when the time is
+    /// empty).
+    ///
+    /// # Errors
+    /// As [`Row::num`].
+    pub fn failure(&self, t: usize) -> AppResult<Option<FailureRecord>> {
+        Ok(self.opt(t)?.map(|time| FailureRecord {
+            time,
+            reason: self.text(t + 1),
+        }))
+    }
+}
+
 /// Reads a table written by [`render`] back into results by cell index (`cells` long).
 /// `expect_preamble`: the first line a partial-results file must start with (its sweep and
 /// shard), or `None` for `sweep.csv`.
@@ -151,13 +235,13 @@ pub fn partial_preamble(sweep_sha256: &str, shard: (usize, usize)) -> String {
 /// [`AppError::Csv`] naming `file` and the line of a row that does not fit this sweep (a
 /// different header, an unknown cell, a cell twice, a malformed number); a partial file of
 /// another sweep or shard.
-pub fn read(
-    sweep: &Sweep,
-    cells: &[Cell],
+pub fn read<J: Job>(
+    job: &J,
+    cells: &[J::Cell],
     text: &str,
     file: &str,
     expect_preamble: Option<&str>,
-) -> AppResult<Vec<Option<CellResult>>> {
+) -> AppResult<Vec<Option<J::Result>>> {
     let csv_err = |line: u64, message: String| AppError::Csv {
         file: file.to_string(),
         line: line as usize,
@@ -179,7 +263,7 @@ pub fn read(
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(body.as_bytes());
-    let want = header(&sweep.base.methods);
+    let want = job.header();
     let got = rdr
         .headers()
         .map_err(|e| csv_err(line0 + 1, format!("cannot read the header: {e}")))?
@@ -190,8 +274,7 @@ pub fn read(
             "the header does not match this sweep's models".into(),
         ));
     }
-    let mut out: Vec<Option<CellResult>> = vec![None; cells.len()];
-    let nm = sweep.base.methods.len();
+    let mut out: Vec<Option<J::Result>> = vec![None; cells.len()];
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
             csv_err(
@@ -200,19 +283,6 @@ pub fn read(
             )
         })?;
         let line = line0 + rec.position().map_or(0, |p| p.line());
-        let f = |i: usize| -> AppResult<f64> {
-            let s = rec.get(i).unwrap_or("");
-            s.parse::<f64>()
-                .map_err(|_| csv_err(line, format!("`{}` = `{s}` is not a number", want[i])))
-        };
-        let o = |i: usize| -> AppResult<Option<f64>> {
-            if rec.get(i).unwrap_or("").is_empty() {
-                Ok(None)
-            } else {
-                f(i).map(Some)
-            }
-        };
-        let s = |i: usize| rec.get(i).unwrap_or("").to_string();
         let idx = rec
             .get(0)
             .and_then(|c| c.parse::<usize>().ok())
@@ -222,7 +292,7 @@ pub fn read(
                     line,
                     format!(
                         "`cell` = `{}` is not a cell of this sweep (0..{})",
-                        s(0),
+                        rec.get(0).unwrap_or(""),
                         cells.len()
                     ),
                 )
@@ -230,34 +300,38 @@ pub fn read(
         if out[idx].is_some() {
             return Err(csv_err(line, format!("cell {idx} appears twice")));
         }
-        let fail = |t: Option<f64>, reason: String| t.map(|time| FailureRecord { time, reason });
-        let base = PARAMS.len();
-        let mut models = Vec::with_capacity(nm);
-        for k in 0..nm {
-            let c = base + CIC.len() + k * MODEL.len();
-            models.push(ModelCell {
-                max_error: f(c)?,
-                final_error: f(c + 1)?,
-                failure: fail(o(c + 2)?, s(c + 3)),
-                min_singularity: f(c + 4)?,
-                equilibrium: match rec.get(c + 5) {
-                    Some("yes") => true,
-                    Some("no") => false,
-                    other => {
-                        return Err(csv_err(
-                            line,
-                            format!("`{}` = `{}` is not yes or no", want[c + 5], other.unwrap_or("")),
-                        ))
-                    }
-                },
-            });
-        }
-        out[idx] = Some(CellResult {
-            cic_peak_displacement: f(base)?,
-            cic_left_workspace: o(base + 1)?,
-            cic_failure: fail(o(base + 2)?, s(base + 3)),
-            models,
-        });
+        let row = Row {
+            rec: &rec,
+            header: &want,
+            file,
+            line,
+        };
+        out[idx] = Some(job.parse_row(&row)?);
     }
     Ok(out)
+}
+
+/// The planar result of one row of `sweep.csv` ([`header`]'s columns).
+///
+/// # Errors
+/// As [`Row::num`].
+pub(crate) fn planar_result(methods: usize, row: &Row<'_>) -> AppResult<CellResult> {
+    let base = PARAMS.len();
+    let mut models = Vec::with_capacity(methods);
+    for k in 0..methods {
+        let c = base + CIC.len() + k * MODEL.len();
+        models.push(ModelCell {
+            max_error: row.num(c)?,
+            final_error: row.num(c + 1)?,
+            failure: row.failure(c + 2)?,
+            min_singularity: row.num(c + 4)?,
+            equilibrium: row.yes_no(c + 5)?,
+        });
+    }
+    Ok(CellResult {
+        cic_peak_displacement: row.num(base)?,
+        cic_left_workspace: row.opt(base + 1)?,
+        cic_failure: row.failure(base + 2)?,
+        models,
+    })
 }

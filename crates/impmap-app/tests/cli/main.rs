@@ -26,6 +26,7 @@ mod size_caps;
 mod small_messages;
 mod suspicious_inputs;
 mod sweep;
+mod sweep_urdf;
 mod unknown_table;
 mod urdf_experiment;
 mod urdf_kinematics_and_map;
