@@ -21,6 +21,8 @@
 
 pub mod chain;
 pub mod figures;
+#[cfg(feature = "parquet")]
+pub mod parquet;
 pub mod report;
 pub mod run;
 pub mod spec;
@@ -205,7 +207,8 @@ pub fn parse_shard(s: &str) -> AppResult<(usize, usize)> {
     Ok((i, n))
 }
 
-/// Writes the outputs of the finished cells into `dir`: `sweep.csv`, `sweep.toml` and
+/// Writes the outputs of the finished cells into `dir`: `sweep.csv` (and `sweep.parquet` with
+/// the feature `parquet`), `sweep.toml` and
 /// `summary.json`, and for a whole (unsharded) sweep the figures and `report.html`. Returns
 /// the summary and the number of figures.
 fn write_outputs<J: Job>(
@@ -220,6 +223,11 @@ fn write_outputs<J: Job>(
     write_atomic(
         &dir.join(table::CSV_FILE),
         &table::render(job, cells, results, None)?,
+    )?;
+    #[cfg(feature = "parquet")]
+    write_atomic(
+        &dir.join(parquet::PARQUET_FILE),
+        &parquet::render(job, cells, results)?,
     )?;
     write_atomic(&dir.join(SWEEP_FILE), job.text().as_bytes())?;
     let value = job.summary(sha, cells, results, skipped, shard);
