@@ -1,7 +1,7 @@
 //! `impmap sweep` on a URDF arm's pose task: a cell equals `impmap simulate` of the same pose
 //! and load, the outputs do not depend on the thread count, shards merge into the unsharded
-//! output, unreachable tip targets are reported (not fatal), and bad `[sweep]` keys are
-//! refused with file, line and key.
+//! output, a stopped sweep resumes into it, unreachable tip targets are reported (not fatal),
+//! and bad `[sweep]` keys are refused with file, line and key.
 
 use crate::common::{impmap, listing, stderr, summary};
 use std::path::{Path, PathBuf};
@@ -320,4 +320,27 @@ fn the_shipped_urdf_sweep_checks() {
         out.contains("tip grid 5×5×2") && out.contains("216 cells to run"),
         "{out}"
     );
+}
+
+#[test]
+fn a_stopped_urdf_sweep_resumes_into_the_uninterrupted_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = ur5_text(GRID);
+    let o = run(dir.path(), &text, &["--out", "whole"]);
+    assert!(
+        o.status.code().is_some_and(|c| c != 1 && c != 2),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(dir.path(), &text, &["--out", "part", "--max-cells", "5"]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let partial = std::fs::read_to_string(dir.path().join("part/sweep.partial.csv")).unwrap();
+    assert_eq!(partial.lines().count(), 2 + 5, "preamble, header and five cells");
+    let o = run(dir.path(), &text, &["--out", "part", "--resume"]);
+    assert!(
+        o.status.code().is_some_and(|c| c != 1 && c != 2),
+        "{}",
+        stderr(&o)
+    );
+    same_outputs(&dir.path().join("whole"), &dir.path().join("part"));
 }
