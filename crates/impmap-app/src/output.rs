@@ -61,7 +61,9 @@ pub fn install_signal_cleanup() {
                 };
             }
         }
-        eprintln!("interrupted: no output was written");
+        eprintln!(
+            "interrupted: the outputs in progress were not written (files already complete, such as a sweep's kept partial results, are left as they are)"
+        );
         std::process::exit(130);
     });
 }

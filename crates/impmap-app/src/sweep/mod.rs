@@ -163,7 +163,15 @@ impl Job for Sweep {
 }
 
 /// The fixed output files of `sweep` (figures and the report aside).
-pub const OUTPUTS: &[&str] = &[table::CSV_FILE, "summary.json", SWEEP_FILE, table::PARTIAL_FILE];
+/// `sweep.parquet` is listed whether or not this build writes it (feature `parquet`), so no
+/// build overwrites an input file of that name.
+pub const OUTPUTS: &[&str] = &[
+    table::CSV_FILE,
+    "summary.json",
+    SWEEP_FILE,
+    table::PARTIAL_FILE,
+    "sweep.parquet",
+];
 /// The copy of the sweep file in the output folder.
 pub const SWEEP_FILE: &str = "sweep.toml";
 /// Seconds between two checkpoints of the partial results during a run.

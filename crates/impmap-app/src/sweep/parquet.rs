@@ -129,6 +129,12 @@ mod tests {
     /// A planar sweep with failing models (empty and non-empty failure columns): the Parquet
     /// file read back equals `sweep.csv` cell for cell, with the column types of [`kind`].
     #[test]
+    fn parquet_is_guarded_like_the_other_outputs() {
+        // The output folder may not hold an input of this name (`refuse_overwriting_inputs`).
+        assert!(crate::sweep::OUTPUTS.contains(&PARQUET_FILE));
+    }
+
+    #[test]
     fn parquet_equals_the_csv_cell_for_cell() {
         let src = r#"
 [robot]
