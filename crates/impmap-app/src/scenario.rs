@@ -12,8 +12,8 @@
 use crate::error::{AppError, AppResult};
 use crate::provenance::LogRecord;
 use crate::toml_util::{
-    core_reason, equilibrium, file_name, finite, gains, methods_named, pair, robot, solver_named, Locator,
-    RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
+    core_reason, equilibrium, file_name, finite, gains, methods_listed, pair, robot, Locator, RawEquilibrium,
+    RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SampledForce};
 use impmap::integrate::Solver;
@@ -229,11 +229,11 @@ struct RawSegment {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawSimulation {
-    solver: Option<Spanned<String>>,
+    solver: Option<Spanned<Solver>>,
     pub(crate) step: Spanned<f64>,
     end_time: Spanned<f64>,
     output_interval: Option<Spanned<f64>>,
-    methods: Option<Spanned<Vec<Spanned<String>>>>,
+    methods: Option<Spanned<Vec<Spanned<Method>>>>,
     singularity_threshold: Option<Spanned<f64>>,
 }
 
@@ -434,7 +434,7 @@ pub(crate) type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
 
 /// The checked `[simulation]` table.
 pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
-    let solver = solver_named(loc, &s.solver, "simulation.solver", Solver::Ode3)?;
+    let solver = s.solver.as_ref().map_or(Solver::Ode3, |s| *s.get_ref());
     let end_time = finite(loc, &s.end_time, "simulation.end_time", "an end time [s] > 0")?;
     if end_time <= 0.0 {
         return Err(loc.err(
@@ -538,7 +538,7 @@ pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<Si
             ),
         ));
     }
-    let methods = methods_named(
+    let methods = methods_listed(
         loc,
         &s.methods,
         "simulation.methods",

@@ -127,7 +127,7 @@ impl Locator<'_> {
         }
         let message = match (message.starts_with("missing field `"), key.as_str()) {
             (true, "equilibrium.unit") => format!("{message}; expected \"deg\" or \"rad\""),
-            _ => message,
+            _ => unknown_variant(&message, &key).unwrap_or(message),
         };
         AppError::Scenario {
             file: self.file.to_string(),
@@ -346,33 +346,33 @@ pub(crate) fn core_reason(e: &impmap::Error) -> String {
     }
 }
 
-/// The solver named at `key`, or `default` when the key is absent.
-pub(crate) fn solver_named(
-    loc: &Locator,
-    name: &Option<Spanned<String>>,
-    key: &str,
-    default: Solver,
-) -> AppResult<Solver> {
-    match name {
-        None => Ok(default),
-        Some(n) => Solver::ALL.into_iter().find(|s| s.name() == n.get_ref()).ok_or_else(|| {
-            loc.err(
-                n.span(),
-                key,
-                format!(
-                    "unknown solver `{}`; valid solvers: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
-                    n.get_ref()
-                ),
-            )
-        }),
-    }
+/// serde's message for a name that is none of an enum's (`unknown variant `x`, expected one
+/// of `a`, `b``) in the words of the other messages, with what each name means where the key
+/// is one of the core's enums whose names are terse (`solver`); `None` for other messages.
+fn unknown_variant(message: &str, key: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown variant `")?;
+    let (given, expected) = rest.split_once("`, expected ")?;
+    let names: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let described: Vec<String> = match key.rsplit('.').next() {
+        Some("solver") => Solver::ALL
+            .iter()
+            .map(|s| format!("\"{}\" ({})", s.name(), s.label()))
+            .collect(),
+        _ => names.iter().map(|n| format!("\"{n}\"")).collect(),
+    };
+    Some(format!(
+        "unknown value `{given}`; valid values: {}",
+        described.join(", ")
+    ))
 }
 
-/// The joint methods listed at `key`, in file order (all of them when the key is absent);
-/// `reference` says in the message how CIC takes part.
-pub(crate) fn methods_named(
+/// The joint methods listed at `key`, in file order (all of them when the key is absent),
+/// each a [`Method`] read by its serde name (an unknown name is a located TOML error); a
+/// method listed twice or an empty list is refused here. `reference` says in the message how
+/// CIC takes part.
+pub(crate) fn methods_listed(
     loc: &Locator,
-    list: &Option<Spanned<Vec<Spanned<String>>>>,
+    list: &Option<Spanned<Vec<Spanned<Method>>>>,
     key: &str,
     reference: &str,
 ) -> AppResult<Vec<Method>> {
@@ -381,24 +381,15 @@ pub(crate) fn methods_named(
     };
     let mut out: Vec<Method> = Vec::new();
     for m in list.get_ref() {
-        let method = Method::ALL
-            .into_iter()
-            .find(|v| v.name() == m.get_ref())
-            .ok_or_else(|| {
-                loc.err(
-                    m.span(),
-                    key,
-                    format!(
-                        "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\" ({reference})",
-                        m.get_ref()
-                    ),
-                )
-            })?;
+        let method = *m.get_ref();
         if out.contains(&method) {
             return Err(loc.err(
                 m.span(),
                 key,
-                format!("method `{}` is listed twice; list each method once", m.get_ref()),
+                format!(
+                    "method `{}` is listed twice; list each method once",
+                    method.name()
+                ),
             ));
         }
         out.push(method);
@@ -407,7 +398,7 @@ pub(crate) fn methods_named(
         return Err(loc.err(
             list.span(),
             key,
-            "is empty; list at least one of \"smm\", \"cct\", \"ldmm\"",
+            format!("is empty; list at least one of \"smm\", \"cct\", \"ldmm\" ({reference})"),
         ));
     }
     Ok(out)

@@ -258,7 +258,12 @@ pub fn solver_named(name: &str) -> Result<Solver, StateError> {
     Solver::ALL.into_iter().find(|s| s.name() == name).ok_or_else(|| {
         StateError::new(
             "solver",
-            format!("unknown solver `{name}`; valid solvers: ode1 (Euler), ode2 (Heun), ode3 (Bogacki–Shampine), ode4 (RK4), ode5 (Dormand–Prince)"),
+            format!(
+                "unknown solver `{name}`; valid solvers: {}",
+                Solver::ALL
+                    .map(|s| format!("{} ({})", s.name(), s.label()))
+                    .join(", ")
+            ),
         )
     })
 }

@@ -142,6 +142,19 @@ impl Solver {
         self.tableau().stages
     }
 
+    /// The method's common name (`"Euler"`, `"Heun"`, `"Bogacki–Shampine"`, `"RK4"`,
+    /// `"Dormand–Prince"`), for messages and reports.
+    #[must_use]
+    pub const fn label(self) -> &'static str {
+        match self {
+            Solver::Ode1 => "Euler",
+            Solver::Ode2 => "Heun",
+            Solver::Ode3 => "Bogacki–Shampine",
+            Solver::Ode4 => "RK4",
+            Solver::Ode5 => "Dormand–Prince",
+        }
+    }
+
     /// Simulink name (`"ode1"` … `"ode5"`).
     #[must_use]
     pub const fn name(self) -> &'static str {

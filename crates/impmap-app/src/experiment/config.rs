@@ -17,9 +17,9 @@
 use super::operator::{HandParams, SensorParams};
 use crate::error::{AppError, AppResult};
 use crate::toml_util::{
-    core_reason, equilibrium, file_name, finite, gains, methods_named, non_negative, pair, pair_with,
-    positive, robot, solver_named, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair,
-    MAX_OUTPUT_ROWS, MAX_STEPS,
+    core_reason, equilibrium, file_name, finite, gains, methods_listed, non_negative, pair, pair_with,
+    positive, robot, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS,
+    MAX_STEPS,
 };
 use impmap::control::{
     Controller, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_SINGULARITY_WARNING,
@@ -226,8 +226,8 @@ struct Raw {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawController {
-    methods: Option<Spanned<Vec<Spanned<String>>>>,
-    solver: Option<Spanned<String>>,
+    methods: Option<Spanned<Vec<Spanned<Method>>>>,
+    solver: Option<Spanned<Solver>>,
     substeps: Option<Spanned<i64>>,
     singularity_threshold: Option<Spanned<f64>>,
     singularity_warning: Option<Spanned<f64>>,
@@ -256,10 +256,10 @@ struct RawLimits {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlant {
-    kind: Spanned<String>,
+    kind: Spanned<PlantKind>,
     plant_step: Spanned<f64>,
     control_period: Spanned<f64>,
-    solver: Option<Spanned<String>>,
+    solver: Option<Spanned<Solver>>,
     link_masses: Option<SPair>,
     com_distances: Option<SPair>,
     link_inertias: Option<SPair>,
@@ -274,7 +274,7 @@ struct RawPlant {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPosition {
-    law: Spanned<String>,
+    law: Spanned<PositionLaw>,
     natural_frequency: SPair,
     damping_ratio: SPair,
     model_mass_scale: Option<Spanned<f64>>,
@@ -631,17 +631,17 @@ fn build_controller(
 /// [`impmap::control::MAX_SUBSTEPS`]); every error names `controller.<key>`.
 pub(crate) fn controller_cycle(
     loc: &Locator,
-    methods: &Option<Spanned<Vec<Spanned<String>>>>,
-    solver: &Option<Spanned<String>>,
+    methods: &Option<Spanned<Vec<Spanned<Method>>>>,
+    solver: &Option<Spanned<Solver>>,
     substeps: &Option<Spanned<i64>>,
 ) -> AppResult<(Vec<Method>, Solver, usize)> {
-    let methods = methods_named(
+    let methods = methods_listed(
         loc,
         methods,
         "controller.methods",
         "each run is compared with its own CIC twin",
     )?;
-    let solver = solver_named(loc, solver, "controller.solver", Solver::Ode3)?;
+    let solver = solver.as_ref().map_or(Solver::Ode3, |s| *s.get_ref());
     let substeps = match substeps {
         None => 1,
         Some(s) => {
@@ -662,30 +662,16 @@ pub(crate) fn controller_cycle(
 
 /// The `[plant]` keys of its kind and timing, which the planar and the URDF experiment share.
 pub(crate) struct PlantKeys<'a> {
-    pub(crate) kind: &'a Spanned<String>,
+    pub(crate) kind: &'a Spanned<PlantKind>,
     pub(crate) plant_step: &'a Spanned<f64>,
     pub(crate) control_period: &'a Spanned<f64>,
-    pub(crate) solver: &'a Option<Spanned<String>>,
+    pub(crate) solver: &'a Option<Spanned<Solver>>,
 }
 
 /// The plant's kind, its timing and the plant steps per control period, validated; every error
-/// names `plant.<key>`. `dynamic` says what the dynamic plant is, for the unknown-kind message.
-pub(crate) fn plant_timing(
-    loc: &Locator,
-    p: &PlantKeys,
-    dynamic: &str,
-) -> AppResult<(PlantKind, SimTiming, usize)> {
-    let kind = match p.kind.get_ref().as_str() {
-        "dynamic" => PlantKind::Dynamic,
-        "ideal" => PlantKind::Ideal,
-        other => {
-            return Err(loc.err(
-                p.kind.span(),
-                "plant.kind",
-                format!("unknown plant `{other}`; valid kinds: \"dynamic\" ({dynamic}), \"ideal\" (follows the command exactly)"),
-            ))
-        }
-    };
+/// names `plant.<key>`.
+pub(crate) fn plant_timing(loc: &Locator, p: &PlantKeys) -> AppResult<(PlantKind, SimTiming, usize)> {
+    let kind = *p.kind.get_ref();
     let plant_step = positive(
         loc,
         p.plant_step,
@@ -698,7 +684,7 @@ pub(crate) fn plant_timing(
         "plant.control_period",
         "a control period [s] > 0",
     )?;
-    let solver = solver_named(loc, p.solver, "plant.solver", Solver::Ode4)?;
+    let solver = p.solver.as_ref().map_or(Solver::Ode4, |s| *s.get_ref());
     let timing = SimTiming {
         plant_step,
         control_period,
@@ -725,7 +711,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
             control_period: &p.control_period,
             solver: &p.solver,
         },
-        "rigid-body arm under its position controller",
     )?;
 
     let mut params = PlantParams::fum_scara();
@@ -827,18 +812,7 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
     })?;
 
     let pc = &p.position_controller;
-    let law = match pc.law.get_ref().as_str() {
-        "computed_torque" => PositionLaw::ComputedTorque,
-        "pd_feedforward" => PositionLaw::PdFeedforward,
-        "pd" => PositionLaw::Pd,
-        other => {
-            return Err(loc.err(
-                pc.law.span(),
-                "plant.position_controller.law",
-                format!("unknown law `{other}`; valid laws: \"computed_torque\", \"pd_feedforward\", \"pd\""),
-            ))
-        }
-    };
+    let law = *pc.law.get_ref();
     let gains = PositionGains {
         natural_frequency: pair_with(
             loc,

@@ -30,7 +30,7 @@ use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};
 use std::path::Path;
 use std::time::Instant;
-use summary::{law_name, plant_name, RunStats};
+use summary::RunStats;
 
 /// Every run's `[M, D, K]` (row-major; the order of every output) at every sample; empty for
 /// a CIC-mode run.
@@ -136,8 +136,8 @@ pub fn summary_table(
         runs.len(),
         exp.end_time,
         p.timing.control_period,
-        plant_name(p.kind),
-        law_name(p.position.law),
+        p.kind.name(),
+        p.position.law.name(),
         p.position.gains.natural_frequency,
         p.timing.plant_step,
     );

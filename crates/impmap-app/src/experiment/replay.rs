@@ -16,7 +16,7 @@
 use super::config::Experiment;
 use super::config::MAX_CYCLES;
 use super::run::{mode_label, run_mode, run_mode_streamed, ForceSource, RunSeries};
-use super::summary::{experiment_input, model_step, plant_name, stats, RunStats, StatsFold};
+use super::summary::{experiment_input, model_step, stats, RunStats, StatsFold};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
 use crate::output::{write_atomic, Staged};
@@ -409,7 +409,7 @@ pub fn build_summary(exp: &Experiment, r: &Replay, log: &Log, total: f64) -> Rep
         log: log.file.clone(),
         experiment: exp.name.clone(),
         method: label.clone(),
-        plant: plant_name(exp.plant.kind).to_string(),
+        plant: exp.plant.kind.name().to_string(),
         solver: exp.controller.solver.name().to_string(),
         step: model_step(exp),
         control_period: exp.control_period(),
@@ -437,7 +437,7 @@ pub fn summary_table(exp: &Experiment, r: &Replay, log_file: &str) -> String {
         exp.control_period(),
         r.t0,
         mode_label(r.series.mode),
-        plant_name(exp.plant.kind),
+        exp.plant.kind.name(),
     );
     let rows = vec![
         error_header(&[], &["limited"]),

@@ -4,7 +4,7 @@
 
 use super::config::Experiment;
 use super::run::RunSeries;
-use super::summary::{law_name, plant_name, ExperimentSummary};
+use super::summary::ExperimentSummary;
 use crate::error::AppResult;
 use crate::output::write_atomic;
 use crate::plots::Figure;
@@ -88,8 +88,8 @@ fn render(
         short(g.stiffness[(1, 1)]),
         short(u[0]),
         short(u[1]),
-        plant_name(p.kind),
-        law_name(p.position.law),
+        p.kind.name(),
+        p.position.law.name(),
         short(p.position.gains.natural_frequency[0]),
         short(p.position.gains.natural_frequency[1]),
         short(p.position.gains.damping_ratio[0]),

@@ -13,7 +13,6 @@ use super::run::{mode_label, RunSeries};
 use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::summary::{GainsSummary, TimingSummary};
-use impmap::plant::{PlantKind, PositionLaw};
 use impmap::robot::TaskPose;
 use impmap::Vector;
 use serde::Serialize;
@@ -188,25 +187,6 @@ impl StatsFold {
     }
 }
 
-/// Name of a position law as in experiment files.
-#[must_use]
-pub fn law_name(law: PositionLaw) -> &'static str {
-    match law {
-        PositionLaw::ComputedTorque => "computed_torque",
-        PositionLaw::PdFeedforward => "pd_feedforward",
-        PositionLaw::Pd => "pd",
-    }
-}
-
-/// Name of a plant kind as in experiment files.
-#[must_use]
-pub fn plant_name(kind: PlantKind) -> &'static str {
-    match kind {
-        PlantKind::Dynamic => "dynamic",
-        PlantKind::Ideal => "ideal",
-    }
-}
-
 /// The `plant` entry of an experiment's summary.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlantSummary {
@@ -301,8 +281,8 @@ pub fn build(
         equilibrium_deg: [exp.equilibrium[0].to_degrees(), exp.equilibrium[1].to_degrees()],
         gains: GainsSummary::of(exp.gains.impedance()),
         plant: PlantSummary {
-            kind: plant_name(p.kind).to_string(),
-            position_law: law_name(p.position.law).to_string(),
+            kind: p.kind.name().to_string(),
+            position_law: p.position.law.name().to_string(),
             natural_frequency: p.position.gains.natural_frequency,
             damping_ratio: p.position.gains.damping_ratio,
             plant_step: p.timing.plant_step,

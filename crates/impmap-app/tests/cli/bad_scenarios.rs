@@ -190,7 +190,7 @@ const CASES: &[Case] = &[
         to: "solver = \"ode45\"",
         at: None,
         key: "simulation.solver",
-        says: "ode5",
+        says: "unknown value `ode45`; valid values: \"ode1\" (Euler), \"ode2\" (Heun), \"ode3\" (Bogacki–Shampine), \"ode4\" (RK4), \"ode5\" (Dormand–Prince)",
     },
     Case {
         what: "unknown top-level key",

@@ -98,7 +98,19 @@ fn other_invalid_values_and_unknown_keys() {
         "law =",
         "law = \"pid\"",
         "plant.position_controller.law",
-        "unknown law",
+        "unknown value `pid`; valid values: \"computed_torque\", \"pd_feedforward\", \"pd\"",
+    );
+    rejects(
+        "kind = \"dynamic\"",
+        "kind = \"rigid\"",
+        "plant.kind",
+        "unknown value `rigid`; valid values: \"dynamic\", \"ideal\"",
+    );
+    rejects(
+        "solver = \"ode4\"",
+        "solver = \"rk45\"",
+        "plant.solver",
+        "unknown value `rk45`; valid values: \"ode1\" (Euler)",
     );
     rejects(
         "stiffness = 300.0",
@@ -140,7 +152,7 @@ fn other_invalid_values_and_unknown_keys() {
         "methods =",
         "methods = [\"ldmm\", \"xyz\"]",
         "controller.methods",
-        "unknown method",
+        "unknown value `xyz`; valid values: \"smm\", \"cct\", \"ldmm\"",
     );
 }
 

@@ -63,6 +63,26 @@ pub enum PositionLaw {
     Pd,
 }
 
+impl PositionLaw {
+    /// Every law, the default first.
+    pub const ALL: [PositionLaw; 3] = [
+        PositionLaw::ComputedTorque,
+        PositionLaw::PdFeedforward,
+        PositionLaw::Pd,
+    ];
+
+    /// The name in experiment files and summaries (`"computed_torque"`, `"pd_feedforward"`,
+    /// `"pd"`); serde reads and writes the same.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            PositionLaw::ComputedTorque => "computed_torque",
+            PositionLaw::PdFeedforward => "pd_feedforward",
+            PositionLaw::Pd => "pd",
+        }
+    }
+}
+
 /// Gains of the joint position controller, per joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

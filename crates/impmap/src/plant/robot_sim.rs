@@ -173,6 +173,21 @@ pub enum PlantKind {
     Ideal,
 }
 
+impl PlantKind {
+    /// Both kinds, the default first.
+    pub const ALL: [PlantKind; 2] = [PlantKind::Dynamic, PlantKind::Ideal];
+
+    /// The name in experiment files and summaries (`"dynamic"`, `"ideal"`); serde reads and
+    /// writes the same.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            PlantKind::Dynamic => "dynamic",
+            PlantKind::Ideal => "ideal",
+        }
+    }
+}
+
 /// Everything a [`RobotSim`] needs, as plain (serialisable) data. The position controller's
 /// model is the plant's own parameters (a perfect model); use [`RobotSim::new`] with a
 /// separately built [`PositionController`] to study model error.

@@ -263,8 +263,8 @@ struct Raw {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawController {
-    methods: Option<Spanned<Vec<Spanned<String>>>>,
-    solver: Option<Spanned<String>>,
+    methods: Option<Spanned<Vec<Spanned<Method>>>>,
+    solver: Option<Spanned<Solver>>,
     substeps: Option<Spanned<i64>>,
     singularity_threshold: Option<Spanned<f64>>,
     singularity_warning: Option<Spanned<f64>>,
@@ -296,10 +296,10 @@ struct RawLimits {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPlant {
-    kind: Spanned<String>,
+    kind: Spanned<PlantKind>,
     plant_step: Spanned<f64>,
     control_period: Spanned<f64>,
-    solver: Option<Spanned<String>>,
+    solver: Option<Spanned<Solver>>,
     coulomb_smoothing: Option<Spanned<f64>>,
     viscous_friction: Option<JointTable>,
     coulomb_friction: Option<JointTable>,
@@ -902,7 +902,6 @@ fn build_plant(
             control_period: &p.control_period,
             solver: &p.solver,
         },
-        "rigid-body arm from the URDF under its position controller",
     )?;
     let n = names.len();
     let mut drives = vec![ChainDrive::default(); n];
