@@ -387,7 +387,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
             m_theta += ns.projected_mass(&p);
             out.nullspace_term = Some(p * (ns.damping() * (p * qd) + ns.stiffness() * (p * (q - self.q0))));
         }
-        out.mass = MassSolve::new(m_theta);
+        out.mass = MassSolve::Assembled(MassFactor::new(m_theta));
     }
 }
 
@@ -396,14 +396,8 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
 /// orthonormal form that never forms `M_θ` ([`MassSolve::Orthonormal`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum MassSolve<const N: usize, const M: usize> {
-    /// The lower Cholesky factor `L` of `M_θ = L Lᵀ`.
-    Cholesky(Matrix<N, N>),
-    /// `M_θ⁻¹`.
-    Inverse(Matrix<N, N>),
-    /// `M_θ` is singular.
-    Singular,
-    /// The 2×2 `M_θ` itself, solved in closed form.
-    TwoByTwo(Matrix<N, N>),
+    /// `M_θ` assembled (`N×N`) and factored.
+    Assembled(MassFactor<N>),
     /// `J = L Y` with `L Lᵀ = J Jᵀ` (lower triangular, `M×M`) and `Y = L⁻¹J` (`M×N`, rows
     /// orthonormal), the task mass's inverse `M_x⁻¹`, and `1/m` of a scalar null-space mass
     /// `M_n = m I` (0 for a square arm, which has no null space). Then
@@ -419,27 +413,41 @@ pub(crate) enum MassSolve<const N: usize, const M: usize> {
     },
 }
 
-impl<const N: usize, const M: usize> MassSolve<N, M> {
+/// An assembled joint-space mass `M_θ` (`N×N`), ready to solve `M_θ θ̈ = τ`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum MassFactor<const N: usize> {
+    /// The lower Cholesky factor `L` of `M_θ = L Lᵀ`.
+    Cholesky(Matrix<N, N>),
+    /// `M_θ⁻¹`.
+    Inverse(Matrix<N, N>),
+    /// `M_θ` is singular.
+    Singular,
+    /// The 2×2 `M_θ` itself, solved in closed form.
+    TwoByTwo(Matrix<N, N>),
+}
+
+impl<const N: usize> MassFactor<N> {
     #[inline(always)]
     fn new(m_theta: Matrix<N, N>) -> Self {
         if N == 2 {
-            return MassSolve::TwoByTwo(m_theta);
+            return MassFactor::TwoByTwo(m_theta);
         }
         match m_theta.cholesky() {
-            Some(c) => MassSolve::Cholesky(c.unpack()),
+            Some(c) => MassFactor::Cholesky(c.unpack()),
             None => m_theta
                 .try_inverse()
-                .map_or(MassSolve::Singular, MassSolve::Inverse),
+                .map_or(MassFactor::Singular, MassFactor::Inverse),
         }
     }
 
+    /// `M_θ⁻¹ τ`, or `None` when `M_θ` is singular.
     #[inline(always)]
     fn solve(&self, tau: &Vector<N>) -> Option<Vector<N>> {
         match self {
-            MassSolve::TwoByTwo(m) => solve_mass(m, tau),
-            MassSolve::Cholesky(l) => Some(nalgebra::linalg::Cholesky::pack_dirty(*l).solve(tau)),
-            MassSolve::Inverse(inv) => Some(inv * tau),
-            MassSolve::Singular | MassSolve::Orthonormal { .. } => None,
+            MassFactor::TwoByTwo(m) => solve_mass(m, tau),
+            MassFactor::Cholesky(l) => Some(nalgebra::linalg::Cholesky::pack_dirty(*l).solve(tau)),
+            MassFactor::Inverse(inv) => Some(inv * tau),
+            MassFactor::Singular => None,
         }
     }
 }
@@ -465,7 +473,7 @@ impl<const N: usize, const M: usize> Default for Prepared<N, M> {
             damping_term: Vector::zeros(),
             method_term: Vector::zeros(),
             nullspace_term: None,
-            mass: MassSolve::Singular,
+            mass: MassSolve::Assembled(MassFactor::Singular),
             error: None,
         }
     }
@@ -515,7 +523,7 @@ impl<const N: usize, const M: usize> Prepared<N, M> {
                 }
                 qdd
             }
-            mass => {
+            MassSolve::Assembled(mass) => {
                 let mut tau = self.j.tr_mul(&w);
                 if let Some(e) = extra {
                     tau -= e;
