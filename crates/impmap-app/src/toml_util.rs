@@ -83,11 +83,9 @@ impl Locator<'_> {
 
     /// An error about a whole table (`[force]`): located at its header, else line 1.
     pub(crate) fn table_err(&self, table: &str, message: impl Into<String>) -> AppError {
-        let line = self
-            .src
-            .lines()
-            .position(|l| header_of(l).is_some_and(|h| h == table))
-            .map_or(1, |i| i + 1);
+        let line = Layout::of(self.src)
+            .and_then(|l| l.header_start(table))
+            .map_or(1, |at| self.line(at));
         AppError::Scenario {
             file: self.file.to_string(),
             line,
@@ -96,11 +94,16 @@ impl Locator<'_> {
         }
     }
 
-    /// A TOML syntax or shape error (unknown key, wrong type, missing key).
+    /// A TOML syntax or shape error (unknown key, wrong type, missing key), under the dotted
+    /// key the parser's spans put its position in ([`Layout`]).
     pub(crate) fn toml_error(&self, e: &toml::de::Error) -> AppError {
         let message = e.message().trim().replace('\n', "; ");
+        let layout = Layout::of(self.src);
         let (line, mut key) = match e.span() {
-            Some(span) => (self.line(span.start), self.key_at(span.start)),
+            Some(span) => (
+                self.line(span.start),
+                layout.as_ref().map_or_else(String::new, |l| l.key_at(span.start)),
+            ),
             None => (1, String::new()),
         };
         // Name the offending key itself for unknown and missing fields.
@@ -108,10 +111,13 @@ impl Locator<'_> {
             if let Some(rest) = message.strip_prefix(prefix) {
                 if let Some(field) = rest.split('`').next() {
                     let at = e.span().map_or(0, |s| s.start);
-                    key = match self.unknown_header(at, field, prefix) {
+                    let header = (prefix == "unknown field `")
+                        .then(|| layout.as_ref().and_then(|l| l.header_through(at, field)))
+                        .flatten();
+                    key = match header {
                         Some(header) => header,
                         None => {
-                            let table = self.table_at(at);
+                            let table = layout.as_ref().map_or_else(String::new, |l| l.table_at(at));
                             if table.is_empty() {
                                 field.to_string()
                             } else {
@@ -136,90 +142,152 @@ impl Locator<'_> {
             message,
         }
     }
+}
 
-    /// For an unknown `field` reported on a table header (`[bogus]`, `[gains.extra]`,
-    /// `[[bogus]]`): the header's dotted name up to and including that field (`bogus`,
-    /// `gains.extra`), which already is the full key. `None` for other errors.
-    fn unknown_header(&self, at: usize, field: &str, prefix: &str) -> Option<String> {
-        if prefix != "unknown field `" {
-            return None;
+/// Where the table headers and the key–value pairs of a TOML text are, from the parser's own
+/// spans (`toml_edit`): what turns a byte offset of an error into the dotted key a user reads
+/// (`force.segments[1].duration`), whatever the spacing, quoting, comments or multi-line
+/// values of the file.
+pub(crate) struct Layout {
+    /// Headers (`[a.b]`, `[[a.b]]`), in file order.
+    headers: Vec<Header>,
+    /// Key–value pairs, in file order.
+    entries: Vec<Entry>,
+}
+
+struct Header {
+    /// The header's line (from its `[` to the line's end).
+    span: Range<usize>,
+    /// The table's path with array indices (`force.segments[1]`).
+    path: String,
+    /// Its key names without indices (`["force", "segments"]`).
+    names: Vec<String>,
+}
+
+struct Entry {
+    /// From the key's first byte to the value's last.
+    span: Range<usize>,
+    /// The full dotted key (`simulation.step`, `force.segments[1].duration`).
+    key: String,
+}
+
+impl Layout {
+    /// The layout of `src`; `None` when it is not valid TOML (the parser's own error then
+    /// says where).
+    pub(crate) fn of(src: &str) -> Option<Self> {
+        let doc = toml_edit::ImDocument::parse(src).ok()?;
+        let mut layout = Layout {
+            headers: Vec::new(),
+            entries: Vec::new(),
+        };
+        layout.walk(doc.as_table(), "", &[]);
+        // A table's span runs over its body; its header is the first line of it.
+        for h in &mut layout.headers {
+            let line_end = src[h.span.start..]
+                .find('\n')
+                .map_or(src.len(), |n| h.span.start + n);
+            h.span = h.span.start..line_end;
         }
-        let header = header_of(self.src.lines().nth(self.line(at) - 1)?)?;
-        let parts: Vec<&str> = header.split('.').map(|p| p.trim_matches(['"', '\''])).collect();
-        let n = parts.iter().rposition(|p| *p == field)?;
-        Some(parts[..=n].join("."))
+        layout.headers.sort_by_key(|h| h.span.start);
+        layout.entries.sort_by_key(|e| e.span.start);
+        Some(layout)
     }
 
-    /// The dotted table path in force at byte offset `at` (`force.segments[1]`), or `""` at
-    /// the top level. When `at` is on a header line, that header's table.
-    fn table_at(&self, at: usize) -> String {
-        let line = self.line(at);
-        let mut table = String::new();
-        let mut counts: Vec<(String, usize)> = Vec::new();
-        for l in self.src.lines().take(line) {
-            if let Some(h) = header_of(l) {
-                if l.trim_start().starts_with("[[") {
-                    let n = match counts.iter_mut().find(|(name, _)| *name == h) {
-                        Some((_, n)) => {
-                            *n += 1;
-                            *n
-                        }
-                        None => {
-                            counts.push((h.clone(), 0));
-                            0
-                        }
-                    };
-                    table = format!("{h}[{n}]");
-                } else {
-                    table = h;
+    fn walk(&mut self, table: &toml_edit::Table, path: &str, names: &[String]) {
+        let join = |k: &str| {
+            if path.is_empty() {
+                k.to_string()
+            } else {
+                format!("{path}.{k}")
+            }
+        };
+        for (k, item) in table.iter() {
+            let mut child_names = names.to_vec();
+            child_names.push(k.to_string());
+            match item {
+                toml_edit::Item::Value(v) => {
+                    let start = table.key(k).and_then(toml_edit::Key::span);
+                    if let (Some(start), Some(end)) = (start, v.span()) {
+                        self.entries.push(Entry {
+                            span: start.start..end.end,
+                            key: join(k),
+                        });
+                    }
                 }
+                toml_edit::Item::Table(t) => {
+                    let child = join(k);
+                    if let Some(span) = t.span() {
+                        self.headers.push(Header {
+                            span,
+                            path: child.clone(),
+                            names: child_names.clone(),
+                        });
+                    }
+                    self.walk(t, &child, &child_names);
+                }
+                toml_edit::Item::ArrayOfTables(a) => {
+                    for (i, t) in a.iter().enumerate() {
+                        let child = format!("{}[{i}]", join(k));
+                        if let Some(span) = t.span() {
+                            self.headers.push(Header {
+                                span,
+                                path: child.clone(),
+                                names: child_names.clone(),
+                            });
+                        }
+                        self.walk(t, &child, &child_names);
+                    }
+                }
+                toml_edit::Item::None => {}
             }
         }
-        table
     }
 
-    /// The dotted key of the value at byte offset `at`: its table plus the key on the nearest
-    /// `key = ...` line at or above it.
-    fn key_at(&self, at: usize) -> String {
-        let table = self.table_at(at);
-        let line = self.line(at);
-        let lines: Vec<&str> = self.src.lines().take(line).collect();
-        for l in lines.iter().rev() {
-            if header_of(l).is_some() {
-                break;
-            }
-            if let Some(k) = key_of(l) {
-                return if table.is_empty() {
-                    k
-                } else {
-                    format!("{table}.{k}")
-                };
-            }
+    /// The last header at or before byte `at`: the table whose body holds `at`.
+    fn header_at(&self, at: usize) -> Option<&Header> {
+        self.headers.iter().take_while(|h| h.span.start <= at).last()
+    }
+
+    /// The dotted path of the table in force at byte `at` (`force.segments[1]`), `""` at the
+    /// top level; on a header, that header's table.
+    pub(crate) fn table_at(&self, at: usize) -> String {
+        self.header_at(at).map_or_else(String::new, |h| h.path.clone())
+    }
+
+    /// The dotted key of the value at byte `at`: the key–value pair that holds it, else the
+    /// nearest one above it in the same table, else the table itself.
+    pub(crate) fn key_at(&self, at: usize) -> String {
+        let table_start = self.header_at(at).map_or(0, |h| h.span.end);
+        if let Some(h) = self.header_at(at).filter(|h| h.span.contains(&at)) {
+            return h.path.clone();
         }
-        table
+        self.entries
+            .iter()
+            .rfind(|e| e.span.start >= table_start && e.span.start <= at)
+            .map_or_else(|| self.table_at(at), |e| e.key.clone())
     }
-}
 
-/// The table name of a header line `[a.b]` or `[[a.b]]`.
-pub(crate) fn header_of(line: &str) -> Option<String> {
-    let t = line.trim();
-    if !t.starts_with('[') {
-        return None;
+    /// For a header at byte `at` that names `field` (an unknown table, `[bogus]`,
+    /// `[gains.extra]`, `[[bogus]]`): the header's dotted names through that field, which is
+    /// the full key. `None` when `at` is on no header or the header has no such name.
+    fn header_through(&self, at: usize, field: &str) -> Option<String> {
+        let h = self.headers.iter().find(|h| h.span.contains(&at))?;
+        let n = h.names.iter().rposition(|p| p == field)?;
+        Some(h.names[..=n].join("."))
     }
-    let inner = t.trim_start_matches('[');
-    let end = inner.find(']')?;
-    Some(inner[..end].trim().replace(' ', ""))
-}
 
-/// The key of a line `key = value` (bare or dotted keys).
-fn key_of(line: &str) -> Option<String> {
-    let t = line.trim_start();
-    let eq = t.find('=')?;
-    let k = t[..eq].trim();
-    let ok = !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\''));
-    ok.then(|| k.replace(['"', '\''], ""))
+    /// The first byte of the header of `table` (a path as [`Layout::table_at`] gives it).
+    pub(crate) fn header_start(&self, table: &str) -> Option<usize> {
+        self.headers
+            .iter()
+            .find(|h| h.path == table)
+            .map(|h| h.span.start)
+    }
+
+    /// Each header's byte span and key names, in file order.
+    pub(crate) fn headers(&self) -> impl Iterator<Item = (Range<usize>, &[String])> {
+        self.headers.iter().map(|h| (h.span.clone(), h.names.as_slice()))
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -619,4 +687,112 @@ pub(crate) fn gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>>
         }
         other => loc.table_err("gains", other.to_string()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = r#"name = "x"   # top level
+[ simulation ]
+step = 1e-4
+methods = [
+  "smm",
+  "ldmm",   # a comment with [brackets] = 3
+]
+note = """
+[not.a.header]
+fake = 1
+"""
+"quoted key" = 2
+gains.mass = 1.0
+
+[[force.segments]]
+duration = 1.0
+
+[[force.segments]]
+start = 0.5
+duration = 2.0
+"#;
+
+    fn at(needle: &str) -> usize {
+        TEXT.find(needle)
+            .unwrap_or_else(|| panic!("{needle} not in the text"))
+    }
+
+    #[test]
+    fn keys_follow_the_parser_not_the_lines() {
+        let l = Layout::of(TEXT).unwrap();
+        assert_eq!(l.key_at(at("\"x\"")), "name");
+        assert_eq!(l.key_at(at("1e-4")), "simulation.step");
+        // Inside a multi-line array, on the line of a later element, past a comment.
+        assert_eq!(l.key_at(at("\"ldmm\"")), "simulation.methods");
+        // A multi-line string holding what looks like a header and a key is one value.
+        assert_eq!(l.key_at(at("fake = 1")), "simulation.note");
+        assert_eq!(l.table_at(at("fake = 1")), "simulation");
+        assert_eq!(l.key_at(at("= 2")), "simulation.quoted key");
+        assert_eq!(l.key_at(at("1.0\n\n")), "simulation.gains.mass");
+        // Arrays of tables are counted.
+        assert_eq!(l.key_at(at("duration = 1.0")), "force.segments[0].duration");
+        assert_eq!(l.key_at(at("2.0")), "force.segments[1].duration");
+        assert_eq!(l.table_at(at("start = 0.5")), "force.segments[1]");
+        // On a header: the header's table; a spaced header is found by its name.
+        assert_eq!(l.key_at(at("[ simulation ]") + 3), "simulation");
+        assert_eq!(l.header_start("simulation"), Some(at("[ simulation ]")));
+        assert_eq!(
+            l.header_start("force.segments[1]"),
+            Some(at("[[force.segments]]\nstart"))
+        );
+        assert_eq!(l.header_start("nowhere"), None);
+    }
+
+    #[test]
+    fn an_unknown_table_is_named_through_its_field() {
+        let text = "[gains]\nmass = 1\n[gains.extra.deep]\nx = 1\n";
+        let l = Layout::of(text).unwrap();
+        let h = text.find("[gains.extra").unwrap();
+        assert_eq!(l.header_through(h + 1, "extra").as_deref(), Some("gains.extra"));
+        assert_eq!(l.header_through(h + 1, "gains").as_deref(), Some("gains"));
+        assert_eq!(l.header_through(h + 1, "other"), None);
+        assert_eq!(l.header_through(text.find("x = 1").unwrap(), "extra"), None);
+    }
+
+    #[test]
+    fn invalid_toml_has_no_layout() {
+        assert!(Layout::of("[a\nb = ").is_none());
+    }
+
+    #[test]
+    fn a_type_error_is_located_at_its_key() {
+        #[derive(Debug, Deserialize)]
+        #[allow(dead_code)]
+        struct Sim {
+            step: f64,
+            methods: Vec<Method>,
+        }
+        #[derive(Debug, Deserialize)]
+        #[allow(dead_code)]
+        struct Doc {
+            simulation: Sim,
+        }
+        let text = "[simulation]\nstep = 1e-4\nmethods = [\n  \"smm\",\n  \"lddm\",\n]\n";
+        let e = toml::from_str::<Doc>(text).unwrap_err();
+        let loc = Locator {
+            src: text,
+            file: "f.toml",
+        };
+        match loc.toml_error(&e) {
+            AppError::Scenario {
+                line, key, message, ..
+            } => {
+                assert_eq!(line, 5);
+                assert_eq!(key, "simulation.methods");
+                assert_eq!(
+                    message,
+                    "unknown value `lddm`; valid values: \"smm\", \"cct\", \"ldmm\""
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 }

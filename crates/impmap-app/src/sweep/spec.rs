@@ -21,7 +21,7 @@
 
 use crate::error::{AppError, AppResult};
 use crate::scenario::{Scenario, ScenarioForce};
-use crate::toml_util::{header_of, Locator};
+use crate::toml_util::{Layout, Locator};
 use impmap::control::ik::Elbow;
 use impmap::force::{ForceProfile, ForceSegment};
 use impmap::robot::SerialChain;
@@ -184,14 +184,26 @@ pub struct Sweep {
 }
 
 /// The text `src` with every line of the `[sweep]` tables (`[sweep]`, `[sweep.*]`,
-/// `[[sweep.*]]`) replaced by an empty line, so the rest keeps its line numbers.
+/// `[[sweep.*]]`) replaced by an empty line, so the rest keeps its line numbers. The tables are
+/// found by the parser's spans ([`Layout`]); a text that is not valid TOML is returned as it is,
+/// for the parser to report.
 pub(crate) fn without_sweep_tables(src: &str) -> String {
+    let Some(layout) = Layout::of(src) else {
+        return src.to_string();
+    };
+    let headers: Vec<(usize, bool)> = layout
+        .headers()
+        .map(|(span, names)| (span.start, names.first().is_some_and(|n| n == "sweep")))
+        .collect();
     let mut out = String::with_capacity(src.len());
-    let mut inside = false;
+    let mut at = 0;
     for line in src.split_inclusive('\n') {
-        if let Some(h) = header_of(line).filter(|_| is_header(line)) {
-            inside = h == "sweep" || h.starts_with("sweep.");
-        }
+        let end = at + line.len();
+        let inside = headers
+            .iter()
+            .take_while(|(start, _)| *start < end)
+            .last()
+            .is_some_and(|(_, sweep)| *sweep);
         if inside {
             if line.ends_with('\n') {
                 out.push('\n');
@@ -199,25 +211,9 @@ pub(crate) fn without_sweep_tables(src: &str) -> String {
         } else {
             out.push_str(line);
         }
+        at = end;
     }
     out
-}
-
-/// Whether `line` is a whole table header (`[name]`, `[[a.b]]`, with an optional comment),
-/// not an array value on a line of its own.
-fn is_header(line: &str) -> bool {
-    let t = line.split('#').next().unwrap_or("").trim();
-    let inner = t.trim_start_matches('[').trim_end_matches(']');
-    t.starts_with('[')
-        && t.ends_with(']')
-        && !inner.is_empty()
-        && inner
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | ' ' | '"' | '\''))
-        && inner
-            .chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '"' || c == '\'')
 }
 
 impl Sweep {
