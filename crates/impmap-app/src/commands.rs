@@ -2,7 +2,7 @@
 
 use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::io::output::{write_atomic, Staged};
 use crate::record::rows;
 use crate::scenario::{Scenario, ScenarioForce};
 use crate::{plots, report, run, summary, table};

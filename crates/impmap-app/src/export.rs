@@ -230,7 +230,7 @@ impl<W: std::io::Write> NumericCsv<W> {
 /// # Errors
 /// [`AppError::Io`] naming `path`.
 pub fn write_timeseries_csv(rec: &RunRecord, path: &std::path::Path) -> AppResult<()> {
-    crate::output::write_atomic_with(path, ".csv", |tmp| {
+    crate::io::output::write_atomic_with(path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         let w = timeseries_into(rec, w)?;
         w.into_inner().map(|_| ()).map_err(|e| AppError::Io {
@@ -288,7 +288,7 @@ impl TimeseriesStream {
 
     /// [`TimeseriesStream::create`], keeping at most `limit ≥ 2` samples for the figures.
     fn keeping(path: &std::path::Path, rec: &RunRecord, total: usize, limit: usize) -> AppResult<Self> {
-        let tmp = crate::output::temp_beside(path, ".csv")?;
+        let tmp = crate::io::output::temp_beside(path, ".csv")?;
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp);
         let csv = NumericCsv::new(w, "timeseries.csv", &timeseries_header(rec))?;
         let every = total.saturating_sub(1).div_ceil(limit.max(2) - 1).max(1);
@@ -350,7 +350,7 @@ impl TimeseriesStream {
         };
         if let Some(csv) = self.csv.take() {
             let tmp = csv.finish()?.into_inner().map_err(|e| io(e.into_error()))?;
-            crate::output::persist_temp(tmp, &self.path)?;
+            crate::io::output::persist_temp(tmp, &self.path)?;
         }
         let mut kept = self.kept;
         kept.rows = self.written;

@@ -9,7 +9,7 @@ use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
 use impmap_app::{
-    chain, cli, commands, error, experiment, explore, kinematics, output, scenario, sweep, verdict,
+    chain, cli, commands, error, experiment, explore, io::output, kinematics, scenario, sweep, verdict,
 };
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;

@@ -19,7 +19,7 @@
 pub(crate) mod draw;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, write_atomic_with};
+use crate::io::output::{write_atomic, write_atomic_with};
 use crate::record::{ModelRecord, RunRecord};
 use draw::{Body, FigureData, Line, Marker, Panel, Stroke, Workspace};
 use impmap::mapping::Method;

@@ -3,9 +3,9 @@
 //! are inlined, so nothing else is needed to view it).
 
 use crate::error::{AppError, AppResult};
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
+use crate::io::provenance::Provenance;
 use crate::plots::Figure;
-use crate::provenance::Provenance;
 use crate::record::{FailureRecord, RunRecord};
 use crate::summary::Summary;
 use std::fmt::Write as _;
@@ -442,9 +442,9 @@ fn ordinal(k: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::provenance::InputRecord;
     use crate::plots::tests::synthetic_record;
     use crate::plots::write_figures;
-    use crate::provenance::InputRecord;
     use crate::summary::{CicSummary, GainsSummary, ModelSummary, TimingSummary, WindowSummary};
     use std::collections::BTreeMap;
 
@@ -603,7 +603,7 @@ mod tests {
         assert!(ldmm_row.starts_with("<td>–</td><td>–</td>"), "{ldmm_row}");
         // Setup and provenance in the header; summary.json verbatim.
         assert!(html.contains("M_x = diag(25, 25) kg, D_x = diag(125, 125) N·s/m, K_x = diag(50, 50) N/m; ode3 with h = 0.0001 s"));
-        assert!(html.contains(&format!("impmap {}", crate::provenance::VERSION)));
+        assert!(html.contains(&format!("impmap {}", crate::io::provenance::VERSION)));
         assert!(html.contains("{&quot;models&quot;: {}}"));
         assert!(html.contains("white-space: pre-wrap"));
         // Self-contained: no external references.

@@ -10,8 +10,8 @@
 //! the canonical scenario embedded in the binary ([`Scenario::canonical`]).
 
 use crate::error::{AppError, AppResult};
-use crate::provenance::LogRecord;
-use crate::toml_util::{
+use crate::io::provenance::LogRecord;
+use crate::io::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_listed, pair, robot, Locator, RawEquilibrium,
     RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
@@ -34,7 +34,7 @@ pub const CANONICAL_FILE: &str = "<embedded>/paper-simulation.toml";
 /// Default output interval [s] when a scenario gives none (rounded to a whole number of steps).
 pub const DEFAULT_OUTPUT_INTERVAL: f64 = 0.01;
 
-pub use crate::toml_util::RobotKind;
+pub use crate::io::toml_util::RobotKind;
 
 /// The external force of a scenario, in base-frame task coordinates [N].
 #[derive(Debug, Clone, PartialEq)]
@@ -157,7 +157,7 @@ impl Scenario {
     /// # Errors
     /// [`AppError::Io`] when the file cannot be read; see [`Scenario::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        crate::toml_util::load_named(path, Self::parse, |s| &mut s.name)
+        crate::io::toml_util::load_named(path, Self::parse, |s| &mut s.name)
     }
 
     /// Parses and validates scenario text `src`; `file` labels messages, `base_dir` resolves a

@@ -5,7 +5,7 @@
 //! keyed `SMM`, `CCT`, `LDMM` (and `CIC` in a replay) with the same error keys, and `timing`.
 //! This module holds the simulation's summary and the pieces every summary shares.
 
-use crate::provenance::{InputRecord, Provenance};
+use crate::io::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::run::RunOutcome;
 use crate::scenario::{Scenario, ScenarioForce};

@@ -16,7 +16,7 @@ pub mod scenario;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::io::output::{write_atomic, Staged};
 use crate::plots::Figure;
 use crate::report::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,

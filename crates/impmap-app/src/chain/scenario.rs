@@ -9,9 +9,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::{AppError, AppResult};
-use crate::provenance::LogRecord;
+use crate::io::provenance::LogRecord;
+use crate::io::toml_util::{core_reason, file_name, finite, numbers, Locator};
 use crate::scenario::{build_simulation, pulse_shape, RawSimulation};
-use crate::toml_util::{core_reason, file_name, finite, numbers, Locator};
 use impmap::control::damping_from_ratio;
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;
@@ -224,7 +224,7 @@ impl ChainScenario {
     /// # Errors
     /// [`AppError::Io`] when the file cannot be read; see [`ChainScenario::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        crate::toml_util::load_named(path, Self::parse, |s| &mut s.name)
+        crate::io::toml_util::load_named(path, Self::parse, |s| &mut s.name)
     }
 
     /// Parses and validates scenario text `src`; `file` labels messages, `base_dir` resolves

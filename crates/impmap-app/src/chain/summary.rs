@@ -5,7 +5,7 @@
 
 use super::run::ChainOutcome;
 use super::scenario::{ChainScenario, TaskGains};
-use crate::provenance::{InputRecord, LogRecord, Provenance};
+use crate::io::provenance::{InputRecord, LogRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::summary::{GainsSummary, TimingSummary};
 use serde::Serialize;

@@ -16,7 +16,7 @@
 
 use super::operator::{HandParams, SensorParams};
 use crate::error::{AppError, AppResult};
-use crate::toml_util::{
+use crate::io::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_listed, non_negative, pair, pair_with,
     positive, robot, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS,
     MAX_STEPS,

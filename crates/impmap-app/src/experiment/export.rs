@@ -44,7 +44,7 @@ pub fn write_timeseries_csv(
     stride: usize,
     path: &std::path::Path,
 ) -> AppResult<()> {
-    crate::output::write_atomic_with(path, ".csv", |tmp| {
+    crate::io::output::write_atomic_with(path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         let w = timeseries_into(runs, stride, w)?;
         w.into_inner().map(|_| ()).map_err(|e| AppError::Io {
@@ -153,7 +153,7 @@ impl TimeseriesParts {
     /// # Errors
     /// [`AppError::Io`] naming the output when its temporary file cannot be created.
     pub fn begin_run(&self, mode: impmap::control::Mode) -> AppResult<RunPart> {
-        let tmp = crate::output::temp_beside(&self.path, ".part")?;
+        let tmp = crate::io::output::temp_beside(&self.path, ".part")?;
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp);
         let mut header = Vec::with_capacity(1 + RUN_COLUMNS.len());
         header.push("t".to_string());
@@ -198,7 +198,7 @@ impl TimeseriesParts {
         }
         let empty = ",".repeat(RUN_COLUMNS.len() - 1);
         let path = self.path.clone();
-        crate::output::write_atomic_with(&path, ".csv", |tmp| {
+        crate::io::output::write_atomic_with(&path, ".csv", |tmp| {
             let mut w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
             let mut line = Vec::with_capacity(1024);
             let mut out = Vec::with_capacity(4096);

@@ -24,7 +24,7 @@ pub mod stream;
 pub mod summary;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::io::output::{write_atomic, Staged};
 use crate::table::{render, sci};
 use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};

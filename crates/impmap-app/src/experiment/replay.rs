@@ -19,8 +19,8 @@ use super::run::{mode_label, run_mode, run_mode_streamed, ForceSource, RunSeries
 use super::summary::{experiment_input, model_step, stats, RunStats, StatsFold};
 use super::{error_header, error_row};
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
-use crate::provenance::{LogRecord, Provenance};
+use crate::io::output::{write_atomic, Staged};
+use crate::io::provenance::{LogRecord, Provenance};
 use crate::scenario::read_force_columns;
 use crate::summary::TimingSummary;
 use crate::table::render;
@@ -505,7 +505,7 @@ pub fn command(
     let cycles = replay_cycles(exp, &log)?;
     let path = staged.dir().join("commands.csv");
     let mut r = None;
-    crate::output::write_atomic_with(&path, ".csv", |tmp| {
+    crate::io::output::write_atomic_with(&path, ".csv", |tmp| {
         let w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         let (replay, written) = crate::progress::with_bar(cycles as u64, &log.file, !quiet, |p| {
             replay_streamed(exp, mode, &log, every, w, p)

@@ -6,7 +6,7 @@ use super::config::Experiment;
 use super::run::RunSeries;
 use super::summary::ExperimentSummary;
 use crate::error::AppResult;
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::plots::Figure;
 use crate::report::{
     close_page, escape, figure_nav, num, open_page, provenance_line, read_svgs, sci, short, REPORT_FILE,

@@ -10,7 +10,7 @@
 
 use super::config::Experiment;
 use super::run::{mode_label, RunSeries};
-use crate::provenance::{InputRecord, Provenance};
+use crate::io::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::summary::{GainsSummary, TimingSummary};
 use impmap::robot::TaskPose;

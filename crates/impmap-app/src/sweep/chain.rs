@@ -26,9 +26,9 @@ use super::table::{num, opt, Row};
 use super::Job;
 use crate::chain::scenario::{ChainScenario, TaskGains, TaskKind, WrenchPulse};
 use crate::error::{AppError, AppResult};
+use crate::io::toml_util::Locator;
 use crate::plots::Figure;
 use crate::record::FailureRecord;
-use crate::toml_util::Locator;
 use impmap::control::ik::{DampedLeastSquares, InverseKinematics};
 use impmap::force::{ForceProfile, ForceSegment};
 use impmap::robot::{Chain, JointKind, Pose};
@@ -207,7 +207,7 @@ impl ChainSweep {
     /// # Errors
     /// [`AppError::Io`] when it cannot be read; the located errors of [`ChainSweep::parse_with`].
     pub fn load(path: &Path, allow_unstable: bool) -> AppResult<Self> {
-        crate::toml_util::load_named(
+        crate::io::toml_util::load_named(
             path,
             |src, label, dir| Self::parse_with(src, label, dir, allow_unstable),
             |s| &mut s.name,
@@ -549,7 +549,7 @@ fn unusable<const N: usize>(c: &Chain<N>, q: &Vector<N>) -> Option<String> {
         Ok(_) => None,
         Err(e) => Some(format!(
             "singular for the pose task: {}",
-            crate::toml_util::core_reason(&e)
+            crate::io::toml_util::core_reason(&e)
         )),
     }
 }
@@ -1009,7 +1009,7 @@ fn summary(
     let model_steps: u64 = done.iter().map(|(c, _)| sweep.model_steps(c)).sum();
     let mut v = json!({
         "command": "sweep",
-        "impmap_version": crate::provenance::VERSION,
+        "impmap_version": crate::io::provenance::VERSION,
         "input": {"file": sweep.file, "sha256": sha256, "bytes": sweep.toml.len()},
         "name": sweep.name,
         "description": base.description,

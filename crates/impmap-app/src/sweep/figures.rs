@@ -13,7 +13,7 @@
 use super::run::CellResult;
 use super::spec::{Cell, Pose, PoseGrid, Sweep};
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, write_atomic_with};
+use crate::io::output::{write_atomic, write_atomic_with};
 use crate::plots::{model_color, Figure};
 use impmap::mapping::Method;
 use impmap::robot::SerialChain;

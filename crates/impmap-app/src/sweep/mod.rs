@@ -2,7 +2,7 @@
 //! axes ([`spec`]); every cell runs the full comparison on the summary-only path ([`run`]), in
 //! parallel; the outputs are `sweep.csv` ([`table`]), `summary.json` ([`summary`]), the
 //! figures ([`figures`]) and `report.html` ([`report`]), staged and moved into the output
-//! folder together, with its manifest and lock ([`crate::output::Staged`]).
+//! folder together, with its manifest and lock ([`crate::io::output::Staged`]).
 //!
 //! - Deterministic: results are kept by cell index, every output is a function of them and of
 //!   the sweep file only (no dates, durations or thread counts), so the outputs are
@@ -30,9 +30,9 @@ pub mod summary;
 pub mod table;
 
 use crate::error::{AppError, AppResult};
-use crate::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
+use crate::io::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
+use crate::io::provenance::sha256_hex;
 use crate::plots::Figure;
-use crate::provenance::sha256_hex;
 use run::CellResult;
 use spec::{Cell, Sweep};
 use std::path::{Path, PathBuf};
@@ -289,7 +289,7 @@ fn print_summary(v: &serde_json::Value) {
 /// # Errors
 /// [`AppError::Io`] when it cannot be read; the located errors of [`Sweep::parse`].
 pub fn load(path: &Path, allow_unstable: bool) -> AppResult<Sweep> {
-    crate::toml_util::load_named(
+    crate::io::toml_util::load_named(
         path,
         |src, label, dir| Sweep::parse_with(src, label, dir, allow_unstable),
         |s| &mut s.name,

@@ -4,7 +4,7 @@
 
 use super::figures::length_label;
 use crate::error::AppResult;
-use crate::output::write_atomic;
+use crate::io::output::write_atomic;
 use crate::plots::Figure;
 use crate::report::{close_page, escape, figure_nav, open_page, read_svgs, sci, REPORT_FILE};
 use serde_json::Value;

@@ -20,8 +20,8 @@
 //! and step (the last varies fastest); [`Sweep::cells`] numbers the runnable ones from 0.
 
 use crate::error::{AppError, AppResult};
+use crate::io::toml_util::{Layout, Locator};
 use crate::scenario::{Scenario, ScenarioForce};
-use crate::toml_util::{Layout, Locator};
 use impmap::control::ik::Elbow;
 use impmap::force::{ForceProfile, ForceSegment};
 use impmap::robot::SerialChain;
@@ -222,7 +222,7 @@ impl Sweep {
     /// # Errors
     /// [`AppError::Io`] when it cannot be read; see [`Sweep::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        crate::toml_util::load_named(path, Self::parse, |s| &mut s.name)
+        crate::io::toml_util::load_named(path, Self::parse, |s| &mut s.name)
     }
 
     /// Parses and validates sweep text `src`; `file` labels messages.
@@ -553,7 +553,7 @@ pub(crate) fn steps_axis(
     let v = list(loc, l, "sweep.steps", "solver steps [s], each > 0", |v| v > 0.0)?;
     for (s, h) in l.get_ref().iter().zip(&v) {
         let n = end_time / h;
-        if n > crate::toml_util::MAX_STEPS || *h > end_time {
+        if n > crate::io::toml_util::MAX_STEPS || *h > end_time {
             return Err(loc.err(
                 s.span(),
                 "sweep.steps",
@@ -584,7 +584,7 @@ pub(crate) fn thresholds_axis(loc: &Locator, l: Option<&SList>) -> AppResult<Vec
 /// `sweep.rest_speed` [m/s] `> 0`, [`DEFAULT_REST_SPEED`] when absent.
 pub(crate) fn rest_speed(loc: &Locator, v: Option<&Spanned<f64>>) -> AppResult<f64> {
     match v {
-        Some(v) => crate::toml_util::positive(loc, v, "sweep.rest_speed", "a speed [m/s] > 0"),
+        Some(v) => crate::io::toml_util::positive(loc, v, "sweep.rest_speed", "a speed [m/s] > 0"),
         None => Ok(DEFAULT_REST_SPEED),
     }
 }

@@ -137,7 +137,7 @@ pub fn build(
     let model_steps: u64 = done.iter().map(|(c, _)| super::run::model_steps(sweep, c)).sum();
     let mut v = json!({
         "command": "sweep",
-        "impmap_version": crate::provenance::VERSION,
+        "impmap_version": crate::io::provenance::VERSION,
         "input": {"file": sweep.file, "sha256": sha256, "bytes": sweep.toml.len()},
         "name": sweep.name,
         "description": base.description,

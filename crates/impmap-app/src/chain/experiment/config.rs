@@ -21,8 +21,8 @@ use super::super::scenario::{
 use crate::error::{AppError, AppResult};
 use crate::experiment::config::{controller_cycle, hand_params, plant_timing, HandKeys, PlantKeys};
 use crate::experiment::operator::HandParams;
-use crate::provenance::LogRecord;
-use crate::toml_util::{
+use crate::io::provenance::LogRecord;
+use crate::io::toml_util::{
     core_reason, file_name, finite, non_negative, numbers, positive, Locator, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::control::wrench::{SensorMount, Tool};
@@ -191,7 +191,7 @@ impl ChainExperiment {
     /// # Errors
     /// [`AppError::Io`] when the file cannot be read; see [`ChainExperiment::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        crate::toml_util::load_named(path, Self::parse, |s| &mut s.name)
+        crate::io::toml_util::load_named(path, Self::parse, |s| &mut s.name)
     }
 
     /// Parses and validates experiment text `src`; `file` labels messages, `base_dir`
@@ -619,7 +619,7 @@ fn joint_list(
     key: &str,
     n: usize,
     what: &str,
-    check: crate::toml_util::Check,
+    check: crate::io::toml_util::Check,
 ) -> AppResult<Vec<f64>> {
     let items = v.get_ref();
     if items.len() != n {
@@ -867,7 +867,7 @@ fn per_joint(
     key: &str,
     names: &[String],
     what: &str,
-    check: crate::toml_util::Check,
+    check: crate::io::toml_util::Check,
     set: &mut dyn FnMut(usize, f64),
 ) -> AppResult<()> {
     let Some(t) = t else { return Ok(()) };

@@ -18,9 +18,9 @@ pub mod task;
 use crate::chain::scenario::TaskKind;
 use crate::chain::summary::{ChainRobotSummary, NullSpaceSummary};
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
+use crate::io::output::{write_atomic, Staged};
+use crate::io::provenance::{InputRecord, Provenance};
 use crate::plots::Figure;
-use crate::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
 use crate::report::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,

@@ -16,8 +16,8 @@ use super::task::{on_task, ExperimentTask, TaskRun};
 use super::{ExperimentModelSummary, ExperimentPlantSummary};
 use crate::chain::scenario::TaskKind;
 use crate::error::{AppError, AppResult};
-use crate::output::{write_atomic, Staged};
-use crate::provenance::{InputRecord, LogRecord, Provenance};
+use crate::io::output::{write_atomic, Staged};
+use crate::io::provenance::{InputRecord, LogRecord, Provenance};
 use crate::summary::TimingSummary;
 use impmap::control::Mode;
 use impmap::force::{ForceInput, SampledForce};
@@ -213,7 +213,7 @@ pub fn command(
     let cycles = replay_cycles(exp, &log)?;
     let path = staged.dir().join("commands.csv");
     let mut result: Option<Vec<ModeResult>> = None;
-    crate::output::write_atomic_with(&path, ".csv", |tmp| {
+    crate::io::output::write_atomic_with(&path, ".csv", |tmp| {
         let mut w = std::io::BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         let io = |source: std::io::Error| AppError::Io {
             path: path.clone(),

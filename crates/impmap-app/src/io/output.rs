@@ -175,7 +175,7 @@ impl Manifest {
     #[must_use]
     pub fn matches(&self, dir: &Path) -> bool {
         self.files.iter().all(|f| {
-            crate::provenance::sha256_file(&dir.join(&f.name))
+            crate::io::provenance::sha256_file(&dir.join(&f.name))
                 .is_ok_and(|(sha, bytes)| sha == f.sha256 && bytes == f.bytes)
         })
     }
@@ -443,7 +443,7 @@ impl Staged {
         let mut files = Vec::with_capacity(names.len());
         for name in &names {
             let path = self.dir().join(name);
-            let (sha256, bytes) = crate::provenance::sha256_file(&path).map_err(io(&path))?;
+            let (sha256, bytes) = crate::io::provenance::sha256_file(&path).map_err(io(&path))?;
             files.push(ManifestEntry {
                 name: name.to_string_lossy().into_owned(),
                 bytes,
@@ -469,7 +469,7 @@ impl Staged {
                 .filter(|o| !files.iter().any(|f| f.name == o.name))
             {
                 let path = self.target.join(&old.name);
-                if crate::provenance::sha256_file(&path)
+                if crate::io::provenance::sha256_file(&path)
                     .is_ok_and(|(sha, bytes)| sha == old.sha256 && bytes == old.bytes)
                 {
                     std::fs::remove_file(&path).map_err(io(&path))?;
@@ -477,8 +477,8 @@ impl Staged {
             }
         }
         let manifest = Manifest {
-            impmap_version: crate::provenance::VERSION.to_string(),
-            date: crate::provenance::rfc3339(std::time::SystemTime::now()),
+            impmap_version: crate::io::provenance::VERSION.to_string(),
+            date: crate::io::provenance::rfc3339(std::time::SystemTime::now()),
             files,
         };
         let mut json =
