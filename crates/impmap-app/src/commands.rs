@@ -268,10 +268,10 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
                 },
                 name.to_string(),
                 unit.to_string(),
-                crate::table::sig6(a[(0, 0)]),
-                crate::table::sig6(a[(0, 1)]),
-                crate::table::sig6(a[(1, 0)]),
-                crate::table::sig6(a[(1, 1)]),
+                crate::render::text::sig6(a[(0, 0)]),
+                crate::render::text::sig6(a[(0, 1)]),
+                crate::render::text::sig6(a[(1, 0)]),
+                crate::render::text::sig6(a[(1, 1)]),
             ]);
         }
     }

@@ -22,6 +22,7 @@ pub mod kinematics;
 pub mod plots;
 pub mod progress;
 pub mod record;
+pub mod render;
 pub mod report;
 pub mod run;
 pub mod scenario;

@@ -13,12 +13,12 @@
 
 use super::run::ChainOutcome;
 use crate::error::AppResult;
-use crate::plots::draw::{self, Body, FigureData, Line, Panel, Stroke};
-use crate::plots::{
+use crate::record::RunRecord;
+use crate::render::draw::{self, Body, FigureData, Line, Panel, Stroke};
+use crate::render::figure::{
     failure_markers, matrix_figure, model_stroke, time_line, time_panel, write_figure_data, Figure,
     MatrixKind, CIC_STROKE,
 };
-use crate::record::RunRecord;
 use plotters::style::RGBColor;
 use std::path::Path;
 
@@ -345,7 +345,7 @@ fn grid_or_single(rows: usize, mut panels: Vec<Panel>) -> Body {
 /// The `(a, b)` projection of the task coordinates in `x` (`dim` per sample), decimated.
 fn projected(x: &[f64], dim: usize, a: usize, b: usize, label: &str, stroke: Stroke) -> Line {
     let n = x.len() / dim.max(1);
-    let step = draw::stride(n, crate::plots::MAX_POINTS_PER_LINE);
+    let step = draw::stride(n, crate::render::figure::MAX_POINTS_PER_LINE);
     Line {
         label: Some(label.to_string()),
         stroke,

@@ -17,8 +17,8 @@ pub mod summary;
 
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
-use crate::plots::Figure;
-use crate::report::{
+use crate::render::figure::Figure;
+use crate::render::html::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,
 };
 use scenario::ChainScenario;
@@ -143,9 +143,11 @@ fn table(s: &ChainSummary, scn: &ChainScenario) -> String {
         let Some(ms) = s.models.get(m.label()) else {
             continue;
         };
-        let mut r = vec![m.label().to_string(), crate::table::sci(ms.max_error_norm)];
+        let mut r = vec![m.label().to_string(), crate::render::text::sci(ms.max_error_norm)];
         if pose {
-            r.push(crate::table::sci(ms.max_rotation_error.unwrap_or(f64::NAN)));
+            r.push(crate::render::text::sci(
+                ms.max_rotation_error.unwrap_or(f64::NAN),
+            ));
         }
         r.push(format!("{:.3}", ms.min_singularity_measure));
         r.push(match &ms.failure {
@@ -162,13 +164,13 @@ fn table(s: &ChainSummary, scn: &ChainScenario) -> String {
         s.solver,
         s.step,
         s.steps,
-        crate::table::sci(s.cic.peak_displacement),
+        crate::render::text::sci(s.cic.peak_displacement),
         s.cic.peak_rotation.map_or_else(String::new, |r| format!(
             ", peak rotation {} rad",
-            crate::table::sci(r)
+            crate::render::text::sci(r)
         ))
     );
-    out.push_str(&crate::table::render(&rows, 1));
+    out.push_str(&crate::render::text::render(&rows, 1));
     if let Some(t) = s.cic.left_workspace_at {
         out.push_str(&format!(
             "the CIC reference left the arm's reach at t = {t:.4} s: no joint model can follow it from then on\n"
@@ -203,14 +205,14 @@ fn report(
         s.step,
         s.end_time,
         rec.rows,
-        crate::report::thinned(rec),
+        crate::render::html::thinned(rec),
         escape(&scn.methods.iter().map(|m| m.label()).collect::<Vec<_>>().join(", ")),
     );
     if let Some(t) = s.cic.left_workspace_at {
         let _ = writeln!(
             h,
             "<p class=\"fail\">The CIC reference {}.</p>",
-            crate::report::left_workspace_text(t)
+            crate::render::html::left_workspace_text(t)
         );
     }
     figure_nav(&mut h, figures);
@@ -218,7 +220,7 @@ fn report(
         "<h2>Gains</h2>\n<table><tr><th>matrix</th><th>diagonal</th><th>off-diagonal max |·|</th></tr>\n",
     );
     let mut gain_row = |name: &str, m: &[Vec<f64>]| {
-        let diag: Vec<String> = (0..m.len()).map(|i| crate::report::num(m[i][i])).collect();
+        let diag: Vec<String> = (0..m.len()).map(|i| crate::render::html::num(m[i][i])).collect();
         let off = (0..m.len())
             .flat_map(|i| (0..m.len()).filter(move |&j| j != i).map(move |j| (i, j)))
             .map(|(i, j)| m[i][j].abs())

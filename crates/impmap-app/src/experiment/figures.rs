@@ -14,12 +14,12 @@
 //!   `K'_θ`), `D_θ`, `M_θ` over time (figs. 29–33).
 //!
 //! Drawing, fonts, decimation and atomic writes are those of the simulation's figures
-//! ([`crate::plots`]).
+//! ([`crate::render`]).
 
 use super::run::RunSeries;
 use crate::error::AppResult;
-use crate::plots::draw::{Body, FigureData, Line, Marker, Stroke, Workspace};
-use crate::plots::{
+use crate::render::draw::{Body, FigureData, Line, Marker, Stroke, Workspace};
+use crate::render::figure::{
     arm_pose, failure_marker, matrix_figure, model_color, model_stroke, path_line, time_line, time_panel,
     write_figure_data, Figure, MatrixKind,
 };

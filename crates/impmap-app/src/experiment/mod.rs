@@ -25,7 +25,7 @@ pub mod summary;
 
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
-use crate::table::{render, sci};
+use crate::render::text::{render, sci};
 use config::Experiment;
 use run::{mode_label, mode_method, RunSeries};
 use std::path::Path;

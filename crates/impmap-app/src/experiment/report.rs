@@ -7,8 +7,8 @@ use super::run::RunSeries;
 use super::summary::ExperimentSummary;
 use crate::error::AppResult;
 use crate::io::output::write_atomic;
-use crate::plots::Figure;
-use crate::report::{
+use crate::render::figure::Figure;
+use crate::render::html::{
     close_page, escape, figure_nav, num, open_page, provenance_line, read_svgs, sci, short, REPORT_FILE,
 };
 use std::fmt::Write as _;
@@ -36,7 +36,7 @@ pub fn write_report(
         let note = format!(
             "<p>Each run has {} samples, one per control cycle{}; the statistics cover every cycle.</p>\n",
             exp.cycles() + 1,
-            crate::report::thinned_text(every, points).replace(
+            crate::render::html::thinned_text(every, points).replace(
                 "timeseries.csv has all",
                 "timeseries.csv has a row every output interval"
             ),

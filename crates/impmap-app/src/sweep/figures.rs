@@ -14,7 +14,7 @@ use super::run::CellResult;
 use super::spec::{Cell, Pose, PoseGrid, Sweep};
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, write_atomic_with};
-use crate::plots::{model_color, Figure};
+use crate::render::figure::{model_color, Figure};
 use impmap::mapping::Method;
 use impmap::robot::SerialChain;
 use impmap::Vector;
@@ -785,7 +785,7 @@ pub(crate) struct GridHeat<'a> {
 /// # Errors
 /// [`AppError::Io`] when a file cannot be written, [`AppError::Plot`] when rendering fails.
 pub(crate) fn write_grid_heat(g: &GridHeat<'_>, dir: &Path) -> AppResult<Figure> {
-    crate::plots::register_embedded_font()?;
+    crate::render::figure::register_embedded_font()?;
     let (cols, rows) = (g.xs.len(), g.ys.len());
     let spacing = |v: &[f64]| if v.len() >= 2 { v[1] - v[0] } else { 0.1 };
     let (dx, dy) = (spacing(g.xs), spacing(g.ys));
@@ -863,7 +863,7 @@ pub fn write_figures(
     results: &[Option<CellResult>],
     dir: &Path,
 ) -> AppResult<Vec<Figure>> {
-    crate::plots::register_embedded_font()?;
+    crate::render::figure::register_embedded_font()?;
     let poses = sweep.poses();
     let mut out = Vec::new();
     let (cols, rows) = sweep.grid.shape();

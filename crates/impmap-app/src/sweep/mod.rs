@@ -32,7 +32,7 @@ pub mod table;
 use crate::error::{AppError, AppResult};
 use crate::io::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
 use crate::io::provenance::sha256_hex;
-use crate::plots::Figure;
+use crate::render::figure::Figure;
 use run::CellResult;
 use spec::{Cell, Sweep};
 use std::path::{Path, PathBuf};
@@ -273,13 +273,13 @@ fn print_summary(v: &serde_json::Value) {
         for (m, s) in models {
             t.push(vec![
                 m.to_uppercase(),
-                crate::table::sig6(s["worst"]["max_error"].as_f64().unwrap_or(f64::NAN)),
-                crate::table::sig6(s["median"]["max_error"].as_f64().unwrap_or(f64::NAN)),
+                crate::render::text::sig6(s["worst"]["max_error"].as_f64().unwrap_or(f64::NAN)),
+                crate::render::text::sig6(s["median"]["max_error"].as_f64().unwrap_or(f64::NAN)),
                 s["failed_cells"].to_string(),
                 s["no_equilibrium_cells"].to_string(),
             ]);
         }
-        print!("{}", crate::table::render(&t, 1));
+        print!("{}", crate::render::text::render(&t, 1));
     }
 }
 
@@ -466,7 +466,7 @@ fn run_job<J: Job>(job: &J, opts: &Options, started: Instant) -> AppResult<u8> {
     write_partial(job, &cells, &results, &preamble, &partial_path)?;
     drop(interrupt);
     let (value, nfig) = write_outputs(job, &sha, &cells, &results, skipped, opts.shard, staged.dir())?;
-    let has_report = staged.dir().join(crate::report::REPORT_FILE).is_file();
+    let has_report = staged.dir().join(crate::render::html::REPORT_FILE).is_file();
     staged.commit()?;
     if partial_path.is_file() {
         std::fs::remove_file(&partial_path).map_err(|source| AppError::Io {

@@ -5,8 +5,8 @@
 use super::figures::length_label;
 use crate::error::AppResult;
 use crate::io::output::write_atomic;
-use crate::plots::Figure;
-use crate::report::{close_page, escape, figure_nav, open_page, read_svgs, sci, REPORT_FILE};
+use crate::render::figure::Figure;
+use crate::render::html::{close_page, escape, figure_nav, open_page, read_svgs, sci, REPORT_FILE};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -20,9 +20,9 @@ use crate::chain::summary::{ChainRobotSummary, NullSpaceSummary};
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::io::provenance::{InputRecord, Provenance};
-use crate::plots::Figure;
 use crate::record::FailureRecord;
-use crate::report::{
+use crate::render::figure::Figure;
+use crate::render::html::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,
 };
 use crate::summary::{GainsSummary, TimingSummary};
@@ -314,13 +314,13 @@ fn table(exp: &ChainExperiment, s: &ExperimentSummary) -> String {
         let Some(r) = s.models.get(m.label()) else {
             continue;
         };
-        let mut row = vec![m.label().to_string(), crate::table::sci(r.max_error_norm)];
+        let mut row = vec![m.label().to_string(), crate::render::text::sci(r.max_error_norm)];
         if let Some(rot) = r.max_rotation_error {
-            row.push(crate::table::sci(rot));
+            row.push(crate::render::text::sci(rot));
         }
         row.extend([
-            crate::table::sci(r.max_tracking_error),
-            crate::table::sci(r.max_off_axis_drift),
+            crate::render::text::sci(r.max_tracking_error),
+            crate::render::text::sci(r.max_off_axis_drift),
             format!("{:.2}", r.peak_force),
             r.held_cycles.to_string(),
             r.torque_saturated_periods.to_string(),
@@ -330,7 +330,7 @@ fn table(exp: &ChainExperiment, s: &ExperimentSummary) -> String {
         ]);
         rows.push(row);
     }
-    out.push_str(&crate::table::render(&rows, 1));
+    out.push_str(&crate::render::text::render(&rows, 1));
     out.push_str("each run's command against the CIC response to its own processed wrench\n");
     let _ = writeln!(
         out,
@@ -409,7 +409,7 @@ fn report(
         plant_kind(exp.plant.kind),
         exp.control_period(),
         out.chain.record.rows,
-        crate::report::thinned(&out.chain.record),
+        crate::render::html::thinned(&out.chain.record),
         escape(&s.reference_run),
     );
     figure_nav(&mut h, figures);

@@ -316,10 +316,10 @@ pub fn command(
         let _ = writeln!(
             text,
             "{label}: max |p_cmd − p_twin| = {} m{}, max |p − p_cmd| = {} m, peak |f| = {:.2} N, held {} cycles, limited {}, saturated {}",
-            crate::table::sci(m.max_error_norm),
+            crate::render::text::sci(m.max_error_norm),
             m.max_rotation_error
-                .map_or_else(String::new, |r| format!(", max rotation {} rad", crate::table::sci(r))),
-            crate::table::sci(m.max_tracking_error),
+                .map_or_else(String::new, |r| format!(", max rotation {} rad", crate::render::text::sci(r))),
+            crate::render::text::sci(m.max_tracking_error),
             m.peak_force,
             m.held_cycles,
             m.limited_cycles,

@@ -1,0 +1,73 @@
+//! Plain-text tables and number formats for the terminal: column alignment ([`render`]) and
+//! the short number forms every command prints.
+
+pub use crate::error::tidy_numbers;
+
+/// Aligns `rows` (the first is the header) into columns separated by two spaces, with a rule
+/// under the header: the first `left` columns left-aligned (labels), the rest right-aligned
+/// (numbers). Column widths count characters, not bytes.
+#[must_use]
+pub fn render(rows: &[Vec<String>], left: usize) -> String {
+    let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let mut width = vec![0; cols];
+    for r in rows {
+        for (w, c) in width.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        let mut line = String::new();
+        for (k, c) in r.iter().enumerate() {
+            if k > 0 {
+                line.push_str("  ");
+            }
+            let pad = width[k] - c.chars().count();
+            if k < left {
+                line.push_str(c);
+                line.extend(std::iter::repeat_n(' ', pad));
+            } else {
+                line.extend(std::iter::repeat_n(' ', pad));
+                line.push_str(c);
+            }
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+        if i == 0 {
+            let total: usize = width.iter().sum::<usize>() + 2 * cols.saturating_sub(1);
+            out.extend(std::iter::repeat_n('─', total));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Six significant digits: fixed notation for magnitudes in `[1e-3, 1e6)` (`2.500000`,
+/// `0.00123457`), scientific otherwise (`1.00000e-7`), `0` for zero. For tables of matrices
+/// whose entries span decades: a small gain never prints as `0.000000`.
+#[must_use]
+pub fn sig6(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs();
+    if (1e-3..1e6).contains(&mag) {
+        let digits = (5 - mag.log10().floor() as i32).clamp(0, 8) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
+/// A length in metres in scientific notation, e.g. `1.234e-2`.
+#[must_use]
+pub fn sci(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "—".into()
+    }
+}
