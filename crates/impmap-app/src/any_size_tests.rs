@@ -1,12 +1,12 @@
 //! Tests that a chain of any size goes through the simulation's records
-//! ([`crate::record`]), `timeseries.csv` ([`crate::export`]) and the figures ([`crate::plots`])
+//! ([`crate::record`]), `timeseries.csv` ([`crate::simulate::export`]) and the figures ([`crate::simulate::figures`])
 //! with no code written for its size. They read every layer of the pipeline, so they live
 //! above all of them rather than inside the record they start from.
 
-use crate::export::timeseries_csv;
-use crate::plots::write_figures;
 use crate::record::*;
-use crate::run::sample;
+use crate::simulate::export::timeseries_csv;
+use crate::simulate::figures::write_figures;
+use crate::simulate::run::sample;
 use impmap::force::ConstantForce;
 use impmap::integrate::Solver;
 use impmap::mapping::{JointImpedance, JointStiffness, Method};

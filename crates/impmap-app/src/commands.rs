@@ -4,8 +4,8 @@ use crate::cli::MapArgs;
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::record::rows;
-use crate::scenario::{Scenario, ScenarioForce};
-use crate::{plots, report, run, summary, table};
+use crate::simulate::scenario::{Scenario, ScenarioForce};
+use crate::simulate::{figures, report, run, summary, table};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
 use impmap::robot::SerialChain;
 use impmap::Vector;
@@ -35,7 +35,7 @@ pub fn simulate(command: &str, scn: &Scenario, out: &Path, started: Instant, qui
         run::run_streamed(scn, p, &csv)
     })?;
     write_atomic(&dir.join("scenario.toml"), scn.toml.as_bytes())?;
-    let figures = plots::write_figures(&outcome.record, dir)?;
+    let figures = figures::write_figures(&outcome.record, dir)?;
     let summary = summary::build(command, scn, &outcome, started.elapsed());
     let value = serde_json::to_value(&summary).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     let mut json = serde_json::to_vec_pretty(&value).map_err(|e| AppError::Usage(format!("summary: {e}")))?;

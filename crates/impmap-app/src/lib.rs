@@ -16,19 +16,13 @@ pub mod commands;
 pub mod error;
 pub mod experiment;
 pub mod explore;
-pub mod export;
 pub mod io;
 pub mod kinematics;
-pub mod plots;
 pub mod progress;
 pub mod record;
 pub mod render;
-pub mod report;
-pub mod run;
-pub mod scenario;
-pub mod summary;
+pub mod simulate;
 pub mod sweep;
-pub mod table;
 pub mod verdict;
 
 pub use error::{AppError, AppResult};
@@ -39,7 +33,8 @@ mod any_size_tests;
 pub(crate) mod test_heap;
 
 use chain::scenario::ChainScenario;
-use scenario::Scenario;
+use simulate::scenario::Scenario;
+use simulate::{run, summary};
 use std::path::Path;
 use std::time::Instant;
 

@@ -9,7 +9,8 @@ use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
 use impmap_app::{
-    chain, cli, commands, error, experiment, explore, io::output, kinematics, scenario, sweep, verdict,
+    chain, cli, commands, error, experiment, explore, io::output, kinematics, simulate::scenario, sweep,
+    verdict,
 };
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;
@@ -377,7 +378,10 @@ fn main() -> ExitCode {
     match dispatch(cli, started) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: {}", impmap_app::table::tidy_numbers(&e.to_string()));
+            eprintln!(
+                "error: {}",
+                impmap_app::simulate::table::tidy_numbers(&e.to_string())
+            );
             ExitCode::from(e.exit_code())
         }
     }

@@ -279,7 +279,7 @@ pub struct RunRecord {
     /// The joint models, in the scenario's order.
     pub models: Vec<ModelRecord>,
     /// Samples the run took in all: the rows of `timeseries.csv`. Equal to `t.len()` unless
-    /// the record was streamed and thinned ([`crate::export::TimeseriesStream`]).
+    /// the record was streamed and thinned ([`crate::simulate::export::TimeseriesStream`]).
     pub rows: usize,
     /// The record holds every `every`-th sample of the run (and its last); 1 when it holds
     /// them all.

@@ -233,7 +233,7 @@ fn dataframe(py: Python<'_>, r: &PySimResult) -> PyResult<Py<PyAny>> {
 
 fn result_from(py: Python<'_>, out: impmap_app::SimOutcome, want_df: bool) -> PyResult<PySimResult> {
     let summary = json_to_py(py, &out.summary_json)?;
-    let header = impmap_app::export::timeseries_header(&out.record);
+    let header = impmap_app::simulate::export::timeseries_header(&out.record);
     let RunRecord {
         task_dim,
         t,
@@ -354,7 +354,7 @@ fn simulate(
 /// binary (`scenarios/paper-simulation.toml`, every key explained in comments).
 #[pyfunction]
 fn canonical_scenario() -> &'static str {
-    impmap_app::scenario::CANONICAL_TOML
+    impmap_app::simulate::scenario::CANONICAL_TOML
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -8,9 +8,9 @@
 
 use super::scenario::{ChainScenario, TaskGains, TaskKind};
 use crate::error::{AppError, AppResult};
-use crate::export::{record_capacity, TimeseriesStream};
 use crate::record::{FailureRecord, RunRecord};
-use crate::run::sample;
+use crate::simulate::export::{record_capacity, TimeseriesStream};
+use crate::simulate::run::sample;
 use impmap::force::{ForceInput, ForceProfile};
 use impmap::mapping::Method;
 use impmap::robot::{Chain, KinematicState, Pose, SerialChain, TaskPose};
@@ -234,14 +234,14 @@ where
                 min_singularity_measure: s.min_singularity_measure,
                 failure: lane
                     .failure()
-                    .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace())),
+                    .map(|f| crate::simulate::run::model_failure_record(f, sim.cic_left_workspace())),
             }
         })
         .collect();
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {
         rec.failure = lane
             .failure()
-            .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace()));
+            .map(|f| crate::simulate::run::model_failure_record(f, sim.cic_left_workspace()));
     }
     Ok(ChainOutcome {
         record,
@@ -361,14 +361,14 @@ fn run_pose<const N: usize>(
                 min_singularity_measure: s.min_singularity_measure,
                 failure: lane
                     .failure()
-                    .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace())),
+                    .map(|f| crate::simulate::run::model_failure_record(f, sim.cic_left_workspace())),
             }
         })
         .collect();
     for (rec, lane) in record.models.iter_mut().zip(sim.lanes()) {
         rec.failure = lane
             .failure()
-            .map(|f| crate::run::model_failure_record(f, sim.cic_left_workspace()));
+            .map(|f| crate::simulate::run::model_failure_record(f, sim.cic_left_workspace()));
     }
     Ok(ChainOutcome {
         record,

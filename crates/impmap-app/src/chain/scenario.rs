@@ -11,7 +11,7 @@
 use crate::error::{AppError, AppResult};
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{core_reason, file_name, finite, numbers, Locator};
-use crate::scenario::{build_simulation, pulse_shape, RawSimulation};
+use crate::simulate::scenario::{build_simulation, pulse_shape, RawSimulation};
 use impmap::control::damping_from_ratio;
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;

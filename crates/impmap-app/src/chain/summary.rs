@@ -7,7 +7,7 @@ use super::run::ChainOutcome;
 use super::scenario::{ChainScenario, TaskGains};
 use crate::io::provenance::{InputRecord, LogRecord, Provenance};
 use crate::record::FailureRecord;
-use crate::summary::{GainsSummary, TimingSummary};
+use crate::simulate::summary::{GainsSummary, TimingSummary};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Duration;

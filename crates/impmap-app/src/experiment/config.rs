@@ -350,7 +350,7 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
             format!(
                 "run.end_time / plant_step = {plant_steps:.3e} plant steps per run is too many; at most {MAX_STEPS:.0e}: choose plant_step = {:?} s (it must divide the control period {period:?} s) or a shorter run.end_time",
                 // The finest plant step within the cap that still divides the control period.
-                crate::scenario::tidy(period / (period / (cycles * period / MAX_STEPS)).floor().max(1.0))
+                crate::simulate::scenario::tidy(period / (period / (cycles * period / MAX_STEPS)).floor().max(1.0))
             ),
         ));
     }
@@ -370,7 +370,7 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
                     "run.output_interval",
                     format!(
                         "{dt:?} s is not a whole number of control periods of {period:?} s; try {:?}",
-                        crate::scenario::tidy((k.max(1.0) * period).min(cycles * period))
+                        crate::simulate::scenario::tidy((k.max(1.0) * period).min(cycles * period))
                     ),
                 ));
             }

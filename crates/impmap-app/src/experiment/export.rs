@@ -22,7 +22,7 @@
 
 use super::run::{mode_name, RunSeries};
 use crate::error::{AppError, AppResult};
-use crate::export::{numeric_csv_into, NumericCsv};
+use crate::simulate::export::{numeric_csv_into, NumericCsv};
 use std::path::{Path, PathBuf};
 
 /// Per-run column suffixes, in order.

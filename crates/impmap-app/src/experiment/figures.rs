@@ -288,7 +288,7 @@ pub fn figure_set(
 /// Renders the figure set into `dir`.
 ///
 /// # Errors
-/// As [`crate::plots::write_figures`].
+/// As [`crate::simulate::figures::write_figures`].
 pub fn write(
     runs: &[FigureRun<'_>],
     link_lengths: [f64; 2],

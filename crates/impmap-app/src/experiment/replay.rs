@@ -1,6 +1,6 @@
 //! `impmap replay FORCE.csv`: a recorded raw force log through the admittance controller.
 //!
-//! The log (`t, Fx, Fy`, the format of [`crate::scenario::read_force_csv`]; a six-axis log
+//! The log (`t, Fx, Fy`, the format of [`crate::simulate::scenario::read_force_csv`]; a six-axis log
 //! `t,Fx,Fy,Fz,Mx,My,Mz` or any other extra columns are ignored, and `--columns` names the
 //! three columns to read) is what a real sensor recorded. It is interpolated linearly at every control tick from its first time to
 //! its last and fed, as the raw reading, through the controller of an experiment file (the
@@ -22,8 +22,8 @@ use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::io::provenance::{LogRecord, Provenance};
 use crate::render::text::render;
-use crate::scenario::read_force_columns;
-use crate::summary::TimingSummary;
+use crate::simulate::scenario::read_force_columns;
+use crate::simulate::summary::TimingSummary;
 use impmap::control::{Mode, Status};
 use impmap::force::SampledForce;
 use impmap::Vector;
@@ -74,11 +74,11 @@ pub struct Log {
 /// # Errors
 /// [`AppError::Io`] when it cannot be read, [`AppError::Csv`] naming the line of a malformed row.
 pub fn read_log(path: &Path) -> AppResult<Log> {
-    read_log_columns(path, &crate::scenario::DEFAULT_LOG_COLUMNS)
+    read_log_columns(path, &crate::simulate::scenario::DEFAULT_LOG_COLUMNS)
 }
 
 /// [`read_log`] with the columns read as time, x force and y force named (see
-/// [`crate::scenario::read_force_columns`]); every other column is ignored.
+/// [`crate::simulate::scenario::read_force_columns`]); every other column is ignored.
 ///
 /// # Errors
 /// As [`read_log`], and [`AppError::Csv`] on line 1 for a named column missing from the header.

@@ -1,6 +1,6 @@
 //! `report.html` of `impmap experiment`: the setup, the comparison of every run with its CIC
 //! twin, the timing, the experiment file and every figure, in one self-contained page (the
-//! figures' SVGs are inlined), in the style of the simulation's report ([`crate::report`]).
+//! figures' SVGs are inlined), in the style of the simulation's report ([`crate::simulate::report`]).
 
 use super::config::Experiment;
 use super::run::RunSeries;

@@ -10,7 +10,7 @@ use super::operator::{ForceSensor, Hand};
 use super::run::{run_mode_streamed, ForceSource, RunSeries};
 use super::summary::{RunStats, StatsFold};
 use crate::error::AppResult;
-use crate::export::FIGURE_SAMPLES;
+use crate::simulate::export::FIGURE_SAMPLES;
 use impmap::control::Mode;
 use std::path::Path;
 

@@ -12,7 +12,7 @@ use super::config::Experiment;
 use super::run::{mode_label, RunSeries};
 use crate::io::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
-use crate::summary::{GainsSummary, TimingSummary};
+use crate::simulate::summary::{GainsSummary, TimingSummary};
 use impmap::robot::TaskPose;
 use impmap::Vector;
 use serde::Serialize;

@@ -691,7 +691,9 @@ fn run_cell_n<const N: usize>(
         .iter()
         .map(|lane| {
             let s = lane.stats();
-            let failure = lane.failure().map(|f| crate::run::model_failure_record(f, left));
+            let failure = lane
+                .failure()
+                .map(|f| crate::simulate::run::model_failure_record(f, left));
             let st = lane.state();
             let twist = c.jacobian6(&st.pos) * st.vel;
             let speed = twist.fixed_rows::<3>(0).norm();

@@ -12,7 +12,7 @@
 use super::spec::{Cell, Sweep};
 use crate::error::{AppError, AppResult};
 use crate::record::FailureRecord;
-use crate::run::model_failure_record;
+use crate::simulate::run::model_failure_record;
 use impmap::force::ForceProfile;
 use impmap::robot::PlanarArm;
 use impmap::sim::batch::{Batch, BatchCell, BatchConfig, CellOutcome, Isa, LaneOutcome, LANES};
@@ -317,7 +317,7 @@ pub fn pool(threads: Option<usize>) -> AppResult<rayon::ThreadPool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::ScenarioForce;
+    use crate::simulate::scenario::ScenarioForce;
 
     const SWEEP: &str = r#"
 [robot]
@@ -355,7 +355,7 @@ directions = [200.0]
             let r = run_cell(&sweep, cell).unwrap();
             let mut scn = sweep.base.clone();
             scn.force = ScenarioForce::Segments(sweep.force(cell).unwrap());
-            let one = crate::run::run(&scn).unwrap();
+            let one = crate::simulate::run::run(&scn).unwrap();
             assert_eq!(r.cic_peak_displacement, one.cic_peak_displacement);
             assert_eq!(r.models.len(), one.models.len());
             for (m, o) in r.models.iter().zip(&one.models) {

@@ -21,7 +21,7 @@
 
 use crate::error::{AppError, AppResult};
 use crate::io::toml_util::{Layout, Locator};
-use crate::scenario::{Scenario, ScenarioForce};
+use crate::simulate::scenario::{Scenario, ScenarioForce};
 use impmap::control::ik::Elbow;
 use impmap::force::{ForceProfile, ForceSegment};
 use impmap::robot::SerialChain;

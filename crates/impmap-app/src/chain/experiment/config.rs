@@ -457,7 +457,7 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
                     format!(
                         "{dt:?} s is not a whole number of control periods of {period:?} s within the run of {} s; try {:?}",
                         cycles * period,
-                        crate::scenario::tidy((k.max(1.0) * period).min(cycles * period))
+                        crate::simulate::scenario::tidy((k.max(1.0) * period).min(cycles * period))
                     ),
                 ));
             }

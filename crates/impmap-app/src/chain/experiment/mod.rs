@@ -25,7 +25,7 @@ use crate::render::figure::Figure;
 use crate::render::html::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,
 };
-use crate::summary::{GainsSummary, TimingSummary};
+use crate::simulate::summary::{GainsSummary, TimingSummary};
 use config::ChainExperiment;
 use impmap::plant::PlantKind;
 use run::{ExperimentOutcome, LaneStats, Source};

@@ -18,7 +18,7 @@ use crate::chain::scenario::TaskKind;
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::io::provenance::{InputRecord, LogRecord, Provenance};
-use crate::summary::TimingSummary;
+use crate::simulate::summary::TimingSummary;
 use impmap::control::Mode;
 use impmap::force::{ForceInput, SampledForce};
 use impmap::robot::{Chain, SerialChain};
@@ -68,7 +68,7 @@ pub fn read_log6(path: &Path, columns: &[&str; 7]) -> AppResult<Log6> {
             "stream did not contain valid UTF-8",
         ),
     })?;
-    let (log, last_line) = crate::scenario::read_sampled_columns::<6>(
+    let (log, last_line) = crate::simulate::scenario::read_sampled_columns::<6>(
         &text,
         &file,
         columns,

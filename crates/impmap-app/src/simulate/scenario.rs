@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The canonical scenario of spec §5, as shipped in `scenarios/paper-simulation.toml`.
-pub const CANONICAL_TOML: &str = include_str!("../../../scenarios/paper-simulation.toml");
+pub const CANONICAL_TOML: &str = include_str!("../../../../scenarios/paper-simulation.toml");
 
 /// File label used in messages about the embedded canonical scenario.
 pub const CANONICAL_FILE: &str = "<embedded>/paper-simulation.toml";

@@ -1,7 +1,7 @@
 //! The run summary as a plain-text table for the terminal (`impmap paper`, `impmap simulate`).
 
 pub use crate::render::text::{render, sci, sig6, tidy_numbers};
-use crate::summary::Summary;
+use crate::simulate::summary::Summary;
 
 /// The terminal summary of a run: one row per joint model (max error norm, x, y against CIC,
 /// min singularity measure, failure), then the CIC peak displacement and the wall times.

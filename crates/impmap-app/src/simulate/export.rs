@@ -365,7 +365,7 @@ impl TimeseriesStream {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots::tests::synthetic_record;
+    use crate::simulate::figures::tests::synthetic_record;
 
     /// Feeds `full` sample by sample through a stream into `path`, as a run does, checking that
     /// the record in memory never holds more than one chunk; returns the kept record.

@@ -7,8 +7,8 @@
 
 use crate::io::provenance::{InputRecord, Provenance};
 use crate::record::FailureRecord;
-use crate::run::RunOutcome;
-use crate::scenario::{Scenario, ScenarioForce};
+use crate::simulate::run::RunOutcome;
+use crate::simulate::scenario::{Scenario, ScenarioForce};
 use impmap::CartesianImpedance;
 use serde::Serialize;
 use std::collections::BTreeMap;

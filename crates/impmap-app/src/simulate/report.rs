@@ -8,14 +8,14 @@ use crate::record::{FailureRecord, RunRecord};
 use crate::render::figure::Figure;
 pub use crate::render::html::REPORT_FILE;
 use crate::render::html::*;
-use crate::summary::Summary;
+use crate::simulate::summary::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Writes `report.html` into `dir`, atomically.
 ///
 /// - `rec`: the run (name, robot, equilibrium pose, models in order);
-/// - `figures`: the figures written by [`crate::plots::write_figures`]; each SVG is read back and
+/// - `figures`: the figures written by [`crate::simulate::figures::write_figures`]; each SVG is read back and
 ///   inlined under its title;
 /// - `summary`: the run's summary; its provenance, setup, per-model errors and windows, the CIC
 ///   peak displacement and the timing are tabulated;
@@ -232,9 +232,9 @@ fn failure_text(f: &FailureRecord) -> String {
 mod tests {
     use super::*;
     use crate::io::provenance::{InputRecord, Provenance};
-    use crate::plots::tests::synthetic_record;
-    use crate::plots::write_figures;
-    use crate::summary::{CicSummary, GainsSummary, ModelSummary, TimingSummary, WindowSummary};
+    use crate::simulate::figures::tests::synthetic_record;
+    use crate::simulate::figures::write_figures;
+    use crate::simulate::summary::{CicSummary, GainsSummary, ModelSummary, TimingSummary, WindowSummary};
     use std::collections::BTreeMap;
 
     fn model(

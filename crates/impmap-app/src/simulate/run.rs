@@ -6,9 +6,9 @@
 //! records every live model.
 
 use crate::error::AppResult;
-use crate::export::TimeseriesStream;
 use crate::record::{FailureRecord, RunRecord};
-use crate::scenario::{Scenario, ScenarioForce};
+use crate::simulate::export::TimeseriesStream;
+use crate::simulate::scenario::{Scenario, ScenarioForce};
 use impmap::force::ForceInput;
 use impmap::mapping::Method;
 use impmap::robot::{KinematicState, PlanarArm, SerialChain, TaskPose};
@@ -128,7 +128,7 @@ fn run_with<F: ForceInput<2>>(
         scn.equilibrium.as_slice(),
         x0.as_slice(),
         &scn.methods,
-        crate::export::record_capacity(samples, csv.is_some()),
+        crate::simulate::export::record_capacity(samples, csv.is_some()),
     );
     let mut stream = csv
         .map(|p| TimeseriesStream::create(p, &record, samples))
