@@ -12,6 +12,7 @@
 //! only what differs between them.
 
 pub mod batch;
+pub mod lanes;
 pub mod pose;
 
 use crate::force::ForceInput;

@@ -249,6 +249,9 @@ impl<V: Real> Pv<V> {
 #[derive(Debug, Clone)]
 struct Model {
     method: Method,
+    /// One method per lane, when the lanes are one scenario's joint models side by side
+    /// ([`Batch::with_lanes`]): the methods and how many of the lanes are distinct models.
+    per_lane: Option<([Method; LANES], usize)>,
     q: [F4; 2],
     qd: [F4; 2],
     /// Kinematics at the state with `K_g` for the force at the current time.
@@ -292,6 +295,8 @@ pub struct Batch<'a, F> {
     windows: Vec<(f64, f64)>,
     f_now: [F4; 2],
     f_peak: [f64; LANES],
+    /// Every lane has the same force input: it is evaluated once, for lane 0.
+    shared_force: bool,
 }
 
 #[inline(always)]
@@ -371,7 +376,68 @@ fn joint_acceleration<V: Real>(
     kin: &Kin<V>,
     meas: V,
 ) -> ([V; 2], StageFail<V::Mask>) {
-    let singular = V::or(V::is_nan(meas), V::le(meas, p.threshold));
+    let tau = joint_torque(p, method, q, qd, f, kin);
+    solve_mass(p, &kin.j, tau, meas)
+}
+
+/// Which law each lane of a model evaluates.
+#[derive(Clone, Copy)]
+enum LawSel<K> {
+    /// One method in every lane.
+    One(Method),
+    /// A method per lane: CCT where `cct`, LDMM where `ldmm`, SMM elsewhere.
+    PerLane { cct: K, ldmm: K },
+}
+
+impl<K: Copy> LawSel<K> {
+    /// The selection of `m`'s lanes.
+    #[inline(always)]
+    fn of<V: Real<Mask = K>>(m: &Model) -> Self {
+        match m.per_lane {
+            None => LawSel::One(m.method),
+            Some((methods, _)) => LawSel::PerLane {
+                cct: V::mask(methods.map(|x| x == Method::Cct)),
+                ldmm: V::mask(methods.map(|x| x == Method::Ldmm)),
+            },
+        }
+    }
+}
+
+/// [`joint_acceleration`] with the law of every lane chosen by `sel`: with one method per
+/// lane, every law's torque is formed and each lane keeps its own (the laws share `J`, the
+/// mass matrix and its solve), so a lane's bits are its method's.
+#[inline(always)]
+fn law_acceleration<V: Real>(
+    p: &Pv<V>,
+    sel: LawSel<V::Mask>,
+    q: [V; 2],
+    qd: [V; 2],
+    f: [V; 2],
+    kin: &Kin<V>,
+    meas: V,
+) -> ([V; 2], StageFail<V::Mask>) {
+    match sel {
+        LawSel::One(method) => joint_acceleration(p, method, q, qd, f, kin, meas),
+        LawSel::PerLane { cct, ldmm } => {
+            let smm_t = joint_torque(p, Method::Smm, q, qd, f, kin);
+            let cct_t = joint_torque(p, Method::Cct, q, qd, f, kin);
+            let ldmm_t = joint_torque(p, Method::Ldmm, q, qd, f, kin);
+            let tau = sel2::<V>(ldmm, ldmm_t, sel2::<V>(cct, cct_t, smm_t));
+            solve_mass(p, &kin.j, tau, meas)
+        }
+    }
+}
+
+/// The joint torque `τ` of `method`'s law at `(q, q̇, F)` from kinematics there.
+#[inline(always)]
+fn joint_torque<V: Real>(
+    p: &Pv<V>,
+    method: Method,
+    q: [V; 2],
+    qd: [V; 2],
+    f: [V; 2],
+    kin: &Kin<V>,
+) -> [V; 2] {
     let j = &kin.j;
     let xd = mv(j, qd);
     let dxd = mv(&p.d, xd);
@@ -397,6 +463,14 @@ fn joint_acceleration<V: Real>(
     if let Some(e) = extra {
         tau = [tau[0] - e[0], tau[1] - e[1]];
     }
+    tau
+}
+
+/// `θ̈ = (Jᵀ M_x J)⁻¹ τ` and which lanes could not be evaluated (singular at `meas`, singular
+/// mass matrix, non-finite acceleration).
+#[inline(always)]
+fn solve_mass<V: Real>(p: &Pv<V>, j: &[V; 4], tau: [V; 2], meas: V) -> ([V; 2], StageFail<V::Mask>) {
+    let singular = V::or(V::is_nan(meas), V::le(meas, p.threshold));
     let m = &p.m;
     let mj = [
         m[0] * j[0] + m[1] * j[2],
@@ -558,6 +632,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             .iter()
             .map(|&method| Model {
                 method,
+                per_lane: None,
                 q: p.q0,
                 qd: [F4::splat(0.0); 2],
                 next,
@@ -593,6 +668,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             windows: cfg.windows.clone(),
             f_now,
             f_peak,
+            shared_force: false,
         })
     }
 
@@ -662,6 +738,16 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let mut fbad4 = [[false; LANES]; S];
         let mut f_new4 = [F4::default(); 2];
         for lane in 0..LANES {
+            if self.shared_force && lane > 0 {
+                for i in 0..S {
+                    fs4[i][0].0[lane] = fs4[i][0].0[0];
+                    fs4[i][1].0[lane] = fs4[i][1].0[0];
+                    fbad4[i][lane] = fbad4[i][0];
+                }
+                f_new4[0].0[lane] = f_new4[0].0[0];
+                f_new4[1].0[lane] = f_new4[1].0[0];
+                continue;
+            }
             let input = self.forces[lane];
             for i in 0..S {
                 let (fx, fy) = if times[i] == t {
@@ -779,6 +865,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 continue;
             }
             let live = V::mask(live4);
+            let sel = LawSel::of::<V>(m);
             let mut errs: [Option<Error>; LANES] = [None, None, None, None];
             let mut sing_measure = V::c(f64::NAN);
             let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
@@ -801,12 +888,12 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     what: "force",
                 });
                 let (qdd, fail, meas) = if i == 0 {
-                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &next, measure_next);
+                    let (qdd, fail) = law_acceleration(&p, sel, qi, qdi, fs[i], &next, measure_next);
                     (qdd, fail, measure_next)
                 } else {
                     let kin = kinematics(&p, qi, qdi, fs[i]);
                     let meas = measure(&p, &kin.j);
-                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &kin, meas);
+                    let (qdd, fail) = law_acceleration(&p, sel, qi, qdi, fs[i], &kin, meas);
                     (qdd, fail, meas)
                 };
                 // The measure of the stage that hit the threshold counts toward the minimum.
@@ -907,41 +994,100 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
     #[must_use]
     pub fn outcomes(&self) -> Vec<CellOutcome> {
         (0..self.cells)
-            .map(|i| {
-                let v2 = |a: &[F4; 2]| Vector::<2>::new(a[0].0[i], a[1].0[i]);
-                CellOutcome {
-                    cic_state: PhaseState::new(v2(&self.cic.x), v2(&self.cic.v)),
-                    cic_failure: self.cic.failure[i].clone(),
-                    cic_peak_displacement: self.cic.peak.0[i],
-                    cic_left_workspace: self.cic.left[i],
-                    models: self
-                        .models
-                        .iter()
-                        .map(|m| {
-                            let state = PhaseState::new(v2(&m.q), v2(&m.qd));
-                            let j = Matrix::<2, 2>::new(
-                                m.view_j[0].0[i],
-                                m.view_j[1].0[i],
-                                m.view_j[2].0[i],
-                                m.view_j[3].0[i],
-                            );
-                            LaneOutcome {
-                                method: m.method,
-                                state,
-                                failure: m.failure[i].clone(),
-                                stats: ErrorStats {
-                                    max_error_norm: m.max_norm.0[i],
-                                    max_error_abs: v2(&m.max_abs),
-                                    window_max: m.windows.iter().map(|(n, a)| (n.0[i], v2(a))).collect(),
-                                    final_error_norm: m.final_norm.0[i],
-                                    min_singularity_measure: m.min_measure.0[i],
-                                },
-                                task_velocity: j * state.vel,
-                            }
-                        })
-                        .collect(),
-                }
+            .map(|i| CellOutcome {
+                models: self.models.iter().map(|m| m.outcome(i)).collect(),
+                ..self.cic_outcome(i)
             })
             .collect()
+    }
+
+    /// CIC of lane `i`, with no joint models.
+    fn cic_outcome(&self, i: usize) -> CellOutcome {
+        let v2 = |a: &[F4; 2]| Vector::<2>::new(a[0].0[i], a[1].0[i]);
+        CellOutcome {
+            cic_state: PhaseState::new(v2(&self.cic.x), v2(&self.cic.v)),
+            cic_failure: self.cic.failure[i].clone(),
+            cic_peak_displacement: self.cic.peak.0[i],
+            cic_left_workspace: self.cic.left[i],
+            models: Vec::new(),
+        }
+    }
+
+    /// One scenario's comparison with its joint models side by side: the cell in every lane
+    /// of CIC, and the methods of `cfg` [`LANES`] at a time, one per lane of a model (a last
+    /// model of fewer methods repeats its last method in the spare lanes). The force is
+    /// evaluated once per time for all lanes. [`Batch::lane_outcome`] gives the result.
+    ///
+    /// # Errors
+    /// As [`Batch::new`] for this one cell.
+    pub(super) fn with_lanes(cfg: &BatchConfig, cell: BatchCell<'a, F>) -> Result<Self> {
+        let groups: Vec<([Method; LANES], usize)> = cfg
+            .methods
+            .chunks(LANES)
+            .map(|c| (std::array::from_fn(|i| c[i.min(c.len() - 1)]), c.len()))
+            .collect();
+        let leads = BatchConfig {
+            methods: groups.iter().map(|g| g.0[0]).collect(),
+            ..cfg.clone()
+        };
+        let mut b = Self::new(&leads, &[cell])?;
+        for &method in &cfg.methods {
+            JointLawParams::new(
+                method,
+                &cell.robot,
+                cell.equilibrium,
+                cfg.singularity_threshold,
+                None,
+            )?;
+        }
+        for (m, g) in b.models.iter_mut().zip(groups) {
+            m.per_lane = Some(g);
+        }
+        b.shared_force = true;
+        Ok(b)
+    }
+
+    /// The result of a batch built by [`Batch::with_lanes`]: CIC of lane 0 (every lane holds
+    /// the same) and the joint models in the order of [`BatchConfig::methods`].
+    pub(super) fn lane_outcome(&self) -> CellOutcome {
+        let models = self
+            .models
+            .iter()
+            .flat_map(|m| {
+                let n = m.per_lane.map_or(1, |g| g.1);
+                (0..n).map(move |i| m.outcome(i))
+            })
+            .collect();
+        CellOutcome {
+            models,
+            ..self.cic_outcome(0)
+        }
+    }
+}
+
+impl Model {
+    /// What lane `i` of this model gave.
+    fn outcome(&self, i: usize) -> LaneOutcome {
+        let v2 = |a: &[F4; 2]| Vector::<2>::new(a[0].0[i], a[1].0[i]);
+        let state = PhaseState::new(v2(&self.q), v2(&self.qd));
+        let j = Matrix::<2, 2>::new(
+            self.view_j[0].0[i],
+            self.view_j[1].0[i],
+            self.view_j[2].0[i],
+            self.view_j[3].0[i],
+        );
+        LaneOutcome {
+            method: self.per_lane.map_or(self.method, |g| g.0[i]),
+            state,
+            failure: self.failure[i].clone(),
+            stats: ErrorStats {
+                max_error_norm: self.max_norm.0[i],
+                max_error_abs: v2(&self.max_abs),
+                window_max: self.windows.iter().map(|(n, a)| (n.0[i], v2(a))).collect(),
+                final_error_norm: self.final_norm.0[i],
+                min_singularity_measure: self.min_measure.0[i],
+            },
+            task_velocity: j * state.vel,
+        }
     }
 }

@@ -14,27 +14,27 @@ use impmap::sim::{Comparison, ComparisonConfig};
 use impmap::{CartesianGains, CartesianImpedance, Error, Matrix, Vector};
 
 /// xorshift64*, uniform in `[0, 1)`.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
         (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
+    pub(crate) fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.next()
     }
 }
 
-struct Cell {
-    robot: PlanarArm<2>,
-    gains: CartesianGains<2>,
-    q0: Vector<2>,
-    force: ForceProfile<2>,
+pub(crate) struct Cell {
+    pub(crate) robot: PlanarArm<2>,
+    pub(crate) gains: CartesianGains<2>,
+    pub(crate) q0: Vector<2>,
+    pub(crate) force: ForceProfile<2>,
 }
 
-fn random_cell(rng: &mut Rng) -> Cell {
+pub(crate) fn random_cell(rng: &mut Rng) -> Cell {
     let robot = PlanarArm::new([rng.range(0.2, 0.6), rng.range(0.15, 0.5)]).unwrap();
     let sign = if rng.next() < 0.5 { -1.0 } else { 1.0 };
     let q0 = Vector::<2>::new(rng.range(-3.0, 3.0), sign * rng.range(0.15, 2.9));
@@ -82,7 +82,7 @@ fn random_cell(rng: &mut Rng) -> Cell {
     }
 }
 
-fn scalar(cfg: &BatchConfig, c: &Cell) -> CellOutcome {
+pub(crate) fn scalar(cfg: &BatchConfig, c: &Cell) -> CellOutcome {
     let mut sim = Comparison::new(
         ComparisonConfig {
             robot: c.robot,

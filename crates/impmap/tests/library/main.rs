@@ -29,6 +29,8 @@ mod divergence_and_stability;
 mod gain_validation;
 mod ik_planar_round_trip;
 mod kinematics_derivatives;
+mod lanes_allocate_nothing;
+mod lanes_match_scalar;
 mod law_errors;
 mod law_matches_mapping;
 mod ldmm_matches_cic;
