@@ -16,6 +16,7 @@ use crate::run::model_failure_record;
 use impmap::force::ForceProfile;
 use impmap::robot::PlanarArm;
 use impmap::sim::batch::{Batch, BatchCell, BatchConfig, CellOutcome, Isa, LaneOutcome, LANES};
+use impmap::sim::lanes::LaneComparison;
 use impmap::sim::{Comparison, ComparisonConfig};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -161,8 +162,15 @@ impl Default for Engine {
     }
 }
 
+/// A batch of at most this many cells runs each cell on the lane engine
+/// ([`impmap::sim::lanes`], one pass of the step loop for all its joint models) instead of
+/// side by side (one pass per joint model, the spare lanes repeating a cell): with three
+/// joint models, one or two cells take fewer passes so. The results are the same bits.
+const LANE_ENGINE_UP_TO: usize = 2;
+
 /// Runs the cells `batch` (indices into `cells`, all of one solver step, at most
-/// [`LANES`]) side by side.
+/// [`LANES`]) side by side, or one after another on the lane engine when they are at most
+/// [`LANE_ENGINE_UP_TO`] and there are more joint models than cells.
 fn run_batch(sweep: &Sweep, cells: &[Cell], batch: &[usize], isa: Isa) -> AppResult<Vec<CellResult>> {
     let first = &cells[batch[0]];
     let base = &sweep.base;
@@ -190,6 +198,16 @@ fn run_batch(sweep: &Sweep, cells: &[Cell], batch: &[usize], isa: Isa) -> AppRes
             })
         })
         .collect::<AppResult<Vec<_>>>()?;
+    if lanes.len() <= LANE_ENGINE_UP_TO && cfg.methods.len() > lanes.len() {
+        return lanes
+            .iter()
+            .map(|&cell| {
+                let mut l = LaneComparison::new(&cfg, cell)?;
+                l.run(isa);
+                Ok(summarise(sweep, &l.outcome()))
+            })
+            .collect();
+    }
     let mut b = Batch::new(&cfg, &lanes)?;
     b.run(isa);
     Ok(b.outcomes().iter().map(|o| summarise(sweep, o)).collect())
@@ -395,10 +413,27 @@ directions = [200.0]
             let got = run_cells_with(&sweep, &cells, &stop, &|_| {}, Engine::Batched(isa)).unwrap();
             assert_eq!(got, scalar, "{}", isa.name());
         }
-        // Ragged: every subset size 1..=5 of the first cells.
-        for n in 1..=5 {
-            let got = run_cells_with(&sweep, &cells[..n], &stop, &|_| {}, Engine::default()).unwrap();
-            assert_eq!(got, scalar[..n]);
+        // Ragged: every subset size 1..=6 of the first cells (1, 2, 5 and 6 end in a batch
+        // of one or two cells, which runs on the lane engine), on both paths.
+        for isa in [Isa::Portable, Isa::Avx2] {
+            for n in 1..=6 {
+                let got = run_cells_with(&sweep, &cells[..n], &stop, &|_| {}, Engine::Batched(isa)).unwrap();
+                assert_eq!(got, scalar[..n], "{n} cells on {}", isa.name());
+            }
+        }
+        // Cells that fail mid-run are among those of the lane engine.
+        let failing: Vec<Cell> = cells
+            .iter()
+            .zip(&scalar)
+            .filter(|(_, r)| r.as_ref().unwrap().models.iter().any(|m| m.failure.is_some()))
+            .map(|(c, _)| *c)
+            .take(2)
+            .collect();
+        assert_eq!(failing.len(), 2);
+        let want = run_cells_with(&sweep, &failing, &stop, &|_| {}, Engine::Scalar).unwrap();
+        for isa in [Isa::Portable, Isa::Avx2] {
+            let got = run_cells_with(&sweep, &failing, &stop, &|_| {}, Engine::Batched(isa)).unwrap();
+            assert_eq!(got, want, "{}", isa.name());
         }
     }
 
