@@ -30,6 +30,8 @@ mod enum_names;
 mod gain_validation;
 mod ik_planar_round_trip;
 mod kinematics_derivatives;
+mod lanes_allocate_nothing;
+mod lanes_match_scalar;
 mod law_errors;
 mod law_matches_mapping;
 mod ldmm_matches_cic;
