@@ -780,4 +780,85 @@ mod tests {
         use plotters::coord::ranged1d::Ranged;
         assert!(RangedCoordf64::from(range.0..range.1).key_points(n).len() >= 2);
     }
+
+    #[test]
+    fn equal_aspect_gives_same_scale_on_both_axes_and_contains_the_window() {
+        let w = Window {
+            x: (0.1, 0.5),
+            y: (-0.2, 0.0),
+        };
+        for px in [(400, 300), (300, 500), (640, 480)] {
+            let e = equal_aspect(w, px);
+            let sx = (e.x.1 - e.x.0) / f64::from(px.0);
+            let sy = (e.y.1 - e.y.0) / f64::from(px.1);
+            assert!((sx - sy).abs() < 1e-12 * sx, "{px:?}: {sx} vs {sy}");
+            assert!(e.x.0 <= w.x.0 && e.x.1 >= w.x.1 && e.y.0 <= w.y.0 && e.y.1 >= w.y.1);
+            // Tight along one axis.
+            let tight_x = ((e.x.1 - e.x.0) - 0.4).abs() < 1e-12;
+            let tight_y = ((e.y.1 - e.y.0) - 0.2).abs() < 1e-12;
+            assert!(tight_x || tight_y);
+        }
+    }
+
+    #[test]
+    fn clipping_keeps_the_visible_part_only() {
+        let w = Window {
+            x: (0.0, 1.0),
+            y: (0.0, 1.0),
+        };
+        let (a, b) = clip_segment((-1.0, 0.5), (2.0, 0.5), &w).expect("crosses");
+        assert!((a.0 - 0.0).abs() < 1e-15 && (b.0 - 1.0).abs() < 1e-15);
+        assert!(clip_segment((-1.0, 2.0), (2.0, 2.0), &w).is_none());
+        let (a, b) = clip_segment((0.5, -1.0), (0.5, 0.25), &w).expect("enters");
+        assert_eq!((a, b), ((0.5, 0.0), (0.5, 0.25)));
+        // In, out, in again: two pieces.
+        let pieces = clip_polyline(&[(0.2, 0.2), (0.8, 0.2), (0.8, 1.5), (0.2, 1.5), (0.2, 0.8)], &w);
+        assert_eq!(pieces.len(), 2);
+        assert_eq!(pieces[0].first(), Some(&(0.2, 0.2)));
+        assert_eq!(pieces[0].last(), Some(&(0.8, 1.0)));
+        assert_eq!(pieces[1].first(), Some(&(0.2, 1.0)));
+        assert_eq!(pieces[1].last(), Some(&(0.2, 0.8)));
+    }
+
+    #[test]
+    fn decimation_keeps_first_and_last_sample() {
+        let idx: Vec<usize> = sample_indices(10, stride(10, 4)).collect();
+        assert_eq!(idx, vec![0, 3, 6, 9]);
+        let idx: Vec<usize> = sample_indices(11, stride(11, 4)).collect();
+        assert_eq!(idx, vec![0, 3, 6, 9, 10]);
+        assert_eq!(sample_indices(0, 1).count(), 0);
+        assert_eq!(sample_indices(5, stride(5, 2000)).count(), 5);
+    }
+
+    #[test]
+    fn ranges_and_ticks_are_sensible() {
+        let line = |pts: Vec<(f64, f64)>| Line {
+            label: None,
+            stroke: crate::render::figure::CIC_STROKE,
+            points: pts,
+        };
+        assert_eq!(y_range(&[line(vec![(0.0, 0.0), (1.0, 10.0)])]), (-0.5, 10.5));
+        // A constant series is centred with ±5 % of its magnitude.
+        let (lo, hi) = y_range(&[line(vec![(0.0, 30.0), (1.0, 30.0), (2.0, f64::NAN)])]);
+        assert!((lo - 28.5).abs() < 1e-12 && (hi - 31.5).abs() < 1e-12);
+        assert_eq!(y_range(&[line(vec![])]), (-1.0, 1.0));
+        // Integer steps print without decimals, 0.05 steps with two.
+        let f = tick_formatter(0.0, 20.0, 9);
+        assert_eq!(f(&5.0), "5");
+        let f = tick_formatter(4.2, 9.2, 7);
+        assert_eq!(f(&8.0), "8");
+        let f = tick_formatter(-0.2, 0.4, 7);
+        assert_eq!(f(&0.1), "0.1");
+        assert_eq!(f(&1e-17), "0");
+        let f = tick_formatter(0.0, 0.3, 7);
+        assert_eq!(f(&0.1), "0.10");
+        assert_eq!(f(&0.15), "0.15");
+        // A value finer than the expected step still prints exactly.
+        let f = tick_formatter(0.0, 20.0, 9);
+        assert_eq!(f(&2.5), "2.5");
+        // Small magnitudes in scientific notation.
+        let f = tick_formatter(-2e-3, 1e-3, 7);
+        assert_eq!(f(&-1.5e-3), "-1.5e-3");
+        assert_eq!(f(&1e-3), "1.0e-3");
+    }
 }
