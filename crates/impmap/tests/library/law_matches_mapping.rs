@@ -67,11 +67,14 @@ where
     // against the numbers that cancel.
     let scale = (inv * drive).norm() + (inv * damping).norm() + (inv * spring).norm();
     let err = (qdd_law - qdd_map).norm();
-    // The two sides solve with M_θ in different orders of operations, so they may differ by
+    // The two sides solve with M_θ in different orders of operations (the law, for a square
+    // task, through the Cholesky factor of J Jᵀ, never forming M_θ), so they may differ by
     // round-off times its condition number (Frobenius estimate, an upper bound of the 2-norm
-    // one): 1e-9 relative, or that, whichever is larger.
+    // one): 1e-9 relative, or 1e-12 (about 10⁴ units in the last place) times the condition
+    // number, whichever is larger. A random 3R case at cond 3.9e4 differed by 1.4e-13 · cond.
+    // A formula off by 0.1 % is still caught up to cond 1e6, beyond the elbows drawn here.
     let cond = imp.mass.norm() * inv.norm();
-    let tol = 1e-9_f64.max(1e-13 * cond);
+    let tol = 1e-9_f64.max(1e-12 * cond);
     prop_assert!(
         err <= tol * scale.max(f64::MIN_POSITIVE),
         "{method}: law θ̈ = {qdd_law:?}, mapping θ̈ = {qdd_map:?}, error {err:e} vs scale {scale:e} (cond {cond:e})"
