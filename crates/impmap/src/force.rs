@@ -9,6 +9,17 @@ use crate::{Error, Result, Vector};
 pub trait ForceInput<const M: usize> {
     /// The force at time `t` \[s\], M-vector \[N\].
     fn force(&self, t: f64) -> Vector<M>;
+
+    /// The forces of `N` inputs at one time `t` \[s\]: element `i` is
+    /// `inputs[i].force(t)` \[N\], bit for bit. An implementation may share work between
+    /// the inputs (a [`ForceProfile`] evaluates the sine of sin² pulses that share their
+    /// window once for all of them); the default evaluates each input on its own.
+    fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N]
+    where
+        Self: Sized,
+    {
+        std::array::from_fn(|i| inputs[i].force(t))
+    }
 }
 
 /// A constant force (for example a sensor reading held over one control cycle).
@@ -218,6 +229,66 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
             }
         }
         f
+    }
+
+    /// [`ForceInput::force`] of every profile, with the sine `sin(π (t − t₀)/T)` of a sin²
+    /// pulse computed once per window `(t₀, T)` among the profiles (up to
+    /// [`SHARED_WINDOWS`] distinct windows; further ones are computed per pulse). The
+    /// operations on each profile are those of [`ForceSegment::magnitude`], so the result is
+    /// bit for bit that of `force`. Allocates nothing.
+    fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N] {
+        let mut memo = SineMemo::default();
+        std::array::from_fn(|i| {
+            let mut f = Vector::<M>::zeros();
+            for s in &inputs[i].segments {
+                let a = match s.shape {
+                    PulseShape::Sin2 => {
+                        let tau = t - s.start;
+                        if (0.0..=s.duration).contains(&tau) {
+                            let sn = memo.sine(s.start, s.duration, tau);
+                            s.amplitude * sn * sn
+                        } else {
+                            0.0
+                        }
+                    }
+                    _ => s.magnitude(t),
+                };
+                if a != 0.0 {
+                    f += s.direction * a;
+                }
+            }
+            f
+        })
+    }
+}
+
+/// Distinct sin² windows whose sine [`ForceProfile::force_each`] shares at one time.
+pub const SHARED_WINDOWS: usize = 8;
+
+/// The sines of sin² pulses at one time, by window `(t₀, T)` (compared bit for bit).
+#[derive(Default)]
+struct SineMemo {
+    keys: [(u64, u64); SHARED_WINDOWS],
+    sines: [f64; SHARED_WINDOWS],
+    len: usize,
+}
+
+impl SineMemo {
+    /// `sin(π τ / T)` for the window `(start, duration)`, `τ = t − start` (the same `t` on
+    /// every call).
+    #[inline]
+    fn sine(&mut self, start: f64, duration: f64, tau: f64) -> f64 {
+        let key = (start.to_bits(), duration.to_bits());
+        if let Some(k) = self.keys[..self.len].iter().position(|&k| k == key) {
+            return self.sines[k];
+        }
+        let s = (std::f64::consts::PI * tau / duration).sin();
+        if self.len < SHARED_WINDOWS {
+            self.keys[self.len] = key;
+            self.sines[self.len] = s;
+            self.len += 1;
+        }
+        s
     }
 }
 

@@ -254,9 +254,9 @@ struct Model {
     /// Kinematics at the state with `K_g` for the force at the current time.
     next: Kin,
     measure_next: F4,
-    /// `J` and `X` of the zero-force view (the last step that passed the guard).
+    /// `J` of the zero-force view (the last step that passed the guard) of the lanes that
+    /// failed; a live lane's is `next.j`.
     view_j: [F4; 4],
-    view_x: [F4; 2],
     dead: M4,
     failure: [Option<Failure>; LANES],
     max_norm: F4,
@@ -291,7 +291,10 @@ pub struct Batch<'a, F> {
     steps_done: u64,
     windows: Vec<(f64, f64)>,
     f_now: [F4; 2],
-    f_peak: [f64; LANES],
+    /// `max ‖F‖` so far of every lane \[N\].
+    f_peak: F4,
+    /// The first error of each lane on the current step; empty between steps.
+    errs: [Option<Error>; LANES],
 }
 
 #[inline(always)]
@@ -307,16 +310,6 @@ fn norm<V: Real>(v: [V; 2]) -> V {
 #[inline(always)]
 fn sel2<V: Real>(m: V::Mask, a: [V; 2], b: [V; 2]) -> [V; 2] {
     [V::sel(m, a[0], b[0]), V::sel(m, a[1], b[1])]
-}
-
-#[inline(always)]
-fn sel4<V: Real>(m: V::Mask, a: [V; 4], b: [V; 4]) -> [V; 4] {
-    [
-        V::sel(m, a[0], b[0]),
-        V::sel(m, a[1], b[1]),
-        V::sel(m, a[2], b[2]),
-        V::sel(m, a[3], b[3]),
-    ]
 }
 
 /// `X`, `J`, `J̇` and `K_g` at `(q, q̇, F)`: [`PlanarArm`]'s `kinematic_state_into`, operation
@@ -440,28 +433,31 @@ fn cic_acceleration<V: Real>(p: &Pv<V>, x: [V; 2], v: [V; 2], f: [V; 2]) -> [V; 
     mv(&p.m_inv, t)
 }
 
-/// Records `error(lane)` as the step's error of every lane of `hit` that has none yet.
+/// Records `error(lane)` as the step's error of every lane of `hit` that has none yet (`bad`
+/// holds the lanes of `errs` that have one), and adds `hit` to `bad`.
 #[inline(always)]
-fn note<V: Real>(errs: &mut [Option<Error>; LANES], hit: V::Mask, error: impl Fn(usize) -> Error) {
-    if V::any(hit) {
-        let hit = V::bits(hit);
-        for i in 0..LANES {
-            if hit[i] && errs[i].is_none() {
-                errs[i] = Some(error(i));
-            }
-        }
+fn note<V: Real>(
+    errs: &mut [Option<Error>; LANES],
+    bad: &mut V::Mask,
+    hit: V::Mask,
+    error: impl Fn(usize) -> Error,
+) {
+    let new = V::andnot(*bad, hit);
+    if V::any(new) {
+        note_lanes(errs, V::bits(new), error);
     }
+    *bad = V::or(*bad, hit);
 }
 
-/// The lanes of `errs` that hold no error.
-#[inline(always)]
-fn clean(errs: &[Option<Error>; LANES]) -> M4 {
-    [
-        errs[0].is_none(),
-        errs[1].is_none(),
-        errs[2].is_none(),
-        errs[3].is_none(),
-    ]
+/// The rare part of [`note`]: builds the errors of the lanes of `new`.
+#[cold]
+#[inline(never)]
+fn note_lanes(errs: &mut [Option<Error>; LANES], new: M4, error: impl Fn(usize) -> Error) {
+    for i in 0..LANES {
+        if new[i] {
+            errs[i] = Some(error(i));
+        }
+    }
 }
 
 /// Lane `i` of `v`.
@@ -563,7 +559,6 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 next,
                 measure_next,
                 view_j: next.j,
-                view_x: next.x,
                 dead: [false; LANES],
                 failure: [None, None, None, None],
                 max_norm: F4::splat(0.0),
@@ -592,7 +587,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             steps_done: 0,
             windows: cfg.windows.clone(),
             f_now,
-            f_peak,
+            f_peak: F4(f_peak),
+            errs: [None, None, None, None],
         })
     }
 
@@ -651,6 +647,10 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
     }
 
     /// One step of every live model of every lane: [`Comparison::step`](super::Comparison::step).
+    ///
+    /// Which lanes hit an error this step is kept as a lane mask beside `self.errs` (which
+    /// holds the first error of each such lane, and is empty between steps), so the error
+    /// payloads are only built on the step a lane fails.
     #[inline(always)]
     fn step<V: Real, const S: usize>(&mut self, tab: &Tableau) {
         let h = self.h;
@@ -658,32 +658,30 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let t_new = (self.steps_done + 1) as f64 * h;
         // The force of every lane at the stage times (F(t) is known) and at the step's end.
         let times: [f64; MAX_STAGES] = std::array::from_fn(|i| stage_time(&tab.c, i, t, h));
-        let mut fs4 = [[F4::default(); 2]; S];
-        let mut fbad4 = [[false; LANES]; S];
-        let mut f_new4 = [F4::default(); 2];
-        for lane in 0..LANES {
-            let input = self.forces[lane];
-            for i in 0..S {
-                let (fx, fy) = if times[i] == t {
-                    (self.f_now[0].0[lane], self.f_now[1].0[lane])
-                } else {
-                    let f = input.force(times[i]);
-                    (f[0], f[1])
-                };
-                fs4[i][0].0[lane] = fx;
-                fs4[i][1].0[lane] = fy;
-                fbad4[i][lane] = !(fx.is_finite() && fy.is_finite());
+        let gather = |f: [Vector<2>; LANES]| -> [F4; 2] {
+            [
+                F4(std::array::from_fn(|l| f[l][0])),
+                F4(std::array::from_fn(|l| f[l][1])),
+            ]
+        };
+        let fs4: [[F4; 2]; S] = std::array::from_fn(|i| {
+            if times[i] == t {
+                self.f_now
+            } else {
+                gather(F::force_each(&self.forces, times[i]))
             }
-            let f = input.force(t_new);
-            f_new4[0].0[lane] = f[0];
-            f_new4[1].0[lane] = f[1];
-        }
+        });
+        let f_new4 = gather(F::force_each(&self.forces, t_new));
+        let all = V::eq(V::c(0.0), V::c(0.0));
         let fs: [[V; 2]; S] = std::array::from_fn(|i| [V::load(fs4[i][0]), V::load(fs4[i][1])]);
-        let fbad: [V::Mask; S] = std::array::from_fn(|i| V::mask(fbad4[i]));
+        // Not finite: ¬(finite x ∧ finite y) ∧ all-true.
+        let fbad: [V::Mask; S] =
+            std::array::from_fn(|i| V::andnot(V::and(V::finite(fs[i][0]), V::finite(fs[i][1])), all));
         let f_new = f_new4.map(V::load);
         let p = Pv::<V>::load(&self.p);
-        let f_peak = V::load(F4(self.f_peak));
+        let f_peak = V::load(self.f_peak);
         let (bound, vbound) = guard_bounds(&p, f_peak);
+        let errs = &mut self.errs;
 
         // CIC.
         let cic = &mut self.cic;
@@ -691,7 +689,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let mut xe_cic = cic.x.map(V::load);
         if any(live4) {
             let live = V::mask(live4);
-            let mut errs: [Option<Error>; LANES] = [None, None, None, None];
+            let mut bad = V::andnot(all, all);
             let (y_x, y_v) = (xe_cic, cic.v.map(V::load));
             let mut kx = [[V::c(0.0); 2]; S];
             let mut kv = [[V::c(0.0); 2]; S];
@@ -706,7 +704,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         vi = [vi[0] + kv[jj][0] * ha, vi[1] + kv[jj][1] * ha];
                     }
                 }
-                note::<V>(&mut errs, V::and(live, fbad[i]), |_| Error::NonFinite {
+                note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
                     what: "force",
                 });
                 kx[i] = vi;
@@ -721,25 +719,25 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 V::and(V::finite(acc_x[0]), V::finite(acc_x[1])),
                 V::and(V::finite(acc_v[0]), V::finite(acc_v[1])),
             );
-            note::<V>(&mut errs, V::andnot(finite, live), |_| Error::NonFinite {
+            note::<V>(errs, &mut bad, V::andnot(finite, live), |_| Error::NonFinite {
                 what: "state",
             });
-            let ok = V::and(live, V::mask(clean(&errs)));
+            let ok = V::andnot(bad, live);
             let x = sel2::<V>(ok, acc_x, y_x);
             let v = sel2::<V>(ok, acc_v, y_v);
             let dn = norm(x);
             let vn = norm(v);
             cic.peak = V::sel(ok, V::load(cic.peak).max(dn), V::load(cic.peak)).store();
-            // The guard's failure keeps the new state (as the scalar engine does).
-            let mut guard_errs: [Option<Error>; LANES] = [None, None, None, None];
-            note::<V>(&mut guard_errs, V::and(ok, V::gt(dn, bound)), |i| {
+            // The guard's failure keeps the new state (as the scalar engine does); it is noted
+            // only on lanes without an earlier error, so the earlier error wins.
+            note::<V>(errs, &mut bad, V::and(ok, V::gt(dn, bound)), |i| {
                 Error::Diverged {
                     what: "displacement [m]",
                     value: lane(dn, i),
                     bound: lane(bound, i),
                 }
             });
-            note::<V>(&mut guard_errs, V::and(ok, V::gt(vn, vbound)), |i| {
+            note::<V>(errs, &mut bad, V::and(ok, V::gt(vn, vbound)), |i| {
                 Error::Diverged {
                     what: "task velocity [m/s]",
                     value: lane(vn, i),
@@ -759,10 +757,12 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     }
                 }
             }
-            for i in 0..LANES {
-                if let Some(error) = errs[i].take().or_else(|| guard_errs[i].take()) {
-                    cic.failure[i] = Some(Failure { time: t, error });
-                    cic.dead[i] = true;
+            if V::any(bad) {
+                for i in 0..LANES {
+                    if let Some(error) = errs[i].take() {
+                        cic.failure[i] = Some(Failure { time: t, error });
+                        cic.dead[i] = true;
+                    }
                 }
             }
             cic.x = x.map(V::store);
@@ -779,10 +779,10 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 continue;
             }
             let live = V::mask(live4);
-            let mut errs: [Option<Error>; LANES] = [None, None, None, None];
+            let mut bad = V::andnot(all, all);
             let mut sing_measure = V::c(f64::NAN);
             let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
-            let next = Kin::<V>::load(&m.next);
+            let prev = Kin::<V>::load(&m.next);
             let measure_next = V::load(m.measure_next);
             let mut kq = [[V::c(0.0); 2]; S];
             let mut kqd = [[V::c(0.0); 2]; S];
@@ -797,11 +797,11 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
                     }
                 }
-                note::<V>(&mut errs, V::and(live, fbad[i]), |_| Error::NonFinite {
+                note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
                     what: "force",
                 });
                 let (qdd, fail, meas) = if i == 0 {
-                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &next, measure_next);
+                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &prev, measure_next);
                     (qdd, fail, measure_next)
                 } else {
                     let kin = kinematics(&p, qi, qdi, fs[i]);
@@ -810,14 +810,14 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     (qdd, fail, meas)
                 };
                 // The measure of the stage that hit the threshold counts toward the minimum.
-                let hit = V::and(V::and(live, V::mask(clean(&errs))), fail.singular);
+                let hit = V::andnot(bad, V::and(live, fail.singular));
                 sing_measure = V::sel(hit, meas, sing_measure);
-                note::<V>(&mut errs, hit, |l| Error::Singular {
+                note::<V>(errs, &mut bad, hit, |l| Error::Singular {
                     measure: lane(meas, l),
                     threshold: lane(p.threshold, l),
                 });
-                note::<V>(&mut errs, V::and(live, fail.mass), |_| Error::SingularMass);
-                note::<V>(&mut errs, V::and(live, fail.accel), |_| Error::NonFinite {
+                note::<V>(errs, &mut bad, V::and(live, fail.mass), |_| Error::SingularMass);
+                note::<V>(errs, &mut bad, V::and(live, fail.accel), |_| Error::NonFinite {
                     what: "acceleration",
                 });
                 kq[i] = qdi;
@@ -832,22 +832,24 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 V::and(V::finite(acc_q[0]), V::finite(acc_q[1])),
                 V::and(V::finite(acc_qd[0]), V::finite(acc_qd[1])),
             );
-            note::<V>(&mut errs, V::andnot(finite, live), |_| Error::NonFinite {
+            note::<V>(errs, &mut bad, V::andnot(finite, live), |_| Error::NonFinite {
                 what: "state",
             });
-            let ok = V::and(live, V::mask(clean(&errs)));
+            let ok = V::andnot(bad, live);
             let q = sel2::<V>(ok, acc_q, y_q);
             let qd = sel2::<V>(ok, acc_qd, y_qd);
             let next = kinematics(&p, q, qd, f_new);
             let v = norm(mv(&next.j, qd));
-            note::<V>(&mut errs, V::and(ok, V::gt(v, vbound)), |i| Error::Diverged {
-                what: "task velocity [m/s]",
-                value: lane(v, i),
-                bound: lane(vbound, i),
+            note::<V>(errs, &mut bad, V::and(ok, V::gt(v, vbound)), |i| {
+                Error::Diverged {
+                    what: "task velocity [m/s]",
+                    value: lane(v, i),
+                    bound: lane(vbound, i),
+                }
             });
-            let ok2 = V::and(ok, V::mask(clean(&errs)));
-            let view_x = sel2::<V>(ok2, next.x, m.view_x.map(V::load));
-            m.view_j = sel4::<V>(ok2, next.j, m.view_j.map(V::load)).map(V::store);
+            // The lanes that pass this step. A lane that does not fails now, and its view
+            // (the last step that passed) is `prev`; every other lane's view is `next`.
+            let ok2 = V::andnot(bad, ok);
             let meas = measure(&p, &next.j);
             m.measure_next = V::sel(ok2, meas, measure_next).store();
             let min_measure = V::load(m.min_measure);
@@ -855,8 +857,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             let upd = V::and(ok2, cic_ok);
             if V::any(upd) {
                 let e = [
-                    (view_x[0] - p.x0[0]) - xe_cic[0],
-                    (view_x[1] - p.x0[1]) - xe_cic[1],
+                    (next.x[0] - p.x0[0]) - xe_cic[0],
+                    (next.x[1] - p.x0[1]) - xe_cic[1],
                 ];
                 let n = norm(e);
                 let ea = [e[0].abs(), e[1].abs()];
@@ -875,9 +877,10 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     }
                 }
             }
-            if errs.iter().any(Option::is_some) {
+            if V::any(bad) {
                 let mut mm = min_measure.store();
                 let sm = sing_measure.store();
+                let pj = prev.j.map(V::store);
                 for i in 0..LANES {
                     if let Some(error) = errs[i].take() {
                         if matches!(error, Error::Singular { .. }) {
@@ -885,6 +888,9 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         }
                         m.failure[i] = Some(Failure { time: t, error });
                         m.dead[i] = true;
+                        for e in 0..4 {
+                            m.view_j[e].0[i] = pj[e].0[i];
+                        }
                     }
                 }
                 min_measure = V::load(mm);
@@ -893,16 +899,14 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             m.q = q.map(V::store);
             m.qd = qd.map(V::store);
             m.next = next.store();
-            m.view_x = view_x.map(V::store);
         }
         self.f_now = f_new4;
-        for i in 0..LANES {
-            let (fx, fy) = (f_new4[0].0[i], f_new4[1].0[i]);
-            self.f_peak[i] = self.f_peak[i].max((fx * fx + fy * fy).sqrt());
-        }
+        // f64::max: a NaN peak (a non-finite force at t = 0) gives way to the new norm.
+        let fp = V::load(self.f_peak);
+        let fnorm = norm(f_new);
+        self.f_peak = V::sel(V::is_nan(fp), fnorm, fp.max(fnorm)).store();
         self.steps_done += 1;
     }
-
     /// The results of the batch's cells, in the order they were given.
     #[must_use]
     pub fn outcomes(&self) -> Vec<CellOutcome> {
@@ -919,12 +923,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         .iter()
                         .map(|m| {
                             let state = PhaseState::new(v2(&m.q), v2(&m.qd));
-                            let j = Matrix::<2, 2>::new(
-                                m.view_j[0].0[i],
-                                m.view_j[1].0[i],
-                                m.view_j[2].0[i],
-                                m.view_j[3].0[i],
-                            );
+                            let vj = if m.dead[i] { &m.view_j } else { &m.next.j };
+                            let j = Matrix::<2, 2>::new(vj[0].0[i], vj[1].0[i], vj[2].0[i], vj[3].0[i]);
                             LaneOutcome {
                                 method: m.method,
                                 state,

@@ -202,6 +202,59 @@ fn batched_cells_equal_scalar_runs() {
     assert!(seen.cic_failed > 0 && seen.left > 0, "{seen:?}");
 }
 
+/// Cells as a sweep makes them — one pulse window for every cell, with its own amplitude and
+/// direction, so the batch evaluates each window's sine once for all lanes — equal their scalar
+/// runs on both paths; one batch also mixes in a cell with windows of its own.
+#[test]
+fn cells_sharing_pulse_windows_equal_scalar_runs() {
+    let mut rng = Rng(0x5EED_0000_0013);
+    let paths: Vec<Isa> = [Isa::Portable, Isa::Avx2]
+        .into_iter()
+        .filter(|i| i.available())
+        .collect();
+    let mut nonzero = 0;
+    for (solver, h, steps) in [
+        (Solver::Ode3, 1e-3, 700u64),
+        (Solver::Ode4, 4e-3, 200),
+        (Solver::Ode5, 2e-3, 300),
+    ] {
+        let cfg = BatchConfig {
+            methods: Method::ALL.to_vec(),
+            solver,
+            step: h,
+            steps,
+            singularity_threshold: DEFAULT_SINGULARITY_THRESHOLD,
+            windows: vec![(0.0, 0.3)],
+        };
+        let shared = |rng: &mut Rng| {
+            let mut c = random_cell(rng);
+            let ang = rng.range(0.0, std::f64::consts::TAU);
+            let u = Vector::<2>::new(ang.cos(), ang.sin());
+            let mut segments =
+                vec![ForceSegment::new(PulseShape::Sin2, 0.0, 0.5, rng.range(0.5, 60.0), u).unwrap()];
+            if rng.next() < 0.5 {
+                segments
+                    .push(ForceSegment::new(PulseShape::Sin2, 0.1, 0.25, rng.range(0.5, 30.0), -u).unwrap());
+            }
+            c.force = ForceProfile::new(segments);
+            c
+        };
+        let mut cells: Vec<Cell> = (0..2 * LANES).map(|_| shared(&mut rng)).collect();
+        cells[LANES + 2] = random_cell(&mut rng);
+        let want: Vec<CellOutcome> = cells.iter().map(|c| scalar(&cfg, c)).collect();
+        for isa in &paths {
+            for (chunk, want) in cells.chunks(LANES).zip(want.chunks(LANES)) {
+                let got = batched(&cfg, chunk, *isa);
+                for (g, w) in got.iter().zip(want) {
+                    assert_eq!(g, w, "{solver} h = {h} on {}", isa.name());
+                }
+            }
+        }
+        nonzero += want.iter().filter(|o| o.cic_peak_displacement > 0.0).count();
+    }
+    assert_eq!(nonzero, 3 * 2 * LANES);
+}
+
 /// A lane's result does not depend on the cells beside it: the same cell alone, repeated in
 /// every lane, or among others gives the same outcome.
 #[test]

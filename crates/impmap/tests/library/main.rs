@@ -26,6 +26,7 @@ mod controller_sensor;
 mod controller_static_equilibrium;
 mod custom_chain_pose_task;
 mod divergence_and_stability;
+mod force_each_matches_force;
 mod gain_validation;
 mod ik_planar_round_trip;
 mod kinematics_derivatives;
