@@ -232,26 +232,38 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
     }
 
     /// [`ForceInput::force`] of every profile, with the sine `sin(π (t − t₀)/T)` of a sin²
-    /// pulse computed once per window `(t₀, T)` among the profiles (up to
-    /// [`SHARED_WINDOWS`] distinct windows; further ones are computed per pulse). The
-    /// operations on each profile are those of [`ForceSegment::magnitude`], so the result is
-    /// bit for bit that of `force`. Allocates nothing.
+    /// pulse shared between profiles whose pulse of the same index (one of the first
+    /// [`SHARED_WINDOWS`]) has the same window `(t₀, T)` as the last profile's that computed
+    /// it — as a sweep's cells have. The operations on each profile are those of
+    /// [`ForceSegment::magnitude`], so the result is bit for bit that of `force`. Allocates
+    /// nothing.
     fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N] {
-        let mut memo = SineMemo::default();
+        // By pulse index: the window's start and duration (as bits; a NaN start, which no
+        // pulse has, marks an empty slot) and its sine at `t`.
+        let mut memo = [(u64::MAX, 0u64, 0.0f64); SHARED_WINDOWS];
         std::array::from_fn(|i| {
             let mut f = Vector::<M>::zeros();
-            for s in &inputs[i].segments {
-                let a = match s.shape {
-                    PulseShape::Sin2 => {
-                        let tau = t - s.start;
-                        if (0.0..=s.duration).contains(&tau) {
-                            let sn = memo.sine(s.start, s.duration, tau);
-                            s.amplitude * sn * sn
-                        } else {
-                            0.0
-                        }
+            for (k, s) in inputs[i].segments.iter().enumerate() {
+                let a = if s.shape == PulseShape::Sin2 {
+                    let tau = t - s.start;
+                    if (0.0..=s.duration).contains(&tau) {
+                        let key = (s.start.to_bits(), s.duration.to_bits());
+                        let sn = match memo.get_mut(k) {
+                            Some(slot) if (slot.0, slot.1) == key => slot.2,
+                            slot => {
+                                let sn = (std::f64::consts::PI * tau / s.duration).sin();
+                                if let Some(slot) = slot {
+                                    *slot = (key.0, key.1, sn);
+                                }
+                                sn
+                            }
+                        };
+                        s.amplitude * sn * sn
+                    } else {
+                        0.0
                     }
-                    _ => s.magnitude(t),
+                } else {
+                    s.magnitude(t)
                 };
                 if a != 0.0 {
                     f += s.direction * a;
@@ -262,35 +274,9 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
     }
 }
 
-/// Distinct sin² windows whose sine [`ForceProfile::force_each`] shares at one time.
-pub const SHARED_WINDOWS: usize = 8;
-
-/// The sines of sin² pulses at one time, by window `(t₀, T)` (compared bit for bit).
-#[derive(Default)]
-struct SineMemo {
-    keys: [(u64, u64); SHARED_WINDOWS],
-    sines: [f64; SHARED_WINDOWS],
-    len: usize,
-}
-
-impl SineMemo {
-    /// `sin(π τ / T)` for the window `(start, duration)`, `τ = t − start` (the same `t` on
-    /// every call).
-    #[inline]
-    fn sine(&mut self, start: f64, duration: f64, tau: f64) -> f64 {
-        let key = (start.to_bits(), duration.to_bits());
-        if let Some(k) = self.keys[..self.len].iter().position(|&k| k == key) {
-            return self.sines[k];
-        }
-        let s = (std::f64::consts::PI * tau / duration).sin();
-        if self.len < SHARED_WINDOWS {
-            self.keys[self.len] = key;
-            self.sines[self.len] = s;
-            self.len += 1;
-        }
-        s
-    }
-}
+/// Pulses per profile (the first ones) whose sin² sine [`ForceProfile::force_each`] shares
+/// between profiles.
+pub const SHARED_WINDOWS: usize = 4;
 
 /// A recorded force log, linearly interpolated between samples and zero outside
 /// `[t_first, t_last]`.

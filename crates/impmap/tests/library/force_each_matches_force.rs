@@ -1,7 +1,7 @@
-//! `ForceInput::force_each` of force profiles — which evaluates the sine of sin² pulses that
-//! share a window once for all profiles — equals each profile's own `force`, bit for bit, at
-//! every time, inside, outside and on the edges of the windows, for shared, distinct and more
-//! distinct windows than it shares.
+//! `ForceInput::force_each` of force profiles — which shares the sine of a sin² pulse between
+//! profiles whose pulse of the same index has the same window — equals each profile's own
+//! `force`, bit for bit, at every time, inside, outside and on the edges of the windows, for
+//! shared and distinct windows and for more pulses than it shares.
 
 use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SHARED_WINDOWS};
 use impmap::Vector;
@@ -83,7 +83,7 @@ fn shared_windows_give_each_profiles_own_force() {
     );
 }
 
-/// More distinct windows than are shared: the ones beyond are evaluated per pulse.
+/// More pulses than are shared: the ones beyond are evaluated per pulse.
 #[test]
 fn more_windows_than_shared_give_each_profiles_own_force() {
     let n = SHARED_WINDOWS + 3;
@@ -106,5 +106,5 @@ fn more_windows_than_shared_give_each_profiles_own_force() {
         ForceProfile::new(segments(0.3)),
     ];
     let nonzero = check(&profiles, &times(2.5, 2001));
-    assert!(nonzero > 3 * 1500, "{nonzero}");
+    assert!(nonzero > 3 * 1200, "{nonzero}");
 }
