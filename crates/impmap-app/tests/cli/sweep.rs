@@ -1,7 +1,7 @@
 //! `impmap sweep`: a cell equals a single `simulate` run of its scenario, the outputs do not
 //! depend on the thread count, shards merge into the unsharded output, a stopped sweep resumes
-//! into it, SMM and CCT follow the A² law at small loads, and bad sweep files are refused with
-//! file, line and key.
+//! into it, SMM and CCT follow the A² law at small loads, bad sweep files are refused with
+//! file, line and key, and (feature `parquet`) `sweep.parquet` holds the rows of `sweep.csv`.
 
 use crate::common::{impmap, listing, no_staging_left, stderr, stdout};
 use std::path::Path;
@@ -477,4 +477,65 @@ fn the_shipped_sweeps_are_valid() {
         "{}",
         stdout(&o)
     );
+}
+
+/// With the `parquet` feature the command also writes `sweep.parquet`: read back, it holds the
+/// rows of `sweep.csv` in the same column order, each cell equal to the CSV's (numbers to the
+/// bit, empty CSV cells as nulls), on a sweep with skipped targets.
+#[cfg(feature = "parquet")]
+#[test]
+fn the_parquet_table_equals_the_csv() {
+    use arrow_array::{Array, BooleanArray, Float64Array, StringArray, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), &sweep_text(GRID), &["--out", "out"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let (h, rows) = (header(&out), rows(&out));
+    assert_eq!(rows.len(), 48);
+    let file = std::fs::File::open(out.join("sweep.parquet")).unwrap();
+    let batches: Vec<_> = ParquetRecordBatchReaderBuilder::try_new(file)
+        .unwrap()
+        .build()
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let names: Vec<String> = batches[0]
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    assert_eq!(names, h);
+    let (mut n, mut nulls, mut numbers) = (0, 0, 0);
+    for b in &batches {
+        for r in 0..b.num_rows() {
+            for (i, name) in h.iter().enumerate() {
+                let (want, c) = (&rows[n][i], b.column(i).as_any());
+                let got = if b.column(i).is_null(r) {
+                    nulls += 1;
+                    String::new()
+                } else if let Some(a) = c.downcast_ref::<Float64Array>() {
+                    let bits: f64 = want.parse().unwrap();
+                    assert_eq!(a.value(r).to_bits(), bits.to_bits(), "{name}, row {n}");
+                    numbers += 1;
+                    want.to_string()
+                } else if let Some(a) = c.downcast_ref::<UInt64Array>() {
+                    a.value(r).to_string()
+                } else if let Some(a) = c.downcast_ref::<BooleanArray>() {
+                    (if a.value(r) { "yes" } else { "no" }).to_string()
+                } else if let Some(a) = c.downcast_ref::<StringArray>() {
+                    a.value(r).to_string()
+                } else {
+                    panic!("{name}: unexpected column type {:?}", b.column(i).data_type());
+                };
+                assert_eq!(got, want, "{name}, row {n}");
+            }
+            n += 1;
+        }
+    }
+    assert_eq!(n, rows.len());
+    // The models that do not fail leave their failure cells empty; every row has numbers.
+    assert!(nulls > 0 && numbers > 10 * n, "{nulls} nulls, {numbers} numbers");
 }
