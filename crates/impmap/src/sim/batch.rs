@@ -264,8 +264,6 @@ struct Model {
     final_norm: F4,
     min_measure: F4,
     windows: Vec<(F4, [F4; 2])>,
-    /// The first error of each lane on the current step; empty between steps.
-    errs: [Option<Error>; LANES],
 }
 
 /// CIC of four lanes.
@@ -277,29 +275,6 @@ struct Cic {
     dead: M4,
     failure: [Option<Failure>; LANES],
     left: [Option<f64>; LANES],
-}
-
-/// Joint models one step advances stage by stage together (see `Batch::step`).
-const GROUP: usize = 4;
-
-/// One joint model's step in flight, for `S` stages.
-#[derive(Clone, Copy)]
-struct InFlight<V: Real, const S: usize> {
-    /// The lanes running this step.
-    live: V::Mask,
-    /// The lanes of the model's `errs` that hold an error this step.
-    bad: V::Mask,
-    /// The measure of the stage that hit the singularity threshold.
-    sing_measure: V,
-    y_q: [V; 2],
-    y_qd: [V; 2],
-    /// Kinematics at the step's start (the previous step's end).
-    prev: Kin<V>,
-    measure_prev: V,
-    kq: [[V; 2]; S],
-    kqd: [[V; 2]; S],
-    acc_q: [V; 2],
-    acc_qd: [V; 2],
 }
 
 /// Up to [`LANES`] cells advanced side by side (see the module docs).
@@ -318,7 +293,7 @@ pub struct Batch<'a, F> {
     f_now: [F4; 2],
     /// `max ‖F‖` so far of every lane \[N\].
     f_peak: F4,
-    /// The first error of each CIC lane on the current step; empty between steps.
+    /// The first error of each lane on the current step; empty between steps.
     errs: [Option<Error>; LANES],
 }
 
@@ -591,7 +566,6 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 final_norm: F4::splat(0.0),
                 min_measure: measure_next,
                 windows: vec![(F4::splat(0.0), [F4::splat(0.0); 2]); cfg.windows.len()],
-                errs: [None, None, None, None],
             })
             .collect();
         Ok(Self {
@@ -674,12 +648,9 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
 
     /// One step of every live model of every lane: [`Comparison::step`](super::Comparison::step).
     ///
-    /// Which lanes hit an error this step is kept as a lane mask beside an `errs` array (CIC's
-    /// and each model's, holding the first error of each such lane, empty between steps), so
-    /// the error payloads are only built on the step a lane fails. The joint models advance
-    /// stage by stage together, [`GROUP`] at a time: each model's stages depend on one
-    /// another, the models do not, so the processor overlaps the models' stages. Every model
-    /// of every lane still computes exactly its own operations.
+    /// Which lanes hit an error this step is kept as a lane mask beside `self.errs` (which
+    /// holds the first error of each such lane, and is empty between steps), so the error
+    /// payloads are only built on the step a lane fails.
     #[inline(always)]
     fn step<V: Real, const S: usize>(&mut self, tab: &Tableau) {
         let h = self.h;
@@ -801,155 +772,133 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let cic_ok = V::mask(not(cic.dead));
         let windows = &self.windows;
 
-        // The joint models, up to GROUP at a time, stage by stage: each model's stages depend
-        // on one another, the models do not, so the processor overlaps the models' stages.
-        for ms in self.models.chunks_mut(GROUP) {
-            let n = ms.len();
-            let mut fl: [InFlight<V, S>; GROUP] = std::array::from_fn(|k| {
-                let m = &ms[k.min(n - 1)];
-                let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
-                InFlight {
-                    live: V::mask(not(m.dead)),
-                    bad: V::andnot(all, all),
-                    sing_measure: V::c(f64::NAN),
-                    y_q,
-                    y_qd,
-                    prev: Kin::<V>::load(&m.next),
-                    measure_prev: V::load(m.measure_next),
-                    kq: [[V::c(0.0); 2]; S],
-                    kqd: [[V::c(0.0); 2]; S],
-                    acc_q: y_q,
-                    acc_qd: y_qd,
+        // The joint models.
+        for m in &mut self.models {
+            let live4 = not(m.dead);
+            if !any(live4) {
+                continue;
+            }
+            let live = V::mask(live4);
+            let mut bad = V::andnot(all, all);
+            let mut sing_measure = V::c(f64::NAN);
+            let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
+            let prev = Kin::<V>::load(&m.next);
+            let measure_next = V::load(m.measure_next);
+            let mut kq = [[V::c(0.0); 2]; S];
+            let mut kqd = [[V::c(0.0); 2]; S];
+            let (mut acc_q, mut acc_qd) = (y_q, y_qd);
+            for i in 0..S {
+                let (mut qi, mut qdi) = (y_q, y_qd);
+                for jj in 0..i {
+                    let a = tab.a[i][jj];
+                    if a != 0.0 {
+                        let ha = V::c(h * a);
+                        qi = [qi[0] + kq[jj][0] * ha, qi[1] + kq[jj][1] * ha];
+                        qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
+                    }
+                }
+                note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
+                    what: "force",
+                });
+                let (qdd, fail, meas) = if i == 0 {
+                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &prev, measure_next);
+                    (qdd, fail, measure_next)
+                } else {
+                    let kin = kinematics(&p, qi, qdi, fs[i]);
+                    let meas = measure(&p, &kin.j);
+                    let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &kin, meas);
+                    (qdd, fail, meas)
+                };
+                // The measure of the stage that hit the threshold counts toward the minimum.
+                let hit = V::andnot(bad, V::and(live, fail.singular));
+                sing_measure = V::sel(hit, meas, sing_measure);
+                note::<V>(errs, &mut bad, hit, |l| Error::Singular {
+                    measure: lane(meas, l),
+                    threshold: lane(p.threshold, l),
+                });
+                note::<V>(errs, &mut bad, V::and(live, fail.mass), |_| Error::SingularMass);
+                note::<V>(errs, &mut bad, V::and(live, fail.accel), |_| Error::NonFinite {
+                    what: "acceleration",
+                });
+                kq[i] = qdi;
+                kqd[i] = qdd;
+                if tab.b[i] != 0.0 {
+                    let hb = V::c(h * tab.b[i]);
+                    acc_q = [acc_q[0] + kq[i][0] * hb, acc_q[1] + kq[i][1] * hb];
+                    acc_qd = [acc_qd[0] + kqd[i][0] * hb, acc_qd[1] + kqd[i][1] * hb];
+                }
+            }
+            let finite = V::and(
+                V::and(V::finite(acc_q[0]), V::finite(acc_q[1])),
+                V::and(V::finite(acc_qd[0]), V::finite(acc_qd[1])),
+            );
+            note::<V>(errs, &mut bad, V::andnot(finite, live), |_| Error::NonFinite {
+                what: "state",
+            });
+            let ok = V::andnot(bad, live);
+            let q = sel2::<V>(ok, acc_q, y_q);
+            let qd = sel2::<V>(ok, acc_qd, y_qd);
+            let next = kinematics(&p, q, qd, f_new);
+            let v = norm(mv(&next.j, qd));
+            note::<V>(errs, &mut bad, V::and(ok, V::gt(v, vbound)), |i| {
+                Error::Diverged {
+                    what: "task velocity [m/s]",
+                    value: lane(v, i),
+                    bound: lane(vbound, i),
                 }
             });
-            let active: [bool; GROUP] = std::array::from_fn(|k| k < n && any(not(ms[k].dead)));
-            for i in 0..S {
-                for k in 0..n {
-                    if !active[k] {
-                        continue;
-                    }
-                    let (m, s) = (&mut ms[k], &mut fl[k]);
-                    let (errs, live) = (&mut m.errs, s.live);
-                    let (mut qi, mut qdi) = (s.y_q, s.y_qd);
-                    for jj in 0..i {
-                        let a = tab.a[i][jj];
-                        if a != 0.0 {
-                            let ha = V::c(h * a);
-                            qi = [qi[0] + s.kq[jj][0] * ha, qi[1] + s.kq[jj][1] * ha];
-                            qdi = [qdi[0] + s.kqd[jj][0] * ha, qdi[1] + s.kqd[jj][1] * ha];
-                        }
-                    }
-                    note::<V>(errs, &mut s.bad, V::and(live, fbad[i]), |_| Error::NonFinite {
-                        what: "force",
-                    });
-                    let (qdd, fail, meas) = if i == 0 {
-                        let (qdd, fail) =
-                            joint_acceleration(&p, m.method, qi, qdi, fs[i], &s.prev, s.measure_prev);
-                        (qdd, fail, s.measure_prev)
-                    } else {
-                        let kin = kinematics(&p, qi, qdi, fs[i]);
-                        let meas = measure(&p, &kin.j);
-                        let (qdd, fail) = joint_acceleration(&p, m.method, qi, qdi, fs[i], &kin, meas);
-                        (qdd, fail, meas)
-                    };
-                    // The measure of the stage that hit the threshold counts toward the minimum.
-                    let hit = V::andnot(s.bad, V::and(live, fail.singular));
-                    s.sing_measure = V::sel(hit, meas, s.sing_measure);
-                    note::<V>(errs, &mut s.bad, hit, |l| Error::Singular {
-                        measure: lane(meas, l),
-                        threshold: lane(p.threshold, l),
-                    });
-                    note::<V>(errs, &mut s.bad, V::and(live, fail.mass), |_| Error::SingularMass);
-                    note::<V>(errs, &mut s.bad, V::and(live, fail.accel), |_| Error::NonFinite {
-                        what: "acceleration",
-                    });
-                    s.kq[i] = qdi;
-                    s.kqd[i] = qdd;
-                    if tab.b[i] != 0.0 {
-                        let hb = V::c(h * tab.b[i]);
-                        s.acc_q = [s.acc_q[0] + qdi[0] * hb, s.acc_q[1] + qdi[1] * hb];
-                        s.acc_qd = [s.acc_qd[0] + qdd[0] * hb, s.acc_qd[1] + qdd[1] * hb];
+            // The lanes that pass this step. A lane that does not fails now, and its view
+            // (the last step that passed) is `prev`; every other lane's view is `next`.
+            let ok2 = V::andnot(bad, ok);
+            let meas = measure(&p, &next.j);
+            m.measure_next = V::sel(ok2, meas, measure_next).store();
+            let min_measure = V::load(m.min_measure);
+            let mut min_measure = V::sel(ok2, min_measure.min(meas), min_measure);
+            let upd = V::and(ok2, cic_ok);
+            if V::any(upd) {
+                let e = [
+                    (next.x[0] - p.x0[0]) - xe_cic[0],
+                    (next.x[1] - p.x0[1]) - xe_cic[1],
+                ];
+                let n = norm(e);
+                let ea = [e[0].abs(), e[1].abs()];
+                let max_norm = V::load(m.max_norm);
+                m.max_norm = V::sel(upd, max_norm.max(n), max_norm).store();
+                let max_abs = m.max_abs.map(V::load);
+                m.max_abs =
+                    sel2::<V>(upd, [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])], max_abs).map(V::store);
+                m.final_norm = V::sel(upd, n, V::load(m.final_norm)).store();
+                for (w, wm) in m.windows.iter_mut().enumerate() {
+                    let (a, b) = windows[w];
+                    if t_new >= a && t_new <= b {
+                        let (wn, wa) = (V::load(wm.0), wm.1.map(V::load));
+                        wm.0 = V::sel(upd, wn.max(n), wn).store();
+                        wm.1 = sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa).map(V::store);
                     }
                 }
             }
-            for k in 0..n {
-                if !active[k] {
-                    continue;
-                }
-                let (m, s) = (&mut ms[k], &mut fl[k]);
-                let (errs, live, (acc_q, acc_qd)) = (&mut m.errs, s.live, (s.acc_q, s.acc_qd));
-                let finite = V::and(
-                    V::and(V::finite(acc_q[0]), V::finite(acc_q[1])),
-                    V::and(V::finite(acc_qd[0]), V::finite(acc_qd[1])),
-                );
-                note::<V>(errs, &mut s.bad, V::andnot(finite, live), |_| Error::NonFinite {
-                    what: "state",
-                });
-                let ok = V::andnot(s.bad, live);
-                let q = sel2::<V>(ok, acc_q, s.y_q);
-                let qd = sel2::<V>(ok, acc_qd, s.y_qd);
-                let next = kinematics(&p, q, qd, f_new);
-                let v = norm(mv(&next.j, qd));
-                note::<V>(errs, &mut s.bad, V::and(ok, V::gt(v, vbound)), |i| {
-                    Error::Diverged {
-                        what: "task velocity [m/s]",
-                        value: lane(v, i),
-                        bound: lane(vbound, i),
-                    }
-                });
-                // The lanes that pass this step. A lane that does not fails now, and its view
-                // (the last step that passed) is `prev`; every other lane's view is `next`.
-                let ok2 = V::andnot(s.bad, ok);
-                let meas = measure(&p, &next.j);
-                m.measure_next = V::sel(ok2, meas, s.measure_prev).store();
-                let min_measure = V::load(m.min_measure);
-                let mut min_measure = V::sel(ok2, min_measure.min(meas), min_measure);
-                let upd = V::and(ok2, cic_ok);
-                if V::any(upd) {
-                    let e = [
-                        (next.x[0] - p.x0[0]) - xe_cic[0],
-                        (next.x[1] - p.x0[1]) - xe_cic[1],
-                    ];
-                    let n = norm(e);
-                    let ea = [e[0].abs(), e[1].abs()];
-                    let max_norm = V::load(m.max_norm);
-                    m.max_norm = V::sel(upd, max_norm.max(n), max_norm).store();
-                    let max_abs = m.max_abs.map(V::load);
-                    m.max_abs =
-                        sel2::<V>(upd, [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])], max_abs).map(V::store);
-                    m.final_norm = V::sel(upd, n, V::load(m.final_norm)).store();
-                    for (w, wm) in m.windows.iter_mut().enumerate() {
-                        let (a, b) = windows[w];
-                        if t_new >= a && t_new <= b {
-                            let (wn, wa) = (V::load(wm.0), wm.1.map(V::load));
-                            wm.0 = V::sel(upd, wn.max(n), wn).store();
-                            wm.1 = sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa).map(V::store);
+            if V::any(bad) {
+                let mut mm = min_measure.store();
+                let sm = sing_measure.store();
+                let pj = prev.j.map(V::store);
+                for i in 0..LANES {
+                    if let Some(error) = errs[i].take() {
+                        if matches!(error, Error::Singular { .. }) {
+                            mm.0[i] = mm.0[i].min(sm.0[i]);
+                        }
+                        m.failure[i] = Some(Failure { time: t, error });
+                        m.dead[i] = true;
+                        for e in 0..4 {
+                            m.view_j[e].0[i] = pj[e].0[i];
                         }
                     }
                 }
-                if V::any(s.bad) {
-                    let mut mm = min_measure.store();
-                    let sm = s.sing_measure.store();
-                    let pj = s.prev.j.map(V::store);
-                    for i in 0..LANES {
-                        if let Some(error) = m.errs[i].take() {
-                            if matches!(error, Error::Singular { .. }) {
-                                mm.0[i] = mm.0[i].min(sm.0[i]);
-                            }
-                            m.failure[i] = Some(Failure { time: t, error });
-                            m.dead[i] = true;
-                            for e in 0..4 {
-                                m.view_j[e].0[i] = pj[e].0[i];
-                            }
-                        }
-                    }
-                    min_measure = V::load(mm);
-                }
-                m.min_measure = min_measure.store();
-                m.q = q.map(V::store);
-                m.qd = qd.map(V::store);
-                m.next = next.store();
+                min_measure = V::load(mm);
             }
+            m.min_measure = min_measure.store();
+            m.q = q.map(V::store);
+            m.qd = qd.map(V::store);
+            m.next = next.store();
         }
         self.f_now = f_new4;
         // f64::max: a NaN peak (a non-finite force at t = 0) gives way to the new norm.
