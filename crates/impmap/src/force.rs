@@ -9,6 +9,17 @@ use crate::{Error, Result, Vector};
 pub trait ForceInput<const M: usize> {
     /// The force at time `t` \[s\], M-vector \[N\].
     fn force(&self, t: f64) -> Vector<M>;
+
+    /// The forces of `N` inputs at one time `t` \[s\]: element `i` is
+    /// `inputs[i].force(t)` \[N\], bit for bit. An implementation may share work between
+    /// the inputs (a [`ForceProfile`] evaluates the sine of sin² pulses that share their
+    /// window once for all of them); the default evaluates each input on its own.
+    fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N]
+    where
+        Self: Sized,
+    {
+        std::array::from_fn(|i| inputs[i].force(t))
+    }
 }
 
 /// A constant force (for example a sensor reading held over one control cycle).
@@ -219,7 +230,53 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
         }
         f
     }
+
+    /// [`ForceInput::force`] of every profile, with the sine `sin(π (t − t₀)/T)` of a sin²
+    /// pulse shared between profiles whose pulse of the same index (one of the first
+    /// [`SHARED_WINDOWS`]) has the same window `(t₀, T)` as the last profile's that computed
+    /// it — as a sweep's cells have. The operations on each profile are those of
+    /// [`ForceSegment::magnitude`], so the result is bit for bit that of `force`. Allocates
+    /// nothing.
+    fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N] {
+        // By pulse index: the window's start and duration (as bits; a NaN start, which no
+        // pulse has, marks an empty slot) and its sine at `t`.
+        let mut memo = [(u64::MAX, 0u64, 0.0f64); SHARED_WINDOWS];
+        std::array::from_fn(|i| {
+            let mut f = Vector::<M>::zeros();
+            for (k, s) in inputs[i].segments.iter().enumerate() {
+                let a = if s.shape == PulseShape::Sin2 {
+                    let tau = t - s.start;
+                    if (0.0..=s.duration).contains(&tau) {
+                        let key = (s.start.to_bits(), s.duration.to_bits());
+                        let sn = match memo.get_mut(k) {
+                            Some(slot) if (slot.0, slot.1) == key => slot.2,
+                            slot => {
+                                let sn = (std::f64::consts::PI * tau / s.duration).sin();
+                                if let Some(slot) = slot {
+                                    *slot = (key.0, key.1, sn);
+                                }
+                                sn
+                            }
+                        };
+                        s.amplitude * sn * sn
+                    } else {
+                        0.0
+                    }
+                } else {
+                    s.magnitude(t)
+                };
+                if a != 0.0 {
+                    f += s.direction * a;
+                }
+            }
+            f
+        })
+    }
 }
+
+/// Pulses per profile (the first ones) whose sin² sine [`ForceProfile::force_each`] shares
+/// between profiles.
+pub const SHARED_WINDOWS: usize = 4;
 
 /// A recorded force log, linearly interpolated between samples and zero outside
 /// `[t_first, t_last]`.
