@@ -12,7 +12,8 @@
 //! failures — a model that stops (singular configuration or mass matrix, non-finite force,
 //! state or acceleration, the divergence guard) stops alone, at the same step with the same
 //! error, and the other lanes run on. CIC runs in every lane of its own pass (the same values
-//! four times); the force of all lanes takes one sine per pulse ([`ForceInput::force_each`](crate::force::ForceInput::force_each)).
+//! four times); the force of all lanes takes one sine per pulse
+//! ([`ForceInput::force_each`]).
 //!
 //! With more than [`LANES`](super::batch::LANES) methods the models take several passes, four
 //! methods each;
