@@ -184,19 +184,19 @@ impl<V: Real> Kin<V> {
     #[inline(always)]
     fn load(k: &Kin) -> Self {
         Kin {
-            x: k.x.map(V::load),
-            j: k.j.map(V::load),
-            jd: k.jd.map(V::load),
-            g: k.g.map(V::load),
+            x: ld::<V, _>(k.x),
+            j: ld::<V, _>(k.j),
+            jd: ld::<V, _>(k.jd),
+            g: ld::<V, _>(k.g),
         }
     }
     #[inline(always)]
     fn store(&self) -> Kin {
         Kin {
-            x: self.x.map(V::store),
-            j: self.j.map(V::store),
-            jd: self.jd.map(V::store),
-            g: self.g.map(V::store),
+            x: st::<V, _>(self.x),
+            j: st::<V, _>(self.j),
+            jd: st::<V, _>(self.jd),
+            g: st::<V, _>(self.g),
         }
     }
 }
@@ -229,12 +229,12 @@ impl<V: Real> Pv<V> {
             l1: l(p.l1),
             l2: l(p.l2),
             scale: l(p.scale),
-            q0: p.q0.map(l),
-            x0: p.x0.map(l),
-            m: p.m.map(l),
-            d: p.d.map(l),
-            k: p.k.map(l),
-            m_inv: p.m_inv.map(l),
+            q0: ld::<V, _>(p.q0),
+            x0: ld::<V, _>(p.x0),
+            m: ld::<V, _>(p.m),
+            d: ld::<V, _>(p.d),
+            k: ld::<V, _>(p.k),
+            m_inv: ld::<V, _>(p.m_inv),
             threshold: l(p.threshold),
             compliance: l(p.compliance),
             length: l(p.length),
@@ -298,6 +298,26 @@ pub struct Batch<'a, F> {
     f_peak: F4,
     /// The first error of each lane on the current step; empty between steps.
     errs: [Option<Error>; LANES],
+}
+
+/// `V::load` of every element (a loop, not `map`: see [`Batch::step`]).
+#[inline(always)]
+fn ld<V: Real, const N: usize>(a: [F4; N]) -> [V; N] {
+    let mut out = [V::c(0.0); N];
+    for i in 0..N {
+        out[i] = V::load(a[i]);
+    }
+    out
+}
+
+/// `V::store` of every element (a loop, not `map`).
+#[inline(always)]
+fn st<V: Real, const N: usize>(a: [V; N]) -> [F4; N] {
+    let mut out = [F4::default(); N];
+    for i in 0..N {
+        out[i] = a[i].store();
+    }
+    out
 }
 
 #[inline(always)]
@@ -746,11 +766,16 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         });
         let f_new4 = gather(F::force_each(&self.forces, t_new));
         let all = V::eq(V::c(0.0), V::c(0.0));
-        let fs: [[V; 2]; S] = std::array::from_fn(|i| [V::load(fs4[i][0]), V::load(fs4[i][1])]);
-        // Not finite: ¬(finite x ∧ finite y) ∧ all-true.
-        let fbad: [V::Mask; S] =
-            std::array::from_fn(|i| V::andnot(V::and(V::finite(fs[i][0]), V::finite(fs[i][1])), all));
-        let f_new = f_new4.map(V::load);
+        // Plain loops, not closures: a closure is compiled without the loop's instruction set,
+        // and the vector operations inside it would become calls.
+        let mut fs = [[V::c(0.0); 2]; S];
+        let mut fbad = [all; S];
+        for i in 0..S {
+            fs[i] = [V::load(fs4[i][0]), V::load(fs4[i][1])];
+            // Not finite: ¬(finite x ∧ finite y) ∧ all-true.
+            fbad[i] = V::andnot(V::and(V::finite(fs[i][0]), V::finite(fs[i][1])), all);
+        }
+        let f_new = ld::<V, _>(f_new4);
         let p = Pv::<V>::load(&self.p);
         let f_peak = V::load(self.f_peak);
         let (bound, vbound) = guard_bounds(&p, f_peak);
@@ -759,11 +784,11 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         // CIC.
         let cic = &mut self.cic;
         let live4 = not(cic.dead);
-        let mut xe_cic = cic.x.map(V::load);
+        let mut xe_cic = ld::<V, _>(cic.x);
         if any(live4) {
             let live = V::mask(live4);
             let mut bad = V::andnot(all, all);
-            let (y_x, y_v) = (xe_cic, cic.v.map(V::load));
+            let (y_x, y_v) = (xe_cic, ld::<V, _>(cic.v));
             let mut kx = [[V::c(0.0); 2]; S];
             let mut kv = [[V::c(0.0); 2]; S];
             let (mut acc_x, mut acc_v) = (y_x, y_v);
@@ -838,8 +863,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     }
                 }
             }
-            cic.x = x.map(V::store);
-            cic.v = v.map(V::store);
+            cic.x = st::<V, _>(x);
+            cic.v = st::<V, _>(v);
             xe_cic = x;
         }
         let cic_ok = V::mask(not(cic.dead));
@@ -855,7 +880,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             let sel = LawSel::of::<V>(m);
             let mut bad = V::andnot(all, all);
             let mut sing_measure = V::c(f64::NAN);
-            let (y_q, y_qd) = (m.q.map(V::load), m.qd.map(V::load));
+            let (y_q, y_qd) = (ld::<V, _>(m.q), ld::<V, _>(m.qd));
             let prev = Kin::<V>::load(&m.next);
             let measure_next = V::load(m.measure_next);
             let mut kq = [[V::c(0.0); 2]; S];
@@ -938,23 +963,26 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 let ea = [e[0].abs(), e[1].abs()];
                 let max_norm = V::load(m.max_norm);
                 m.max_norm = V::sel(upd, max_norm.max(n), max_norm).store();
-                let max_abs = m.max_abs.map(V::load);
-                m.max_abs =
-                    sel2::<V>(upd, [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])], max_abs).map(V::store);
+                let max_abs = ld::<V, _>(m.max_abs);
+                m.max_abs = st::<V, _>(sel2::<V>(
+                    upd,
+                    [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])],
+                    max_abs,
+                ));
                 m.final_norm = V::sel(upd, n, V::load(m.final_norm)).store();
                 for (w, wm) in m.windows.iter_mut().enumerate() {
                     let (a, b) = windows[w];
                     if t_new >= a && t_new <= b {
-                        let (wn, wa) = (V::load(wm.0), wm.1.map(V::load));
+                        let (wn, wa) = (V::load(wm.0), ld::<V, _>(wm.1));
                         wm.0 = V::sel(upd, wn.max(n), wn).store();
-                        wm.1 = sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa).map(V::store);
+                        wm.1 = st::<V, _>(sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa));
                     }
                 }
             }
             if V::any(bad) {
                 let mut mm = min_measure.store();
                 let sm = sing_measure.store();
-                let pj = prev.j.map(V::store);
+                let pj = st::<V, _>(prev.j);
                 for i in 0..LANES {
                     if let Some(error) = errs[i].take() {
                         if matches!(error, Error::Singular { .. }) {
@@ -970,8 +998,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 min_measure = V::load(mm);
             }
             m.min_measure = min_measure.store();
-            m.q = q.map(V::store);
-            m.qd = qd.map(V::store);
+            m.q = st::<V, _>(q);
+            m.qd = st::<V, _>(qd);
             m.next = next.store();
         }
         self.f_now = f_new4;
