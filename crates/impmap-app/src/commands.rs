@@ -275,6 +275,6 @@ pub fn map(args: &MapArgs) -> AppResult<String> {
             ]);
         }
     }
-    out.push_str(&table::render(&t, 3));
+    out.push_str(&crate::render::text::render(&t, 3));
     Ok(out)
 }

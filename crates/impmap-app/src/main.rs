@@ -380,7 +380,7 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!(
                 "error: {}",
-                impmap_app::simulate::table::tidy_numbers(&e.to_string())
+                impmap_app::render::text::tidy_numbers(&e.to_string())
             );
             ExitCode::from(e.exit_code())
         }

@@ -257,14 +257,16 @@ impl Layout {
     /// The dotted key of the value at byte `at`: the key–value pair that holds it, else the
     /// nearest one above it in the same table, else the table itself.
     pub(crate) fn key_at(&self, at: usize) -> String {
-        let table_start = self.header_at(at).map_or(0, |h| h.span.end);
-        if let Some(h) = self.header_at(at).filter(|h| h.span.contains(&at)) {
+        let header = self.header_at(at);
+        if let Some(h) = header.filter(|h| h.span.contains(&at)) {
             return h.path.clone();
         }
+        let table_start = header.map_or(0, |h| h.span.end);
+        let table = || header.map_or_else(String::new, |h| h.path.clone());
         self.entries
             .iter()
             .rfind(|e| e.span.start >= table_start && e.span.start <= at)
-            .map_or_else(|| self.table_at(at), |e| e.key.clone())
+            .map_or_else(table, |e| e.key.clone())
     }
 
     /// For a header at byte `at` that names `field` (an unknown table, `[bogus]`,

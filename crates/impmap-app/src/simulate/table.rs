@@ -1,6 +1,6 @@
 //! The run summary as a plain-text table for the terminal (`impmap paper`, `impmap simulate`).
 
-pub use crate::render::text::{render, sci, sig6, tidy_numbers};
+use crate::render::text::{render, sci};
 use crate::simulate::summary::Summary;
 
 /// The terminal summary of a run: one row per joint model (max error norm, x, y against CIC,
@@ -53,45 +53,4 @@ pub fn summary_table(s: &Summary, total_seconds: f64, order: &[impmap::mapping::
         s.timing.integration_seconds, total_seconds
     ));
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn long_numbers_in_messages_are_shortened() {
-        let tiny = format!("h = {} s is too small", 1e-300);
-        assert!(tiny.len() > 300);
-        assert_eq!(tidy_numbers(&tiny), "h = 1e-300 s is too small");
-        let huge = format!("end_time = {}; at most 1e9 steps (line 12)", 1e300);
-        assert_eq!(
-            tidy_numbers(&huge),
-            "end_time = 1e300; at most 1e9 steps (line 12)"
-        );
-        let plain = "0.0001 s is not a whole multiple of h = 3e-5 s; try 0.00009 – `gains.mass`";
-        assert_eq!(tidy_numbers(plain), plain);
-    }
-
-    #[test]
-    fn sig6_keeps_six_significant_digits_at_any_magnitude() {
-        assert_eq!(sig6(2.5), "2.50000");
-        assert_eq!(sig6(1e-7), "1.00000e-7");
-        assert_eq!(sig6(0.00123456789), "0.00123457");
-        assert_eq!(sig6(-123456.0), "-123456");
-        assert_eq!(sig6(3e9), "3.00000e9");
-        assert_eq!(sig6(0.0), "0");
-    }
-
-    #[test]
-    fn columns_align_by_characters() {
-        let t = render(
-            &[vec!["a".into(), "‖e‖".into()], vec!["long".into(), "1".into()]],
-            1,
-        );
-        let lines: Vec<&str> = t.lines().collect();
-        assert_eq!(lines[0], "a     ‖e‖");
-        assert_eq!(lines[2], "long    1");
-        assert_eq!(lines[1].chars().count(), 9);
-    }
 }

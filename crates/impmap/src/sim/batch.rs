@@ -1009,6 +1009,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         self.f_peak = V::sel(V::is_nan(fp), fnorm, fp.max(fnorm)).store();
         self.steps_done += 1;
     }
+
     /// The results of the batch's cells, in the order they were given.
     #[must_use]
     pub fn outcomes(&self) -> Vec<CellOutcome> {
