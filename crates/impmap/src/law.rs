@@ -237,7 +237,10 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         } else {
             robot.kinematic_state_without_kg_into(q, qd, &mut kin);
         }
-        self.after_kinematics(robot, gains, q, qd, f, &kin)
+        // The stage keeps no measure: the law only compares it with its floor (`prepare`
+        // reads it only there, and above the floor any value gives the same bits).
+        let (measure, gram) = robot.singularity_clearance_with_gram(&kin.j, self.measure_floor());
+        self.acceleration_from_kinematics_and_gram(robot, gains, q, qd, f, &kin, measure, gram.as_ref())
     }
 
     /// The floor of this law's singularity measure ([`SerialChain::singularity_measure_above`]):
@@ -289,10 +292,100 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         if f.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "force" });
         }
+        let extra = (self.method == Method::Cct).then(|| kin.k_g * (q - self.q0));
+        // The orthonormal form straight from its parts, where it applies: the same operations
+        // as `prepare_from_kinematics` and `Prepared::finish`, without copying `Y`, `L` and
+        // `M_x⁻¹` into a `Prepared` that is thrown away.
+        if !(measure.is_nan() || measure <= self.threshold) {
+            if let Some(l) = gram {
+                let (ns, lambda2) = self.nullspace_and_damping(&kin.j, measure);
+                if let Some(null_inv) = null_inverse(ns, lambda2) {
+                    if let Some(y) = orthonormal_rows(&kin.j, l) {
+                        let (damping_term, method_term) = self.task_terms(robot, gains, q, qd, kin);
+                        let ns_term = ns.map(|ns| self.projected_nullspace_torque(ns, &y, q, qd));
+                        let mut w = f - damping_term;
+                        w -= method_term;
+                        let qdd = orthonormal_acceleration(
+                            &y,
+                            l,
+                            gains.mass_inverse(),
+                            null_inv,
+                            w,
+                            ns_term.as_ref(),
+                            extra.as_ref(),
+                        )?;
+                        return finite_acceleration(qdd);
+                    }
+                }
+            }
+        }
         let mut prepared = Prepared::default();
         self.prepare_from_kinematics(robot, gains, q, qd, kin, measure, gram, &mut prepared);
-        let extra = (self.method == Method::Cct).then(|| kin.k_g * (q - self.q0));
         prepared.finish(f, extra.as_ref())
+    }
+
+    /// `D_x J θ̇` and the method's own task-space term (SMM and CCT `K_x J (θ − θ₀)`, LDMM
+    /// `M_x J̇ θ̇ + K_x e(X, X₀)`), at `(q, qd)` with kinematics `kin`.
+    #[inline(always)]
+    fn task_terms<R: SerialChain<N, M, Pose = P>>(
+        &self,
+        robot: &R,
+        gains: &CartesianGains<M>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+        kin: &KinematicState<N, M, P>,
+    ) -> (Vector<M>, Vector<M>) {
+        let (m, d, k) = (gains.mass(), gains.damping(), gains.stiffness());
+        let j = &kin.j;
+        let xd = j * qd;
+        let damping_term = d * xd;
+        let method_term = match self.method {
+            Method::Smm | Method::Cct => k * (j * (q - self.q0)),
+            Method::Ldmm => m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
+        };
+        (damping_term, method_term)
+    }
+
+    /// The null-space gains of a redundant arm and the projector's damping `λ²` at `measure`.
+    #[inline(always)]
+    fn nullspace_and_damping(
+        &self,
+        j: &Matrix<M, N>,
+        measure: f64,
+    ) -> (Option<&nullspace::NullSpaceGains<N>>, f64) {
+        match (N > M, &self.nullspace) {
+            (true, Some(ns)) => {
+                let band = 10.0 * self.threshold;
+                // λ²_max scales with J Jᵀ; formed only where the band damps (never in the
+                // controller, whose law has threshold 0).
+                let lambda2 = if nullspace::damps(measure, band) {
+                    let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
+                    nullspace::damping_for(measure, band, 1e-3 * jjt_scale)
+                } else {
+                    0.0
+                };
+                (Some(ns), lambda2)
+            }
+            _ => (None, 0.0),
+        }
+    }
+
+    /// The null-space torque `P (D_n P θ̇ + K_n P (θ − θ₀))` with `P v = v − Yᵀ(Y v)`, which is
+    /// `P (d θ̇ + k (θ − θ₀))` for scalar `D_n = d I` and `K_n = k I` (`P² = P`).
+    #[inline(always)]
+    fn projected_nullspace_torque(
+        &self,
+        ns: &nullspace::NullSpaceGains<N>,
+        y: &Matrix<M, N>,
+        q: &Vector<N>,
+        qd: &Vector<N>,
+    ) -> Vector<N> {
+        let project = |v: Vector<N>| v - y.tr_mul(&(y * v));
+        let e = q - self.q0;
+        match ns.damping_stiffness_scalars() {
+            Some((d_n, k_n)) => project(qd * d_n + e * k_n),
+            None => project(ns.damping() * project(*qd) + ns.stiffness() * project(e)),
+        }
     }
 
     /// Everything of [`JointLawParams::acceleration_from_kinematics`] that does not depend on
@@ -321,44 +414,15 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
             });
             return;
         }
-        let (m, d, k) = (gains.mass(), gains.damping(), gains.stiffness());
         let j = &kin.j;
-        let xd = j * qd;
-        out.damping_term = d * xd;
-        out.method_term = match self.method {
-            Method::Smm | Method::Cct => k * (j * (q - self.q0)),
-            Method::Ldmm => m * (kin.j_dot * qd) + k * robot.task_error(&kin.x, &self.x0),
-        };
+        (out.damping_term, out.method_term) = self.task_terms(robot, gains, q, qd, kin);
         out.nullspace_term = None;
-        let (ns, lambda2) = match (N > M, &self.nullspace) {
-            (true, Some(ns)) => {
-                let jjt_scale = (0..M).map(|r| j.row(r).norm_squared()).sum::<f64>() / M as f64;
-                (
-                    Some(ns),
-                    nullspace::damping_for(measure, 10.0 * self.threshold, 1e-3 * jjt_scale),
-                )
-            }
-            _ => (None, 0.0),
-        };
+        let (ns, lambda2) = self.nullspace_and_damping(j, measure);
         // The orthonormal form, where it applies: the exact factor of J Jᵀ is known, and a
         // redundant arm's projector is exact and its M_n scalar.
-        let null_inv = match ns {
-            None => Some(0.0),
-            Some(ns) => ns.mass_scalar().filter(|_| lambda2 == 0.0).map(|m_n| 1.0 / m_n),
-        };
-        if let (Some(l), Some(null_inv)) = (gram, null_inv) {
-            let mut y = *j;
-            if crate::small::solve_lower(l, &mut y) {
-                if let Some(ns) = ns {
-                    // P v = v − Yᵀ(Y v), and the null-space torque P (D_n P θ̇ + K_n P (θ − θ₀)),
-                    // which is P (d θ̇ + k (θ − θ₀)) for scalar D_n = d I and K_n = k I (P² = P).
-                    let project = |v: Vector<N>| v - y.tr_mul(&(y * v));
-                    let e = q - self.q0;
-                    out.nullspace_term = Some(match ns.damping_stiffness_scalars() {
-                        Some((d_n, k_n)) => project(qd * d_n + e * k_n),
-                        None => project(ns.damping() * project(*qd) + ns.stiffness() * project(e)),
-                    });
-                }
+        if let (Some(l), Some(null_inv)) = (gram, null_inverse(ns, lambda2)) {
+            if let Some(y) = orthonormal_rows(j, l) {
+                out.nullspace_term = ns.map(|ns| self.projected_nullspace_torque(ns, &y, q, qd));
                 out.mass = MassSolve::Orthonormal {
                     y,
                     l: *l,
@@ -368,6 +432,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
                 return;
             }
         }
+        let m = gains.mass();
         out.j = *j;
         let mut m_theta = j.tr_mul(&(m * j));
         if let Some(ns) = ns {
@@ -502,27 +567,7 @@ impl<const N: usize, const M: usize> Prepared<N, M> {
                 l,
                 mass_inv,
                 null_inv,
-            } => {
-                // θ̈ = Yᵀ L⁻¹ M_x⁻¹ (w − L⁻ᵀ Y e) − (n + P e)/m (see MassSolve::Orthonormal).
-                let mut r = self.nullspace_term.unwrap_or_else(Vector::zeros);
-                if let Some(e) = extra {
-                    let mut z = y * e;
-                    r += e - y.tr_mul(&z);
-                    if !crate::small::solve_lower_transposed(l, &mut z) {
-                        return Err(Error::SingularMass);
-                    }
-                    w -= z;
-                }
-                let mut a = mass_inv * w;
-                if !crate::small::solve_lower(l, &mut a) {
-                    return Err(Error::SingularMass);
-                }
-                let mut qdd = y.tr_mul(&a);
-                if N > M {
-                    qdd -= r * *null_inv;
-                }
-                qdd
-            }
+            } => orthonormal_acceleration(y, l, mass_inv, *null_inv, w, self.nullspace_term.as_ref(), extra)?,
             MassSolve::Assembled(mass) => {
                 let mut tau = self.j.tr_mul(&w);
                 if let Some(e) = extra {
@@ -534,11 +579,70 @@ impl<const N: usize, const M: usize> Prepared<N, M> {
                 mass.solve(&tau).ok_or(Error::SingularMass)?
             }
         };
-        if qdd.iter().all(|v| v.is_finite()) {
-            Ok(qdd)
-        } else {
-            Err(Error::NonFinite { what: "acceleration" })
+        finite_acceleration(qdd)
+    }
+}
+
+/// `1/m` of the orthonormal form ([`MassSolve::Orthonormal`]): 0 without null space, `1/m` for
+/// a scalar null-space mass `M_n = m I` and an undamped projector; `None` where the form does
+/// not apply.
+#[inline(always)]
+fn null_inverse<const N: usize>(ns: Option<&nullspace::NullSpaceGains<N>>, lambda2: f64) -> Option<f64> {
+    match ns {
+        None => Some(0.0),
+        Some(ns) => ns.mass_scalar().filter(|_| lambda2 == 0.0).map(|m_n| 1.0 / m_n),
+    }
+}
+
+/// `Y = L⁻¹ J` for the lower factor `l` of `J Jᵀ`; `None` when `l` has a zero pivot.
+#[inline(always)]
+fn orthonormal_rows<const N: usize, const M: usize>(
+    j: &Matrix<M, N>,
+    l: &Matrix<M, M>,
+) -> Option<Matrix<M, N>> {
+    let mut y = *j;
+    crate::small::solve_lower(l, &mut y).then_some(y)
+}
+
+/// `θ̈ = Yᵀ L⁻¹ M_x⁻¹ (w − L⁻ᵀ Y e) − (n + P e)/m` (see [`MassSolve::Orthonormal`]) for the
+/// task-space force balance `w`, the null-space torque `n` and the extra torque `e`.
+#[inline(always)]
+fn orthonormal_acceleration<const N: usize, const M: usize>(
+    y: &Matrix<M, N>,
+    l: &Matrix<M, M>,
+    mass_inv: &Matrix<M, M>,
+    null_inv: f64,
+    mut w: Vector<M>,
+    nullspace_term: Option<&Vector<N>>,
+    extra: Option<&Vector<N>>,
+) -> Result<Vector<N>> {
+    let mut r = nullspace_term.copied().unwrap_or_else(Vector::zeros);
+    if let Some(e) = extra {
+        let mut z = y * e;
+        r += e - y.tr_mul(&z);
+        if !crate::small::solve_lower_transposed(l, &mut z) {
+            return Err(Error::SingularMass);
         }
+        w -= z;
+    }
+    let mut a = mass_inv * w;
+    if !crate::small::solve_lower(l, &mut a) {
+        return Err(Error::SingularMass);
+    }
+    let mut qdd = y.tr_mul(&a);
+    if N > M {
+        qdd -= r * null_inv;
+    }
+    Ok(qdd)
+}
+
+/// `qdd`, or the error for a non-finite acceleration.
+#[inline(always)]
+fn finite_acceleration<const N: usize>(qdd: Vector<N>) -> Result<Vector<N>> {
+    if qdd.iter().all(|v| v.is_finite()) {
+        Ok(qdd)
+    } else {
+        Err(Error::NonFinite { what: "acceleration" })
     }
 }
 

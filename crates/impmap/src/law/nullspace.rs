@@ -152,9 +152,16 @@ pub fn projector_from_factor<const M: usize, const N: usize>(
 /// `band`, rising smoothly to `lambda2_max` at a singularity.
 #[must_use]
 pub fn damping_for(measure: f64, band: f64, lambda2_max: f64) -> f64 {
-    if measure.is_nan() || measure >= band || band <= 0.0 {
+    if !damps(measure, band) {
         return 0.0;
     }
     let r = (measure / band).max(0.0);
     lambda2_max * (1.0 - r * r)
+}
+
+/// `true` when [`damping_for`] damps at `measure` (below a positive `band`), so that a caller
+/// may form `lambda2_max` only then.
+#[inline(always)]
+pub(crate) fn damps(measure: f64, band: f64) -> bool {
+    !(measure.is_nan() || measure >= band || band <= 0.0)
 }

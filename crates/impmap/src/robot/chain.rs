@@ -698,15 +698,40 @@ impl<const N: usize> Chain<N> {
         sigma_ref: f64,
     ) -> (f64, Option<Matrix<M, M>>) {
         let (s, l) = sigma_min_above_with_factor(&self.scaled(j), floor * sigma_ref);
-        let l = l.map(|mut l| {
-            for r in 0..3.min(M) {
-                for c in 0..M {
-                    l[(r, c)] *= self.length_scale;
+        (s / sigma_ref, l.map(|l| self.unscaled_factor(l)))
+    }
+
+    /// The factor of `J Jᵀ` from that of the scaled Gram matrix (see [`Chain::measure_and_gram`]).
+    #[inline(always)]
+    fn unscaled_factor<const M: usize>(&self, mut l: Matrix<M, M>) -> Matrix<M, M> {
+        for r in 0..3.min(M) {
+            for c in 0..M {
+                l[(r, c)] *= self.length_scale;
+            }
+        }
+        l
+    }
+
+    /// [`SerialChain::singularity_clearance_with_gram`]: with `floor ≤ 0`, where the bound of
+    /// [`sigma_min_above_with_factor`] is sure to come out finite and positive
+    /// ([`bound_is_positive`]), the measure is above `floor` and `f64::INFINITY` stands for it;
+    /// the factor is the one [`Chain::measure_and_gram`] returns, bit for bit. Otherwise that
+    /// function's answer.
+    #[inline(always)]
+    fn clearance_and_gram<const M: usize>(
+        &self,
+        j: &Matrix<M, N>,
+        floor: f64,
+        sigma_ref: f64,
+    ) -> (f64, Option<Matrix<M, M>>) {
+        if M <= N && floor <= 0.0 {
+            if let Some(l) = crate::small::cholesky(&crate::small::gram(&self.scaled(j))) {
+                if bound_is_positive(&l) {
+                    return (f64::INFINITY, Some(self.unscaled_factor(l)));
                 }
             }
-            l
-        });
-        (s / sigma_ref, l)
+        }
+        self.measure_and_gram(j, floor, sigma_ref)
     }
 
     /// `J` with its linear rows (the first three) divided by `L`.
@@ -767,6 +792,26 @@ pub fn sigma_min_above_with_factor<const M: usize, const N: usize>(
         Some(b) if b > floor => (b, factor),
         _ => (sigma_min(a), factor),
     }
+}
+
+/// `true` when the sum `‖L⁻¹‖_F²` that [`sigma_min_above_with_factor`] forms from the lower
+/// Cholesky factor `l` (`K×K`, `K ≤ 6`) is sure to be finite and positive, so that its bound is
+/// finite and positive too, without forming the sum. With every diagonal entry at least
+/// `d = 1e-10` and every entry at most `c = 1e10` in size, forward substitution bounds each
+/// entry of `L⁻¹` by `(1/d)(1 + c/d)^(K−1) ≤ 1e10 · (1 + 1e20)⁵ ≈ 1e110`, so the sum of their
+/// squares stays below `1e222`; and it is at least `1/L₀₀² ≥ 1e-20`. `false` (the caller then
+/// computes the sum) otherwise, and for NaN entries.
+#[inline(always)]
+pub(crate) fn bound_is_positive<const K: usize>(l: &Matrix<K, K>) -> bool {
+    if K > 6 {
+        return false;
+    }
+    // Column-major: column `c` holds its diagonal entry at `c` and the lower triangle below.
+    l.data
+        .0
+        .iter()
+        .enumerate()
+        .all(|(c, col)| col[c] >= 1e-10 && col[c..].iter().all(|v| v.abs() <= 1e10))
 }
 
 /// The smallest singular value of `a` (the smallest of its `min(M, N)` values), from the
@@ -944,6 +989,9 @@ impl<const N: usize> SerialChain<N, 6> for Chain<N> {
     ) -> (f64, Option<Matrix<6, 6>>) {
         self.measure_and_gram(j, floor, self.sigma_ref[0])
     }
+    fn singularity_clearance_with_gram(&self, j: &Matrix<6, N>, floor: f64) -> (f64, Option<Matrix<6, 6>>) {
+        self.clearance_and_gram(j, floor, self.sigma_ref[0])
+    }
     /// `Some(false)` when the tip position lies outside the chain's reach ([`Chain::reach`]).
     fn reachable(&self, x: &Pose) -> Option<bool> {
         self.position_reachable(&x.position)
@@ -1007,6 +1055,9 @@ impl<const N: usize> SerialChain<N, 3> for Chain<N> {
         floor: f64,
     ) -> (f64, Option<Matrix<3, 3>>) {
         self.measure_and_gram(j, floor, self.sigma_ref[1])
+    }
+    fn singularity_clearance_with_gram(&self, j: &Matrix<3, N>, floor: f64) -> (f64, Option<Matrix<3, 3>>) {
+        self.clearance_and_gram(j, floor, self.sigma_ref[1])
     }
     /// `Some(false)` when the position lies outside the chain's reach ([`Chain::reach`]).
     fn reachable(&self, x: &Vector<3>) -> Option<bool> {
@@ -1142,5 +1193,56 @@ pub(crate) fn joint_motion(kind: JointKind, axis: &Vector<3>, value: f64) -> Pos
     match kind {
         JointKind::Revolute => Pose::new(Vector::zeros(), so3::exp(&(axis * value))),
         JointKind::Prismatic => Pose::new(axis * value, Matrix::identity()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `‖L⁻¹‖_F²` by forward substitution (what the bound sums).
+    fn inverse_norm2<const K: usize>(l: &Matrix<K, K>) -> f64 {
+        let mut id = Matrix::<K, K>::identity();
+        assert!(l.solve_lower_triangular_mut(&mut id));
+        id.norm_squared()
+    }
+
+    #[test]
+    fn bound_is_positive_refuses_tiny_pivots_huge_entries_and_nan() {
+        let id = Matrix::<6, 6>::identity();
+        assert!(bound_is_positive(&id));
+        let mut l = id;
+        l[(3, 3)] = 1e-11;
+        assert!(!bound_is_positive(&l));
+        let mut l = id;
+        l[(4, 1)] = -2e10;
+        assert!(!bound_is_positive(&l));
+        let mut l = id;
+        l[(5, 0)] = f64::NAN;
+        assert!(!bound_is_positive(&l));
+        assert!(!bound_is_positive(&Matrix::<7, 7>::identity()));
+    }
+
+    #[test]
+    fn the_worst_admitted_factor_keeps_the_sum_finite() {
+        // Smallest pivots and largest entries the test admits, all pushing the same way.
+        let mut l = Matrix::<6, 6>::identity() * 1e-10;
+        for r in 0..6 {
+            for c in 0..r {
+                l[(r, c)] = -1e10;
+            }
+        }
+        assert!(bound_is_positive(&l));
+        let sum = inverse_norm2(&l);
+        assert!(sum.is_finite() && sum > 1e200, "{sum:e}");
+        // Further out the sum overflows: the test must refuse such a factor.
+        let mut l = Matrix::<6, 6>::identity() * 1e-20;
+        for r in 0..6 {
+            for c in 0..r {
+                l[(r, c)] = -1e20;
+            }
+        }
+        assert!(!bound_is_positive(&l));
+        assert!(!inverse_norm2(&l).is_finite());
     }
 }

@@ -201,6 +201,16 @@ pub trait SerialChain<const N: usize, const M: usize> {
         (self.singularity_measure_above(j, floor), None)
     }
 
+    /// [`SerialChain::singularity_measure_above_with_gram`] for a caller that only compares
+    /// the measure with `floor` and keeps nothing of it (a solver stage of the joint law): the
+    /// same answer, except that where it lies above `floor` the chain may return any value
+    /// above `floor` instead (`f64::INFINITY` when it can tell without computing the bound).
+    /// The factor is the same. Default: [`SerialChain::singularity_measure_above_with_gram`].
+    #[inline]
+    fn singularity_clearance_with_gram(&self, j: &Matrix<M, N>, floor: f64) -> (f64, Option<Matrix<M, M>>) {
+        self.singularity_measure_above_with_gram(j, floor)
+    }
+
     /// Whether the task pose `x` lies inside the robot's reachable workspace: `Some(false)`
     /// when no joint configuration reaches it, `None` (the default) when the chain does not
     /// know its workspace. The planar arms answer from their annulus
@@ -304,6 +314,10 @@ macro_rules! forward_serial_chain {
                 floor: f64,
             ) -> (f64, Option<Matrix<M, M>>) {
                 (**self).singularity_measure_above_with_gram(j, floor)
+            }
+            #[inline(always)]
+            fn singularity_clearance_with_gram(&self, j: &Matrix<M, N>, floor: f64) -> (f64, Option<Matrix<M, M>>) {
+                (**self).singularity_clearance_with_gram(j, floor)
             }
             #[inline(always)]
             fn reachable(&self, x: &Self::Pose) -> Option<bool> {

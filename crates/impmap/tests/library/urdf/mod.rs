@@ -24,4 +24,5 @@ mod random_chains;
 mod redundant_ldmm;
 mod singularity_measure;
 mod so3_exp_log;
+mod stage_clearance;
 mod tool_gravity_compensation;
