@@ -420,16 +420,32 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         let (ns, lambda2) = self.nullspace_and_damping(j, measure);
         // The orthonormal form, where it applies: the exact factor of J Jᵀ is known, and a
         // redundant arm's projector is exact and its M_n scalar.
-        if let (Some(l), Some(null_inv)) = (gram, null_inverse(ns, lambda2)) {
-            if let Some(y) = orthonormal_rows(j, l) {
-                out.nullspace_term = ns.map(|ns| self.projected_nullspace_torque(ns, &y, q, qd));
+        if let (Some(l_jjt), Some(inv_m)) = (gram, null_inverse(ns, lambda2)) {
+            // Written in place where `out` holds this form already (a controller's state from
+            // one cycle to the next), instead of moving a new one in.
+            if !matches!(out.mass, MassSolve::Orthonormal { .. }) {
                 out.mass = MassSolve::Orthonormal {
-                    y,
-                    l: *l,
-                    mass_inv: *gains.mass_inverse(),
-                    null_inv,
+                    y: Matrix::zeros(),
+                    l: Matrix::zeros(),
+                    mass_inv: Matrix::zeros(),
+                    null_inv: 0.0,
                 };
-                return;
+            }
+            if let MassSolve::Orthonormal {
+                y,
+                l,
+                mass_inv,
+                null_inv,
+            } = &mut out.mass
+            {
+                y.copy_from(j);
+                if crate::small::solve_lower(l_jjt, y) {
+                    out.nullspace_term = ns.map(|ns| self.projected_nullspace_torque(ns, y, q, qd));
+                    l.copy_from(l_jjt);
+                    mass_inv.copy_from(gains.mass_inverse());
+                    *null_inv = inv_m;
+                    return;
+                }
             }
         }
         let m = gains.mass();
