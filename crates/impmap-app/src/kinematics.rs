@@ -284,9 +284,9 @@ fn gains<const M: usize>(args: &MapArgs) -> AppResult<CartesianGains<M>> {
 }
 
 fn gain_flag(e: &impmap::Error) -> &'static str {
-    match e {
-        impmap::Error::InvalidGain { field: "mass", .. } => "--mass",
-        impmap::Error::InvalidGain { field: "damping", .. } => "--damping",
+    match e.field().map(impmap::FieldPath::leaf) {
+        Some("mass") => "--mass",
+        Some("damping") => "--damping",
         _ => "--stiffness",
     }
 }

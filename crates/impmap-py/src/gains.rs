@@ -48,7 +48,9 @@ fn gain_matrix(obj: &Bound<'_, PyAny>, name: &str, dim: Option<usize>) -> PyResu
 fn gain_message(e: impmap::Error) -> PyErr {
     match e {
         impmap::Error::InvalidGain { field, problem } => {
-            let need = match field {
+            // The matrix, not its element: the message names the argument.
+            let field = field.without_indices();
+            let need = match field.leaf() {
                 "mass" => "M_x must be symmetric positive definite [kg]",
                 "damping" => "D_x must be symmetric positive semi-definite [N·s/m]",
                 _ => "K_x must be symmetric positive semi-definite [N/m]",

@@ -268,6 +268,32 @@ pub fn solver_named(name: &str) -> Result<Solver, StateError> {
     })
 }
 
+/// The explorer's field name of a core validation error: the core's path (see
+/// [`impmap::FieldPath`]) inside the part of the state it validated (`part`: `gains`,
+/// `robot`, `force[1]`), without element indices, since the page marks a control group by its
+/// field (`gains.mass` for any element of `M_x`, `robot.link_lengths` for either length).
+/// Errors without a path name `part` itself.
+#[must_use]
+pub fn field_of(e: &impmap::Error, part: &str) -> String {
+    match e.field().map(impmap::FieldPath::without_indices) {
+        Some(path) if !path.is_root() => format!("{part}.{path}"),
+        _ => part.to_string(),
+    }
+}
+
+/// A core validation error as the explorer shows it: on [`field_of`] with the core's reason
+/// (and for a gain what the matrix must be).
+fn core_error(e: &impmap::Error, part: &str) -> StateError {
+    let message = match e {
+        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
+        impmap::Error::InvalidGain { field, problem } => {
+            format!("the matrix {problem}; {}", gain_need(field.leaf()))
+        }
+        other => other.to_string(),
+    };
+    StateError::new(field_of(e, part), message)
+}
+
 /// The pulse shape named `name`, with its rise time for a trapezoid.
 fn shape_of(p: &PulseState, key: &str) -> Result<PulseShape, StateError> {
     match p.shape.as_str() {
@@ -275,9 +301,8 @@ fn shape_of(p: &PulseState, key: &str) -> Result<PulseShape, StateError> {
         "constant" => Ok(PulseShape::Constant),
         "ramp" => Ok(PulseShape::Ramp),
         "trapezoid" => match p.rise {
-            Some(rise) => Ok(PulseShape::Trapezoid {
-                rise: finite(&format!("{key}.rise"), rise, "a rise time [s]")?,
-            }),
+            // The core checks the rise time (`ForceSegment::new`).
+            Some(rise) => Ok(PulseShape::Trapezoid { rise }),
             None => Err(StateError::new(
                 format!("{key}.rise"),
                 "shape \"trapezoid\" needs a rise time, with 0 < rise <= duration / 2 [s]",
@@ -296,10 +321,7 @@ fn shape_of(p: &PulseState, key: &str) -> Result<PulseShape, StateError> {
 /// On `gains.mass`, `gains.stiffness` or `gains.damping_ratio`.
 pub fn damping_for_ratio(g: &GainsState, zeta: f64) -> Result<Matrix<2, 2>, StateError> {
     damping_from_ratio(&matrix(&g.mass), &matrix(&g.stiffness), zeta).map_err(|e| match &e {
-        impmap::Error::InvalidGain { field, problem } => StateError::new(
-            format!("gains.{field}"),
-            format!("the matrix {problem}; {}", gain_need(field)),
-        ),
+        impmap::Error::InvalidGain { .. } => core_error(&e, "gains"),
         impmap::Error::InvalidParameter { reason, .. } => {
             StateError::new("gains.damping_ratio", reason.clone())
         }
@@ -320,18 +342,6 @@ fn gain_need(field: &str) -> &'static str {
 /// # Errors
 /// On the offending gain, as the scenario reader words it.
 pub fn effective_gains(g: &GainsState) -> Result<CartesianGains<2>, StateError> {
-    for (key, m) in [
-        ("mass", &g.mass),
-        ("damping", &g.damping),
-        ("stiffness", &g.stiffness),
-    ] {
-        if m.iter().flatten().any(|x| !x.is_finite()) {
-            return Err(StateError::new(
-                format!("gains.{key}"),
-                "has a non-finite element; every element must be a finite number",
-            ));
-        }
-    }
     let damping = match g.damping_ratio {
         Some(zeta) => damping_for_ratio(g, zeta)?,
         None => matrix(&g.damping),
@@ -341,13 +351,7 @@ pub fn effective_gains(g: &GainsState) -> Result<CartesianGains<2>, StateError> 
         damping,
         stiffness: matrix(&g.stiffness),
     };
-    CartesianGains::new(imp).map_err(|e| match e {
-        impmap::Error::InvalidGain { field, problem } => StateError::new(
-            format!("gains.{field}"),
-            format!("the matrix {problem}; {}", gain_need(field)),
-        ),
-        other => StateError::new("gains", other.to_string()),
-    })
+    CartesianGains::new(imp).map_err(|e| core_error(&e, "gains"))
 }
 
 /// The robot of `s`.
@@ -358,18 +362,7 @@ pub fn validate_robot(s: &State) -> Result<(RobotKind, PlanarArm<2>), StateError
     Ok(match (s.robot.kind.as_str(), s.robot.link_lengths) {
         ("fum-scara", _) => (RobotKind::FumScara, PlanarArm::fum_scara()),
         ("planar-2r", Some(ls)) => {
-            for (i, &l) in ls.iter().enumerate() {
-                if !(l.is_finite() && l > 0.0) {
-                    return Err(StateError::new(
-                        "robot.link_lengths",
-                        format!(
-                            "link {} has length {l}; every length must be finite and > 0 [m]",
-                            i + 1
-                        ),
-                    ));
-                }
-            }
-            let arm = PlanarArm::new(ls).map_err(|e| StateError::new("robot.link_lengths", e.to_string()))?;
+            let arm = PlanarArm::new(ls).map_err(|e| core_error(&e, "robot"))?;
             (RobotKind::Planar2R, arm)
         }
         ("planar-2r", None) => {
@@ -482,12 +475,7 @@ pub fn validate(s: &State) -> Result<Setup, StateError> {
             p.amplitude,
             Vector::<2>::new(p.direction[0], p.direction[1]),
         )
-        .map_err(|e| match e {
-            impmap::Error::InvalidParameter { field, reason } => {
-                StateError::new(format!("{key}.{field}"), reason)
-            }
-            other => StateError::new(key.clone(), other.to_string()),
-        })?;
+        .map_err(|e| core_error(&e, &key))?;
         if !(seg.end() > 0.0 && seg.start() < end_time) {
             return Err(StateError::new(
                 format!("{key}.start"),

@@ -184,3 +184,38 @@ fn extreme_values_come_back_as_results_or_messages() {
         assert!(ex.run(text).starts_with(r#"{"ok":false"#), "{text}");
     }
 }
+
+/// The core's field paths map to the explorer's field names: the element of a gain matrix to
+/// the matrix's control group, an indexed link length to the lengths, a pulse's field under
+/// its pulse.
+#[test]
+fn core_paths_name_the_explorer_fields() {
+    use impmap_wasm::state::field_of;
+    // (c) A gain matrix: the core names the element (`mass[0][1]`), the page the matrix.
+    let mut s = State::canonical();
+    s.gains.mass[0][1] = f64::NAN;
+    let e = validate(&s).unwrap_err();
+    assert_eq!(e.field, "gains.mass");
+    assert!(e.message.contains("non-finite element"), "{}", e.message);
+    let mut imp = impmap::CartesianImpedance::<2>::diagonal([1.0; 2], [1.0; 2], [1.0; 2]);
+    imp.damping[(1, 0)] = f64::INFINITY;
+    let core = impmap::CartesianGains::new(imp).unwrap_err();
+    assert_eq!(core.field().unwrap(), &"damping[1][0]");
+    assert_eq!(field_of(&core, "gains"), "gains.damping");
+    // (b) An indexed value: the second link length.
+    let mut s = State::canonical();
+    s.robot.kind = "planar-2r".into();
+    s.robot.link_lengths = Some([0.4, -0.3]);
+    let e = validate(&s).unwrap_err();
+    assert_eq!(e.field, "robot.link_lengths");
+    assert!(e.message.contains("link 2 has length -0.3"), "{}", e.message);
+    let core = impmap::robot::PlanarArm::new([0.4, -0.3]).unwrap_err();
+    assert_eq!(core.field().unwrap(), &"link_lengths[1]");
+    // (a) A nested field: a pulse's rise time under its pulse.
+    let mut s = State::canonical();
+    s.force[1].shape = "trapezoid".into();
+    s.force[1].rise = Some(f64::NAN);
+    assert_eq!(validate(&s).unwrap_err().field, "force[1].rise");
+    // A path the state has no part for: the part itself.
+    assert_eq!(field_of(&impmap::Error::SingularMass, "gains"), "gains");
+}

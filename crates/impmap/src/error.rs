@@ -3,8 +3,13 @@
 //! Every fallible constructor and every step of an integrator returns [`Error`]. The variants
 //! raised inside a hot loop ([`Error::Singular`], [`Error::NonFinite`],
 //! [`Error::SingularMass`]) carry only plain numbers, so producing them allocates nothing.
+//! Validation errors name the offending field by its [`FieldPath`] (`sensor.cutoff_hz`,
+//! `limits.max_velocity[1]`), which front ends map to their own names.
 
 use std::fmt;
+
+mod path;
+pub use path::{FieldPath, Segment};
 
 /// What is wrong with a gain matrix (see [`Error::InvalidGain`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,19 +57,21 @@ impl fmt::Display for GainProblem {
 /// The error type of the core library.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
-    /// A Cartesian gain matrix (`field` is `"mass"`, `"damping"` or `"stiffness"`) is invalid.
+    /// A Cartesian gain matrix (`field` is `mass`, `damping` or `stiffness`, inside an
+    /// enclosing key such as `nullspace.mass` where one applies) is invalid.
     #[error("gain `{field}` {problem}")]
     InvalidGain {
-        /// Which gain: `"mass"`, `"damping"` or `"stiffness"`.
-        field: &'static str,
+        /// Which gain: `mass`, `damping` or `stiffness`, with the enclosing keys.
+        field: FieldPath,
         /// What is wrong with it.
         problem: GainProblem,
     },
     /// A scalar or vector parameter is out of its valid range.
     #[error("`{field}` is invalid: {reason}")]
     InvalidParameter {
-        /// The parameter's name, as in the struct field or constructor argument.
-        field: &'static str,
+        /// The parameter's path, as in the struct fields or constructor arguments, with the
+        /// index of the offending element where there is one (`limits.max_velocity[1]`).
+        field: FieldPath,
         /// What would be valid.
         reason: String,
     },
@@ -113,6 +120,29 @@ pub enum Error {
         /// What that method expects.
         expected: &'static str,
     },
+}
+
+impl Error {
+    /// The field a validation error names ([`Error::InvalidParameter`],
+    /// [`Error::InvalidGain`]); `None` for every other error.
+    #[must_use]
+    pub fn field(&self) -> Option<&FieldPath> {
+        match self {
+            Error::InvalidParameter { field, .. } | Error::InvalidGain { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+
+    /// The same error with its field inside `outer` (see [`FieldPath::within`]): how an
+    /// enclosing configuration names a field of a part it validates. Other errors are
+    /// returned as they are.
+    #[must_use]
+    pub fn within(mut self, outer: &'static str) -> Self {
+        if let Error::InvalidParameter { field, .. } | Error::InvalidGain { field, .. } = &mut self {
+            *field = field.within(outer);
+        }
+        self
+    }
 }
 
 /// Result alias of the core library.

@@ -90,9 +90,9 @@ impl<const M: usize> ForceSegment<M> {
         amplitude: f64,
         direction: Vector<M>,
     ) -> Result<Self> {
-        let bad = |field, reason: &str| {
+        let bad = |field: &'static str, reason: &str| {
             Err(Error::InvalidParameter {
-                field,
+                field: field.into(),
                 reason: reason.into(),
             })
         };
@@ -295,7 +295,7 @@ impl<const M: usize> SampledForce<M> {
     pub fn new(t: Vec<f64>, f: Vec<Vector<M>>) -> Result<Self> {
         if t.len() != f.len() || t.is_empty() {
             return Err(Error::InvalidParameter {
-                field: "samples",
+                field: "samples".into(),
                 reason: format!(
                     "need as many times as forces, at least one ({} vs {})",
                     t.len(),
@@ -306,13 +306,13 @@ impl<const M: usize> SampledForce<M> {
         for i in 0..t.len() {
             if !t[i].is_finite() || f[i].iter().any(|v| !v.is_finite()) {
                 return Err(Error::InvalidParameter {
-                    field: "samples",
+                    field: "samples".into(),
                     reason: format!("sample {i} is not finite"),
                 });
             }
             if i > 0 && t[i] <= t[i - 1] {
                 return Err(Error::InvalidParameter {
-                    field: "samples",
+                    field: "samples".into(),
                     reason: format!(
                         "sample {i}: time {} does not increase (previous {})",
                         t[i],

@@ -1,6 +1,7 @@
 //! Cartesian impedance gains: the plain triple [`CartesianImpedance`] and its validated form
 //! [`CartesianGains`].
 
+use crate::error::FieldPath;
 use crate::{Error, GainProblem, Matrix, Result};
 
 /// Relative tolerance of the symmetry check: `|A - Aᵀ| ≤ SYMMETRY_TOL · max(1, max |A|)`.
@@ -56,7 +57,7 @@ impl<const M: usize> CartesianGains<M> {
             .cholesky()
             .map(|c| c.inverse())
             .ok_or(Error::InvalidGain {
-                field: "mass",
+                field: "mass".into(),
                 problem: GainProblem::NotPositiveDefinite {
                     min_eigenvalue: min_eigenvalue(&imp.mass),
                 },
@@ -127,11 +128,15 @@ fn min_eigenvalue<const M: usize>(a: &Matrix<M, M>) -> f64 {
 /// Checks finiteness, symmetry and definiteness of one gain matrix.
 ///
 /// # Errors
-/// [`Error::InvalidGain`] with `field` and the first problem found.
+/// [`Error::InvalidGain`] with `field` (a dotted path, see [`FieldPath::parse`]) and the
+/// first problem found; a non-finite element is named by its row and column
+/// (`mass[0][1]`).
 pub fn check_matrix<const M: usize>(field: &'static str, a: &Matrix<M, M>, definite: bool) -> Result<()> {
-    if a.iter().any(|v| !v.is_finite()) {
+    let field = FieldPath::parse(field);
+    // Column-major storage: element `k` is row `k % M`, column `k / M`.
+    if let Some(k) = a.iter().position(|v| !v.is_finite()) {
         return Err(Error::InvalidGain {
-            field,
+            field: field.index(k % M).index(k / M),
             problem: GainProblem::NonFinite,
         });
     }

@@ -145,7 +145,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
     ) -> Result<Self> {
         if N < M {
             return Err(Error::InvalidParameter {
-                field: "robot",
+                field: "robot".into(),
                 reason: format!(
                     "the joint law needs at least as many joints as task coordinates (got {N} joints, {M} coordinates)"
                 ),
@@ -153,7 +153,7 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         }
         if N > M && nullspace.is_none() {
             return Err(Error::InvalidParameter {
-                field: "nullspace",
+                field: "nullspace".into(),
                 reason: format!(
                     "a redundant arm ({N} joints, {M} task coordinates) needs null-space gains: JᵀM_xJ is singular (rank {M} of {N}); give M_n, D_n, K_n"
                 ),
@@ -161,13 +161,13 @@ impl<const N: usize, const M: usize, P: Copy> JointLawParams<N, M, P> {
         }
         if !(threshold.is_finite() && threshold >= 0.0) {
             return Err(Error::InvalidParameter {
-                field: "singularity_threshold",
+                field: "singularity_threshold".into(),
                 reason: format!("{threshold} is not a finite number >= 0"),
             });
         }
         if q0.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidParameter {
-                field: "equilibrium",
+                field: "equilibrium".into(),
                 reason: "joint positions must be finite".into(),
             });
         }

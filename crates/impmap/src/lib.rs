@@ -50,7 +50,7 @@ pub mod sim;
 pub mod simd;
 mod small;
 
-pub use error::{Error, GainProblem, Result};
+pub use error::{Error, FieldPath, GainProblem, Result};
 pub use gains::{CartesianGains, CartesianImpedance};
 
 /// Column vector of `D` `f64`s on the stack.

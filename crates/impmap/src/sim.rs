@@ -265,7 +265,7 @@ where
     fn build(cfg: ComparisonConfig<R, N, M>, force: F, ns: Option<NullSpaceGains<N>>) -> Result<Self> {
         if !(cfg.step.is_finite() && cfg.step > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "step",
+                field: "step".into(),
                 reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
             });
         }
@@ -524,7 +524,7 @@ pub(crate) fn steps_until(t: f64, end_time: f64, h: f64) -> Result<u64> {
     let n = ((end_time - t) / h - 0.5).ceil().max(0.0);
     if !end_time.is_finite() || n.is_nan() || n > MAX_STEPS as f64 {
         return Err(Error::InvalidParameter {
-            field: "end_time",
+            field: "end_time".into(),
             reason: format!(
                 "{end_time} s is {n:.3e} steps of {h} s from t = {t} s; at most {MAX_STEPS:.0e} steps per run"
             ),

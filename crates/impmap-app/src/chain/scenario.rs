@@ -10,7 +10,7 @@
 
 use crate::error::{AppError, AppResult};
 use crate::io::provenance::LogRecord;
-use crate::io::toml_util::{core_reason, file_name, finite, numbers, Locator};
+use crate::io::toml_util::{core_message, core_reason, file_name, finite, numbers, CoreTable, Locator};
 use crate::simulate::scenario::{build_simulation, pulse_shape, RawSimulation};
 use impmap::control::damping_from_ratio;
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
@@ -105,7 +105,7 @@ impl NullSpaceSpec {
     pub fn gains<const N: usize>(&self) -> impmap::Result<NullSpaceGains<N>> {
         if self.mass.len() != N * N {
             return Err(impmap::Error::InvalidParameter {
-                field: "nullspace",
+                field: "nullspace".into(),
                 reason: format!("the gains are {} numbers; expected {N}×{N}", self.mass.len()),
             });
         }
@@ -731,28 +731,16 @@ fn gains_of<const D: usize>(loc: &Locator, g: &RawGains) -> AppResult<CartesianG
 }
 
 fn gain_error(loc: &Locator, g: &RawGains, e: &impmap::Error, ratio: Option<Range<usize>>) -> AppError {
-    match e {
-        impmap::Error::InvalidGain { field, problem } => {
-            let (span, need) = match *field {
-                "mass" => (g.mass.span(), "M_x must be symmetric positive definite"),
-                "damping" => (
-                    g.damping
-                        .as_ref()
-                        .map_or_else(|| ratio.clone().unwrap_or(g.mass.span()), Spanned::span),
-                    "D_x must be symmetric positive semi-definite",
-                ),
-                _ => (g.stiffness.span(), "K_x must be symmetric positive semi-definite"),
-            };
-            loc.err(
-                span,
-                &format!("gains.{field}"),
-                format!("the matrix {problem}; {need}"),
-            )
+    match (e, ratio) {
+        // `D_x` from a damping ratio: the file's key is the ratio.
+        (impmap::Error::InvalidGain { field, .. }, Some(span))
+            if g.damping.is_none() && field.leaf() == "damping" =>
+        {
+            loc.err(span, "gains.damping", core_message(e))
         }
-        other => match ratio {
-            Some(span) => loc.err(span, "gains.damping_ratio", core_reason(other)),
-            None => loc.table_err("gains", other.to_string()),
-        },
+        (impmap::Error::InvalidGain { .. }, _) => loc.core_err(e, &CoreTable::at("gains")),
+        (other, Some(span)) => loc.err(span, "gains.damping_ratio", core_reason(other)),
+        (other, None) => loc.table_err("gains", other.to_string()),
     }
 }
 
@@ -764,18 +752,7 @@ fn build_nullspace(loc: &Locator, ns: &RawNullSpace, n: usize) -> AppResult<Null
     };
     let check = with_chain_n(n, &spec);
     check.map_err(|e| match e {
-        impmap::Error::InvalidGain { field, problem } => {
-            let span = match field {
-                "mass" => ns.mass.span(),
-                "damping" => ns.damping.span(),
-                _ => ns.stiffness.span(),
-            };
-            loc.err(
-                span,
-                &format!("nullspace.{field}"),
-                format!("the matrix {problem}"),
-            )
-        }
+        impmap::Error::InvalidGain { .. } => loc.core_err(&e, &CoreTable::at("")),
         other => loc.err(ns.mass.span(), "nullspace", core_reason(&other)),
     })?;
     Ok(spec)
@@ -848,9 +825,8 @@ fn square(loc: &Locator, v: &Spanned<toml::Value>, key: &str, d: usize, scalar: 
         }
         _ => return Err(loc.err(v.span(), key, shape_msg)),
     }
-    if out.iter().any(|x| !x.is_finite()) {
-        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape_msg}")));
-    }
+    // Finiteness and definiteness are the core's (`CartesianGains::new`,
+    // `NullSpaceGains::new`), located by the element's path.
     Ok(out)
 }
 
@@ -941,19 +917,9 @@ fn build_pulses(loc: &Locator, f: &RawForce, task: TaskKind, end_time: f64) -> A
             ));
         }
         // The core checks shape, start and duration (the same rules as the planar pulses).
-        ForceSegment::new(shape, start, duration, 1.0, Vector::<6>::from_column_slice(&w)).map_err(|e| {
-            let field = match &e {
-                impmap::Error::InvalidParameter { field, .. } => *field,
-                _ => "shape",
-            };
-            let span = match field {
-                "start" => s.start.span(),
-                "duration" => s.duration.span(),
-                "rise" => s.rise.as_ref().map_or(s.shape.span(), Spanned::span),
-                _ => s.shape.span(),
-            };
-            loc.err(span, &key(field), core_reason(&e))
-        })?;
+        let table = format!("force.segments[{i}]");
+        ForceSegment::new(shape, start, duration, 1.0, Vector::<6>::from_column_slice(&w))
+            .map_err(|e| loc.core_err(&e, &CoreTable::at(&table)))?;
         if !(start + duration > 0.0 && start < end_time) {
             return Err(loc.err(
                 s.start.span(),

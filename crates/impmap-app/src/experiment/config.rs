@@ -17,9 +17,9 @@
 use super::operator::{HandParams, SensorParams};
 use crate::error::{AppError, AppResult};
 use crate::io::toml_util::{
-    core_reason, equilibrium, file_name, finite, gains, methods_listed, non_negative, pair, pair_with,
-    positive, robot, vec2, Check, Locator, RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS,
-    MAX_STEPS,
+    core_message, core_reason, equilibrium, file_name, finite, gains, methods_listed, non_negative, pair,
+    pair_with, positive, robot, two, vec2, CoreTable, Locator, RawEquilibrium, RawGains, RawRobot, SPair,
+    MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::control::{
     Controller, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_SINGULARITY_WARNING,
@@ -34,7 +34,6 @@ use impmap::plant::{
 use impmap::robot::PlanarArm;
 use impmap::{CartesianGains, Matrix, Vector};
 use serde::Deserialize;
-use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
 
@@ -428,52 +427,25 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
     Ok(exp)
 }
 
+/// Where the core's controller configuration sits in an experiment file: its fields are
+/// `[controller]`'s keys, but for the equilibrium (`[equilibrium] joints`) and the sensor's
+/// rotation, which the file gives as an angle.
+pub(crate) const CONTROLLER_TABLE: CoreTable = CoreTable {
+    table: "controller",
+    renames: &[
+        ("equilibrium", "equilibrium.joints"),
+        ("sensor.rotation", "controller.sensor.rotation_deg"),
+    ],
+};
+
 /// Locates a core error of `Controller::new` at the key it names.
 fn controller_error(loc: &Locator, raw: &Raw, e: &impmap::Error) -> AppError {
-    let c = &raw.controller;
-    let field = match e {
-        impmap::Error::InvalidParameter { field, .. } => *field,
-        impmap::Error::Singular { .. } => "equilibrium",
-        _ => "",
-    };
-    let sensor = c.sensor.as_ref();
-    let span_of = |s: Option<Range<usize>>| s.unwrap_or_else(|| raw.robot.kind.span());
-    let (key, span) = match field {
-        "equilibrium" => ("equilibrium.joints".to_string(), raw.equilibrium.joints.span()),
-        "substeps" => (
-            "controller.substeps".into(),
-            span_of(c.substeps.as_ref().map(Spanned::span)),
-        ),
-        "singularity_threshold" => (
-            "controller.singularity_threshold".into(),
-            span_of(c.singularity_threshold.as_ref().map(Spanned::span)),
-        ),
-        "singularity_warning" => (
-            "controller.singularity_warning".into(),
-            span_of(c.singularity_warning.as_ref().map(Spanned::span)),
-        ),
-        f if f.starts_with("sensor.") => {
-            let s = sensor.and_then(|s| match f {
-                "sensor.bias" => s.bias.as_ref().map(Spanned::span),
-                "sensor.rotation" => s.rotation_deg.as_ref().map(Spanned::span),
-                "sensor.cutoff_hz" => s.cutoff_hz.as_ref().map(Spanned::span),
-                "sensor.dead_band" => s.dead_band.as_ref().map(Spanned::span),
-                "sensor.keep_axes" => s.keep_axes.as_ref().map(Spanned::span),
-                "sensor.max_force" => s.max_force.as_ref().map(Spanned::span),
-                _ => None,
-            });
-            (format!("controller.{f}"), span_of(s))
+    match e {
+        impmap::Error::Singular { .. } => {
+            loc.err(raw.equilibrium.joints.span(), "equilibrium.joints", e.to_string())
         }
-        f if f.starts_with("limits.") => {
-            let s = c.limits.as_ref().and_then(|l| match f {
-                "limits.max_velocity" => l.max_velocity.as_ref().map(Spanned::span),
-                _ => l.max_acceleration.as_ref().map(Spanned::span),
-            });
-            (format!("controller.{f}"), span_of(s))
-        }
-        _ => ("controller".into(), span_of(None)),
-    };
-    loc.err(span, &key, core_reason(e))
+        _ => loc.core_err(e, &CONTROLLER_TABLE),
+    }
 }
 
 /// The controller settings of `[controller]`, for a control period `period` [s] (a sensor
@@ -517,10 +489,13 @@ fn build_controller(
             w
         }
     };
+    // The sensor's values and the limits are checked by the core when the controllers are
+    // built (`controller_error` locates its errors); here only their shapes and the checks
+    // that need the file (the Nyquist frequency of the control period).
     let mut sensor = SensorConfig::<2>::default();
     if let Some(s) = &c.sensor {
         if let Some(b) = &s.bias {
-            sensor.bias = Some(vec2(pair(
+            sensor.bias = Some(vec2(two(
                 loc,
                 b,
                 "controller.sensor.bias",
@@ -534,14 +509,9 @@ fn build_controller(
             sensor.rotation = Some(Matrix::<2, 2>::new(cs, -sn, sn, cs));
         }
         if let Some(f) = &s.cutoff_hz {
-            let hz = positive(
-                loc,
-                f,
-                "controller.sensor.cutoff_hz",
-                "a cut-off frequency [Hz] > 0",
-            )?;
+            let hz = *f.get_ref();
             let nyquist = 0.5 / period;
-            if !(hz < nyquist) {
+            if hz.is_finite() && hz >= nyquist {
                 return Err(loc.err(
                     f.span(),
                     "controller.sensor.cutoff_hz",
@@ -553,12 +523,11 @@ fn build_controller(
             sensor.cutoff_hz = Some(hz);
         }
         if let Some(d) = &s.dead_band {
-            sensor.dead_band = Some(vec2(pair_with(
+            sensor.dead_band = Some(vec2(two(
                 loc,
                 d,
                 "controller.sensor.dead_band",
                 "two dead-band widths [N], each >= 0",
-                non_negative,
             )?));
         }
         if let Some(k) = &s.keep_axes {
@@ -573,43 +542,28 @@ fn build_controller(
                     ),
                 ));
             }
-            let keep = [*items[0].get_ref(), *items[1].get_ref()];
-            if !keep.iter().any(|&k| k) {
-                return Err(loc.err(
-                    k.span(),
-                    "controller.sensor.keep_axes",
-                    "keeps no axis; the force would always be zero",
-                ));
-            }
-            sensor.keep_axes = Some(keep);
+            sensor.keep_axes = Some([*items[0].get_ref(), *items[1].get_ref()]);
         }
         if let Some(m) = &s.max_force {
-            sensor.max_force = Some(positive(
-                loc,
-                m,
-                "controller.sensor.max_force",
-                "a force [N] > 0",
-            )?);
+            sensor.max_force = Some(*m.get_ref());
         }
     }
     let mut limits = Limits::<2>::default();
     if let Some(l) = &c.limits {
         if let Some(v) = &l.max_velocity {
-            limits.max_velocity = Some(vec2(pair_with(
+            limits.max_velocity = Some(vec2(two(
                 loc,
                 v,
                 "controller.limits.max_velocity",
                 "two joint velocity limits [rad/s], each > 0",
-                positive,
             )?));
         }
         if let Some(a) = &l.max_acceleration {
-            limits.max_acceleration = Some(vec2(pair_with(
+            limits.max_acceleration = Some(vec2(two(
                 loc,
                 a,
                 "controller.limits.max_acceleration",
                 "two joint acceleration limits [rad/s²], each > 0",
-                positive,
             )?));
         }
     }
@@ -690,16 +644,33 @@ pub(crate) fn plant_timing(loc: &Locator, p: &PlantKeys) -> AppResult<(PlantKind
         control_period,
         solver,
     };
-    let steps_per_period = timing.steps_per_period().map_err(|e| {
-        let (key, span) = match &e {
-            impmap::Error::InvalidParameter {
-                field: "plant_step", ..
-            } => ("plant.plant_step", p.plant_step.span()),
-            _ => ("plant.control_period", p.control_period.span()),
-        };
-        loc.err(span, key, core_reason(&e))
-    })?;
+    let steps_per_period = timing
+        .steps_per_period()
+        .map_err(|e| loc.core_err(&e, &CoreTable::at("plant")))?;
     Ok((kind, timing, steps_per_period))
+}
+
+/// Locates an error of `PlantParams::validate`: the core names a link's parameter
+/// `links[i].<name>`, the file lists each parameter over the links (`plant.link_masses[i]`).
+fn plant_error(loc: &Locator, e: &impmap::Error) -> AppError {
+    use impmap::error::Segment;
+    let key = match e.field().map(impmap::FieldPath::segments) {
+        Some([Segment::Key(group), Segment::Index(i), Segment::Key(name)]) => {
+            let list = match (*group, *name) {
+                ("links", "mass") => "link_masses",
+                ("links", "com_distance") => "com_distances",
+                ("links", "inertia") => "link_inertias",
+                ("joints", "armature") => "armatures",
+                ("joints", "viscous") => "viscous_friction",
+                ("joints", "coulomb") => "coulomb_friction",
+                ("joints", "torque_limit") => "torque_limits",
+                _ => return loc.core_err(e, &CoreTable::at("plant")),
+            };
+            format!("plant.{list}[{i}]")
+        }
+        _ => return loc.core_err(e, &CoreTable::at("plant")),
+    };
+    loc.key_err(key, &core_message(e))
 }
 
 fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult<PlantSettings> {
@@ -715,32 +686,28 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
 
     let mut params = PlantParams::fum_scara();
     params.link_lengths = link_lengths;
-    let set = |v: &Option<SPair>,
-               key: &str,
-               what: &str,
-               check: Check,
-               apply: &mut dyn FnMut(usize, f64)|
-     -> AppResult<()> {
-        if let Some(v) = v {
-            let a = pair_with(loc, v, key, what, check)?;
-            apply(0, a[0]);
-            apply(1, a[1]);
-        }
-        Ok(())
-    };
+    // Two numbers per key; their ranges are the core's (`PlantParams::validate`, located by
+    // `plant_error`).
+    let set =
+        |v: &Option<SPair>, key: &str, what: &str, apply: &mut dyn FnMut(usize, f64)| -> AppResult<()> {
+            if let Some(v) = v {
+                let a = two(loc, v, key, what)?;
+                apply(0, a[0]);
+                apply(1, a[1]);
+            }
+            Ok(())
+        };
     let (mut links, mut joints): ([LinkInertia; 2], [JointDrive; 2]) = (params.links, params.joints);
     set(
         &p.link_masses,
         "plant.link_masses",
         "two link masses [kg], each > 0",
-        positive,
         &mut |i, v| links[i].mass = v,
     )?;
     set(
         &p.com_distances,
         "plant.com_distances",
         "two centre-of-mass distances [m]",
-        finite,
         &mut |i, v| {
             links[i].com_distance = v;
         },
@@ -749,7 +716,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         &p.link_inertias,
         "plant.link_inertias",
         "two link inertias about their centres of mass [kg·m²], each >= 0",
-        non_negative,
         &mut |i, v| {
             links[i].inertia = v;
         },
@@ -758,7 +724,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         &p.armatures,
         "plant.armatures",
         "two reflected rotor inertias [kg·m²], each >= 0",
-        non_negative,
         &mut |i, v| {
             joints[i].armature = v;
         },
@@ -767,7 +732,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         &p.viscous_friction,
         "plant.viscous_friction",
         "two viscous friction coefficients [N·m·s/rad], each >= 0",
-        non_negative,
         &mut |i, v| {
             joints[i].viscous = v;
         },
@@ -776,7 +740,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         &p.coulomb_friction,
         "plant.coulomb_friction",
         "two Coulomb friction torques [N·m], each >= 0",
-        non_negative,
         &mut |i, v| {
             joints[i].coulomb = v;
         },
@@ -785,7 +748,6 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
         &p.torque_limits,
         "plant.torque_limits",
         "two motor torque limits [N·m], each > 0",
-        positive,
         &mut |i, v| {
             joints[i].torque_limit = v;
         },
@@ -793,23 +755,9 @@ fn build_plant(loc: &Locator, p: &RawPlant, link_lengths: [f64; 2]) -> AppResult
     params.links = links;
     params.joints = joints;
     if let Some(v) = &p.coulomb_smoothing {
-        params.coulomb_smoothing =
-            positive(loc, v, "plant.coulomb_smoothing", "a velocity scale [rad/s] > 0")?;
+        params.coulomb_smoothing = *v.get_ref();
     }
-    params.validate().map_err(|e| {
-        let field = match &e {
-            impmap::Error::InvalidParameter { field, .. } => *field,
-            _ => "",
-        };
-        let (key, span) = match field {
-            f if f.ends_with(".inertia") => {
-                ("plant.link_inertias", p.link_inertias.as_ref().map(Spanned::span))
-            }
-            f if f.ends_with(".mass") => ("plant.link_masses", p.link_masses.as_ref().map(Spanned::span)),
-            _ => ("plant", None),
-        };
-        loc.err(span.unwrap_or_else(|| p.kind.span()), key, core_reason(&e))
-    })?;
+    params.validate().map_err(|e| plant_error(loc, &e))?;
 
     let pc = &p.position_controller;
     let law = *pc.law.get_ref();

@@ -1,7 +1,8 @@
 //! Reading scenario and experiment files: the spanned `Raw*` tables both formats share, the
-//! [`Locator`] that turns a byte span of the TOML text into a file/line/key error, and the
-//! checked readers of single values (finite or positive numbers, pairs, gain matrices, solver
-//! and method names) that every such error goes through.
+//! [`Locator`] that turns a byte span of the TOML text, or the field path of a core error
+//! ([`Locator::core_err`]), into a file/line/key error, and the checked readers of single
+//! values (finite or positive numbers, pairs, gain matrices, solver and method names) that
+//! every such error goes through.
 
 // `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -94,6 +95,49 @@ impl Locator<'_> {
         }
     }
 
+    /// A validation error of the core located at the key its [`impmap::FieldPath`] names: the
+    /// one place that maps the core's paths to a file, line and key, for every file format.
+    ///
+    /// `at` says where the core's configuration sits in the file: `table` is the dotted key
+    /// of the table whose keys are the configuration's fields (`controller`, `plant`, `""` for
+    /// the top level), and `renames` lists the fields the file spells otherwise, as (core path
+    /// prefix, file key relative to the top level) — `("sensor.rotation",
+    /// "controller.sensor.rotation_deg")`. The path's remaining segments (indices included)
+    /// follow the file key, so `limits.max_velocity[1]` under `controller` is
+    /// `controller.limits.max_velocity[1]`, on the line of that array element. A key the file
+    /// does not hold (a default) is reported on the line of its nearest enclosing key or
+    /// table, and named as asked; a path deeper than the file's value (`gains.mass[1][1]` of
+    /// a diagonal `mass = [a, b]`) is named by that value (`gains.mass[1]`). Errors without
+    /// a path are reported at `table`'s header.
+    pub(crate) fn core_err(&self, e: &impmap::Error, at: &CoreTable) -> AppError {
+        let Some(path) = e.field() else {
+            return self.table_err(at.table, e.to_string());
+        };
+        self.key_err(at.file_key(path), &core_message(e))
+    }
+
+    /// An error about the file's dotted `key` (with indices), located at that value, array
+    /// element or table, else at its nearest enclosing one ([`Locator::core_err`], for a
+    /// core path the caller translates itself).
+    pub(crate) fn key_err(&self, mut key: String, message: &str) -> AppError {
+        let mut line = 1;
+        if let Some(layout) = Layout::of(self.src) {
+            if let Some((start, found)) = layout.nearest(&key) {
+                line = self.line(start);
+                // A diagonal `[a, b]` holds `mass[1][1]` as `mass[1]`: name what the file has.
+                if let Some(found) = found {
+                    key = found.to_string();
+                }
+            }
+        }
+        AppError::Scenario {
+            file: self.file.to_string(),
+            line,
+            key,
+            message: crate::error::tidy_numbers(message),
+        }
+    }
+
     /// A TOML syntax or shape error (unknown key, wrong type, missing key), under the dotted
     /// key the parser's spans put its position in ([`Layout`]).
     pub(crate) fn toml_error(&self, e: &toml::de::Error) -> AppError {
@@ -144,6 +188,77 @@ impl Locator<'_> {
     }
 }
 
+/// The message of a core error without the field its path names: the core's reason, and for
+/// a gain what the matrix must be.
+pub(crate) fn core_message(e: &impmap::Error) -> String {
+    match e {
+        impmap::Error::InvalidParameter { reason, .. } => reason.clone(),
+        impmap::Error::InvalidGain { field, problem } => match gain_need(field) {
+            Some(need) => format!("the matrix {problem}; {need}"),
+            None => format!("the matrix {problem}"),
+        },
+        other => other.to_string(),
+    }
+}
+
+/// What a Cartesian gain matrix must be, named by its path (`mass`, `damping[0][1]`, ...);
+/// `None` for other matrices (the null-space gains).
+fn gain_need(field: &impmap::FieldPath) -> Option<&'static str> {
+    let field = field.without_indices();
+    if field == "mass" {
+        Some("M_x must be symmetric positive definite [kg]")
+    } else if field == "damping" {
+        Some("D_x must be symmetric positive semi-definite [N·s/m]")
+    } else if field == "stiffness" {
+        Some("K_x must be symmetric positive semi-definite [N/m]")
+    } else {
+        None
+    }
+}
+
+/// Where a core configuration sits in a file, for [`Locator::core_err`]: the table holding
+/// its fields and the fields the file names otherwise.
+pub(crate) struct CoreTable<'a> {
+    /// Dotted key of the table whose keys are the configuration's fields; `""` for the top
+    /// level.
+    pub(crate) table: &'a str,
+    /// (core path prefix, file key from the top level) for fields the file spells otherwise;
+    /// the first matching prefix wins.
+    pub(crate) renames: &'a [(&'a str, &'a str)],
+}
+
+impl CoreTable<'_> {
+    /// The configuration in `table`, with no renamed fields.
+    pub(crate) const fn at(table: &str) -> CoreTable<'_> {
+        CoreTable { table, renames: &[] }
+    }
+
+    /// The file's dotted key (with indices) of the core's `path`.
+    pub(crate) fn file_key(&self, path: &impmap::FieldPath) -> String {
+        let path = path.to_string();
+        for (core, file) in self.renames {
+            // A prefix at a segment boundary: `sensor.rotation` is one of
+            // `sensor.rotation[0]` but not of `sensor.rotation_deg`.
+            if let Some(rest) = path.strip_prefix(core) {
+                if rest.is_empty() || rest.starts_with(['.', '[']) {
+                    return format!("{file}{rest}");
+                }
+            }
+        }
+        join_key(self.table, &path)
+    }
+}
+
+/// `a` then `b` as one dotted key (`b` may begin with an index).
+fn join_key(a: &str, b: &str) -> String {
+    match (a.is_empty(), b.is_empty()) {
+        (true, _) => b.to_string(),
+        (_, true) => a.to_string(),
+        _ if b.starts_with('[') => format!("{a}{b}"),
+        _ => format!("{a}.{b}"),
+    }
+}
+
 /// Where the table headers and the key–value pairs of a TOML text are, from the parser's own
 /// spans (`toml_edit`): what turns a byte offset of an error into the dotted key a user reads
 /// (`force.segments[1].duration`), whatever the spacing, quoting, comments or multi-line
@@ -153,6 +268,9 @@ pub(crate) struct Layout {
     headers: Vec<Header>,
     /// Key–value pairs, in file order.
     entries: Vec<Entry>,
+    /// The parts of values: array elements (`controller.limits.max_velocity[1]`, a matrix's
+    /// `gains.mass[0][1]`) and the keys of inline tables, each with its own span.
+    parts: Vec<Entry>,
 }
 
 struct Header {
@@ -179,6 +297,7 @@ impl Layout {
         let mut layout = Layout {
             headers: Vec::new(),
             entries: Vec::new(),
+            parts: Vec::new(),
         };
         layout.walk(doc.as_table(), "", &[]);
         // A table's span runs over its body; its header is the first line of it.
@@ -213,6 +332,7 @@ impl Layout {
                             key: join(k),
                         });
                     }
+                    self.walk_value(v, &join(k));
                 }
                 toml_edit::Item::Table(t) => {
                     let child = join(k);
@@ -240,6 +360,64 @@ impl Layout {
                 }
                 toml_edit::Item::None => {}
             }
+        }
+    }
+
+    /// Records the parts of value `v` at `key`: array elements and inline-table keys, to any
+    /// depth.
+    fn walk_value(&mut self, v: &toml_edit::Value, key: &str) {
+        match v {
+            toml_edit::Value::Array(a) => {
+                for (i, item) in a.iter().enumerate() {
+                    let child = format!("{key}[{i}]");
+                    if let Some(span) = item.span() {
+                        self.parts.push(Entry {
+                            span,
+                            key: child.clone(),
+                        });
+                    }
+                    self.walk_value(item, &child);
+                }
+            }
+            toml_edit::Value::InlineTable(t) => {
+                for (k, item) in t.iter() {
+                    let child = format!("{key}.{k}");
+                    let start = t.key(k).and_then(toml_edit::Key::span);
+                    if let (Some(start), Some(end)) = (start, item.span()) {
+                        self.parts.push(Entry {
+                            span: start.start..end.end,
+                            key: child.clone(),
+                        });
+                    }
+                    self.walk_value(item, &child);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Where `key` (a dotted key with indices, as [`Locator::core_err`] builds it) is: the
+    /// first byte of the value, array element or table it names, else of its nearest
+    /// enclosing one in the file, with the key of that value when it is one (`None` for a
+    /// table: a key the file leaves to its default is named as asked); `None` when the file
+    /// holds none of them.
+    pub(crate) fn nearest(&self, key: &str) -> Option<(usize, Option<&str>)> {
+        let mut key = key;
+        loop {
+            let value = self.entries.iter().chain(&self.parts).find(|e| e.key == key);
+            if let Some(e) = value {
+                return Some((e.span.start, Some(e.key.as_str())));
+            }
+            if let Some(start) = self.header_start(key) {
+                return Some((start, None));
+            }
+            // One segment up: `a.b[1]` → `a.b` → `a`.
+            let cut = if key.ends_with(']') {
+                key.rfind('[')
+            } else {
+                key.rfind(['.', '['])
+            };
+            key = &key[..cut?];
         }
     }
 
@@ -382,6 +560,19 @@ pub(crate) fn numbers<const K: usize>(
         *o = finite(loc, item, key, what)?;
     }
     Ok(out)
+}
+
+/// Exactly two numbers, unchecked: for values whose range the core validates (and names by
+/// their path, see [`Locator::core_err`]).
+pub(crate) fn two(loc: &Locator, v: &SPair, key: &str, what: &str) -> AppResult<[f64; 2]> {
+    match v.get_ref().as_slice() {
+        [a, b] => Ok([*a.get_ref(), *b.get_ref()]),
+        items => Err(loc.err(
+            v.span(),
+            key,
+            format!("has {} entries; expected 2 ({what})", items.len()),
+        )),
+    }
 }
 
 /// A check of one number: [`finite`], [`positive`] or [`non_negative`].
@@ -655,9 +846,8 @@ pub(crate) fn gain_matrix(loc: &Locator, v: &Spanned<toml::Value>, key: &str) ->
     } else {
         return Err(loc.err(v.span(), key, shape_msg));
     };
-    if m.iter().any(|x| !x.is_finite()) {
-        return Err(loc.err(v.span(), key, format!("has a non-finite element; {shape_msg}")));
-    }
+    // Finiteness and definiteness are the core's (`CartesianGains::new`), located by the
+    // element's path.
     Ok(m)
 }
 
@@ -668,27 +858,7 @@ pub(crate) fn gains(loc: &Locator, g: &RawGains) -> AppResult<CartesianGains<2>>
         damping: gain_matrix(loc, &g.damping, "gains.damping")?,
         stiffness: gain_matrix(loc, &g.stiffness, "gains.stiffness")?,
     };
-    CartesianGains::new(imp).map_err(|e| match e {
-        impmap::Error::InvalidGain { field, problem } => {
-            let (span, need) = match field {
-                "mass" => (g.mass.span(), "M_x must be symmetric positive definite [kg]"),
-                "damping" => (
-                    g.damping.span(),
-                    "D_x must be symmetric positive semi-definite [N·s/m]",
-                ),
-                _ => (
-                    g.stiffness.span(),
-                    "K_x must be symmetric positive semi-definite [N/m]",
-                ),
-            };
-            loc.err(
-                span,
-                &format!("gains.{field}"),
-                format!("the matrix {problem}; {need}"),
-            )
-        }
-        other => loc.table_err("gains", other.to_string()),
-    })
+    CartesianGains::new(imp).map_err(|e| loc.core_err(&e, &CoreTable::at("gains")))
 }
 
 #[cfg(test)]
@@ -757,6 +927,101 @@ duration = 2.0
         assert_eq!(l.header_through(h + 1, "gains").as_deref(), Some("gains"));
         assert_eq!(l.header_through(h + 1, "other"), None);
         assert_eq!(l.header_through(text.find("x = 1").unwrap(), "extra"), None);
+    }
+
+    /// The file line, key and message of core error `e` in `text` under `at`.
+    fn located(text: &str, e: &impmap::Error, at: &CoreTable) -> (usize, String, String) {
+        let loc = Locator {
+            src: text,
+            file: "f.toml",
+        };
+        match loc.core_err(e, at) {
+            AppError::Scenario {
+                file,
+                line,
+                key,
+                message,
+            } => {
+                assert_eq!(file, "f.toml");
+                (line, key, message)
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    const CONTROLLER: CoreTable = CoreTable {
+        table: "controller",
+        renames: &[("sensor.rotation", "controller.sensor.rotation_deg")],
+    };
+
+    #[test]
+    fn a_nested_sensor_field_is_located_at_its_key() {
+        // The sensor names `cutoff_hz`; the controller that validates it puts `sensor.` in
+        // front; the file holds it in `[controller.sensor]`.
+        let sensor = impmap::control::SensorConfig::<2> {
+            cutoff_hz: Some(-5.0),
+            ..Default::default()
+        };
+        let e = sensor.validate().unwrap_err().within("sensor");
+        assert_eq!(e.field().unwrap(), &"sensor.cutoff_hz");
+        let text = "[controller]\nsubsteps = 1\n\n[controller.sensor]\nbias = [0, 0]\ncutoff_hz = -5.0\n";
+        let (line, key, message) = located(text, &e, &CONTROLLER);
+        assert_eq!((line, key.as_str()), (6, "controller.sensor.cutoff_hz"));
+        assert!(message.contains("not a finite frequency > 0"), "{message}");
+        // The same key in an inline table, and a renamed key (the file gives an angle).
+        let text = "[controller]\nsubsteps = 1\nsensor = { bias = [0, 0], cutoff_hz = -5.0 }\n";
+        assert_eq!(located(text, &e, &CONTROLLER).0, 3);
+        let rot = impmap::Error::InvalidParameter {
+            field: "sensor.rotation".into(),
+            reason: "r".into(),
+        };
+        let text = "[controller.sensor]\ncutoff_hz = 5\nrotation_deg = 3\n";
+        let (line, key, _) = located(text, &rot, &CONTROLLER);
+        assert_eq!((line, key.as_str()), (3, "controller.sensor.rotation_deg"));
+        // A key the file leaves to its default: named as asked, at its table's header.
+        let text = "name = \"x\"\n\n[controller.sensor]\nbias = [0, 0]\n";
+        let (line, key, _) = located(text, &e, &CONTROLLER);
+        assert_eq!((line, key.as_str()), (3, "controller.sensor.cutoff_hz"));
+    }
+
+    #[test]
+    fn an_indexed_limit_is_located_at_its_element() {
+        let limits = impmap::control::Limits::<2> {
+            max_velocity: Some(Vector::<2>::new(3.0, -1.0)),
+            ..Default::default()
+        };
+        let e = impmap::control::Limiter::new(limits)
+            .unwrap_err()
+            .within("limits");
+        assert_eq!(e.field().unwrap(), &"limits.max_velocity[1]");
+        // A multi-line array: the line of the element itself.
+        let text = "[controller.limits]\nmax_velocity = [\n  3.0,\n  -1.0,\n]\n";
+        let (line, key, message) = located(text, &e, &CONTROLLER);
+        assert_eq!((line, key.as_str()), (4, "controller.limits.max_velocity[1]"));
+        assert!(message.contains("joint 2 has limit -1"), "{message}");
+    }
+
+    #[test]
+    fn a_gain_matrix_element_is_located_at_its_row() {
+        let mut imp = CartesianImpedance::<2>::diagonal([10.0; 2], [100.0; 2], [100.0; 2]);
+        imp.mass[(1, 0)] = f64::NAN;
+        let e = CartesianGains::new(imp).unwrap_err();
+        assert_eq!(e.field().unwrap(), &"mass[1][0]");
+        let text = "[gains]\nmass = [\n  [10.0, 0.0],\n  [nan, 10.0],\n]\ndamping = [100, 100]\n";
+        let (line, key, message) = located(text, &e, &CoreTable::at("gains"));
+        assert_eq!((line, key.as_str()), (4, "gains.mass[1][0]"));
+        assert!(message.contains("non-finite element"), "{message}");
+        assert!(
+            message.contains("M_x must be symmetric positive definite"),
+            "{message}"
+        );
+        // A diagonal `[a, b]` holds element (1, 1) as its second entry: named as the file has it.
+        let mut imp = CartesianImpedance::<2>::diagonal([10.0; 2], [100.0; 2], [100.0; 2]);
+        imp.stiffness[(1, 1)] = f64::INFINITY;
+        let e = CartesianGains::new(imp).unwrap_err();
+        let text = "[gains]\nmass = [10, 10]\nstiffness = [\n  100,\n  inf,\n]\n";
+        let (line, key, _) = located(text, &e, &CoreTable::at("gains"));
+        assert_eq!((line, key.as_str()), (5, "gains.stiffness[1]"));
     }
 
     #[test]

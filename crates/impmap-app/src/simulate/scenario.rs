@@ -12,8 +12,8 @@
 use crate::error::{AppError, AppResult};
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{
-    core_reason, equilibrium, file_name, finite, gains, methods_listed, pair, robot, Locator, RawEquilibrium,
-    RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
+    core_reason, equilibrium, file_name, finite, gains, methods_listed, robot, two, CoreTable, Locator,
+    RawEquilibrium, RawGains, RawRobot, SPair, MAX_OUTPUT_ROWS, MAX_STEPS,
 };
 use impmap::force::{ForceInput, ForceProfile, ForceSegment, PulseShape, SampledForce};
 use impmap::integrate::Solver;
@@ -356,30 +356,17 @@ fn build_force(
 fn build_segment(loc: &Locator, s: &RawSegment, i: usize) -> AppResult<ForceSegment<2>> {
     let key = |k: &str| format!("force.segments[{i}].{k}");
     let shape = pulse_shape(loc, &s.shape, &s.rise, i)?;
-    let start = finite(loc, &s.start, &key("start"), "a start time [s]")?;
-    let duration = finite(loc, &s.duration, &key("duration"), "a duration [s] > 0")?;
-    let amplitude = finite(loc, &s.amplitude, &key("amplitude"), "a peak force [N]")?;
-    let d = pair(
+    // The values are the core's to check (`ForceSegment::new`); its paths name the keys.
+    let (start, duration, amplitude) = (*s.start.get_ref(), *s.duration.get_ref(), *s.amplitude.get_ref());
+    let d = two(
         loc,
         &s.direction,
         &key("direction"),
         "a non-zero direction [ux, uy]",
     )?;
-    ForceSegment::new(shape, start, duration, amplitude, Vector::<2>::new(d[0], d[1])).map_err(|e| {
-        let field = match &e {
-            impmap::Error::InvalidParameter { field, .. } => *field,
-            _ => "shape",
-        };
-        let span = match field {
-            "start" => s.start.span(),
-            "duration" => s.duration.span(),
-            "amplitude" => s.amplitude.span(),
-            "direction" => s.direction.span(),
-            "rise" => s.rise.as_ref().map_or(s.shape.span(), Spanned::span),
-            _ => s.shape.span(),
-        };
-        loc.err(span, &key(field), core_reason(&e))
-    })
+    let table = format!("force.segments[{i}]");
+    ForceSegment::new(shape, start, duration, amplitude, Vector::<2>::new(d[0], d[1]))
+        .map_err(|e| loc.core_err(&e, &CoreTable::at(&table)))
 }
 
 /// The pulse shape of segment `i` (`shape`, and `rise` for a trapezoid), checked.
@@ -394,9 +381,8 @@ pub(crate) fn pulse_shape(
         ("sin2", None) => PulseShape::Sin2,
         ("constant", None) => PulseShape::Constant,
         ("ramp", None) => PulseShape::Ramp,
-        ("trapezoid", Some(r)) => PulseShape::Trapezoid {
-            rise: finite(loc, r, &key("rise"), "a rise time [s]")?,
-        },
+        // The core checks the rise time against the duration (`ForceSegment::new`).
+        ("trapezoid", Some(r)) => PulseShape::Trapezoid { rise: *r.get_ref() },
         ("trapezoid", None) => {
             return Err(loc.err(
                 shape.span(),

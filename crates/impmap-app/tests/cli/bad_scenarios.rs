@@ -69,7 +69,8 @@ const CASES: &[Case] = &[
         from: "stiffness =",
         to: "stiffness = [nan, 100.0]",
         at: None,
-        key: "gains.stiffness",
+        // The core names the element; the diagonal holds it as its first entry.
+        key: "gains.stiffness[0]",
         says: "non-finite",
     },
     Case {

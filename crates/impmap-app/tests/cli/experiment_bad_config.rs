@@ -9,14 +9,15 @@ fn non_positive_masses() {
     rejects(
         "# link_masses =",
         "link_masses = [7.0, -3.5]",
-        "plant.link_masses",
-        "not > 0",
+        // The core checks the plant and names the link; the file lists the links' masses.
+        "plant.link_masses[1]",
+        "-3.5; must be finite and > 0 [kg]",
     );
     rejects(
         "# link_masses =",
         "link_masses = [0, 3.5]",
-        "plant.link_masses",
-        "not > 0",
+        "plant.link_masses[0]",
+        "0; must be finite and > 0 [kg]",
     );
     rejects(
         "mass = [25.0, 25.0]",
@@ -31,14 +32,14 @@ fn negative_friction() {
     rejects(
         "# viscous_friction =",
         "viscous_friction = [0.4, -0.2]",
-        "plant.viscous_friction",
-        "negative",
+        "plant.viscous_friction[1]",
+        "-0.2; must be finite and >= 0",
     );
     rejects(
         "# coulomb_friction =",
         "coulomb_friction = [-0.5, 0.3]",
-        "plant.coulomb_friction",
-        "negative",
+        "plant.coulomb_friction[0]",
+        "-0.5; must be finite and >= 0",
     );
 }
 
@@ -47,26 +48,27 @@ fn limits_at_or_below_zero() {
     rejects(
         "# torque_limits =",
         "torque_limits = [40.0, 0.0]",
-        "plant.torque_limits",
-        "not > 0",
+        "plant.torque_limits[1]",
+        "0; must be > 0 [N·m]",
     );
     rejects(
         "max_velocity =",
         "max_velocity = [3.0, -1.0]",
-        "controller.limits.max_velocity",
-        "not > 0",
+        // The core checks the limits and names the joint's element.
+        "controller.limits.max_velocity[1]",
+        "joint 2 has limit -1; every limit must be finite and > 0",
     );
     rejects(
         "max_acceleration =",
         "max_acceleration = [0, 100]",
-        "controller.limits.max_acceleration",
-        "not > 0",
+        "controller.limits.max_acceleration[0]",
+        "joint 1 has limit 0; every limit must be finite and > 0",
     );
     rejects(
         "max_force =",
         "max_force = 0",
         "controller.sensor.max_force",
-        "not > 0",
+        "0 is not a finite force > 0 [N]",
     );
 }
 
@@ -128,7 +130,7 @@ fn other_invalid_values_and_unknown_keys() {
         "cutoff_hz =",
         "cutoff_hz = 0",
         "controller.sensor.cutoff_hz",
-        "not > 0",
+        "0 is not a finite frequency > 0 [Hz]",
     );
     rejects(
         "keep_axes =",

@@ -268,6 +268,20 @@ fn bad_experiment_keys_are_refused_at_file_line_and_key() {
         "plant.armature.panda_joint1",
         ">= 0",
     );
+    // The sensor's values are the core's to check: its paths (`tool.mass`, `dead_band[1]`)
+    // name the file's keys, on the line of the key or the element.
+    refused(
+        &replace_line(&s, "tool_mass", "tool_mass = -1.0"),
+        "tool_mass = -1.0",
+        "controller.sensor.tool_mass",
+        "-1 must be finite and >= 0 [kg]",
+    );
+    refused(
+        &replace_line(&s, "dead_band", "dead_band = [0.2, -0.2, 0.2, 0.01, 0.01, 0.01]"),
+        "dead_band = [0.2, -0.2",
+        "controller.sensor.dead_band[1]",
+        "every width must be finite and >= 0 [N]",
+    );
     refused(
         &replace_line(&s, "keep_axes", "keep_axes = [false, true, false]"),
         "keep_axes",

@@ -327,7 +327,10 @@ impl<const N: usize, const M: usize, P: CicTask<M>> ControllerState<N, M, P> {
 }
 
 fn invalid(field: &'static str, reason: String) -> Error {
-    Error::InvalidParameter { field, reason }
+    Error::InvalidParameter {
+        field: field.into(),
+        reason,
+    }
 }
 
 /// The flag a failed integration or evaluation maps to.
@@ -366,7 +369,8 @@ where
     /// [`Error::InvalidParameter`] naming the field: `robot` (needs `N ≥ M`), `nullspace`
     /// (a joint mode on a redundant arm without null-space gains), `equilibrium`,
     /// `substeps`, `singularity_threshold`, `singularity_warning`, `gain_time_constant`,
-    /// `max_dt`, `limits.max_velocity`, `limits.max_acceleration`, `sensor.*`, or `mode` (CIC
+    /// `max_dt`, `limits.max_velocity[i]`, `limits.max_acceleration[i]`, `sensor.*` (the
+    /// sensor's paths of [`SensorConfig::validate`] under `sensor.`), or `mode` (CIC
     /// without inverse kinematics, or with one that does not reproduce the equilibrium);
     /// [`Error::Singular`] when the equilibrium is at or below the stop threshold.
     pub fn with_inverse_kinematics(config: ControllerConfig<R, N, M>, ik: K) -> Result<Self> {
@@ -429,8 +433,8 @@ where
                 format!("{max_dt} is not a finite time > 0 [s]"),
             ));
         }
-        let limiter = Limiter::new(limits)?;
-        let sensor = ForcePipeline::new(sensor)?;
+        let limiter = Limiter::new(limits).map_err(|e| e.within("limits"))?;
+        let sensor = ForcePipeline::new(sensor).map_err(|e| e.within("sensor"))?;
         let mut kin = KinematicState::default();
         robot.kinematic_state_into(&q0, &Vector::zeros(), &Vector::zeros(), &mut kin);
         let measure = robot.singularity_measure(&kin.j);

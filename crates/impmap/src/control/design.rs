@@ -31,7 +31,7 @@ pub fn damping_from_ratio<const M: usize>(
     check_matrix("stiffness", stiffness, false)?;
     if !(zeta.is_finite() && zeta >= 0.0) {
         return Err(Error::InvalidParameter {
-            field: "zeta",
+            field: "zeta".into(),
             reason: format!("{zeta} is not a finite damping ratio >= 0"),
         });
     }
@@ -39,7 +39,7 @@ pub fn damping_from_ratio<const M: usize>(
     let m = sym(mass);
     let k = sym(stiffness);
     let chol = m.cholesky().ok_or(Error::InvalidGain {
-        field: "mass",
+        field: "mass".into(),
         problem: crate::GainProblem::NotPositiveDefinite {
             min_eigenvalue: f64::NAN,
         },

@@ -60,7 +60,7 @@ fn check_positive_vector<const N: usize>(field: &'static str, v: &Option<Vector<
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
             return Err(crate::Error::InvalidParameter {
-                field,
+                field: crate::error::FieldPath::key(field).index(i),
                 reason: format!(
                     "joint {} has limit {x}; every limit must be finite and > 0",
                     i + 1
@@ -76,12 +76,12 @@ impl<const N: usize> Limiter<N> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) naming
-    /// `limits.max_velocity` or `limits.max_acceleration` for a limit that is not finite and
-    /// `> 0`.
+    /// `max_velocity[i]` or `max_acceleration[i]` (`i` the 0-based joint) for a limit that is
+    /// not finite and `> 0`; a controller validating its limits puts `limits.` in front.
     #[inline]
     pub fn new(limits: Limits<N>) -> crate::Result<Self> {
-        check_positive_vector("limits.max_velocity", &limits.max_velocity)?;
-        check_positive_vector("limits.max_acceleration", &limits.max_acceleration)?;
+        check_positive_vector("max_velocity", &limits.max_velocity)?;
+        check_positive_vector("max_acceleration", &limits.max_acceleration)?;
         Ok(Self { limits })
     }
 

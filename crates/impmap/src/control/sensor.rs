@@ -30,6 +30,7 @@
 //! allocates.
 
 use super::wrench::{SensorMount, Tool, Wrench};
+use crate::error::FieldPath;
 use crate::robot::GRAVITY;
 use crate::{Error, Matrix, Result, Vector};
 
@@ -88,55 +89,61 @@ impl<const M: usize> SensorConfig<M> {
     /// Checks every configured stage.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `sensor.bias`, `sensor.rotation`, `sensor.cutoff_hz`,
-    /// `sensor.dead_band`, `sensor.keep_axes`, `sensor.max_force`, `sensor.mount.*`,
-    /// `sensor.tool.*` or `sensor.gravity`.
+    /// [`Error::InvalidParameter`] naming the field by its path within the sensor
+    /// configuration: `bias[i]`, `rotation`, `cutoff_hz`, `dead_band[i]`, `keep_axes`,
+    /// `max_force`, `mount`, `mount.rotation`, `mount.offset`, `tool`, `tool.mass`,
+    /// `tool.com` or `gravity[i]` (`i` the 0-based component). A controller validating its
+    /// sensor puts `sensor.` in front.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &'static str, reason: String| Err(Error::InvalidParameter { field, reason });
+        let bad = |field: FieldPath, reason: String| Err(Error::InvalidParameter { field, reason });
+        let key = FieldPath::key;
         if M != 6 {
             if self.mount.is_some() {
                 return bad(
-                    "sensor.mount",
+                    key("mount"),
                     format!("a sensor mount needs a six-axis wrench (got {M} components)"),
                 );
             }
             if self.tool.is_some() {
                 return bad(
-                    "sensor.tool",
+                    key("tool"),
                     format!("tool gravity compensation needs a six-axis wrench (got {M} components)"),
                 );
             }
         }
         if let Some(m) = &self.mount {
-            m.validate()?;
+            m.validate().map_err(|e| e.within("mount"))?;
             if self.rotation.is_some() {
                 return bad(
-                    "sensor.rotation",
+                    key("rotation"),
                     "give either a fixed rotation or a mount, not both: the mount turns the reading with the tip".into(),
                 );
             }
         }
         if let Some(t) = &self.tool {
-            t.validate()?;
+            t.validate().map_err(|e| e.within("tool"))?;
         }
         if let Some(g) = &self.gravity {
-            if g.iter().any(|v| !v.is_finite()) {
-                return bad("sensor.gravity", "every component must be finite [m/s²]".into());
+            if let Some(i) = g.iter().position(|v| !v.is_finite()) {
+                return bad(
+                    key("gravity").index(i),
+                    "every component must be finite [m/s²]".into(),
+                );
             }
         }
         if let Some(b) = &self.bias {
-            if b.iter().any(|v| !v.is_finite()) {
-                return bad("sensor.bias", "every component must be finite [N]".into());
+            if let Some(i) = b.iter().position(|v| !v.is_finite()) {
+                return bad(key("bias").index(i), "every component must be finite [N]".into());
             }
         }
         if let Some(r) = &self.rotation {
             if r.iter().any(|v| !v.is_finite()) {
-                return bad("sensor.rotation", "every element must be finite".into());
+                return bad(key("rotation"), "every element must be finite".into());
             }
             let err = (r.tr_mul(r) - Matrix::<M, M>::identity()).amax();
             if err > ROTATION_TOL {
                 return bad(
-                    "sensor.rotation",
+                    key("rotation"),
                     format!("is not orthonormal (max |RᵀR − I| = {err:.3e}, tolerance {ROTATION_TOL:.0e})"),
                 );
             }
@@ -144,7 +151,7 @@ impl<const M: usize> SensorConfig<M> {
             let det = nalgebra::DMatrix::from_column_slice(M, M, r.as_slice()).determinant();
             if det <= 0.0 {
                 return bad(
-                    "sensor.rotation",
+                    key("rotation"),
                     format!("is a reflection (det = {det:.6}); a rotation has det = +1"),
                 );
             }
@@ -152,15 +159,15 @@ impl<const M: usize> SensorConfig<M> {
         if let Some(fc) = self.cutoff_hz {
             if !(fc.is_finite() && fc > 0.0) {
                 return bad(
-                    "sensor.cutoff_hz",
+                    key("cutoff_hz"),
                     format!("{fc} is not a finite frequency > 0 [Hz]"),
                 );
             }
         }
         if let Some(db) = &self.dead_band {
-            if db.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            if let Some(i) = db.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
                 return bad(
-                    "sensor.dead_band",
+                    key("dead_band").index(i),
                     "every width must be finite and >= 0 [N]".into(),
                 );
             }
@@ -168,14 +175,14 @@ impl<const M: usize> SensorConfig<M> {
         if let Some(keep) = &self.keep_axes {
             if !keep.iter().any(|&k| k) {
                 return bad(
-                    "sensor.keep_axes",
+                    key("keep_axes"),
                     "keeps no axis; the force would always be zero".into(),
                 );
             }
         }
         if let Some(max) = self.max_force {
             if !(max.is_finite() && max > 0.0) {
-                return bad("sensor.max_force", format!("{max} is not a finite force > 0 [N]"));
+                return bad(key("max_force"), format!("{max} is not a finite force > 0 [N]"));
             }
         }
         Ok(())

@@ -53,20 +53,21 @@ impl SensorMount {
     /// Checks the rotation (orthonormal to 1e-9, `det = +1`) and that every number is finite.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `sensor.mount.rotation` or `sensor.mount.offset`.
+    /// [`Error::InvalidParameter`] naming `rotation` or `offset` (a sensor
+    /// configuration puts `mount.` in front).
     pub fn validate(&self) -> Result<()> {
         if self.rotation.iter().any(|v| !v.is_finite())
             || so3::orthonormality_error(&self.rotation) > 1e-9
             || self.rotation.determinant() < 0.0
         {
             return Err(Error::InvalidParameter {
-                field: "sensor.mount.rotation",
+                field: "rotation".into(),
                 reason: "must be a rotation matrix (orthonormal, determinant +1)".into(),
             });
         }
         if self.offset.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidParameter {
-                field: "sensor.mount.offset",
+                field: "offset".into(),
                 reason: "must be finite [m]".into(),
             });
         }
@@ -115,17 +116,18 @@ impl Tool {
     /// Checks that the mass is finite and `≥ 0` and the centre of mass finite.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `sensor.tool.mass` or `sensor.tool.com`.
+    /// [`Error::InvalidParameter`] naming `mass` or `com` (a sensor configuration
+    /// puts `tool.` in front).
     pub fn validate(&self) -> Result<()> {
         if !(self.mass.is_finite() && self.mass >= 0.0) {
             return Err(Error::InvalidParameter {
-                field: "sensor.tool.mass",
+                field: "mass".into(),
                 reason: format!("{} must be finite and >= 0 [kg]", self.mass),
             });
         }
         if self.com.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidParameter {
-                field: "sensor.tool.com",
+                field: "com".into(),
                 reason: "must be finite [m]".into(),
             });
         }

@@ -16,6 +16,7 @@
 //! period counted ([`ChainPlant::saturated_periods`]). Every step is allocation-free.
 
 use super::SimTiming;
+use crate::error::FieldPath;
 use crate::integrate::{OdeSystem, PhaseState};
 use crate::robot::Chain;
 use crate::{Error, Matrix, Result, Vector};
@@ -133,20 +134,21 @@ impl<'a, const N: usize> ChainPlant<'a, N> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming the field: a negative or non-finite drive parameter
-    /// (`drives[i].armature`, `.viscous`, `.coulomb`), `coulomb_smoothing`, `omega_n`,
+    /// (`drives[i].armature`, `.viscous`, `.coulomb`, `i` the 0-based joint), `coulomb_smoothing`, `omega_n`,
     /// `zeta`, an effort limit that is not `> 0` (`effort_limits[i]`), a non-finite `q0`, or
     /// the timing; [`Error::SingularMass`] when `M(θ₀)` is not positive definite (a moving body
     /// with no mass).
     pub fn new(chain: &'a Chain<N>, cfg: ChainPlantConfig<N>, q0: Vector<N>) -> Result<Self> {
-        let bad = |field: &'static str, reason: String| Err(Error::InvalidParameter { field, reason });
+        let bad = |field: FieldPath, reason: String| Err(Error::InvalidParameter { field, reason });
         for (i, d) in cfg.drives.iter().enumerate() {
             for (name, v) in [
-                ("drives[i].armature", d.armature),
-                ("drives[i].viscous", d.viscous),
-                ("drives[i].coulomb", d.coulomb),
+                ("armature", d.armature),
+                ("viscous", d.viscous),
+                ("coulomb", d.coulomb),
             ] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return bad(name, format!("joint {}: {v}; must be finite and >= 0", i + 1));
+                    let field = FieldPath::key("drives").index(i).join(name);
+                    return bad(field, format!("joint {}: {v}; must be finite and >= 0", i + 1));
                 }
             }
         }
@@ -156,11 +158,11 @@ impl<'a, const N: usize> ChainPlant<'a, N> {
             ("zeta", cfg.zeta),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return bad(name, format!("{v}; must be finite and > 0"));
+                return bad(name.into(), format!("{v}; must be finite and > 0"));
             }
         }
         if cfg.gravity.iter().any(|v| !v.is_finite()) {
-            return bad("gravity", "must be finite [m/s²]".into());
+            return bad("gravity".into(), "must be finite [m/s²]".into());
         }
         let limits = cfg
             .effort_limits
@@ -168,13 +170,13 @@ impl<'a, const N: usize> ChainPlant<'a, N> {
         for (i, &l) in limits.iter().enumerate() {
             if l.is_nan() || l <= 0.0 {
                 return bad(
-                    "effort_limits[i]",
+                    FieldPath::key("effort_limits").index(i),
                     format!("joint {}: {l}; must be > 0 (or +inf)", i + 1),
                 );
             }
         }
         if q0.iter().any(|v| !v.is_finite()) {
-            return bad("initial", "joint positions must be finite".into());
+            return bad("initial".into(), "joint positions must be finite".into());
         }
         let steps = cfg.timing.steps_per_period()?;
         if mass_with_armature(chain, &cfg, &q0).cholesky().is_none() {

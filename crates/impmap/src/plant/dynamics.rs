@@ -133,7 +133,10 @@ const JOINT_COULOMB: [&str; 2] = ["joints[0].coulomb", "joints[1].coulomb"];
 const JOINT_LIMIT: [&str; 2] = ["joints[0].torque_limit", "joints[1].torque_limit"];
 
 fn invalid(field: &'static str, reason: String) -> Error {
-    Error::InvalidParameter { field, reason }
+    Error::InvalidParameter {
+        field: field.into(),
+        reason,
+    }
 }
 
 impl PlantParams {

@@ -113,14 +113,14 @@ impl PositionGains {
             let w = self.natural_frequency[i];
             if !(w.is_finite() && w > 0.0) {
                 return Err(Error::InvalidParameter {
-                    field: "natural_frequency",
+                    field: "natural_frequency".into(),
                     reason: format!("joint {} has {w}; must be finite and > 0 [rad/s]", i + 1),
                 });
             }
             let z = self.damping_ratio[i];
             if !(z.is_finite() && z > 0.0) {
                 return Err(Error::InvalidParameter {
-                    field: "damping_ratio",
+                    field: "damping_ratio".into(),
                     reason: format!("joint {} has {z}; must be finite and > 0", i + 1),
                 });
             }
@@ -153,7 +153,7 @@ impl PositionGains {
         for i in 0..2 {
             if !(kd[i] > 0.5 * kp[i] * period && kd[i] * period < 2.0) {
                 return Err(Error::InvalidParameter {
-                    field: "natural_frequency",
+                    field: "natural_frequency".into(),
                     reason: format!(
                         "joint {}: ω_n = {} rad/s with ζ = {} is unstable when sampled every {period} s \
                          (need ω_n T < 4ζ and ζ ω_n T < 1)",

@@ -136,20 +136,20 @@ impl SimTiming {
         let (h, tc) = (self.plant_step, self.control_period);
         if !(h.is_finite() && h > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "plant_step",
+                field: "plant_step".into(),
                 reason: format!("{h}; must be finite and > 0 [s]"),
             });
         }
         if !(tc.is_finite() && tc > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "control_period",
+                field: "control_period".into(),
                 reason: format!("{tc}; must be finite and > 0 [s]"),
             });
         }
         let k = (tc / h).round();
         if k < 1.0 || (k * h - tc).abs() > PERIOD_RATIO_TOL * tc || k > u32::MAX as f64 {
             return Err(Error::InvalidParameter {
-                field: "control_period",
+                field: "control_period".into(),
                 reason: format!(
                     "{tc} s is not an integer multiple of the plant step {h} s (ratio {})",
                     tc / h
@@ -296,7 +296,7 @@ impl RobotSim {
     pub fn ideal(control_period: f64, initial_pos: Vector<2>) -> Result<Self> {
         if !(control_period.is_finite() && control_period > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "control_period",
+                field: "control_period".into(),
                 reason: format!("{control_period}; must be finite and > 0 [s]"),
             });
         }
@@ -346,7 +346,7 @@ impl RobotSim {
         use crate::integrate::OdeState;
         if !state.is_finite() {
             return Err(Error::InvalidParameter {
-                field: "initial",
+                field: "initial".into(),
                 reason: "the initial joint state must be finite".into(),
             });
         }

@@ -128,7 +128,7 @@ impl ChainSpec {
     pub fn validate(&self) -> Result<()> {
         let bad = |reason: String| {
             Err(Error::InvalidParameter {
-                field: "joints",
+                field: "joints".into(),
                 reason,
             })
         };
@@ -264,7 +264,7 @@ impl<const N: usize> Chain<N> {
         spec.validate()?;
         if spec.dof() != N {
             return Err(Error::InvalidParameter {
-                field: "joints",
+                field: "joints".into(),
                 reason: format!("the chain has {} moving joints, not {N}", spec.dof()),
             });
         }
@@ -373,7 +373,7 @@ impl<const N: usize> Chain<N> {
     pub fn with_reference(mut self, q0: &Vector<N>) -> Result<Self> {
         if q0.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidParameter {
-                field: "equilibrium",
+                field: "equilibrium".into(),
                 reason: "joint positions must be finite".into(),
             });
         }
@@ -1087,7 +1087,7 @@ impl AnyChain {
             7 => AnyChain::J7(Chain::new(spec)?),
             n => {
                 return Err(Error::InvalidParameter {
-                    field: "joints",
+                    field: "joints".into(),
                     reason: format!(
                         "the chain from `{}` to `{}` has {n} moving joints; 1 to {MAX_JOINTS} are supported",
                         spec.base, spec.tip
@@ -1118,7 +1118,7 @@ impl AnyChain {
     pub fn with_reference(self, q0: &[f64]) -> Result<Self> {
         if q0.len() != self.dof() {
             return Err(Error::InvalidParameter {
-                field: "equilibrium",
+                field: "equilibrium".into(),
                 reason: format!(
                     "{} joint positions for a chain of {} joints",
                     q0.len(),

@@ -29,18 +29,19 @@ impl<const N: usize> PlanarArm<N> {
     /// An arm with the given link lengths \[m\]; each must be finite and `> 0`.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `link_lengths` otherwise.
+    /// [`Error::InvalidParameter`] naming `link_lengths`, or `link_lengths[i]` for the first
+    /// invalid length (`i` 0-based), otherwise.
     pub fn new(link_lengths: [f64; N]) -> Result<Self> {
         if N == 0 {
             return Err(Error::InvalidParameter {
-                field: "link_lengths",
+                field: "link_lengths".into(),
                 reason: "an arm needs at least one link".into(),
             });
         }
         for (i, &l) in link_lengths.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
                 return Err(Error::InvalidParameter {
-                    field: "link_lengths",
+                    field: crate::FieldPath::key("link_lengths").index(i),
                     reason: format!(
                         "link {} has length {l}; every length must be finite and > 0 [m]",
                         i + 1

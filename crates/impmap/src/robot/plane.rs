@@ -37,13 +37,13 @@ impl<const N: usize> PlanarChain<N> {
             let name = chain.joint_names().get(i).map_or("?", String::as_str);
             if *kind != JointKind::Revolute {
                 return Err(Error::InvalidParameter {
-                    field: "task",
+                    field: "task".into(),
                     reason: format!("the planar task needs revolute joints; joint `{name}` is prismatic"),
                 });
             }
             if z[0].abs().max(z[1].abs()) > PLANAR_TOLERANCE {
                 return Err(Error::InvalidParameter {
-                    field: "task",
+                    field: "task".into(),
                     reason: format!(
                         "the planar task needs every joint axis parallel to the base z axis; joint `{name}` turns about ({:.4}, {:.4}, {:.4})",
                         z[0], z[1], z[2]
@@ -59,7 +59,7 @@ impl<const N: usize> PlanarChain<N> {
         }
         if link_lengths.iter().sum::<f64>() <= 0.0 {
             return Err(Error::InvalidParameter {
-                field: "task",
+                field: "task".into(),
                 reason: "the tip lies on the joint axes, so the planar task has no reach".into(),
             });
         }

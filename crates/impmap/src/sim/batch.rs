@@ -568,13 +568,13 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
     pub fn new(cfg: &BatchConfig, cells: &[BatchCell<'a, F>]) -> Result<Self> {
         if cells.is_empty() || cells.len() > LANES {
             return Err(Error::InvalidParameter {
-                field: "cells",
+                field: "cells".into(),
                 reason: format!("a batch holds 1 to {LANES} cells, got {}", cells.len()),
             });
         }
         if !(cfg.step.is_finite() && cfg.step > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "step",
+                field: "step".into(),
                 reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
             });
         }

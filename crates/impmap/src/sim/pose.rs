@@ -125,7 +125,7 @@ where
     pub fn new(cfg: PoseComparisonConfig<R, N>, force: F) -> Result<Self> {
         if !(cfg.step.is_finite() && cfg.step > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "step",
+                field: "step".into(),
                 reason: format!("{} is not a finite step size > 0 [s]", cfg.step),
             });
         }

@@ -19,7 +19,7 @@ fn base(mode: Mode) -> Cfg {
     )
 }
 
-fn field_of<R>(cfg: ControllerConfig<R, 2, 2>) -> &'static str
+fn field_of<R>(cfg: ControllerConfig<R, 2, 2>) -> impmap::FieldPath
 where
     R: SerialChain<2, 2, Pose = Vector<2>> + InverseKinematics<2, 2> + Clone,
 {
@@ -80,11 +80,11 @@ fn each_invalid_field_is_named() {
             max_velocity: Some(Vector::<2>::new(1.0, 0.0)),
             ..Limits::default()
         }),
-        "limits.max_velocity"
+        "limits.max_velocity[1]"
     );
     assert_eq!(
         modify(&|c| c.limits.max_acceleration = Some(Vector::<2>::new(f64::NAN, 1.0))),
-        "limits.max_acceleration"
+        "limits.max_acceleration[0]"
     );
     assert_eq!(modify(&|c| c.sensor.cutoff_hz = Some(-5.0)), "sensor.cutoff_hz");
     assert_eq!(
@@ -101,7 +101,7 @@ fn each_invalid_field_is_named() {
     // CIC is the one mode that needs inverse kinematics: without it, it is refused.
     assert!(matches!(
         Controller::new(base(Mode::Cic)),
-        Err(Error::InvalidParameter { field: "mode", .. })
+        Err(Error::InvalidParameter { field, .. }) if field == "mode"
     ));
 }
 
@@ -130,10 +130,7 @@ fn a_redundant_arm_needs_nullspace_gains_in_a_joint_mode() {
         Vector::<3>::new(0.0, 1.0, 1.0),
     );
     match Controller::new(cfg.clone()) {
-        Err(Error::InvalidParameter {
-            field: "nullspace",
-            reason,
-        }) => {
+        Err(Error::InvalidParameter { field, reason }) if field == "nullspace" => {
             assert!(reason.contains("null-space gains"), "{reason}");
         }
         other => panic!("expected a nullspace error, got {other:?}"),

@@ -128,20 +128,17 @@ fn invalid_inputs_are_typed_errors() {
     let not_pd = Matrix::<2, 2>::new(1.0, 2.0, 2.0, 1.0);
     assert!(matches!(
         damping_from_ratio(&not_pd, &k, 0.7),
-        Err(Error::InvalidGain { field: "mass", .. })
+        Err(Error::InvalidGain { field, .. }) if field == "mass"
     ));
     let indefinite = Matrix::<2, 2>::new(1.0, 0.0, 0.0, -1.0);
     assert!(matches!(
         damping_from_ratio(&m, &indefinite, 0.7),
-        Err(Error::InvalidGain {
-            field: "stiffness",
-            ..
-        })
+        Err(Error::InvalidGain { field, .. }) if field == "stiffness"
     ));
     for zeta in [-0.1, f64::NAN, f64::INFINITY] {
         assert!(matches!(
             damping_from_ratio(&m, &k, zeta),
-            Err(Error::InvalidParameter { field: "zeta", .. })
+            Err(Error::InvalidParameter { field, .. }) if field == "zeta"
         ));
     }
 }

@@ -144,13 +144,15 @@ fn invalid_sensor_configs_name_their_field() {
         Err(Error::InvalidParameter { field, .. }) => field,
         other => panic!("{other:?}"),
     };
+    // Paths are relative to the sensor configuration (a controller puts `sensor.` in front),
+    // with the offending component of a vector.
     let d = SensorConfig::<2>::default();
     assert_eq!(
         field(SensorConfig {
             bias: Some(v(f64::NAN, 0.0)),
             ..d
         }),
-        "sensor.bias"
+        "bias[0]"
     );
     let sheared = Matrix::<2, 2>::new(1.0, 0.1, 0.0, 1.0);
     assert_eq!(
@@ -158,7 +160,7 @@ fn invalid_sensor_configs_name_their_field() {
             rotation: Some(sheared),
             ..d
         }),
-        "sensor.rotation"
+        "rotation"
     );
     let reflection = Matrix::<2, 2>::new(1.0, 0.0, 0.0, -1.0);
     assert_eq!(
@@ -166,43 +168,43 @@ fn invalid_sensor_configs_name_their_field() {
             rotation: Some(reflection),
             ..d
         }),
-        "sensor.rotation"
+        "rotation"
     );
     assert_eq!(
         field(SensorConfig {
             cutoff_hz: Some(0.0),
             ..d
         }),
-        "sensor.cutoff_hz"
+        "cutoff_hz"
     );
     assert_eq!(
         field(SensorConfig {
             cutoff_hz: Some(f64::INFINITY),
             ..d
         }),
-        "sensor.cutoff_hz"
+        "cutoff_hz"
     );
     assert_eq!(
         field(SensorConfig {
             dead_band: Some(v(-0.1, 0.0)),
             ..d
         }),
-        "sensor.dead_band"
+        "dead_band[0]"
     );
     assert_eq!(
         field(SensorConfig {
             keep_axes: Some([false; 2]),
             ..d
         }),
-        "sensor.keep_axes"
+        "keep_axes"
     );
-    assert_eq!(field(d.with_only_axis(2)), "sensor.keep_axes");
+    assert_eq!(field(d.with_only_axis(2)), "keep_axes");
     assert_eq!(
         field(SensorConfig {
             max_force: Some(-1.0),
             ..d
         }),
-        "sensor.max_force"
+        "max_force"
     );
     // A proper rotation passes.
     assert!(ForcePipeline::new(SensorConfig {

@@ -7,7 +7,7 @@ fn paper() -> CartesianImpedance<2> {
     CartesianImpedance::diagonal([10.0; 2], [100.0; 2], [100.0; 2])
 }
 
-fn problem(imp: CartesianImpedance<2>) -> (&'static str, GainProblem) {
+fn problem(imp: CartesianImpedance<2>) -> (impmap::FieldPath, GainProblem) {
     match CartesianGains::new(imp) {
         Err(Error::InvalidGain { field, problem }) => (field, problem),
         other => panic!("expected InvalidGain, got {other:?}"),
@@ -89,10 +89,14 @@ fn non_finite_elements_are_rejected() {
     for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let mut imp = paper();
         imp.stiffness[(1, 1)] = v;
-        assert_eq!(problem(imp), ("stiffness", GainProblem::NonFinite));
+        let (f, p) = problem(imp);
+        assert_eq!((f, p), ("stiffness[1][1]".into(), GainProblem::NonFinite));
+        // The path names the element by row, then column.
         let mut imp = paper();
-        imp.mass[(0, 0)] = v;
-        assert_eq!(problem(imp), ("mass", GainProblem::NonFinite));
+        imp.mass[(1, 0)] = v;
+        let (f, p) = problem(imp);
+        assert_eq!((f, p), ("mass[1][0]".into(), GainProblem::NonFinite));
+        assert_eq!(f.without_indices(), "mass");
     }
     let err = CartesianGains::diagonal([10.0, f64::NAN], [1.0; 2], [1.0; 2]).unwrap_err();
     assert!(err.to_string().contains("mass"), "{err}");

@@ -156,7 +156,7 @@ fn bad_lane_comparisons_are_refused() {
     };
     assert!(matches!(
         LaneComparison::new(&cfg, cell),
-        Err(Error::InvalidParameter { field: "step", .. })
+        Err(Error::InvalidParameter { field, .. }) if field == "step"
     ));
     let ok = BatchConfig { step: 1e-3, ..cfg };
     let singular = BatchCell {

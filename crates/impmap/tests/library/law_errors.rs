@@ -147,13 +147,14 @@ fn invalid_parameters_name_their_field() {
             other => panic!("step {bad}: {:?}", other.map(|_| ())),
         }
     }
-    for bad in [[0.4, 0.0], [-0.4, 0.3], [f64::NAN, 0.3]] {
+    for (bad, path) in [
+        ([0.4, 0.0], "link_lengths[1]"),
+        ([-0.4, 0.3], "link_lengths[0]"),
+        ([f64::NAN, 0.3], "link_lengths[0]"),
+    ] {
         assert!(matches!(
             PlanarArm::new(bad),
-            Err(Error::InvalidParameter {
-                field: "link_lengths",
-                ..
-            })
+            Err(Error::InvalidParameter { field, .. }) if field == path
         ));
     }
 }

@@ -8,7 +8,7 @@ use impmap::plant::{
 };
 use impmap::{Error, Vector};
 
-fn field_of<T: std::fmt::Debug>(r: Result<T, Error>) -> &'static str {
+fn field_of<T: std::fmt::Debug>(r: Result<T, Error>) -> impmap::FieldPath {
     match r {
         Err(Error::InvalidParameter { field, .. }) => field,
         other => panic!("expected InvalidParameter, got {other:?}"),

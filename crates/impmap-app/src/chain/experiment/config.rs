@@ -18,12 +18,13 @@ use super::super::scenario::{
     build_arm, ArmTables, NullSpaceSpec, RawEquilibrium, RawGains, RawNullSpace, RawRobot, RawTask,
     TaskGains, TaskKind,
 };
-use crate::error::{AppError, AppResult};
+use crate::error::AppResult;
 use crate::experiment::config::{controller_cycle, hand_params, plant_timing, HandKeys, PlantKeys};
 use crate::experiment::operator::HandParams;
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{
-    core_reason, file_name, finite, non_negative, numbers, positive, Locator, MAX_OUTPUT_ROWS, MAX_STEPS,
+    core_reason, file_name, finite, non_negative, numbers, positive, CoreTable, Locator, MAX_OUTPUT_ROWS,
+    MAX_STEPS,
 };
 use impmap::control::wrench::{SensorMount, Tool};
 use impmap::control::{SensorConfig, DEFAULT_SINGULARITY_WARNING};
@@ -692,7 +693,7 @@ fn mount_and_tool(
             None
         }
         Some(m) => Some(Tool {
-            mass: non_negative(loc, m, &format!("{t}.tool_mass"), "the tool's mass [kg] >= 0")?,
+            mass: *m.get_ref(),
             com: vec3(
                 loc,
                 com,
@@ -703,6 +704,20 @@ fn mount_and_tool(
     };
     Ok((mount, tool))
 }
+
+/// Where the core's sensor configuration sits in a URDF experiment file: `[controller.sensor]`,
+/// with the mount and the tool as flat keys.
+const SENSOR_TABLE: CoreTable = CoreTable {
+    table: "controller.sensor",
+    renames: &[
+        ("mount.rotation", "controller.sensor.mount_rpy_deg"),
+        ("mount.offset", "controller.sensor.mount_offset"),
+        ("mount", "controller.sensor.mount_rpy_deg"),
+        ("tool.mass", "controller.sensor.tool_mass"),
+        ("tool.com", "controller.sensor.tool_com"),
+        ("tool", "controller.sensor.tool_mass"),
+    ],
+};
 
 fn build_controller(
     loc: &Locator,
@@ -753,24 +768,11 @@ fn build_controller(
             )?);
         }
         if let Some(f) = &s.cutoff_hz {
-            sensor.cutoff_hz = Some(positive(
-                loc,
-                f,
-                "controller.sensor.cutoff_hz",
-                "a cut-off frequency [Hz] > 0",
-            )?);
+            sensor.cutoff_hz = Some(*f.get_ref());
         }
         if let Some(d) = &s.dead_band {
             let what = "six dead-band widths [N, N·m], each >= 0";
-            let v = six(loc, d, "controller.sensor.dead_band", what)?;
-            if v.iter().any(|x| *x < 0.0) {
-                return Err(loc.err(
-                    d.span(),
-                    "controller.sensor.dead_band",
-                    format!("has a negative width; expected {what}"),
-                ));
-            }
-            sensor.dead_band = Some(v);
+            sensor.dead_band = Some(six(loc, d, "controller.sensor.dead_band", what)?);
         }
         if let Some(k) = &s.keep_axes {
             let items = k.get_ref();
@@ -784,43 +786,13 @@ fn build_controller(
                     ),
                 ));
             }
-            let keep: [bool; 6] = std::array::from_fn(|i| *items[i].get_ref());
-            if !keep.iter().any(|&k| k) {
-                return Err(loc.err(
-                    k.span(),
-                    "controller.sensor.keep_axes",
-                    "keeps no axis; the wrench would always be zero",
-                ));
-            }
-            sensor.keep_axes = Some(keep);
+            sensor.keep_axes = Some(std::array::from_fn(|i| *items[i].get_ref()));
         }
         if let Some(m) = &s.max_force {
-            sensor.max_force = Some(positive(
-                loc,
-                m,
-                "controller.sensor.max_force",
-                "a wrench magnitude [N] > 0",
-            )?);
+            sensor.max_force = Some(*m.get_ref());
         }
-        sensor.validate().map_err(|e| {
-            let field = match &e {
-                impmap::Error::InvalidParameter { field, .. } => *field,
-                _ => "",
-            };
-            let key = match field {
-                "sensor.tool.mass" => "tool_mass",
-                "sensor.tool.com" => "tool_com",
-                "sensor.mount.rotation" => "mount_rpy_deg",
-                "sensor.mount.offset" => "mount_offset",
-                f => f.strip_prefix("sensor.").unwrap_or(f),
-            };
-            // At the table's header, named by the key.
-            let mut err = loc.table_err("controller.sensor", core_reason(&e));
-            if let AppError::Scenario { key: k, .. } = &mut err {
-                *k = format!("controller.sensor.{key}");
-            }
-            err
-        })?;
+        // The values are the core's to check; its paths name the file's keys.
+        sensor.validate().map_err(|e| loc.core_err(&e, &SENSOR_TABLE))?;
     }
     let (mut max_velocity, mut max_acceleration) = (None, None);
     if let Some(l) = &c.limits {

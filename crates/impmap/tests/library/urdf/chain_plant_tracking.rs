@@ -106,10 +106,7 @@ fn bad_configurations_name_their_field_and_a_step_allocates_nothing() {
     assert!(
         matches!(
             e,
-            Error::InvalidParameter {
-                field: "drives[i].viscous",
-                ..
-            }
+            Error::InvalidParameter { field, .. } if field == "drives[2].viscous"
         ),
         "{e}"
     );
@@ -125,10 +122,7 @@ fn bad_configurations_name_their_field_and_a_step_allocates_nothing() {
     assert!(
         matches!(
             e,
-            Error::InvalidParameter {
-                field: "effort_limits[i]",
-                ..
-            }
+            Error::InvalidParameter { field, .. } if field == "effort_limits[0]"
         ),
         "{e}"
     );

@@ -220,10 +220,7 @@ fn the_panda_needs_nullspace_gains_in_joint_modes() {
         let cfg = ControllerConfig::new(&c, Mode::Joint(m), pose_gains(), panda_q0());
         assert!(matches!(
             Controller::new(cfg),
-            Err(Error::InvalidParameter {
-                field: "nullspace",
-                ..
-            })
+            Err(Error::InvalidParameter { field, .. }) if field == "nullspace"
         ));
     }
 }
@@ -236,10 +233,7 @@ fn a_mount_or_tool_without_a_pose_task_is_refused() {
     };
     assert!(matches!(
         bad.validate(),
-        Err(Error::InvalidParameter {
-            field: "sensor.tool",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "tool"
     ));
     let both = SensorConfig::<6> {
         mount: Some(mount()),
@@ -248,9 +242,6 @@ fn a_mount_or_tool_without_a_pose_task_is_refused() {
     };
     assert!(matches!(
         both.validate(),
-        Err(Error::InvalidParameter {
-            field: "sensor.rotation",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "rotation"
     ));
 }

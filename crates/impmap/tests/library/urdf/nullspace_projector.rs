@@ -51,10 +51,7 @@ fn null_space_gains_are_validated_by_name() {
     assert!(
         matches!(
             e,
-            Error::InvalidGain {
-                field: "nullspace.mass",
-                ..
-            }
+            Error::InvalidGain { field, .. } if field == "nullspace.mass"
         ),
         "{e}"
     );
@@ -64,10 +61,7 @@ fn null_space_gains_are_validated_by_name() {
     assert!(
         matches!(
             e,
-            Error::InvalidGain {
-                field: "nullspace.damping",
-                ..
-            }
+            Error::InvalidGain { field, .. } if field == "nullspace.damping"
         ),
         "{e}"
     );
@@ -75,10 +69,7 @@ fn null_space_gains_are_validated_by_name() {
     assert!(
         matches!(
             e,
-            Error::InvalidGain {
-                field: "nullspace.stiffness",
-                ..
-            }
+            Error::InvalidGain { field, .. } if field == "nullspace.stiffness"
         ),
         "{e}"
     );

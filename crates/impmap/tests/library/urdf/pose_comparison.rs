@@ -104,10 +104,7 @@ fn a_redundant_arm_runs_with_null_space_gains_and_is_refused_without() {
     assert!(
         matches!(
             e,
-            Error::InvalidParameter {
-                field: "nullspace",
-                ..
-            }
+            Error::InvalidParameter { field, .. } if field == "nullspace"
         ),
         "{e}"
     );

@@ -88,10 +88,7 @@ fn invalid_mounts_and_tools_name_their_field() {
     };
     assert!(matches!(
         bad.validate(),
-        Err(Error::InvalidParameter {
-            field: "sensor.mount.rotation",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "rotation"
     ));
     let flip = SensorMount {
         rotation: -impmap::Matrix::<3, 3>::identity(),
@@ -99,10 +96,7 @@ fn invalid_mounts_and_tools_name_their_field() {
     };
     assert!(matches!(
         flip.validate(),
-        Err(Error::InvalidParameter {
-            field: "sensor.mount.rotation",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "rotation"
     ));
     let t = Tool {
         mass: -1.0,
@@ -110,9 +104,6 @@ fn invalid_mounts_and_tools_name_their_field() {
     };
     assert!(matches!(
         t.validate(),
-        Err(Error::InvalidParameter {
-            field: "sensor.tool.mass",
-            ..
-        })
+        Err(Error::InvalidParameter { field, .. }) if field == "mass"
     ));
 }
