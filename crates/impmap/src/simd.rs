@@ -217,6 +217,8 @@ pub(crate) trait Real:
     fn all(m: Self::Mask) -> bool;
     fn mask(m: M4) -> Self::Mask;
     fn bits(m: Self::Mask) -> M4;
+    /// The last lane's value in every lane (`f64`: itself).
+    fn splat_last(self) -> Self;
 }
 
 impl Real for f64 {
@@ -317,6 +319,10 @@ impl Real for f64 {
     fn bits(m: bool) -> M4 {
         [m; 4]
     }
+    #[inline(always)]
+    fn splat_last(self) -> Self {
+        self
+    }
 }
 
 impl Real for F4 {
@@ -404,6 +410,10 @@ impl Real for F4 {
     #[inline(always)]
     fn bits(m: M4) -> M4 {
         m
+    }
+    #[inline(always)]
+    fn splat_last(self) -> Self {
+        F4::splat(self.0[3])
     }
 }
 
@@ -539,6 +549,10 @@ mod avx {
         fn bits(m: __m256d) -> M4 {
             let k = unsafe { _mm256_movemask_pd(m) };
             [k & 1 != 0, k & 2 != 0, k & 4 != 0, k & 8 != 0]
+        }
+        #[inline(always)]
+        fn splat_last(self) -> Self {
+            Avx(unsafe { _mm256_permute4x64_pd::<0b1111_1111>(self.0) })
         }
     }
 }

@@ -298,6 +298,13 @@ pub struct Batch<'a, F> {
     f_peak: F4,
     /// The first error of each lane on the current step; empty between steps.
     errs: [Option<Error>; LANES],
+    /// Every lane holds the same force input (one scenario's models side by side): the
+    /// force is evaluated once per time and broadcast.
+    shared_force: bool,
+    /// CIC runs in the last lane of the one joint model ([`Batch::with_lanes`] with fewer
+    /// than [`LANES`] methods) instead of a pass of its own: that lane's `q`, `q̇` hold
+    /// CIC's `Xₑ`, `Ẋₑ`, and [`Cic`] keeps its failure, peak and workspace exit in the lane.
+    cic_in_lane: bool,
 }
 
 /// `V::load` of every element (a loop, not `map`: see [`Batch::step`]).
@@ -682,6 +689,8 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             f_now,
             f_peak: F4(f_peak),
             errs: [None, None, None, None],
+            shared_force: false,
+            cic_in_lane: false,
         })
     }
 
@@ -751,20 +760,14 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let t_new = (self.steps_done + 1) as f64 * h;
         // The force of every lane at the stage times (F(t) is known) and at the step's end.
         let times: [f64; MAX_STAGES] = std::array::from_fn(|i| stage_time(&tab.c, i, t, h));
-        let gather = |f: [Vector<2>; LANES]| -> [F4; 2] {
-            [
-                F4(std::array::from_fn(|l| f[l][0])),
-                F4(std::array::from_fn(|l| f[l][1])),
-            ]
-        };
         let fs4: [[F4; 2]; S] = std::array::from_fn(|i| {
             if times[i] == t {
                 self.f_now
             } else {
-                gather(F::force_each(&self.forces, times[i]))
+                self.force_at(times[i])
             }
         });
-        let f_new4 = gather(F::force_each(&self.forces, t_new));
+        let f_new4 = self.force_at(t_new);
         let all = V::eq(V::c(0.0), V::c(0.0));
         // Plain loops, not closures: a closure is compiled without the loop's instruction set,
         // and the vector operations inside it would become calls.
@@ -779,6 +782,52 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let p = Pv::<V>::load(&self.p);
         let f_peak = V::load(self.f_peak);
         let (bound, vbound) = guard_bounds(&p, f_peak);
+        if self.cic_in_lane {
+            self.fused_pass::<V, S>(tab, t, t_new, &fs, &fbad, f_new, &p, bound, vbound);
+        } else {
+            self.passes::<V, S>(tab, t, t_new, &fs, &fbad, f_new, &p, bound, vbound);
+        }
+        self.f_now = f_new4;
+        // f64::max: a NaN peak (a non-finite force at t = 0) gives way to the new norm.
+        let fp = V::load(self.f_peak);
+        let fnorm = norm(f_new);
+        self.f_peak = V::sel(V::is_nan(fp), fnorm, fp.max(fnorm)).store();
+        self.steps_done += 1;
+    }
+
+    /// Every lane's force \[N\] at `t`: once, broadcast, when the lanes share their input.
+    #[inline(always)]
+    fn force_at(&self, t: f64) -> [F4; 2] {
+        if self.shared_force {
+            let f = self.forces[0].force(t);
+            [F4::splat(f[0]), F4::splat(f[1])]
+        } else {
+            let f = F::force_each(&self.forces, t);
+            [
+                F4(std::array::from_fn(|l| f[l][0])),
+                F4(std::array::from_fn(|l| f[l][1])),
+            ]
+        }
+    }
+
+    /// The step's passes over the lanes: CIC, then each joint model (the cell-batched
+    /// layout, and the lane layout with [`LANES`] or more methods).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn passes<V: Real, const S: usize>(
+        &mut self,
+        tab: &Tableau,
+        t: f64,
+        t_new: f64,
+        fs: &[[V; 2]; S],
+        fbad: &[V::Mask; S],
+        f_new: [V; 2],
+        p: &Pv<V>,
+        bound: V,
+        vbound: V,
+    ) {
+        let h = self.h;
+        let all = V::eq(V::c(0.0), V::c(0.0));
         let errs = &mut self.errs;
 
         // CIC.
@@ -806,7 +855,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     what: "force",
                 });
                 kx[i] = vi;
-                kv[i] = cic_acceleration(&p, xi, vi, fs[i]);
+                kv[i] = cic_acceleration(p, xi, vi, fs[i]);
                 if tab.b[i] != 0.0 {
                     let hb = V::c(h * tab.b[i]);
                     acc_x = [acc_x[0] + kx[i][0] * hb, acc_x[1] + kx[i][1] * hb];
@@ -900,12 +949,12 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     what: "force",
                 });
                 let (qdd, fail, meas) = if i == 0 {
-                    let (qdd, fail) = law_acceleration(&p, sel, qi, qdi, fs[i], &prev, measure_next);
+                    let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &prev, measure_next);
                     (qdd, fail, measure_next)
                 } else {
-                    let kin = kinematics(&p, qi, qdi, fs[i]);
-                    let meas = measure(&p, &kin.j);
-                    let (qdd, fail) = law_acceleration(&p, sel, qi, qdi, fs[i], &kin, meas);
+                    let kin = kinematics(p, qi, qdi, fs[i]);
+                    let meas = measure(p, &kin.j);
+                    let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &kin, meas);
                     (qdd, fail, meas)
                 };
                 // The measure of the stage that hit the threshold counts toward the minimum.
@@ -937,7 +986,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             let ok = V::andnot(bad, live);
             let q = sel2::<V>(ok, acc_q, y_q);
             let qd = sel2::<V>(ok, acc_qd, y_qd);
-            let next = kinematics(&p, q, qd, f_new);
+            let next = kinematics(p, q, qd, f_new);
             let v = norm(mv(&next.j, qd));
             note::<V>(errs, &mut bad, V::and(ok, V::gt(v, vbound)), |i| {
                 Error::Diverged {
@@ -949,7 +998,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             // The lanes that pass this step. A lane that does not fails now, and its view
             // (the last step that passed) is `prev`; every other lane's view is `next`.
             let ok2 = V::andnot(bad, ok);
-            let meas = measure(&p, &next.j);
+            let meas = measure(p, &next.j);
             m.measure_next = V::sel(ok2, meas, measure_next).store();
             let min_measure = V::load(m.min_measure);
             let mut min_measure = V::sel(ok2, min_measure.min(meas), min_measure);
@@ -1002,12 +1051,194 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             m.qd = st::<V, _>(qd);
             m.next = next.store();
         }
-        self.f_now = f_new4;
-        // f64::max: a NaN peak (a non-finite force at t = 0) gives way to the new norm.
-        let fp = V::load(self.f_peak);
-        let fnorm = norm(f_new);
-        self.f_peak = V::sel(V::is_nan(fp), fnorm, fp.max(fnorm)).store();
-        self.steps_done += 1;
+    }
+
+    /// The lane layout's one pass with CIC in the last lane ([`Batch::cic_in_lane`]): the
+    /// joint models' pass of [`Batch::passes`] in the other lanes, and in the last one CIC's
+    /// pass, operation for operation. The Runge–Kutta combinations are the same for both
+    /// (`Xₑ`, `Ẋₑ` stand where `θ`, `θ̇` do), the stage derivative is CIC's where the lane is
+    /// CIC's, each side notes only its own errors in its own order, and the joint models'
+    /// error statistics take CIC's new `Xₑ` from the last lane.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn fused_pass<V: Real, const S: usize>(
+        &mut self,
+        tab: &Tableau,
+        t: f64,
+        t_new: f64,
+        fs: &[[V; 2]; S],
+        fbad: &[V::Mask; S],
+        f_new: [V; 2],
+        p: &Pv<V>,
+        bound: V,
+        vbound: V,
+    ) {
+        const C: usize = LANES - 1;
+        let h = self.h;
+        let all = V::eq(V::c(0.0), V::c(0.0));
+        let cic_lane = V::mask([false, false, false, true]);
+        let joint = V::andnot(cic_lane, all);
+        let errs = &mut self.errs;
+        let cic = &mut self.cic;
+        let windows = &self.windows;
+        let Some(m) = self.models.first_mut() else {
+            return;
+        };
+        let live4 = not(m.dead);
+        if !any(live4) {
+            return;
+        }
+        let live = V::mask(live4);
+        let jlive = V::and(live, joint);
+        let sel = LawSel::of::<V>(m);
+        let mut bad = V::andnot(all, all);
+        let mut sing_measure = V::c(f64::NAN);
+        let (y_q, y_qd) = (ld::<V, _>(m.q), ld::<V, _>(m.qd));
+        let prev = Kin::<V>::load(&m.next);
+        let measure_next = V::load(m.measure_next);
+        let mut kq = [[V::c(0.0); 2]; S];
+        let mut kqd = [[V::c(0.0); 2]; S];
+        let (mut acc_q, mut acc_qd) = (y_q, y_qd);
+        for i in 0..S {
+            let (mut qi, mut qdi) = (y_q, y_qd);
+            for jj in 0..i {
+                let a = tab.a[i][jj];
+                if a != 0.0 {
+                    let ha = V::c(h * a);
+                    qi = [qi[0] + kq[jj][0] * ha, qi[1] + kq[jj][1] * ha];
+                    qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
+                }
+            }
+            note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
+                what: "force",
+            });
+            let (qdd, fail, meas) = if i == 0 {
+                let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &prev, measure_next);
+                (qdd, fail, measure_next)
+            } else {
+                let kin = kinematics(p, qi, qdi, fs[i]);
+                let meas = measure(p, &kin.j);
+                let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &kin, meas);
+                (qdd, fail, meas)
+            };
+            let hit = V::andnot(bad, V::and(jlive, fail.singular));
+            sing_measure = V::sel(hit, meas, sing_measure);
+            note::<V>(errs, &mut bad, hit, |l| Error::Singular {
+                measure: lane(meas, l),
+                threshold: lane(p.threshold, l),
+            });
+            note::<V>(errs, &mut bad, V::and(jlive, fail.mass), |_| Error::SingularMass);
+            note::<V>(errs, &mut bad, V::and(jlive, fail.accel), |_| Error::NonFinite {
+                what: "acceleration",
+            });
+            kq[i] = qdi;
+            kqd[i] = sel2::<V>(cic_lane, cic_acceleration(p, qi, qdi, fs[i]), qdd);
+            if tab.b[i] != 0.0 {
+                let hb = V::c(h * tab.b[i]);
+                acc_q = [acc_q[0] + kq[i][0] * hb, acc_q[1] + kq[i][1] * hb];
+                acc_qd = [acc_qd[0] + kqd[i][0] * hb, acc_qd[1] + kqd[i][1] * hb];
+            }
+        }
+        let finite = V::and(
+            V::and(V::finite(acc_q[0]), V::finite(acc_q[1])),
+            V::and(V::finite(acc_qd[0]), V::finite(acc_qd[1])),
+        );
+        note::<V>(errs, &mut bad, V::andnot(finite, live), |_| Error::NonFinite {
+            what: "state",
+        });
+        let ok = V::andnot(bad, live);
+        let q = sel2::<V>(ok, acc_q, y_q);
+        let qd = sel2::<V>(ok, acc_qd, y_qd);
+        let next = kinematics(p, q, qd, f_new);
+        // CIC's lane: its peak displacement and its guard on the displacement first; then
+        // every lane's velocity guard (CIC's ‖Ẋₑ‖, a joint model's ‖J θ̇‖).
+        let cic_ok = V::and(ok, cic_lane);
+        let dn = norm(q);
+        let peak = V::load(cic.peak);
+        cic.peak = V::sel(cic_ok, peak.max(dn), peak).store();
+        note::<V>(errs, &mut bad, V::and(cic_ok, V::gt(dn, bound)), |i| {
+            Error::Diverged {
+                what: "displacement [m]",
+                value: lane(dn, i),
+                bound: lane(bound, i),
+            }
+        });
+        let v = V::sel(cic_lane, norm(qd), norm(mv(&next.j, qd)));
+        note::<V>(errs, &mut bad, V::and(ok, V::gt(v, vbound)), |i| {
+            Error::Diverged {
+                what: "task velocity [m/s]",
+                value: lane(v, i),
+                bound: lane(vbound, i),
+            }
+        });
+        // Left the workspace: ‖X₀ + Xₑ‖ outside [inner, reach] by more than 1e-12 reach.
+        let r = norm([p.x0[0] + q[0], p.x0[1] + q[1]]);
+        let tol = V::c(1e-12) * p.reach;
+        let inside = V::and(V::le(r, p.reach + tol), V::ge(r + tol, p.inner));
+        if V::any(V::andnot(inside, cic_ok)) && cic.left[C].is_none() {
+            cic.left[C] = Some(t_new);
+        }
+        // CIC's new Xₑ in every lane, and whether it passed this step.
+        let xe_cic = [q[0].splat_last(), q[1].splat_last()];
+        let cic_passed = V::bits(V::andnot(bad, live))[C];
+        let ok2 = V::andnot(bad, ok);
+        let meas = measure(p, &next.j);
+        m.measure_next = V::sel(ok2, meas, measure_next).store();
+        let min_measure = V::load(m.min_measure);
+        let mut min_measure = V::sel(ok2, min_measure.min(meas), min_measure);
+        if cic_passed && V::any(V::and(ok2, joint)) {
+            let upd = V::and(ok2, joint);
+            let e = [
+                (next.x[0] - p.x0[0]) - xe_cic[0],
+                (next.x[1] - p.x0[1]) - xe_cic[1],
+            ];
+            let n = norm(e);
+            let ea = [e[0].abs(), e[1].abs()];
+            let max_norm = V::load(m.max_norm);
+            m.max_norm = V::sel(upd, max_norm.max(n), max_norm).store();
+            let max_abs = ld::<V, _>(m.max_abs);
+            m.max_abs = st::<V, _>(sel2::<V>(
+                upd,
+                [max_abs[0].max(ea[0]), max_abs[1].max(ea[1])],
+                max_abs,
+            ));
+            m.final_norm = V::sel(upd, n, V::load(m.final_norm)).store();
+            for (w, wm) in m.windows.iter_mut().enumerate() {
+                let (a, b) = windows[w];
+                if t_new >= a && t_new <= b {
+                    let (wn, wa) = (V::load(wm.0), ld::<V, _>(wm.1));
+                    wm.0 = V::sel(upd, wn.max(n), wn).store();
+                    wm.1 = st::<V, _>(sel2::<V>(upd, [wa[0].max(ea[0]), wa[1].max(ea[1])], wa));
+                }
+            }
+        }
+        if V::any(bad) {
+            let mut mm = min_measure.store();
+            let sm = sing_measure.store();
+            let pj = st::<V, _>(prev.j);
+            for i in 0..LANES {
+                if let Some(error) = errs[i].take() {
+                    m.dead[i] = true;
+                    if i == C {
+                        cic.failure[i] = Some(Failure { time: t, error });
+                        cic.dead[i] = true;
+                        continue;
+                    }
+                    if matches!(error, Error::Singular { .. }) {
+                        mm.0[i] = mm.0[i].min(sm.0[i]);
+                    }
+                    m.failure[i] = Some(Failure { time: t, error });
+                    for e in 0..4 {
+                        m.view_j[e].0[i] = pj[e].0[i];
+                    }
+                }
+            }
+            min_measure = V::load(mm);
+        }
+        m.min_measure = min_measure.store();
+        m.q = st::<V, _>(q);
+        m.qd = st::<V, _>(qd);
+        m.next = next.store();
     }
 
     /// The results of the batch's cells, in the order they were given.
@@ -1033,10 +1264,11 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         }
     }
 
-    /// One scenario's comparison with its joint models side by side: the cell in every lane
-    /// of CIC, and the methods of `cfg` [`LANES`] at a time, one per lane of a model (a last
-    /// model of fewer methods repeats its last method in the spare lanes). The force is
-    /// evaluated with one sine per pulse for all lanes ([`ForceInput::force_each`]).
+    /// One scenario's comparison with its joint models side by side: the methods of `cfg`
+    /// [`LANES`] at a time, one per lane of a model (a last model of fewer methods repeats
+    /// its last method in the spare lanes). With fewer than [`LANES`] methods CIC takes the
+    /// last lane of the one model ([`Batch::fused_pass`]); otherwise it has a pass of its
+    /// own with the cell in every lane. The force is evaluated once per time and broadcast.
     /// [`Batch::lane_outcome`] gives the result.
     ///
     /// # Errors
@@ -1064,6 +1296,18 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         for (m, g) in b.models.iter_mut().zip(groups) {
             m.per_lane = Some(g);
         }
+        b.shared_force = true;
+        // With a spare lane, CIC takes it: one pass per step instead of two. Its state starts
+        // at rest at the equilibrium, `Xₑ = Ẋₑ = 0`.
+        if let [m] = b.models.as_mut_slice() {
+            if m.per_lane.is_some_and(|g| g.1 < LANES) {
+                b.cic_in_lane = true;
+                m.q[0].0[LANES - 1] = 0.0;
+                m.q[1].0[LANES - 1] = 0.0;
+                m.qd[0].0[LANES - 1] = 0.0;
+                m.qd[1].0[LANES - 1] = 0.0;
+            }
+        }
         Ok(b)
     }
 
@@ -1078,6 +1322,16 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 (0..n).map(move |i| m.outcome(i))
             })
             .collect();
+        if self.cic_in_lane {
+            let c = LANES - 1;
+            let m = &self.models[0];
+            let v2 = |a: &[F4; 2]| Vector::<2>::new(a[0].0[c], a[1].0[c]);
+            return CellOutcome {
+                cic_state: PhaseState::new(v2(&m.q), v2(&m.qd)),
+                models,
+                ..self.cic_outcome(c)
+            };
+        }
         CellOutcome {
             models,
             ..self.cic_outcome(0)

@@ -11,13 +11,14 @@
 //! model: the final states, the per-step error statistics (window maxima included), and the
 //! failures — a model that stops (singular configuration or mass matrix, non-finite force,
 //! state or acceleration, the divergence guard) stops alone, at the same step with the same
-//! error, and the other lanes run on. CIC runs in every lane of its own pass (the same values
-//! four times); the force of all lanes takes one sine per pulse
-//! ([`ForceInput::force_each`]).
+//! error, and the other lanes run on. With up to three methods CIC takes the register's spare
+//! lane: one pass per step advances CIC and every joint model, and the models' error
+//! statistics read CIC's new tip from that lane. The force is the scenario's one input,
+//! evaluated once per time for all lanes.
 //!
-//! With more than [`LANES`](super::batch::LANES) methods the models take several passes, four
-//! methods each;
-//! spare lanes of the last pass repeat its last method and are not reported. Any solver of
+//! With [`LANES`](super::batch::LANES) methods or more the models take several passes, four
+//! methods each, and CIC a pass of its own (the same values in every lane); spare lanes of
+//! the last pass repeat its last method and are not reported. Any solver of
 //! the batched engine, any step size, error windows and singularity threshold as
 //! [`BatchConfig`] says. The CPU is chosen at run time ([`Isa`]); both paths give the same
 //! bits, and [`LaneComparison::run`] allocates nothing.

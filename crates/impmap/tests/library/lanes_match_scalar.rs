@@ -201,3 +201,62 @@ proptest! {
         }
     }
 }
+
+/// CIC in the register's spare lane (up to three methods) fails and leaves the workspace as
+/// the scalar engine's CIC does: a stiff reference beyond its solver's stability limit
+/// diverges (and the models' statistics stop at the step it fails, while the models run
+/// on), and a push far beyond the arm's reach takes the reference out of the workspace; the
+/// same with four methods, where CIC has a pass of its own.
+#[test]
+fn cic_in_the_spare_lane_fails_as_the_scalar_engine() {
+    let stiff = CartesianGains::diagonal([10.0; 2], [100.0; 2], [1e5; 2]).unwrap();
+    let push = ForceSegment::new(PulseShape::Sin2, 0.0, 1.0, 20.0, Vector::<2>::new(0.0, 1.0)).unwrap();
+    let far = ForceSegment::new(PulseShape::Sin2, 0.0, 2.0, 400.0, Vector::<2>::new(0.8, 0.6)).unwrap();
+    let (mut failed, mut left) = (0, 0);
+    for (gains, force, solver, h) in [
+        (stiff, push, Solver::Ode4, 0.05),
+        (stiff, push, Solver::Ode1, 0.03),
+        (stiff, push, Solver::Ode3, 0.04),
+        (
+            paper_cell(ForceProfile::canonical()).gains,
+            far,
+            Solver::Ode3,
+            1e-3,
+        ),
+    ] {
+        let c = Cell {
+            gains,
+            ..paper_cell(ForceProfile::new(vec![force]))
+        };
+        for methods in [
+            vec![Method::Cct],
+            vec![Method::Ldmm, Method::Smm],
+            Method::ALL.to_vec(),
+            vec![Method::Smm, Method::Cct, Method::Ldmm, Method::Smm],
+        ] {
+            let cfg = BatchConfig {
+                methods: methods.clone(),
+                solver,
+                step: h,
+                steps: (2.5 / h) as u64,
+                singularity_threshold: DEFAULT_SINGULARITY_THRESHOLD,
+                windows: vec![(0.0, 0.5)],
+            };
+            let want = scalar(&cfg, &c);
+            failed += usize::from(want.cic_failure.is_some());
+            left += usize::from(want.cic_left_workspace.is_some());
+            for isa in paths() {
+                assert_eq!(
+                    lanes(&cfg, &c, isa),
+                    want,
+                    "{solver} {methods:?} on {}",
+                    isa.name()
+                );
+            }
+        }
+    }
+    assert!(
+        failed >= 8 && left >= 4,
+        "CIC failed {failed} times, left the workspace {left}"
+    );
+}
