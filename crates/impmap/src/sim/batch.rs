@@ -437,13 +437,40 @@ fn law_acceleration<V: Real>(
     match sel {
         LawSel::One(method) => joint_acceleration(p, method, q, qd, f, kin, meas),
         LawSel::PerLane { cct, ldmm } => {
-            let smm_t = joint_torque(p, Method::Smm, q, qd, f, kin);
-            let cct_t = joint_torque(p, Method::Cct, q, qd, f, kin);
-            let ldmm_t = joint_torque(p, Method::Ldmm, q, qd, f, kin);
-            let tau = sel2::<V>(ldmm, ldmm_t, sel2::<V>(cct, cct_t, smm_t));
+            let tau = joint_torque_per_lane(p, cct, ldmm, q, qd, f, kin);
             solve_mass(p, &kin.j, tau, meas)
         }
     }
+}
+
+/// [`joint_torque`] of CCT where `cct`, LDMM where `ldmm` and SMM elsewhere, with the terms
+/// the laws share formed once: the three differ only in the stiffness term subtracted from
+/// `F − D_x J θ̇` (LDMM's `M_x J̇ θ̇ + K_x (X − X₀)`, else `K_x J (θ − θ₀)`) and in CCT's
+/// `K_g (θ − θ₀)` subtracted from `Jᵀ w`, so each lane's operations are its law's.
+#[inline(always)]
+fn joint_torque_per_lane<V: Real>(
+    p: &Pv<V>,
+    cct: V::Mask,
+    ldmm: V::Mask,
+    q: [V; 2],
+    qd: [V; 2],
+    f: [V; 2],
+    kin: &Kin<V>,
+) -> [V; 2] {
+    let j = &kin.j;
+    let xd = mv(j, qd);
+    let dxd = mv(&p.d, xd);
+    let w0 = [f[0] - dxd[0], f[1] - dxd[1]];
+    let qe = [q[0] - p.q0[0], q[1] - p.q0[1]];
+    let kjq = mv(&p.k, mv(j, qe));
+    let a = mv(&p.m, mv(&kin.jd, qd));
+    let b = mv(&p.k, [kin.x[0] - p.x0[0], kin.x[1] - p.x0[1]]);
+    let stiff = sel2::<V>(ldmm, [a[0] + b[0], a[1] + b[1]], kjq);
+    let w = [w0[0] - stiff[0], w0[1] - stiff[1]];
+    let tau = [j[0] * w[0] + j[2] * w[1], j[1] * w[0] + j[3] * w[1]];
+    let g = kin.g;
+    let e = [g[0] * qe[0] + g[1] * qe[1], g[1] * qe[0] + g[1] * qe[1]];
+    sel2::<V>(cct, [tau[0] - e[0], tau[1] - e[1]], tau)
 }
 
 /// The joint torque `τ` of `method`'s law at `(q, q̇, F)` from kinematics there.
@@ -546,6 +573,49 @@ fn note<V: Real>(
         note_lanes(errs, V::bits(new), error);
     }
     *bad = V::or(*bad, hit);
+}
+
+/// The errors of one stage of a joint model, in the scalar engine's order: a non-finite
+/// force (`fbad`, on the `live` lanes; `None` when every stage's force is finite), then on
+/// the `joint` lanes a singular configuration (whose measure `meas` goes to `sing_measure`,
+/// since it counts toward the minimum), a singular mass matrix and a non-finite
+/// acceleration. One test of all of them when no lane has a new one.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn note_stage<V: Real>(
+    errs: &mut [Option<Error>; LANES],
+    bad: &mut V::Mask,
+    sing_measure: &mut V,
+    live: V::Mask,
+    joint: V::Mask,
+    fbad: Option<V::Mask>,
+    fail: &StageFail<V::Mask>,
+    meas: V,
+    p: &Pv<V>,
+) {
+    let mut any = V::and(joint, V::or(V::or(fail.singular, fail.mass), fail.accel));
+    if let Some(fbad) = fbad {
+        any = V::or(any, V::and(live, fbad));
+    }
+    // Nothing new: every note below would leave `errs` and `bad` as they are.
+    if !V::any(V::andnot(*bad, any)) {
+        return;
+    }
+    if let Some(fbad) = fbad {
+        note::<V>(errs, bad, V::and(live, fbad), |_| Error::NonFinite {
+            what: "force",
+        });
+    }
+    let hit = V::andnot(*bad, V::and(joint, fail.singular));
+    *sing_measure = V::sel(hit, meas, *sing_measure);
+    note::<V>(errs, bad, hit, |l| Error::Singular {
+        measure: lane(meas, l),
+        threshold: lane(p.threshold, l),
+    });
+    note::<V>(errs, bad, V::and(joint, fail.mass), |_| Error::SingularMass);
+    note::<V>(errs, bad, V::and(joint, fail.accel), |_| Error::NonFinite {
+        what: "acceleration",
+    });
 }
 
 /// The rare part of [`note`]: builds the errors of the lanes of `new`.
@@ -742,9 +812,19 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
 
     #[inline(always)]
     fn run_steps<V: Real, const S: usize>(&mut self, n: u64) {
-        let tab = self.solver.tableau();
+        // The tableau as a constant of `S` (each solver has its own stage count), so the
+        // zero coefficients drop out at compile time; the per-lane constants loaded once.
+        let tab = match S {
+            1 => Solver::Ode1.tableau(),
+            2 => Solver::Ode2.tableau(),
+            3 => Solver::Ode3.tableau(),
+            4 => Solver::Ode4.tableau(),
+            _ => Solver::Ode5.tableau(),
+        };
+        debug_assert!(std::ptr::eq(tab, self.solver.tableau()));
+        let p = Pv::<V>::load(&self.p);
         for _ in 0..n {
-            self.step::<V, S>(tab);
+            self.step::<V, S>(tab, &p);
         }
     }
 
@@ -754,7 +834,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
     /// holds the first error of each such lane, and is empty between steps), so the error
     /// payloads are only built on the step a lane fails.
     #[inline(always)]
-    fn step<V: Real, const S: usize>(&mut self, tab: &Tableau) {
+    fn step<V: Real, const S: usize>(&mut self, tab: &Tableau, p: &Pv<V>) {
         let h = self.h;
         let t = self.steps_done as f64 * h;
         let t_new = (self.steps_done + 1) as f64 * h;
@@ -779,13 +859,19 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             fbad[i] = V::andnot(V::and(V::finite(fs[i][0]), V::finite(fs[i][1])), all);
         }
         let f_new = ld::<V, _>(f_new4);
-        let p = Pv::<V>::load(&self.p);
         let f_peak = V::load(self.f_peak);
-        let (bound, vbound) = guard_bounds(&p, f_peak);
+        let (bound, vbound) = guard_bounds(p, f_peak);
+        // Whether no lane's force is non-finite at any stage: then no pass notes one.
+        let mut fany = V::andnot(all, all);
+        for m in &fbad {
+            fany = V::or(fany, *m);
+        }
+        let forces_finite = !V::any(fany);
+        let fb = (&fbad, forces_finite);
         if self.cic_in_lane {
-            self.fused_pass::<V, S>(tab, t, t_new, &fs, &fbad, f_new, &p, bound, vbound);
+            self.fused_pass::<V, S>(tab, t, t_new, &fs, fb, f_new, p, bound, vbound);
         } else {
-            self.passes::<V, S>(tab, t, t_new, &fs, &fbad, f_new, &p, bound, vbound);
+            self.passes::<V, S>(tab, t, t_new, &fs, fb, f_new, p, bound, vbound);
         }
         self.f_now = f_new4;
         // f64::max: a NaN peak (a non-finite force at t = 0) gives way to the new norm.
@@ -820,7 +906,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         t: f64,
         t_new: f64,
         fs: &[[V; 2]; S],
-        fbad: &[V::Mask; S],
+        (fbad, forces_finite): (&[V::Mask; S], bool),
         f_new: [V; 2],
         p: &Pv<V>,
         bound: V,
@@ -851,9 +937,11 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         vi = [vi[0] + kv[jj][0] * ha, vi[1] + kv[jj][1] * ha];
                     }
                 }
-                note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
-                    what: "force",
-                });
+                if !forces_finite {
+                    note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
+                        what: "force",
+                    });
+                }
                 kx[i] = vi;
                 kv[i] = cic_acceleration(p, xi, vi, fs[i]);
                 if tab.b[i] != 0.0 {
@@ -945,9 +1033,6 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                         qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
                     }
                 }
-                note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
-                    what: "force",
-                });
                 let (qdd, fail, meas) = if i == 0 {
                     let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &prev, measure_next);
                     (qdd, fail, measure_next)
@@ -957,17 +1042,18 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &kin, meas);
                     (qdd, fail, meas)
                 };
-                // The measure of the stage that hit the threshold counts toward the minimum.
-                let hit = V::andnot(bad, V::and(live, fail.singular));
-                sing_measure = V::sel(hit, meas, sing_measure);
-                note::<V>(errs, &mut bad, hit, |l| Error::Singular {
-                    measure: lane(meas, l),
-                    threshold: lane(p.threshold, l),
-                });
-                note::<V>(errs, &mut bad, V::and(live, fail.mass), |_| Error::SingularMass);
-                note::<V>(errs, &mut bad, V::and(live, fail.accel), |_| Error::NonFinite {
-                    what: "acceleration",
-                });
+                let fbad_i = (!forces_finite).then_some(fbad[i]);
+                note_stage::<V>(
+                    errs,
+                    &mut bad,
+                    &mut sing_measure,
+                    live,
+                    live,
+                    fbad_i,
+                    &fail,
+                    meas,
+                    p,
+                );
                 kq[i] = qdi;
                 kqd[i] = qdd;
                 if tab.b[i] != 0.0 {
@@ -1067,7 +1153,7 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         t: f64,
         t_new: f64,
         fs: &[[V; 2]; S],
-        fbad: &[V::Mask; S],
+        (fbad, forces_finite): (&[V::Mask; S], bool),
         f_new: [V; 2],
         p: &Pv<V>,
         bound: V,
@@ -1109,9 +1195,6 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                     qdi = [qdi[0] + kqd[jj][0] * ha, qdi[1] + kqd[jj][1] * ha];
                 }
             }
-            note::<V>(errs, &mut bad, V::and(live, fbad[i]), |_| Error::NonFinite {
-                what: "force",
-            });
             let (qdd, fail, meas) = if i == 0 {
                 let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &prev, measure_next);
                 (qdd, fail, measure_next)
@@ -1121,16 +1204,18 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
                 let (qdd, fail) = law_acceleration(p, sel, qi, qdi, fs[i], &kin, meas);
                 (qdd, fail, meas)
             };
-            let hit = V::andnot(bad, V::and(jlive, fail.singular));
-            sing_measure = V::sel(hit, meas, sing_measure);
-            note::<V>(errs, &mut bad, hit, |l| Error::Singular {
-                measure: lane(meas, l),
-                threshold: lane(p.threshold, l),
-            });
-            note::<V>(errs, &mut bad, V::and(jlive, fail.mass), |_| Error::SingularMass);
-            note::<V>(errs, &mut bad, V::and(jlive, fail.accel), |_| Error::NonFinite {
-                what: "acceleration",
-            });
+            let fbad_i = (!forces_finite).then_some(fbad[i]);
+            note_stage::<V>(
+                errs,
+                &mut bad,
+                &mut sing_measure,
+                live,
+                jlive,
+                fbad_i,
+                &fail,
+                meas,
+                p,
+            );
             kq[i] = qdi;
             kqd[i] = sel2::<V>(cic_lane, cic_acceleration(p, qi, qdi, fs[i]), qdd);
             if tab.b[i] != 0.0 {
