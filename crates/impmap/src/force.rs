@@ -238,6 +238,11 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
     /// [`ForceSegment::magnitude`], so the result is bit for bit that of `force`. Allocates
     /// nothing.
     fn force_each<const N: usize>(inputs: &[&Self; N], t: f64) -> [Vector<M>; N] {
+        if let Some(first) = inputs.first() {
+            if inputs.iter().all(|p| same_windows(p, first)) {
+                return force_each_aligned(inputs, &first.segments, t);
+            }
+        }
         // By pulse index: the window's start and duration (as bits; a NaN start, which no
         // pulse has, marks an empty slot) and its sine at `t`.
         let mut memo = [(u64::MAX, 0u64, 0.0f64); SHARED_WINDOWS];
@@ -272,6 +277,55 @@ impl<const M: usize> ForceInput<M> for ForceProfile<M> {
             f
         })
     }
+}
+
+/// Whether `p` has the pulses of `q` up to amplitude and direction: as many, each with the
+/// same shape and the same window, bit for bit.
+fn same_windows<const M: usize>(p: &ForceProfile<M>, q: &ForceProfile<M>) -> bool {
+    p.segments.len() == q.segments.len()
+        && p.segments.iter().zip(&q.segments).all(|(a, b)| {
+            a.shape == b.shape
+                && a.start.to_bits() == b.start.to_bits()
+                && a.duration.to_bits() == b.duration.to_bits()
+        })
+}
+
+/// [`ForceInput::force`] of profiles whose pulses share shapes and windows (`window`, the
+/// first profile's; [`same_windows`]), as a sweep's cells do: the window test and the sin²
+/// sine once per pulse for all profiles, then each profile's own magnitude and sum, with
+/// the operations of [`ForceSegment::magnitude`] and `force` in their order.
+fn force_each_aligned<const M: usize, const N: usize>(
+    inputs: &[&ForceProfile<M>; N],
+    window: &[ForceSegment<M>],
+    t: f64,
+) -> [Vector<M>; N] {
+    let mut out = [Vector::<M>::zeros(); N];
+    for (k, w) in window.iter().enumerate() {
+        let tau = t - w.start;
+        if !(0.0..=w.duration).contains(&tau) {
+            // Every profile's magnitude is zero: nothing is added.
+            continue;
+        }
+        if w.shape == PulseShape::Sin2 {
+            let sn = (std::f64::consts::PI * tau / w.duration).sin();
+            for (f, p) in out.iter_mut().zip(inputs) {
+                let s = &p.segments[k];
+                let a = s.amplitude * sn * sn;
+                if a != 0.0 {
+                    *f += s.direction * a;
+                }
+            }
+        } else {
+            for (f, p) in out.iter_mut().zip(inputs) {
+                let s = &p.segments[k];
+                let a = s.magnitude(t);
+                if a != 0.0 {
+                    *f += s.direction * a;
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Pulses per profile (the first ones) whose sin² sine [`ForceProfile::force_each`] shares

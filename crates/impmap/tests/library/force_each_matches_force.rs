@@ -108,3 +108,36 @@ fn more_windows_than_shared_give_each_profiles_own_force() {
     let nonzero = check(&profiles, &times(2.5, 2001));
     assert!(nonzero > 3 * 1200, "{nonzero}");
 }
+
+/// Profiles whose pulses share shapes and windows, amplitude and direction aside (as a
+/// sweep's cells do), with every shape, a zero and a negative amplitude: each profile's own
+/// force.
+#[test]
+fn aligned_profiles_of_every_shape_give_each_profiles_own_force() {
+    let shapes = [
+        (PulseShape::Sin2, 0.0, 3.0),
+        (PulseShape::Trapezoid { rise: 0.2 }, 0.5, 1.5),
+        (PulseShape::Ramp, 1.0, 2.0),
+        (PulseShape::Constant, 2.0, 1.5),
+        (PulseShape::Sin2, 0.5, 1.0),
+    ];
+    let profile = |amp: f64, angle: f64| {
+        ForceProfile::new(
+            shapes
+                .iter()
+                .enumerate()
+                .map(|(k, &(shape, start, duration))| {
+                    seg(shape, start, duration, amp * (1.0 + k as f64), angle + k as f64)
+                })
+                .collect(),
+        )
+    };
+    let profiles = [
+        profile(20.0, 0.0),
+        profile(0.0, 1.0),
+        profile(-7.5, 2.1),
+        profile(1e-3, -0.7),
+    ];
+    let nonzero = check(&profiles, &times(3.5, 4001));
+    assert!(nonzero > 3 * 3500, "{nonzero}");
+}
