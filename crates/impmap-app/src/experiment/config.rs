@@ -14,7 +14,6 @@
 // `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::operator::{HandParams, SensorParams};
 use crate::error::{AppError, AppResult};
 use crate::io::toml_util::{
     core_reason, equilibrium, file_name, finite, gains, methods_listed, non_negative, pair, pair_with,
@@ -33,6 +32,7 @@ use impmap::plant::{
 };
 use impmap::robot::PlanarArm;
 use impmap::{CartesianGains, Matrix, Vector};
+use impmap_sim::operator::{HandParams, SensorParams};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;

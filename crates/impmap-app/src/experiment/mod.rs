@@ -3,10 +3,8 @@
 //!
 //! | module | what |
 //! | --- | --- |
-//! | [`operator`] | the operator's hand (spring–damper with a moving target) and the noisy force sensor |
-//! | [`plant`] | the arm under its position controller and the hand's force |
 //! | [`config`] | experiment files: parsing, located errors, the validated [`config::Experiment`] |
-//! | [`run`] | one run: sensor → controller → robot, beside its CIC twin |
+//! | [`run`] | one run: the closed loop of [`impmap_sim::planar`] stepped into a record |
 //! | [`stream`] | every method run and written as it goes: flat memory, thinned figures |
 //! | [`summary`] | statistics and `summary.json` |
 //! | [`export`], [`figures`], [`report`] | `timeseries.csv`, the figures, `report.html` |
@@ -15,8 +13,6 @@
 pub mod config;
 pub mod export;
 pub mod figures;
-pub mod operator;
-pub mod plant;
 pub mod replay;
 pub mod report;
 pub mod run;

@@ -1,49 +1,22 @@
-//! One run of the experiment: the operator, the sensor, the admittance controller, the robot
-//! and the CIC twin, advanced together one control period at a time.
+//! One run of the experiment: the planar closed loop of [`impmap_sim::planar`] (operator,
+//! sensor, admittance controller, robot and CIC twin, one control period at a time), stepped
+//! here into a [`RunSeries`].
 //!
-//! # One control cycle `k` (from `t_k` to `t_{k+1} = t_k + T`)
-//!
-//! 1. The sensor reads the hand's force on the arm as it is at `t_k`: `w_k = F_k + b + noise`.
-//! 2. The controller processes `w_k` (bias, low-pass, axis selection) into `f_k`, integrates
-//!    the admittance model over `T` with `f_k` held and returns the command
-//!    `(θ_cmd, θ̇_cmd, θ̈_cmd)(t_{k+1})`; the measured `θ(t_k)` goes in for monitoring.
-//! 3. The robot follows the command for one period (its position controller at the tick, the
-//!    plant at its own step, the hand pushing all along) and reaches `θ(t_{k+1})`.
-//! 4. The CIC twin integrates `M_x Ẍₑ + D_x Ẋₑ + K_x Xₑ = f_k` over `T` with the controller's
-//!    own solver and substeps, so it sees exactly the force the controller saw.
-//!
-//! Sample `k + 1` then records `θ(t_{k+1})`, the command, `X_twin(t_{k+1})` and the force
-//! `f_k` that was held over the cycle ending at `t_{k+1}` (sample 0: the rest state, no
-//! force). Every vector is allocated before the loop; the loop itself allocates nothing.
+//! Sample `k + 1` records `θ(t_{k+1})`, the command, `X_twin(t_{k+1})` and the force `f_k`
+//! that was held over the cycle ending at `t_{k+1}` (sample 0: the rest state, no force).
+//! Every vector is allocated before the loop; the loop itself allocates nothing.
 
 use super::config::Experiment;
-use super::operator::{ForceSensor, Hand};
-use super::plant::{EndEffectorLoad, LoadedRobot};
 use crate::record::{row_major, FailureRecord};
-use impmap::control::{Controller, Input, Mode, Status};
-use impmap::force::ConstantForce;
-use impmap::integrate::PhaseState;
-use impmap::law::CicLaw;
+use impmap::control::{Mode, Status};
 use impmap::mapping::{map_to_joint, JointStiffness, Method};
-use impmap::plant::{JointCommand, PlantKind};
-use impmap::robot::{SerialChain, TaskPose};
+use impmap::plant::PlantKind;
+use impmap::robot::{PlanarArm, SerialChain, TaskPose};
 use impmap::Vector;
+use impmap_sim::operator::{ForceSensor, Hand};
+pub use impmap_sim::planar::ForceSource;
+use impmap_sim::planar::{PlanarLoop, PlanarLoopConfig, PlanarPlant, PlanarSample};
 use std::time::{Duration, Instant};
-
-/// Where the raw sensor reading of each cycle comes from.
-#[allow(clippy::large_enum_variant)]
-pub enum ForceSource<'a> {
-    /// The simulated operator, read through the simulated sensor.
-    Operator {
-        /// The hand (also the load on the arm).
-        hand: Hand,
-        /// The sensor.
-        sensor: ForceSensor,
-    },
-    /// A recorded raw sensor log `t, Fx, Fy` (its times relative to the run's start),
-    /// interpolated linearly at each tick; it does not act on the arm.
-    Log(&'a impmap::force::SampledForce<2>),
-}
 
 /// Full-rate record of one run: sample `i` at `t_i = i T`, `i = 0 … cycles` (see the module
 /// docs for what each sample holds). Positions in the base frame.
@@ -110,6 +83,21 @@ impl RunSeries {
             torque_saturated_periods: 0,
             integration: Duration::ZERO,
         }
+    }
+
+    /// Appends one sample of the closed loop.
+    pub fn push(&mut self, s: &PlanarSample) {
+        self.t.push(s.t);
+        self.force_raw.push(pair(&s.force_raw));
+        self.force.push(pair(&s.force));
+        self.q_cmd.push(pair(&s.q_cmd));
+        self.qd_cmd.push(pair(&s.qd_cmd));
+        self.qdd_cmd.push(pair(&s.qdd_cmd));
+        self.q.push(pair(&s.q));
+        self.x.push(pair(&s.x));
+        self.x_cmd.push(pair(&s.x_cmd));
+        self.x_twin.push(pair(&s.x_twin));
+        self.status.push(s.status.bits());
     }
 
     /// Number of samples.
@@ -223,23 +211,39 @@ fn pair(v: &Vector<2>) -> [f64; 2] {
     [v[0], v[1]]
 }
 
-/// The arm of a run, as the experiment's plant settings say.
+/// The closed loop's plant, as the experiment's plant settings say.
 ///
 /// # Errors
 /// Only for an experiment that bypassed validation.
-pub fn robot_for(exp: &Experiment) -> impmap::Result<LoadedRobot> {
+pub fn plant_for(exp: &Experiment) -> impmap::Result<PlanarPlant> {
     let p = &exp.plant;
-    match p.kind {
-        PlantKind::Ideal => LoadedRobot::ideal(exp.robot, p.timing.control_period, exp.equilibrium),
-        PlantKind::Dynamic => LoadedRobot::dynamic(
-            p.params,
-            exp.position_controller()?,
-            p.timing.solver,
-            p.timing.plant_step,
-            p.steps_per_period,
-            exp.equilibrium,
-        ),
-    }
+    Ok(match p.kind {
+        PlantKind::Ideal => PlanarPlant::Ideal,
+        PlantKind::Dynamic => PlanarPlant::Dynamic {
+            params: p.params,
+            controller: exp.position_controller()?,
+            solver: p.timing.solver,
+            plant_step: p.timing.plant_step,
+            steps_per_period: p.steps_per_period,
+        },
+    })
+}
+
+/// The closed loop of one run of `exp` in `mode`, reading from `source`.
+///
+/// # Errors
+/// Only for an experiment that bypassed validation.
+pub fn loop_config<'a>(
+    exp: &Experiment,
+    mode: Mode,
+    source: ForceSource<'a>,
+) -> impmap::Result<PlanarLoopConfig<'a, PlanarArm<2>>> {
+    Ok(PlanarLoopConfig {
+        controller: exp.controller_config(mode),
+        control_period: exp.control_period(),
+        plant: plant_for(exp)?,
+        source,
+    })
 }
 
 /// Runs `mode` through the controller and the robot for `cycles` control periods, reading
@@ -290,122 +294,35 @@ fn run_mode_with(
     mut take: Option<&mut dyn FnMut(&RunSeries)>,
 ) -> impmap::Result<RunSeries> {
     let mut handing = Duration::ZERO;
-    let mut ctrl = Controller::with_inverse_kinematics(exp.controller_config(mode), exp.robot)?;
-    let mut robot = robot_for(exp)?;
+    let mut sim = PlanarLoop::new(loop_config(exp, mode, source)?)?;
     let capacity = if take.is_some() {
         STREAM_CHUNK + 1
     } else {
         cycles + 1
     };
     let mut rec = RunSeries::with_capacity(mode, capacity);
-    let period = exp.control_period();
-    let solver = exp.controller.solver;
-    let substeps = exp.controller.substeps;
-    let h = period / substeps as f64;
-    let twin_law = CicLaw::new(exp.gains);
-    let x0 = *ctrl.equilibrium_task();
-    let mut twin = PhaseState::new(Vector::<2>::zeros(), Vector::<2>::zeros());
-    let mut twin_time = 0.0;
-    let mut out = ctrl.rest_output();
-
-    // Sample 0: at rest at the equilibrium.
-    let q0 = pair(&exp.equilibrium);
-    rec.t.push(0.0);
-    rec.force_raw.push([0.0; 2]);
-    rec.force.push([0.0; 2]);
-    rec.q_cmd.push(q0);
-    rec.qd_cmd.push([0.0; 2]);
-    rec.qdd_cmd.push([0.0; 2]);
-    rec.q.push(q0);
-    rec.x.push(pair(&x0));
-    rec.x_cmd.push(pair(&x0));
-    rec.x_twin.push(pair(&x0));
-    rec.status.push(0);
-
-    let (load, mut sensor, log): (Option<Hand>, Option<ForceSensor>, _) = match source {
-        ForceSource::Operator { hand, sensor } => (Some(hand), Some(sensor), None),
-        ForceSource::Log(l) => (None, None, Some(l)),
-    };
-    let no_load = super::plant::NoEndEffectorLoad;
+    rec.push(&sim.initial_sample());
     let started = Instant::now();
     for k in 0..cycles {
         if k % PROGRESS_EVERY == 0 {
             progress(k as u64);
         }
-        let t = k as f64 * period;
-        let state = *robot.state();
-        let raw = match (&load, &mut sensor, log) {
-            (Some(hand), Some(sensor), _) => {
-                let (xe, xd) = robot.end_effector();
-                sensor.read(&EndEffectorLoad::force(hand, t, &xe, &xd))
-            }
-            (_, _, Some(log)) => impmap::force::ForceInput::force(log, t),
-            _ => Vector::zeros(),
-        };
-        let input = Input {
-            wrench: raw,
-            q_measured: Some(state.pos),
-            dt: period,
-        };
-        let status = ctrl.update(&input, &mut out);
-        let cmd = JointCommand {
-            pos: out.q_cmd,
-            vel: out.qd_cmd,
-            acc: out.qdd_cmd,
-        };
-        let stepped = match &load {
-            Some(hand) => robot.step(&cmd, hand),
-            None => robot.step(&cmd, &no_load),
-        };
-        if let Err(e) = stepped {
-            rec.failure = Some(FailureRecord {
-                time: t,
-                reason: format!("the plant stopped: {e}"),
-            });
-            break;
-        }
-        // The twin: the same solver, substeps and held force as the controller.
-        let force = ConstantForce(out.force);
-        for _ in 0..substeps {
-            match solver.step(&twin_law.driven_by(&force), twin_time, &twin, h) {
-                Ok(y) => twin = y,
-                Err(e) => {
-                    rec.failure = Some(FailureRecord {
-                        time: t,
-                        reason: format!("the CIC twin stopped: {e}"),
-                    });
-                    break;
-                }
-            }
-            twin_time += h;
-        }
-        if rec.failure.is_some() {
-            break;
-        }
-        if status.is_held() {
-            rec.held_cycles += 1;
-            if rec.first_hold.is_none() {
-                rec.first_hold = Some((t + period, status));
+        let stepped = sim.step();
+        let e = sim.events();
+        rec.held_cycles = e.held_cycles as usize;
+        rec.first_hold = e.first_hold;
+        rec.limited_cycles = e.limited_cycles as usize;
+        rec.torque_saturated_periods = e.torque_saturated_periods as usize;
+        match stepped {
+            Ok(s) => rec.push(&s),
+            Err(f) => {
+                rec.failure = Some(FailureRecord {
+                    time: f.time,
+                    reason: f.to_string(),
+                });
+                break;
             }
         }
-        if status.intersects(Status::VELOCITY_LIMITED | Status::ACCELERATION_LIMITED) {
-            rec.limited_cycles += 1;
-        }
-        if robot.saturated().iter().any(|&s| s) {
-            rec.torque_saturated_periods += 1;
-        }
-        let q = robot.state().pos;
-        rec.t.push(t + period);
-        rec.force_raw.push(pair(&raw));
-        rec.force.push(pair(&out.force));
-        rec.q_cmd.push(pair(&out.q_cmd));
-        rec.qd_cmd.push(pair(&out.qd_cmd));
-        rec.qdd_cmd.push(pair(&out.qdd_cmd));
-        rec.q.push(pair(&q));
-        rec.x.push(pair(&exp.robot.forward_kinematics(&q)));
-        rec.x_cmd.push(pair(&out.x_cmd));
-        rec.x_twin.push(pair(&exp.robot.task_compose(&x0, &twin.pos)));
-        rec.status.push(status.bits());
         if let Some(take) = take.as_mut() {
             if rec.len() > STREAM_CHUNK {
                 let t_hand = Instant::now();

@@ -6,12 +6,12 @@
 
 use super::config::Experiment;
 use super::export::TimeseriesParts;
-use super::operator::{ForceSensor, Hand};
 use super::run::{run_mode_streamed, ForceSource, RunSeries};
 use super::summary::{RunStats, StatsFold};
 use crate::error::AppResult;
 use crate::simulate::export::FIGURE_SAMPLES;
 use impmap::control::Mode;
+use impmap_sim::operator::{ForceSensor, Hand};
 use std::path::Path;
 
 /// One run of a streamed experiment.

@@ -20,7 +20,6 @@ use super::super::scenario::{
 };
 use crate::error::{AppError, AppResult};
 use crate::experiment::config::{controller_cycle, hand_params, plant_timing, HandKeys, PlantKeys};
-use crate::experiment::operator::HandParams;
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{
     core_reason, file_name, finite, non_negative, numbers, positive, Locator, MAX_OUTPUT_ROWS, MAX_STEPS,
@@ -102,34 +101,7 @@ impl ChainPlantSettings {
     }
 }
 
-/// The operator's hand in 3-D: the planar experiment's unilateral spring–damper with a moving
-/// target ([`HandParams`], whose reach/hold/release profile it shares), along a unit
-/// `direction` in base axes, with a lateral hold across it and a twist.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Operator3 {
-    /// The profile and spring–damper constants (`direction` unused: see `direction` here).
-    pub hand: HandParams,
-    /// Push direction `u`, unit vector, base axes.
-    pub direction: Vector<3>,
-    /// Moment the hand adds while it pushes [N·m], base axes, scaled by the push's progress
-    /// `clamp(s(t) / reach, 0, 1)`.
-    pub twist: Vector<3>,
-}
-
-/// The simulated six-axis sensor: where it sits, the tool it carries, bias and noise.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimSensor {
-    /// Its placement on the tip.
-    pub mount: SensorMount,
-    /// The tool whose weight it measures.
-    pub tool: Tool,
-    /// Constant bias added to every reading, sensor axes `[f; m]` [N, N·m].
-    pub bias: Vector<6>,
-    /// Per-axis standard deviation of white Gaussian noise [N, N·m].
-    pub noise_std: Vector<6>,
-    /// Seed of the noise generator (ChaCha8; every run starts from it).
-    pub seed: u64,
-}
+pub use impmap_sim::chain::{Operator3, SimSensor};
 
 /// A validated URDF experiment: everything a run needs, in SI units (angles in radians).
 #[derive(Debug, Clone)]

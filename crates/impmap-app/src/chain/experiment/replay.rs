@@ -11,7 +11,7 @@
 //! position of each mode; it is streamed, so memory does not grow with the log.
 
 use super::config::ChainExperiment;
-use super::run::{mode_label, Lane, LaneStats, Source};
+use super::run::{lane, mode_label, Lane, LaneStats, Source};
 use super::task::{on_task, ExperimentTask, TaskRun};
 use super::{ExperimentModelSummary, ExperimentPlantSummary};
 use crate::chain::scenario::TaskKind;
@@ -22,7 +22,6 @@ use crate::simulate::summary::TimingSummary;
 use impmap::control::Mode;
 use impmap::force::{ForceInput, SampledForce};
 use impmap::robot::{Chain, SerialChain};
-use impmap::Vector;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -375,12 +374,8 @@ where
     } = a;
     let mut lanes: Vec<Lane<'_, N, M, P>> = Vec::with_capacity(modes.len());
     for &m in modes {
-        lanes.push(Lane::new(exp, c, m)?);
+        lanes.push(lane(exp, c, m, Source::Log(&log.force))?);
     }
-    let q0 = Vector::<N>::from_column_slice(&exp.equilibrium);
-    let x0 = c.pose(&q0);
-    let vel_limits: [f64; N] =
-        std::array::from_fn(|i| exp.plant.velocity_limits.get(i).copied().unwrap_or(f64::INFINITY));
     let period = exp.control_period();
     let every = every.max(1);
     let labels: Vec<&str> = modes.iter().map(|m| mode_label(*m)).collect();
@@ -396,18 +391,12 @@ where
                 progress(k as u64);
             }
             for lane in &mut lanes {
-                if lane.stats.failure.is_none() {
-                    lane.step(
-                        exp,
-                        c,
-                        &x0,
-                        k as f64 * period,
-                        Source::Log(&log.force),
-                        &vel_limits,
-                    );
+                if lane.failure().is_none() {
+                    // A failure stops the lane; it is in the lane's record.
+                    let _ = lane.step();
                 }
             }
-            if lanes.iter().all(|l| l.stats.failure.is_some()) {
+            if lanes.iter().all(|l| l.failure().is_some()) {
                 break;
             }
             if !((k + 1) % every == 0 || k + 1 == cycles) {
@@ -426,11 +415,11 @@ where
                 put(&mut line, *v);
             }
             for lane in &lanes {
-                if lane.stats.failure.is_some() {
+                if lane.failure().is_some() {
                     line.extend(std::iter::repeat_n(',', per_mode));
                     continue;
                 }
-                let out = &lane.out;
+                let out = lane.output();
                 for v in out
                     .force
                     .iter()
@@ -445,7 +434,7 @@ where
                     put(&mut line, *v);
                 }
                 let e = SerialChain::<N, M>::task_error(c, &cmd, &lane.twin());
-                for v in e.iter().chain(lane.arm.state().pos.iter()) {
+                for v in e.iter().chain(lane.arm_state().pos.iter()) {
                     put(&mut line, *v);
                 }
                 let status = out.status;
@@ -468,7 +457,13 @@ where
     Ok(write.map(|()| {
         lanes
             .into_iter()
-            .map(|l| (l.mode, l.stats, l.out.q_cmd.iter().copied().collect()))
+            .map(|l| {
+                (
+                    l.mode(),
+                    LaneStats::of(&l),
+                    l.output().q_cmd.iter().copied().collect(),
+                )
+            })
             .collect()
     }))
 }

@@ -1,4 +1,4 @@
-//! The simulated operator and force sensor of the hardware experiment (spec §5).
+//! The simulated operator and force sensor of the planar hardware experiment (spec §5).
 //!
 //! # The hand
 //!
@@ -19,18 +19,18 @@
 //!   `f_n = −k_n q − d_n q̇` with `q = n·(X − X₀)`: the small lateral force a person exerts
 //!   without meaning to, which the paper's axis selection removes.
 //!
-//! The force on the end-effector is `F = f u + f_n n` [N], base frame.
+//! The force on the end-effector is `F = f u + f_n n` \[N\], base frame.
 //!
 //! # The sensor
 //!
-//! [`ForceSensor`] reads `F + b + w`: a constant bias `b` [N] and white Gaussian noise `w` of
-//! per-axis standard deviation `σ` [N], drawn from a ChaCha8 generator seeded explicitly, so a
+//! [`ForceSensor`] reads `F + b + w`: a constant bias `b` \[N\] and white Gaussian noise `w` of
+//! per-axis standard deviation `σ` \[N\], drawn from a ChaCha8 generator seeded explicitly, so a
 //! run is reproducible bit for bit on every platform.
 
 // `!(x > 0)` is deliberate: it is true for NaN, which must count as no contact.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use impmap::Vector;
+use impmap::{Error, Result, Vector};
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -45,32 +45,80 @@ pub fn minimum_jerk(tau: f64) -> (f64, f64) {
     (s, ds)
 }
 
-/// Parameters of the operator's hand (see the [module docs](self)). Plain data; validated by
-/// the experiment configuration.
+/// Parameters of the operator's hand (see the [module docs](self)). Plain data; checked by
+/// [`HandParams::validate`] (a [`crate::planar::PlanarLoop`] checks them when it is built).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandParams {
     /// Push direction `u`, unit vector, base frame.
     pub direction: Vector<2>,
-    /// Hand stiffness along the push `k` [N/m], `> 0`.
+    /// Hand stiffness along the push `k` \[N/m\], `> 0`.
     pub stiffness: f64,
-    /// Hand damping along the push `d` [N·s/m], `≥ 0`.
+    /// Hand damping along the push `d` \[N·s/m\], `≥ 0`.
     pub damping: f64,
-    /// Lateral stiffness `k_n` [N/m], `≥ 0`.
+    /// Lateral stiffness `k_n` \[N/m\], `≥ 0`.
     pub lateral_stiffness: f64,
-    /// Lateral damping `d_n` [N·s/m], `≥ 0`.
+    /// Lateral damping `d_n` \[N·s/m\], `≥ 0`.
     pub lateral_damping: f64,
-    /// Time the reach starts [s], `≥ 0`.
+    /// Time the reach starts \[s\], `≥ 0`.
     pub start: f64,
-    /// Duration of the reach [s], `> 0`.
+    /// Duration of the reach \[s\], `> 0`.
     pub reach_time: f64,
-    /// Distance the hand's target travels along `u` [m], `> 0`.
+    /// Distance the hand's target travels along `u` \[m\], `> 0`.
     pub reach: f64,
-    /// Duration of the hold [s], `≥ 0`.
+    /// Duration of the hold \[s\], `≥ 0`.
     pub hold_time: f64,
-    /// Duration of the release [s], `> 0`.
+    /// Duration of the release \[s\], `> 0`.
     pub release_time: f64,
-    /// How far behind the contact point the target ends after the release [m], `≥ 0`.
+    /// How far behind the contact point the target ends after the release \[m\], `≥ 0`.
     pub retract: f64,
+}
+
+impl HandParams {
+    /// Checks every field's range (as documented on the field; `direction` a unit vector to
+    /// `1e-9`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first offending field as `hand.<field>`.
+    pub fn validate(&self) -> Result<()> {
+        let d = self.direction;
+        if !(d.iter().all(|v| v.is_finite()) && (d.norm() - 1.0).abs() <= 1e-9) {
+            return Err(invalid(
+                "hand.direction",
+                format!("must be a unit vector, got [{}, {}]", d[0], d[1]),
+            ));
+        }
+        let checks: [(&'static str, f64, bool); 10] = [
+            ("hand.stiffness", self.stiffness, true),
+            ("hand.damping", self.damping, false),
+            ("hand.lateral_stiffness", self.lateral_stiffness, false),
+            ("hand.lateral_damping", self.lateral_damping, false),
+            ("hand.start", self.start, false),
+            ("hand.reach_time", self.reach_time, true),
+            ("hand.reach", self.reach, true),
+            ("hand.hold_time", self.hold_time, false),
+            ("hand.release_time", self.release_time, true),
+            ("hand.retract", self.retract, false),
+        ];
+        for (field, v, strict) in checks {
+            check_range(field, v, strict)?;
+        }
+        Ok(())
+    }
+}
+
+/// `v` finite and `> 0` (`strict`) or `≥ 0`.
+fn check_range(field: &'static str, v: f64, strict: bool) -> Result<()> {
+    let ok = v.is_finite() && if strict { v > 0.0 } else { v >= 0.0 };
+    if ok {
+        Ok(())
+    } else {
+        let want = if strict { "> 0" } else { "≥ 0" };
+        Err(invalid(field, format!("must be finite and {want}, got {v}")))
+    }
+}
+
+fn invalid(field: &'static str, reason: String) -> Error {
+    Error::InvalidParameter { field, reason }
 }
 
 /// The operator's hand: target motion and contact force (see the [module docs](self)).
@@ -91,7 +139,13 @@ impl Hand {
         }
     }
 
-    /// The target's travel along `u`, `s(t)` [m], and its rate `ṡ(t)` [m/s].
+    /// The hand's parameters.
+    #[must_use]
+    pub fn params(&self) -> &HandParams {
+        &self.p
+    }
+
+    /// The target's travel along `u`, `s(t)` \[m\], and its rate `ṡ(t)` \[m/s\].
     #[must_use]
     pub fn target(&self, t: f64) -> (f64, f64) {
         let p = &self.p;
@@ -110,8 +164,8 @@ impl Hand {
         }
     }
 
-    /// Force of the hand on the end-effector [N], base frame, at time `t` [s] for the
-    /// end-effector's deviation `xe = X − X₀` [m] and velocity `xd` [m/s]. Zero without contact.
+    /// Force of the hand on the end-effector \[N\], base frame, at time `t` \[s\] for the
+    /// end-effector's deviation `xe = X − X₀` \[m\] and velocity `xd` \[m/s\]. Zero without contact.
     #[inline]
     #[must_use]
     pub fn force(&self, t: f64, xe: &Vector<2>, xd: &Vector<2>) -> Vector<2> {
@@ -135,12 +189,28 @@ impl Hand {
 /// Parameters of the simulated force sensor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorParams {
-    /// Constant bias `b` added to every reading [N], sensor (= base) frame.
+    /// Constant bias `b` added to every reading \[N\], sensor (= base) frame.
     pub bias: Vector<2>,
-    /// Per-axis standard deviation `σ` of the white Gaussian noise [N], each `≥ 0`.
+    /// Per-axis standard deviation `σ` of the white Gaussian noise \[N\], each `≥ 0`.
     pub noise_std: Vector<2>,
     /// Seed of the noise generator (ChaCha8).
     pub seed: u64,
+}
+
+impl SensorParams {
+    /// Checks the bias (finite) and the noise (finite, `≥ 0`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `sensor.bias` or `sensor.noise_std`.
+    pub fn validate(&self) -> Result<()> {
+        if !self.bias.iter().all(|v| v.is_finite()) {
+            return Err(invalid("sensor.bias", "must be finite".into()));
+        }
+        for &sd in self.noise_std.iter() {
+            check_range("sensor.noise_std", sd, false)?;
+        }
+        Ok(())
+    }
 }
 
 /// A force sensor reading `F + b + w` with seeded Gaussian noise (see the [module docs](self)).
@@ -160,7 +230,13 @@ impl ForceSensor {
         }
     }
 
-    /// One reading of the true force `f` [N]: `f + b + w`. Allocation-free.
+    /// The sensor's parameters.
+    #[must_use]
+    pub fn params(&self) -> &SensorParams {
+        &self.params
+    }
+
+    /// One reading of the true force `f` \[N\]: `f + b + w`. Allocation-free.
     #[inline]
     pub fn read(&mut self, f: &Vector<2>) -> Vector<2> {
         let mut out = f + self.params.bias;
@@ -246,6 +322,56 @@ mod tests {
         assert_eq!(h.force(6.0, &xe, &Vector::<2>::new(0.0, -5.0)), zero);
         // Before the reach the hand only touches.
         assert_eq!(h.force(0.5, &zero, &zero), zero);
+    }
+
+    #[test]
+    fn validation_names_the_offending_field() {
+        let good = *hand().params();
+        assert_eq!(good.validate(), Ok(()));
+        let field = |p: HandParams| match p.validate() {
+            Err(Error::InvalidParameter { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let bent = HandParams {
+            direction: Vector::<2>::new(0.0, -1.1),
+            ..good
+        };
+        assert_eq!(field(bent), "hand.direction");
+        assert_eq!(
+            field(HandParams {
+                stiffness: 0.0,
+                ..good
+            }),
+            "hand.stiffness"
+        );
+        assert_eq!(
+            field(HandParams {
+                hold_time: -1.0,
+                ..good
+            }),
+            "hand.hold_time"
+        );
+        assert_eq!(
+            field(HandParams {
+                retract: f64::NAN,
+                ..good
+            }),
+            "hand.retract"
+        );
+        // Zero where zero is allowed.
+        assert_eq!(HandParams { damping: 0.0, ..good }.validate(), Ok(()));
+        let s = SensorParams {
+            bias: Vector::zeros(),
+            noise_std: Vector::<2>::new(0.1, -0.1),
+            seed: 1,
+        };
+        assert!(matches!(
+            s.validate(),
+            Err(Error::InvalidParameter {
+                field: "sensor.noise_std",
+                ..
+            })
+        ));
     }
 
     #[test]

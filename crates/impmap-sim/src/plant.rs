@@ -16,7 +16,7 @@
 //! exactly (`θ = θ_cmd`, `θ̇ = θ̇_cmd` at every tick); the hand's force then only reaches the
 //! sensor.
 
-use super::operator::Hand;
+use crate::operator::Hand;
 use impmap::integrate::{PhaseState, Solver};
 use impmap::plant::{JointCommand, PlantParams, PositionController, RobotSim, SimTiming};
 use impmap::robot::{PlanarArm, SerialChain};
@@ -24,8 +24,8 @@ use impmap::{Result, Vector};
 
 /// A force on the end-effector that depends on time and on how the end-effector moves.
 pub trait EndEffectorLoad {
-    /// Force on the end-effector [N], base frame, at time `t` [s] for the end-effector's
-    /// deviation `xe = X − X₀` [m] and velocity `xd` [m/s].
+    /// Force on the end-effector \[N\], base frame, at time `t` \[s\] for the end-effector's
+    /// deviation `xe = X − X₀` \[m\] and velocity `xd` \[m/s\].
     fn force(&self, t: f64, xe: &Vector<2>, xd: &Vector<2>) -> Vector<2>;
 }
 
@@ -57,8 +57,8 @@ pub struct LoadedRobot {
 
 impl LoadedRobot {
     /// A dynamic arm: plant `params` (its link lengths give the kinematics), position
-    /// `controller`, plant `solver` and `plant_step` [s], `steps` plant steps per control
-    /// period (so the control period is `steps · plant_step`), at rest at `q0` [rad].
+    /// `controller`, plant `solver` and `plant_step` \[s\], `steps` plant steps per control
+    /// period (so the control period is `steps · plant_step`), at rest at `q0` \[rad\].
     ///
     /// # Errors
     /// [`impmap::Error::InvalidParameter`] from [`RobotSim::new`]: invalid parameters, a
@@ -82,7 +82,7 @@ impl LoadedRobot {
         Ok(Self::around(sim, arm))
     }
 
-    /// An ideal arm with kinematics `arm`, sampled every `period` [s], at rest at `q0` [rad].
+    /// An ideal arm with kinematics `arm`, sampled every `period` \[s\], at rest at `q0` \[rad\].
     ///
     /// # Errors
     /// [`impmap::Error::InvalidParameter`] from [`RobotSim::ideal`] for a period that is not
@@ -99,7 +99,7 @@ impl LoadedRobot {
         }
     }
 
-    /// The arm's state `(θ, θ̇)` [rad, rad/s] at the current tick.
+    /// The arm's state `(θ, θ̇)` \[rad, rad/s\] at the current tick.
     #[must_use]
     pub fn state(&self) -> &PhaseState<2> {
         self.sim.state()
@@ -111,7 +111,7 @@ impl LoadedRobot {
         self.sim.last_measurement().saturated
     }
 
-    /// End-effector deviation `X(θ) − X₀` [m] and velocity `J θ̇` [m/s] at the current tick.
+    /// End-effector deviation `X(θ) − X₀` \[m\] and velocity `J θ̇` \[m/s\] at the current tick.
     #[must_use]
     pub fn end_effector(&self) -> (Vector<2>, Vector<2>) {
         let q = &self.sim.state().pos;
