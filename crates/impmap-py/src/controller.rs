@@ -14,7 +14,26 @@ use pyo3::types::PyString;
 
 type Ctl = Controller<PlanarArm<2>, 2, 2, PlanarArm<2>>;
 
-fn parse_solver(s: &str) -> PyResult<Solver> {
+/// A controller mode from its name: `"smm"`, `"cct"`, `"ldmm"` or `"cic"` (any case).
+pub(crate) fn parse_mode(method: &Bound<'_, PyAny>) -> PyResult<Mode> {
+    Ok(
+        match method
+            .cast::<PyString>()
+            .map(|s| s.to_string().to_ascii_lowercase())
+        {
+            Ok(s) if s == "cic" => Mode::Cic,
+            _ => Mode::Joint(parse_method(method).map_err(|_| {
+                ImpmapValueError::new_err(format!(
+                    "`method` must be one of \"smm\", \"cct\", \"ldmm\", \"cic\"; got {}",
+                    method
+                ))
+            })?),
+        },
+    )
+}
+
+/// A solver from its name (`"ode1"` … `"ode5"`, any case).
+pub(crate) fn parse_solver(s: &str) -> PyResult<Solver> {
     Solver::ALL
         .into_iter()
         .find(|v| v.name() == s.to_ascii_lowercase())
@@ -160,18 +179,7 @@ impl PyController {
                 robot.inner.task_dim()
             )));
         };
-        let mode = match method
-            .cast::<PyString>()
-            .map(|s| s.to_string().to_ascii_lowercase())
-        {
-            Ok(s) if s == "cic" => Mode::Cic,
-            _ => Mode::Joint(parse_method(method).map_err(|_| {
-                ImpmapValueError::new_err(format!(
-                    "`method` must be one of \"smm\", \"cct\", \"ldmm\", \"cic\"; got {}",
-                    method
-                ))
-            })?),
-        };
+        let mode = parse_mode(method)?;
         let g = gains_arg(gains)?.get();
         g.check_dim(2)?;
         let gains = g.validated::<2>()?;

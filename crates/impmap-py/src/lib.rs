@@ -22,6 +22,7 @@ use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
 mod arrays;
+mod closed_loop;
 mod controller;
 mod gains;
 mod mapping;
@@ -132,5 +133,6 @@ fn _impmap(m: &Bound<'_, PyModule>) -> PyResult<()> {
     mapping::register(m)?;
     sim::register(m)?;
     controller::register(m)?;
+    closed_loop::register(m)?;
     Ok(())
 }

@@ -16,6 +16,9 @@ Simulation
     the ``summary.json`` dict.
 Control
     :class:`Controller` — ``update(wrench, dt)`` once per control cycle.
+Closed loop
+    :class:`ClosedLoop` — operator, sensor, controller, arm and CIC twin, the loop ``impmap
+    experiment`` runs: ``step()`` one control cycle, ``run(n)`` many, records as numpy arrays.
 
 Units are SI: m, rad, s, N, kg. Arrays are float64; results are C-contiguous.
 """
@@ -23,6 +26,7 @@ Units are SI: m, rad, s, N, kg. Arrays are float64; results are C-contiguous.
 from ._impmap import (
     CartesianGains,
     CartesianImpedance,
+    ClosedLoop,
     Controller,
     ControllerOutput,
     GainError,
@@ -52,6 +56,7 @@ from ._impmap import (
 __all__ = [
     "CartesianGains",
     "CartesianImpedance",
+    "ClosedLoop",
     "Controller",
     "ControllerOutput",
     "GainError",

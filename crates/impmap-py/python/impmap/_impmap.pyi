@@ -333,3 +333,46 @@ class Controller:
     def equilibrium(self) -> FloatArray: ...
     @property
     def equilibrium_task(self) -> FloatArray: ...
+
+class ClosedLoop:
+    """The planar closed loop: operator's hand, force sensor, controller, arm, CIC twin."""
+
+    COLUMNS: list[str]
+    def __init__(
+        self,
+        robot: Robot,
+        method: Literal["smm", "cct", "ldmm", "cic"],
+        gains: CartesianGains,
+        equilibrium: ArrayLike,
+        *,
+        hand: dict[str, Any],
+        sensor: Optional[dict[str, Any]] = None,
+        control_period: float = 1e-3,
+        solver: Literal["ode1", "ode2", "ode3", "ode4", "ode5"] = "ode3",
+        substeps: int = 1,
+        keep_axes: Optional[tuple[bool, bool]] = None,
+        cutoff_hz: Optional[float] = None,
+        max_velocity: Optional[ArrayLike] = None,
+        max_acceleration: Optional[ArrayLike] = None,
+    ) -> None: ...
+    @staticmethod
+    def from_experiment(
+        path: Union[str, os.PathLike[str]], method: Literal["smm", "cct", "ldmm", "cic"]
+    ) -> ClosedLoop: ...
+    def step(self) -> Optional[dict[str, FloatArray]]:
+        """One control cycle; its sample (each column one row), or None once stopped."""
+    def run(self, n: int) -> dict[str, FloatArray]:
+        """Up to ``n`` cycles; the columns of their samples."""
+    def initial_sample(self) -> dict[str, FloatArray]: ...
+    @property
+    def cycles(self) -> int: ...
+    @property
+    def control_period(self) -> float: ...
+    @property
+    def held_cycles(self) -> int: ...
+    @property
+    def limited_cycles(self) -> int: ...
+    @property
+    def torque_saturated_periods(self) -> int: ...
+    @property
+    def failure(self) -> Optional[tuple[float, str]]: ...
