@@ -6,7 +6,7 @@
 //! `experiment.toml`, written as one set.
 //!
 //! - `config`: the file format and its validation;
-//! - `run`: the closed loop, streamed;
+//! - `run`: every method's closed loop ([`impmap_sim::chain::ChainLoop`]) in lockstep, streamed;
 //! - `task`: the pose and the position task, and the one dispatch on the chain and task;
 //! - this file: the command, the summary, the terminal table and the report.
 
