@@ -409,7 +409,7 @@ where
         } = config;
         if !(period.is_finite() && period > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "control_period",
+                field: "control_period".into(),
                 reason: format!("must be finite and > 0, got {period}"),
             });
         }
@@ -418,7 +418,7 @@ where
             let u = operator.direction;
             if !(u.iter().all(|v| v.is_finite()) && (u.norm() - 1.0).abs() <= 1e-9) {
                 return Err(Error::InvalidParameter {
-                    field: "operator.direction",
+                    field: "operator.direction".into(),
                     reason: format!("must be a unit vector, got [{}, {}, {}]", u[0], u[1], u[2]),
                 });
             }

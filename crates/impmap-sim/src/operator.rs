@@ -118,7 +118,10 @@ fn check_range(field: &'static str, v: f64, strict: bool) -> Result<()> {
 }
 
 fn invalid(field: &'static str, reason: String) -> Error {
-    Error::InvalidParameter { field, reason }
+    Error::InvalidParameter {
+        field: field.into(),
+        reason,
+    }
 }
 
 /// The operator's hand: target motion and contact force (see the [module docs](self)).
@@ -367,10 +370,7 @@ mod tests {
         };
         assert!(matches!(
             s.validate(),
-            Err(Error::InvalidParameter {
-                field: "sensor.noise_std",
-                ..
-            })
+            Err(Error::InvalidParameter { field, .. }) if field == "sensor.noise_std"
         ));
     }
 

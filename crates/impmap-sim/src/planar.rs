@@ -155,7 +155,7 @@ where
         } = config;
         if !(period.is_finite() && period > 0.0) {
             return Err(Error::InvalidParameter {
-                field: "control_period",
+                field: "control_period".into(),
                 reason: format!("must be finite and > 0, got {period}"),
             });
         }

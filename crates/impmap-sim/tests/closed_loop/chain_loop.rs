@@ -147,7 +147,7 @@ fn bad_chain_configurations_name_their_field() {
     let field = |cfg: ChainLoopConfig<'_, 6, 6>| match ChainLoop::<6, 6, Pose>::new(cfg) {
         Err(Error::InvalidParameter { field, .. }) => field,
         Err(e) => panic!("{e}"),
-        Ok(_) => "accepted",
+        Ok(_) => "accepted".into(),
     };
     let ok = || config(&c, Mode::Joint(Method::Ldmm), 0.0, PERIOD);
     assert_eq!(field(ok()), "accepted");

@@ -200,7 +200,7 @@ fn bad_configurations_name_their_field() {
         }) {
             Err(Error::InvalidParameter { field, .. }) => field,
             Err(e) => panic!("{e}"),
-            Ok(_) => "accepted",
+            Ok(_) => "accepted".into(),
         }
     };
     assert_eq!(field(PERIOD, hand(), 1), "accepted");
