@@ -10,7 +10,6 @@
 // question; as library items they keep their interface unchanged.
 #![allow(clippy::len_without_is_empty)]
 
-pub mod chain;
 pub mod cli;
 pub mod commands;
 pub mod error;
@@ -32,7 +31,7 @@ mod any_size_tests;
 #[cfg(test)]
 pub(crate) mod test_heap;
 
-use chain::scenario::ChainScenario;
+use simulate::chain::scenario::ChainScenario;
 use simulate::scenario::Scenario;
 use simulate::{run, summary};
 use std::path::Path;
@@ -142,8 +141,8 @@ fn planar(scn: Scenario, command: &str, allow_unstable: bool, started: Instant) 
 
 fn chain_run(scn: ChainScenario, allow_unstable: bool, started: Instant) -> AppResult<SimOutcome> {
     let warnings = verdict::preflight(&scn.preflight(), allow_unstable)?;
-    let outcome = chain::run::run(&scn)?;
-    let summary = chain::summary::build("simulate", &scn, &outcome, started.elapsed());
+    let outcome = simulate::chain::run::run(&scn)?;
+    let summary = simulate::chain::summary::build("simulate", &scn, &outcome, started.elapsed());
     Ok(SimOutcome {
         summary_json: to_json(&summary)?,
         name: scn.name,

@@ -2,15 +2,14 @@
 //! replay recorded force logs, and print the joint-space impedance of each mapping method.
 //! See `impmap --help`. Everything but the dispatch lives in the library crate `impmap_app`.
 
-use chain::scenario::ChainScenario;
 use clap::Parser;
 use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
+use impmap_app::simulate::chain::scenario::ChainScenario;
 use impmap_app::{
-    chain, cli, commands, error, experiment, explore, io::output, kinematics, simulate::scenario, sweep,
-    verdict,
+    cli, commands, error, experiment, explore, io::output, kinematics, simulate::scenario, sweep, verdict,
 };
 use output::refuse_overwriting_inputs;
 use scenario::Scenario;
@@ -53,7 +52,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 preflight(&scn.preflight(), allow_unstable)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
                 refuse_overwriting_inputs(&out, SIMULATE_OUTPUTS, &[&file, &scn.urdf])?;
-                return chain::simulate("simulate", &scn, &out, started, quiet);
+                return impmap_app::simulate::chain::simulate("simulate", &scn, &out, started, quiet);
             }
             let scn = Scenario::load(&file)?;
             preflight(&scn.preflight(), allow_unstable)?;
@@ -69,8 +68,8 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             match input_kind(&file) {
                 InputKind::Experiment => {
                     if is_urdf_scenario(&file) {
-                        let exp = chain::experiment::config::ChainExperiment::load(&file)?;
-                        print!("{}", chain::experiment::check_summary(&exp));
+                        let exp = experiment::chain::config::ChainExperiment::load(&file)?;
+                        print!("{}", experiment::chain::check_summary(&exp));
                         return Ok(verdict::EXIT_OK);
                     }
                     let exp = experiment::config::Experiment::load(&file)?;
@@ -101,7 +100,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             if is_urdf_scenario(&file) {
                 let scn = ChainScenario::load(&file)?;
                 preflight(&scn.preflight(), allow_unstable)?;
-                print!("{}", chain::check_summary(&scn));
+                print!("{}", impmap_app::simulate::chain::check_summary(&scn));
                 return Ok(verdict::EXIT_OK);
             }
             let scn = Scenario::load(&file)?;
@@ -123,10 +122,10 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
         }
         Command::Experiment { file, out } => {
             if let Some(f) = file.as_ref().filter(|f| is_urdf_scenario(f)) {
-                let exp = chain::experiment::config::ChainExperiment::load(f)?;
+                let exp = experiment::chain::config::ChainExperiment::load(f)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f, &exp.urdf])?;
-                print!("{}", chain::experiment::command(&exp, &out, started, quiet)?);
+                print!("{}", experiment::chain::command(&exp, &out, started, quiet)?);
                 return Ok(verdict::EXIT_OK);
             }
             let exp = match &file {
@@ -242,7 +241,7 @@ fn replay_mode(m: ReplayMethod) -> Mode {
 fn method_list(methods: &[ReplayMethod]) -> String {
     methods
         .iter()
-        .map(|&m| chain::experiment::run::mode_label(replay_mode(m)).to_lowercase())
+        .map(|&m| experiment::chain::run::mode_label(replay_mode(m)).to_lowercase())
         .collect::<Vec<_>>()
         .join(",")
 }
@@ -254,7 +253,7 @@ fn replay_urdf(
     started: Instant,
     quiet: bool,
 ) -> AppResult<u8> {
-    use chain::experiment::{config::ChainExperiment, replay};
+    use experiment::chain::{config::ChainExperiment, replay};
     let exp = ChainExperiment::load(file)?;
     let exp = match args.plant {
         ReplayPlant::Ideal => exp.with_ideal_plant(),
@@ -267,7 +266,7 @@ fn replay_urdf(
             return Err(error::AppError::Usage(format!(
                 "--method {}: `{}` is listed twice; give each mode once",
                 method_list(&args.method),
-                chain::experiment::run::mode_label(mode).to_lowercase()
+                experiment::chain::run::mode_label(mode).to_lowercase()
             )));
         }
         modes.push(mode);

@@ -9,7 +9,9 @@
 //! | [`summary`] | statistics and `summary.json` |
 //! | [`export`], [`figures`], [`report`] | `timeseries.csv`, the figures, `report.html` |
 //! | [`replay`] | `impmap replay`: a recorded force log through the controller |
+//! | [`chain`] | the same on a URDF arm (pose or position task) and the six-axis replay |
 
+pub mod chain;
 pub mod config;
 pub mod export;
 pub mod figures;

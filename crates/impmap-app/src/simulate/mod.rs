@@ -3,8 +3,9 @@
 //! `summary.json` ([`summary`], whose schema the other pipelines share), `timeseries.csv`
 //! ([`export`]), the paper's figure set ([`figures`]), the one-page report ([`report`]) and the
 //! terminal's summary table ([`table`]). URDF scenarios have their own pipeline in
-//! [`crate::chain`], which reuses these.
+//! [`chain`], which reuses these.
 
+pub mod chain;
 pub mod export;
 pub mod figures;
 pub mod report;

@@ -24,11 +24,11 @@
 use super::spec::{self, without_sweep_tables, GridAxis, SList, MAX_CELLS};
 use super::table::{num, opt, Row};
 use super::Job;
-use crate::chain::scenario::{ChainScenario, TaskGains, TaskKind, WrenchPulse};
 use crate::error::{AppError, AppResult};
 use crate::io::toml_util::Locator;
 use crate::record::FailureRecord;
 use crate::render::figure::Figure;
+use crate::simulate::chain::scenario::{ChainScenario, TaskGains, TaskKind, WrenchPulse};
 use impmap::control::ik::{DampedLeastSquares, InverseKinematics};
 use impmap::force::{ForceProfile, ForceSegment};
 use impmap::robot::{Chain, JointKind, Pose};
@@ -1191,7 +1191,7 @@ mod tests {
         assert_eq!((cells.len(), skipped), (2 * 2 * 2 * 2 * 2, 0));
         for cell in cells.iter().step_by(3) {
             let r = sweep.run_cell(cell).unwrap();
-            let one = crate::chain::run::run(&sweep.scenario_of(cell).unwrap()).unwrap();
+            let one = crate::simulate::chain::run::run(&sweep.scenario_of(cell).unwrap()).unwrap();
             assert_eq!(r.cic_peak_displacement, one.cic_peak_displacement);
             assert_eq!(Some(r.cic_peak_rotation), one.cic_peak_rotation);
             assert_eq!(r.models.len(), one.models.len());

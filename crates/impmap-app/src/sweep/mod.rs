@@ -347,7 +347,9 @@ pub fn is_chain_sweep(path: &Path) -> AppResult<bool> {
         path: path.to_path_buf(),
         source,
     })?;
-    Ok(crate::chain::scenario::ChainScenario::is_urdf_scenario(&text))
+    Ok(crate::simulate::chain::scenario::ChainScenario::is_urdf_scenario(
+        &text,
+    ))
 }
 
 /// What `impmap check` says about the sweep file at `path`, planar or URDF.
@@ -576,7 +578,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
             "shard {missing}/{count} is missing; give all {count} shards' folders"
         )));
     }
-    if crate::chain::scenario::ChainScenario::is_urdf_scenario(&text) {
+    if crate::simulate::chain::scenario::ChainScenario::is_urdf_scenario(&text) {
         // The URDF path is relative to the sweep file as it was run.
         let dir = Path::new(&label).parent().map(Path::to_path_buf);
         let mut job = chain::ChainSweep::parse_with(&text, &label, dir.as_deref(), true)?;

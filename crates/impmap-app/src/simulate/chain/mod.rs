@@ -9,7 +9,6 @@
 //! - `figures`: the figure set (three projections, log errors, joints, matrices);
 //! - this file: the command and its one-page report.
 
-pub mod experiment;
 pub mod figures;
 pub mod run;
 pub mod scenario;

@@ -12,8 +12,8 @@
 //! selection of `fx, fy, fz`).
 
 use super::config::ChainExperiment;
-use crate::chain::scenario::{TaskGains, TaskKind};
 use crate::error::{AppError, AppResult};
+use crate::simulate::chain::scenario::{TaskGains, TaskKind};
 use impmap::robot::{Chain, Pose, SerialChain};
 use impmap::{with_chain, CartesianGains, Vector};
 pub use impmap_sim::chain::ChainTask;

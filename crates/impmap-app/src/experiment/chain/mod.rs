@@ -15,8 +15,6 @@ pub mod replay;
 pub mod run;
 pub mod task;
 
-use crate::chain::scenario::TaskKind;
-use crate::chain::summary::{ChainRobotSummary, NullSpaceSummary};
 use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::io::provenance::{InputRecord, Provenance};
@@ -25,6 +23,8 @@ use crate::render::figure::Figure;
 use crate::render::html::{
     close_page, escape, figure_nav, open_page, provenance_line, read_svgs, sci, REPORT_FILE,
 };
+use crate::simulate::chain::scenario::TaskKind;
+use crate::simulate::chain::summary::{ChainRobotSummary, NullSpaceSummary};
 use crate::simulate::summary::{GainsSummary, TimingSummary};
 use config::ChainExperiment;
 use impmap::plant::PlantKind;
@@ -159,9 +159,9 @@ fn summary(
     started: Instant,
 ) -> ExperimentSummary {
     let g = match &exp.gains {
-        crate::chain::scenario::TaskGains::Pose(g) => GainsSummary::of(g.impedance()),
-        crate::chain::scenario::TaskGains::Position(g) => GainsSummary::of(g.impedance()),
-        crate::chain::scenario::TaskGains::Planar(g) => GainsSummary::of(g.impedance()),
+        crate::simulate::chain::scenario::TaskGains::Pose(g) => GainsSummary::of(g.impedance()),
+        crate::simulate::chain::scenario::TaskGains::Position(g) => GainsSummary::of(g.impedance()),
+        crate::simulate::chain::scenario::TaskGains::Planar(g) => GainsSummary::of(g.impedance()),
     };
     let rows = |v: &[f64]| -> Vec<Vec<f64>> {
         let n = (v.len() as f64).sqrt().round() as usize;
@@ -257,7 +257,7 @@ pub fn command(exp: &ChainExperiment, out: &Path, started: Instant, quiet: bool)
         )
     })?;
     write_atomic(&dir.join("experiment.toml"), exp.toml.as_bytes())?;
-    let figures = crate::chain::figures::write_figures(&outcome.chain, dir)?;
+    let figures = crate::simulate::chain::figures::write_figures(&outcome.chain, dir)?;
     let s = summary("experiment", exp, &outcome, started);
     let mut json = serde_json::to_vec_pretty(&s).map_err(|e| AppError::Usage(format!("summary: {e}")))?;
     json.push(b'\n');

@@ -12,10 +12,10 @@
 
 use super::config::ChainExperiment;
 use super::task::{on_task, ExperimentTask, TaskRun};
-use crate::chain::run::{ChainModelOutcome, ChainOutcome};
-use crate::chain::scenario::TaskKind;
 use crate::error::{AppError, AppResult};
 use crate::record::{FailureRecord, RunRecord};
+use crate::simulate::chain::run::{ChainModelOutcome, ChainOutcome};
+use crate::simulate::chain::scenario::TaskKind;
 use crate::simulate::export::{record_capacity, TimeseriesStream};
 use impmap::control::{ControllerConfig, Limits, Mode};
 use impmap::mapping::{map_to_joint, Method};
@@ -391,7 +391,7 @@ where
     for (rec, s) in record.models.iter_mut().zip(&stats) {
         rec.failure.clone_from(&s.failure);
     }
-    let arm = crate::chain::run::arm_points(c, &q0);
+    let arm = crate::simulate::chain::run::arm_points(c, &q0);
     let pose = P::KIND == TaskKind::Pose;
     let models = stats
         .iter()

@@ -14,16 +14,16 @@
 // `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::super::scenario::{
-    build_arm, ArmTables, NullSpaceSpec, RawEquilibrium, RawGains, RawNullSpace, RawRobot, RawTask,
-    TaskGains, TaskKind,
-};
 use crate::error::AppResult;
 use crate::experiment::config::{controller_cycle, hand_params, plant_timing, HandKeys, PlantKeys};
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{
     core_reason, file_name, finite, non_negative, numbers, positive, CoreTable, Locator, MAX_OUTPUT_ROWS,
     MAX_STEPS,
+};
+use crate::simulate::chain::scenario::{
+    build_arm, ArmTables, NullSpaceSpec, RawEquilibrium, RawGains, RawNullSpace, RawRobot, RawTask,
+    TaskGains, TaskKind,
 };
 use impmap::control::wrench::{SensorMount, Tool};
 use impmap::control::{SensorConfig, DEFAULT_SINGULARITY_WARNING};
@@ -155,7 +155,7 @@ impl ChainExperiment {
     /// Whether experiment text `src` is a URDF experiment (`[robot]` has `urdf`).
     #[must_use]
     pub fn is_urdf_experiment(src: &str) -> bool {
-        super::super::scenario::ChainScenario::is_urdf_scenario(src)
+        crate::simulate::chain::scenario::ChainScenario::is_urdf_scenario(src)
     }
 
     /// Reads and validates the experiment file at `path`; the URDF path is resolved against
