@@ -227,6 +227,9 @@ where
     /// # Errors
     /// The [`Failure`] that stopped the loop: the plant or the twin stopped in this cycle, or
     /// in an earlier one (the loop then no longer moves).
+    // A failure ends the loop and is returned once; boxing it would put an allocation on
+    // the loop's only error path for no gain.
+    #[allow(clippy::result_large_err)]
     pub fn step(&mut self) -> std::result::Result<PlanarSample, Failure> {
         if let Some(f) = &self.failure {
             return Err(f.clone());
