@@ -6,7 +6,9 @@
 //! - [`state`]: the page's state (kept in its URL) and its validation;
 //! - [`run`]: one run: sampled series and the summary with the keys of `summary.json`;
 //! - [`geometry`]: the arm's points and the pose for a dragged tip, for drawing;
-//! - [`toml`]: the state as a scenario file `impmap simulate` reproduces exactly.
+//! - [`toml`]: the state as a scenario file `impmap simulate` reproduces exactly;
+//! - [`closed_loop`]: the closed loop of `impmap experiment` (hand, sensor, controller, arm,
+//!   CIC twin) built from the state and stepped a few cycles per call ([`LoopEngine`]).
 //!
 //! On one platform the engine and `impmap simulate` on the exported file agree bit for bit
 //! (`crates/impmap-app/tests/explorer_export.rs`). In a browser, `sin` and `cos` come from
@@ -17,6 +19,7 @@
 //! No entry point panics on user input: every problem comes back as `{"ok": false, "field",
 //! "message"}` for the page to show.
 
+pub mod closed_loop;
 pub mod geometry;
 pub mod run;
 pub mod state;
@@ -217,5 +220,60 @@ pub fn equilibrium_for_tip(state_json: &str, x: f64, y: f64) -> String {
     match State::from_json(state_json).and_then(|s| geometry::equilibrium_for_tip(&s, [x, y])) {
         Ok(q) => serde_json::to_string(&serde_json::json!({"ok": true, "joints_deg": q})).unwrap_or_default(),
         Err(e) => error_json(&e),
+    }
+}
+
+/// The closed loop of the explorer's state (see [`closed_loop`]), stepped by the page a few
+/// control cycles per call.
+#[wasm_bindgen]
+#[derive(Default)]
+pub struct LoopEngine {
+    inner: closed_loop::ClosedLoop,
+}
+
+#[wasm_bindgen]
+impl LoopEngine {
+    /// An engine with no loop yet.
+    #[wasm_bindgen(constructor)]
+    #[must_use]
+    pub fn new() -> LoopEngine {
+        LoopEngine::default()
+    }
+
+    /// Builds the loop of the state `state_json` with the options `options_json` (JSON of
+    /// [`closed_loop::LoopOptions`], `""` or `{}` for the embedded experiment's) at rest at
+    /// θ₀. Answers `{"ok": true, "columns", "initial"}` (`initial`: sample 0, one value per
+    /// column of [`closed_loop::COLUMNS`]), or `{"ok": false, "field", "message"}`, in which
+    /// case the previous loop is kept.
+    pub fn start(&mut self, state_json: &str, options_json: &str) -> String {
+        match self.inner.start(state_json, options_json) {
+            Ok(initial) => serde_json::to_string(&serde_json::json!({
+                "ok": true,
+                "columns": closed_loop::COLUMNS,
+                "initial": initial,
+            }))
+            .unwrap_or_default(),
+            Err(e) => error_json(&e),
+        }
+    }
+
+    /// Up to `cycles` further control cycles (at most [`closed_loop::MAX_CYCLES_PER_CALL`]):
+    /// their samples row after row, each row the columns of [`closed_loop::COLUMNS`] (base
+    /// frame, SI units). Fewer rows once the loop has stopped ([`LoopEngine::failure`]); empty
+    /// before [`LoopEngine::start`].
+    pub fn step(&mut self, cycles: usize) -> Vec<f64> {
+        self.inner.step(cycles)
+    }
+
+    /// Why the loop stopped, or `""` while it runs.
+    #[must_use]
+    pub fn failure(&self) -> String {
+        self.inner.failure().unwrap_or_default()
+    }
+
+    /// Control cycles done since the last successful [`LoopEngine::start`].
+    #[must_use]
+    pub fn cycles(&self) -> usize {
+        self.inner.cycles()
     }
 }
