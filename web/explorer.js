@@ -1014,6 +1014,124 @@ function addViewToggle() {
   sel.addEventListener('change', () => { page.zoom = sel.value; page.view = null; renderFigures(); });
 }
 
+// ---------------------------------------------------------------------------------------------
+// The closed loop (crates/impmap-wasm/src/closed_loop.rs): built from the page's state and
+// stepped a chunk of control cycles per animation frame on this thread.
+
+const LOOP_SECONDS = 5; // through the hand's reach (from 1 s to 4 s) and into its hold
+const LOOP_CHUNK = 250; // control cycles per frame
+
+/// Runs the closed loop of the current state for each method in turn, filling the table and
+/// the plot as it goes; the results stay in `page.loop`.
+async function runClosedLoop() {
+  const button = $('loop-run');
+  const status = $('loop-status');
+  const state = JSON.stringify(page.state);
+  const results = [];
+  page.loop = { running: true, results };
+  button.disabled = true;
+  document.body.dataset.loop = 'running';
+  try {
+    for (const m of MODELS) {
+      const engine = new core.LoopEngine();
+      const reply = JSON.parse(engine.start(state, JSON.stringify({ method: m.key })));
+      if (!reply.ok) {
+        engine.free();
+        showMessage(`The closed loop cannot be built — ${reply.field}: ${reply.message}`);
+        status.textContent = '';
+        return;
+      }
+      const width = reply.columns.length;
+      const col = Object.fromEntries(reply.columns.map((c, i) => [c, i]));
+      const r = { model: m, cycles: 0, maxError: 0, t: [0], cmdY: [reply.initial[col.cmd_y]], twinY: [reply.initial[col.twin_y]], last: reply.initial, failure: '' };
+      results.push(r);
+      const cycles = Math.round(LOOP_SECONDS / 1e-3);
+      while (r.cycles < cycles) {
+        const rows = engine.step(Math.min(LOOP_CHUNK, cycles - r.cycles));
+        const n = rows.length / width;
+        for (let k = 0; k < n; k += 1) {
+          const o = k * width;
+          const e = Math.hypot(rows[o + col.cmd_x] - rows[o + col.twin_x], rows[o + col.cmd_y] - rows[o + col.twin_y]);
+          if (!(e <= r.maxError)) r.maxError = e;
+          r.t.push(rows[o + col.t]);
+          r.cmdY.push(rows[o + col.cmd_y]);
+          r.twinY.push(rows[o + col.twin_y]);
+        }
+        if (n > 0) r.last = rows.slice((n - 1) * width, n * width);
+        r.cycles = engine.cycles();
+        r.failure = engine.failure();
+        status.textContent = `${m.label}: ${(r.cycles * 1e-3).toFixed(2)} s`;
+        renderLoop(results, col);
+        if (r.failure || n === 0) break;
+        await new Promise((resolve) => requestAnimationFrame(resolve));
+      }
+      engine.free();
+    }
+    status.textContent = `done: ${LOOP_SECONDS} s of each method`;
+  } finally {
+    page.loop.running = false;
+    button.disabled = false;
+    document.body.dataset.loop = 'done';
+  }
+}
+
+function renderLoop(results, col) {
+  const body = document.querySelector('#loop-table tbody');
+  body.replaceChildren(...results.map((r) => {
+    const tr = document.createElement('tr');
+    tr.dataset.model = r.model.key;
+    const tip = (x, y) => `(${fixed4(x)}, ${fixed4(y)})`;
+    const cells = [r.model.label, String(r.cycles), sci(r.maxError),
+      tip(r.last[col.cmd_x], r.last[col.cmd_y]), tip(r.last[col.twin_x], r.last[col.twin_y]), r.failure || '—'];
+    cells.forEach((text, i) => {
+      const td = document.createElement(i === 0 ? 'th' : 'td');
+      if (i === 0) { td.scope = 'row'; td.className = `m-${r.model.key}`; }
+      if (i === 2) td.className = 'loop-error';
+      td.textContent = text;
+      tr.append(td);
+    });
+    return tr;
+  }));
+  drawLoop(results);
+}
+
+/// y(t) of the commanded tip (each method's colour) and of its CIC twin (black, thin).
+function drawLoop(results) {
+  const canvas = $('loop-plot');
+  const ctx = canvas.getContext('2d');
+  const w = canvas.width;
+  const h = canvas.height;
+  ctx.clearRect(0, 0, w, h);
+  const pad = { l: 60, r: 10, t: 10, b: 26 };
+  let lo = Infinity;
+  let hi = -Infinity;
+  for (const r of results) for (const v of [...r.cmdY, ...r.twinY]) { if (v < lo) lo = v; if (v > hi) hi = v; }
+  if (!(hi > lo)) { hi = lo + 1e-3; lo -= 1e-3; }
+  const X = (t) => pad.l + (t / LOOP_SECONDS) * (w - pad.l - pad.r);
+  const Y = (v) => pad.t + (1 - (v - lo) / (hi - lo)) * (h - pad.t - pad.b);
+  ctx.strokeStyle = '#888';
+  ctx.lineWidth = 1;
+  ctx.strokeRect(pad.l, pad.t, w - pad.l - pad.r, h - pad.t - pad.b);
+  ctx.fillStyle = '#555';
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillText(`${hi.toFixed(4)} m`, 2, pad.t + 10);
+  ctx.fillText(`${lo.toFixed(4)} m`, 2, h - pad.b);
+  ctx.fillText('y(t): command (colour) and CIC twin (black)', pad.l + 6, h - 8);
+  const line = (t, ys, style, width, dash) => {
+    ctx.beginPath();
+    ctx.strokeStyle = style;
+    ctx.lineWidth = width;
+    ctx.setLineDash(dash);
+    ys.forEach((v, i) => (i === 0 ? ctx.moveTo(X(t[i]), Y(v)) : ctx.lineTo(X(t[i]), Y(v))));
+    ctx.stroke();
+    ctx.setLineDash([]);
+  };
+  for (const r of results) {
+    line(r.t, r.twinY, CIC.color, 1, []);
+    line(r.t, r.cmdY, r.model.color, 2, r.model.dash);
+  }
+}
+
 async function main() {
   try {
     await init();
@@ -1024,6 +1142,7 @@ async function main() {
   }
   setupControls();
   setupWorkspaceDrag();
+  $('loop-run').addEventListener('click', () => { if (!page.loop?.running) runClosedLoop(); });
   addViewToggle();
   const fromUrl = stateFromUrl();
   let s = fromUrl.state;

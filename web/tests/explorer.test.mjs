@@ -346,3 +346,39 @@ test('D_x from a damping ratio: designed by the core, shown, and written into th
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+test('the closed loop: the button steps it in the core; LDMM\'s command stays on its CIC twin, SMM\'s does not', async () => {
+  const { page, context, errors } = await open();
+  await page.click('#loop-run');
+  await page.waitForFunction(() => document.body.dataset.loop === 'done', null, { timeout: 60_000 });
+  const rows = await page.$$eval('#loop-table tbody tr', (trs) => trs.map((tr) => ({
+    model: tr.dataset.model,
+    cycles: Number(tr.children[1].textContent),
+    error: Number(tr.querySelector('.loop-error').textContent),
+    failure: tr.children[5].textContent,
+  })));
+  assert.deepEqual(rows.map((r) => r.model), ['smm', 'cct', 'ldmm']);
+  const by = Object.fromEntries(rows.map((r) => [r.model, r]));
+  for (const r of rows) {
+    assert.equal(r.cycles, 5000, r.model);
+    assert.equal(r.failure, '—', r.model);
+  }
+  assert.ok(by.ldmm.error < 1e-6, `LDMM: ${by.ldmm.error}`);
+  assert.ok(by.smm.error > 1e-6, `SMM: ${by.smm.error}`);
+  // The same numbers as the core run directly in the page.
+  const direct = await page.evaluate(async () => {
+    const core = await import('./pkg/impmap_wasm.js');
+    const engine = new core.LoopEngine();
+    const reply = JSON.parse(engine.start(JSON.stringify(window.explorer.state), '{"method":"smm"}'));
+    const w = reply.columns.length;
+    const rows = engine.step(5000);
+    let max = 0;
+    for (let o = 0; o < rows.length; o += w) max = Math.max(max, Math.hypot(rows[o + 3] - rows[o + 5], rows[o + 4] - rows[o + 6]));
+    engine.free();
+    return max;
+  });
+  assert.equal(sci(direct), sci(by.smm.error));
+  await page.screenshot({ path: path.join(OUT, 'closed-loop.png'), fullPage: true });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
