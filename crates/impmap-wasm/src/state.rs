@@ -19,10 +19,10 @@ use std::fmt;
 /// Most integration steps the explorer runs (the canonical scenario takes 200,000).
 pub const MAX_STEPS: f64 = 1e6;
 
-/// Longest run the explorer accepts [s] (the canonical scenario lasts 20 s).
+/// Longest run the explorer accepts \[s\] (the canonical scenario lasts 20 s).
 pub const MAX_END_TIME: f64 = 120.0;
 
-/// Output interval the scenario reader uses when a file gives none [s] (rounded to a whole
+/// Output interval the scenario reader uses when a file gives none \[s\] (rounded to a whole
 /// number of steps), as in `impmap simulate`.
 pub const DEFAULT_OUTPUT_INTERVAL: f64 = 0.01;
 
