@@ -77,8 +77,8 @@
 //! [`ControllerModel`] and [`ControllerState`] forms) then allocate nothing, take no lock,
 //! do no I/O and never panic on data; everything lives on the stack or inside the model and
 //! the state. One update of the 2-DOF arm costs a few hundred nanoseconds; one of the 7-joint
-//! Panda's pose task with null space and six-axis sensing several microseconds (BENCHMARKS.md
-//! §12).
+//! Panda's pose task with null space and six-axis sensing about 3 µs on an idle machine
+//! (BENCHMARKS.md §12).
 //!
 //! ```
 //! use impmap::control::{Controller, ControllerConfig, Input, Mode, Output, SensorConfig};
