@@ -79,7 +79,8 @@ pub struct ExperimentModelSummary {
 impl ExperimentModelSummary {
     /// The entry of one run's statistics; `rotation` says whether the task has an orientation
     /// (a pose task), else the rotation fields are left out.
-    fn of(s: &LaneStats, rotation: bool) -> Self {
+    fn of(lane: &LaneStats, rotation: bool) -> Self {
+        let (s, e) = (&lane.stats, &lane.stats.events);
         Self {
             max_error_norm: s.max_error_norm,
             max_rotation_error: rotation.then_some(s.max_rotation_error),
@@ -91,12 +92,12 @@ impl ExperimentModelSummary {
             max_off_axis_drift: s.max_off_axis,
             min_singularity_measure: s.min_singularity_measure,
             peak_force: s.peak_force,
-            held_cycles: s.held_cycles,
-            first_hold: s.first_hold.clone(),
-            limited_cycles: s.limited_cycles,
-            torque_saturated_periods: s.torque_saturated_periods,
-            velocity_limit_periods: s.velocity_limit_periods,
-            failure: s.failure.clone(),
+            held_cycles: e.held_cycles,
+            first_hold: e.first_hold.map(|(t, status)| (t, status.to_string())),
+            limited_cycles: e.limited_cycles,
+            torque_saturated_periods: e.torque_saturated_periods,
+            velocity_limit_periods: e.velocity_limit_periods,
+            failure: lane.failure.clone(),
         }
     }
 }

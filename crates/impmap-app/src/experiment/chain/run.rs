@@ -23,45 +23,17 @@ use impmap::plant::{ChainPlantConfig, PlantKind};
 use impmap::robot::{Chain, KinematicState, SerialChain};
 use impmap::{CartesianGains, Vector};
 pub use impmap_sim::chain::ChainSource as Source;
-use impmap_sim::chain::{ChainLoop, ChainLoopConfig, ChainPlantKind};
+use impmap_sim::chain::{ChainLoop, ChainLoopConfig, ChainPlantKind, ChainStats};
 use impmap_sim::Failure;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-/// Statistics of one run, folded every control cycle. The rotation fields stay 0 for a
-/// position task (its summary leaves them out).
-#[derive(Debug, Clone, Default)]
+/// Statistics of one run: the loop's own, folded every control cycle (the rotation fields
+/// stay 0 for a position task, whose summary leaves them out), and its failure.
+#[derive(Debug, Clone)]
 pub struct LaneStats {
-    /// `max |p_cmd − p_twin|` [m].
-    pub max_error_norm: f64,
-    /// `max |log(R_cmd R_twinᵀ)|` [rad].
-    pub max_rotation_error: f64,
-    /// The same at the last cycle.
-    pub final_error_norm: f64,
-    /// [rad].
-    pub final_rotation_error: f64,
-    /// `max |p_arm − p_cmd|` [m]: how far the arm lags its command.
-    pub max_tracking_error: f64,
-    /// `max |log(R_arm R_cmdᵀ)|` [rad].
-    pub max_tracking_rotation: f64,
-    /// Largest displacement of the command along the push direction [m].
-    pub max_along: f64,
-    /// Largest displacement of the command across the push direction [m].
-    pub max_off_axis: f64,
-    /// Smallest singularity measure of the command.
-    pub min_singularity_measure: f64,
-    /// Largest processed force `|f|` [N].
-    pub peak_force: f64,
-    /// Held control cycles.
-    pub held_cycles: u64,
-    /// Cycles whose command was velocity- or acceleration-limited.
-    pub limited_cycles: u64,
-    /// Control periods whose torque was clamped at an effort limit.
-    pub torque_saturated_periods: u64,
-    /// Control periods that ended with a joint faster than its velocity limit.
-    pub velocity_limit_periods: u64,
-    /// End time [s] and flags of the first held cycle.
-    pub first_hold: Option<(f64, String)>,
+    /// Errors, tracking, drift, singularity, force and the counted events of the run.
+    pub stats: ChainStats,
     /// `Some` when the run stopped early.
     pub failure: Option<FailureRecord>,
 }
@@ -121,24 +93,8 @@ impl LaneStats {
         P: ExperimentTask<M>,
         Chain<N>: SerialChain<N, M, Pose = P>,
     {
-        let s = lane.stats();
-        let e = &s.events;
         Self {
-            max_error_norm: s.max_error_norm,
-            max_rotation_error: s.max_rotation_error,
-            final_error_norm: s.final_error_norm,
-            final_rotation_error: s.final_rotation_error,
-            max_tracking_error: s.max_tracking_error,
-            max_tracking_rotation: s.max_tracking_rotation,
-            max_along: s.max_along,
-            max_off_axis: s.max_off_axis,
-            min_singularity_measure: s.min_singularity_measure,
-            peak_force: s.peak_force,
-            held_cycles: e.held_cycles,
-            limited_cycles: e.limited_cycles,
-            torque_saturated_periods: e.torque_saturated_periods,
-            velocity_limit_periods: e.velocity_limit_periods,
-            first_hold: e.first_hold.map(|(t, status)| (t, status.to_string())),
+            stats: *lane.stats(),
             failure: lane.failure().map(failure_record),
         }
     }
@@ -398,13 +354,13 @@ where
         .zip(methods)
         .map(|(l, &method)| ChainModelOutcome {
             method,
-            max_position_error: l.max_error_norm,
+            max_position_error: l.stats.max_error_norm,
             max_error_abs: Vec::new(),
-            max_rotation_error: pose.then_some(l.max_rotation_error),
+            max_rotation_error: pose.then_some(l.stats.max_rotation_error),
             windows: Vec::new(),
-            final_position_error: l.final_error_norm,
-            final_rotation_error: pose.then_some(l.final_rotation_error),
-            min_singularity_measure: l.min_singularity_measure,
+            final_position_error: l.stats.final_error_norm,
+            final_rotation_error: pose.then_some(l.stats.final_rotation_error),
+            min_singularity_measure: l.stats.min_singularity_measure,
             failure: l.failure.clone(),
         })
         .collect();
