@@ -62,3 +62,13 @@ pub type Matrix<const R: usize, const C: usize> = nalgebra::SMatrix<f64, R, C>;
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 struct ReadmeExamples;
+
+/// The Rust examples of `docs/urdf.md` (a URDF chain's kinematics), run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/urdf.md")]
+struct UrdfDocExamples;
+
+/// The Rust examples of `docs/controller.md` (the controller in a 1 kHz loop), run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/controller.md")]
+struct ControllerDocExamples;
