@@ -10,7 +10,10 @@ BENCHMARKS.md ("Python package").
    200,000 steps) against the plain numpy loop of numpy_loop.py, which is run on the first
    `--numpy-seconds` of the scenario and extrapolated linearly to the 200,000 steps (its cost
    per step does not depend on the state); its error maxima are checked against impmap's
-   for the same shortened run.
+   for the same shortened run;
+4. two simulate() calls on two Python threads against the same two one after the other
+   (simulate() releases the GIL; on two idle cores the ratio is about 0.55, with the GIL held
+   it would be about 1), measured alternately.
 """
 
 import argparse
@@ -91,3 +94,32 @@ for m, e in err.items():
     tol = 1e-12 + 1e-6 * ref  # round-off of X (~1e-16 m) over different operation orders
     status = "agrees" if abs(e - ref) <= tol else "DIFFERS"
     print(f"   check {m}: numpy max error {e:.6e} m, impmap {ref:.6e} m: {status}")
+
+print("\n4. two simulate() calls on two threads against one after the other:")
+import threading  # noqa: E402
+import time  # noqa: E402
+
+
+def _sequential():
+    t0 = time.perf_counter()
+    impmap.simulate()
+    impmap.simulate()
+    return time.perf_counter() - t0
+
+
+def _parallel():
+    threads = [threading.Thread(target=impmap.simulate) for _ in range(2)]
+    t0 = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    return time.perf_counter() - t0
+
+
+ratios = []
+for _ in range(args.repeat):
+    s1, p1, p2, s2 = _sequential(), _parallel(), _parallel(), _sequential()
+    ratios.append((p1 + p2) / (s1 + s2))
+print(f"   parallel / sequential: median {statistics.median(ratios):.3f} over {len(ratios)} alternated pairs "
+      f"(load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores)")

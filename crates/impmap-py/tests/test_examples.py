@@ -1,11 +1,10 @@
-"""The other examples run when their optional dependencies are installed."""
+"""The Python examples run, with and without their optional dependencies."""
 
 import importlib.util
 import os
 import subprocess
 import sys
 
-import pytest
 
 
 def run(root, name, *args, env=None):
@@ -16,8 +15,6 @@ def run(root, name, *args, env=None):
 
 
 def test_figure6_example(root, tmp_path):
-    if importlib.util.find_spec("matplotlib") is None:
-        pytest.skip("matplotlib is not installed")
     out = tmp_path / "fig6.png"
     env = dict(os.environ, MPLBACKEND="Agg")
     p = run(root, "figure6_paths.py", "--out", str(out), env=env)
@@ -26,10 +23,17 @@ def test_figure6_example(root, tmp_path):
 
 
 def test_figure6_example_without_matplotlib_explains(root, tmp_path):
-    if importlib.util.find_spec("matplotlib") is not None:
-        pytest.skip("matplotlib is installed")
-    p = run(root, "figure6_paths.py", "--out", str(tmp_path / "f.png"))
-    assert p.returncode == 0 and "matplotlib" in p.stdout
+    # matplotlib is installed for the suite; the example is run with its import blocked.
+    script = root / "examples" / "python" / "figure6_paths.py"
+    code = (
+        "import runpy, sys; sys.modules['matplotlib'] = None; "
+        f"sys.argv = [{str(script)!r}, '--out', {str(tmp_path / 'f.png')!r}]; "
+        f"runpy.run_path({str(script)!r}, run_name='__main__')"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert p.returncode == 0, p.stderr
+    assert "matplotlib" in p.stdout
+    assert not (tmp_path / "f.png").exists()
 
 
 def test_ur5_example(root):
@@ -41,9 +45,9 @@ def test_ur5_example(root):
         assert "max |J_impmap - J_pinocchio|" in p.stdout
 
 
-def test_readme_python_example_runs(root):
-    text = (root / "README.md").read_text()
-    block = text.split("\n## Python\n", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+def test_docs_python_example_runs(root):
+    text = (root / "docs" / "python.md").read_text()
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
     p = subprocess.run([sys.executable, "-c", block], cwd=root, capture_output=True, text=True, check=False)
     assert p.returncode == 0, p.stderr
     assert float(p.stdout.strip()) < 1e-12  # LDMM's error against CIC

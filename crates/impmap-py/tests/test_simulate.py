@@ -202,7 +202,8 @@ def test_canonical_scenario_text(root):
 
 
 def test_dataframe(py_run):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
+
     df = py_run.to_dataframe()
     assert isinstance(df, pd.DataFrame)
     assert len(df) == len(py_run.t)
