@@ -115,8 +115,8 @@ pub enum Error {
     /// `Jᵀ K_x`; SMM and CCT a joint stiffness `K_θ`).
     #[error("method {method} expects a {expected} stiffness")]
     StiffnessKind {
-        /// The method asked for.
-        method: crate::mapping::Method,
+        /// The method asked for, by its label (`"SMM"`, `"CCT"`, `"LDMM"`: `Method::label`).
+        method: &'static str,
         /// What that method expects.
         expected: &'static str,
     },

@@ -43,6 +43,7 @@ pub mod force;
 pub mod gains;
 pub mod integrate;
 pub mod law;
+mod linalg;
 pub mod mapping;
 pub mod plant;
 pub mod robot;
@@ -52,11 +53,7 @@ mod small;
 
 pub use error::{Error, FieldPath, GainProblem, Result};
 pub use gains::{CartesianGains, CartesianImpedance};
-
-/// Column vector of `D` `f64`s on the stack.
-pub type Vector<const D: usize> = nalgebra::SVector<f64, D>;
-/// `R×C` matrix of `f64`s on the stack.
-pub type Matrix<const R: usize, const C: usize> = nalgebra::SMatrix<f64, R, C>;
+pub use linalg::{Matrix, Vector};
 
 /// The README's Rust examples, compiled and run as doc tests.
 #[cfg(doctest)]

@@ -139,13 +139,13 @@ pub fn map_to_cartesian<const D: usize, P>(
         ),
         (Method::Ldmm, _) => {
             return Err(Error::StiffnessKind {
-                method,
+                method: method.label(),
                 expected: "quasi (Jᵀ K_x)",
             })
         }
         (_, _) => {
             return Err(Error::StiffnessKind {
-                method,
+                method: method.label(),
                 expected: "joint (K_θ)",
             })
         }
@@ -186,7 +186,7 @@ pub fn smm_parallel_to_cartesian<const D: usize>(
 ) -> Result<CartesianImpedance<D>> {
     let JointStiffness::Joint(k) = &joint.stiffness else {
         return Err(Error::StiffnessKind {
-            method: Method::Smm,
+            method: Method::Smm.label(),
             expected: "joint (K_θ)",
         });
     };

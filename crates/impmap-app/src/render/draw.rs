@@ -834,7 +834,11 @@ mod tests {
     fn ranges_and_ticks_are_sensible() {
         let line = |pts: Vec<(f64, f64)>| Line {
             label: None,
-            stroke: crate::render::figure::CIC_STROKE,
+            stroke: Stroke {
+                color: BLACK,
+                width: 1,
+                dashed: false,
+            },
             points: pts,
         };
         assert_eq!(y_range(&[line(vec![(0.0, 0.0), (1.0, 10.0)])]), (-0.5, 10.5));

@@ -245,8 +245,14 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<Scenario
 
     let (robot_kind, robot) = build_robot(loc, &raw.robot)?;
     let gains = gains(loc, &raw.gains)?;
-    let (solver, step, end_time, output_interval, methods, threshold) =
-        build_simulation(loc, &raw.simulation)?;
+    let SimulationParts {
+        solver,
+        step,
+        end_time,
+        output_interval,
+        methods,
+        singularity_threshold: threshold,
+    } = build_simulation(loc, &raw.simulation)?;
     let equilibrium = equilibrium(loc, &raw.equilibrium, &robot, threshold)?;
     let force = build_force(loc, &raw.force, base_dir, end_time)?;
 
@@ -415,8 +421,22 @@ pub(crate) fn tidy(v: f64) -> f64 {
     format!("{v:.11e}").parse().unwrap_or(v)
 }
 
-/// `(solver, step, end time, output interval, methods, singularity threshold)`.
-pub(crate) type SimulationParts = (Solver, f64, f64, f64, Vec<Method>, f64);
+/// The checked `[simulation]` table, shared by the planar and URDF scenarios.
+#[derive(Debug, Clone)]
+pub(crate) struct SimulationParts {
+    /// The fixed-step solver (default ode3).
+    pub solver: Solver,
+    /// The step `h` \[s\], `0 < h ≤ end_time`.
+    pub step: f64,
+    /// The run's end time \[s\], `> 0`.
+    pub end_time: f64,
+    /// The interval between `timeseries.csv` rows \[s\], a whole multiple of `step`.
+    pub output_interval: f64,
+    /// The joint methods run beside CIC, in the file's order.
+    pub methods: Vec<Method>,
+    /// The singularity measure below which a model stops.
+    pub singularity_threshold: f64,
+}
 
 /// The checked `[simulation]` table.
 pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<SimulationParts> {
@@ -545,7 +565,14 @@ pub(crate) fn build_simulation(loc: &Locator, s: &RawSimulation) -> AppResult<Si
         }
     };
     let steps = (end_time / step).round() * step;
-    Ok((solver, step, steps, output_interval, methods, threshold))
+    Ok(SimulationParts {
+        solver,
+        step,
+        end_time: steps,
+        output_interval,
+        methods,
+        singularity_threshold: threshold,
+    })
 }
 
 /// Reads a force log: a header naming at least the columns `t`, `Fx` and `Fy` (in any order,

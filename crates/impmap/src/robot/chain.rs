@@ -34,7 +34,7 @@
 //! `K_g[(i, k)] = zᵢ · (J_{k,v} × f)` for `k ≥ i` with `i` revolute, else 0. Everything is
 //! `O(N²)` dot products after one forward pass; no finite differences.
 
-use super::dynamics::BodyInertia;
+use super::inertia::BodyInertia;
 use super::pose::Pose;
 use super::{so3, KinematicState, SerialChain};
 use crate::{Error, Matrix, Result, Vector};

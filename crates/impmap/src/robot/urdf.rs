@@ -13,7 +13,7 @@
 //! limits.
 
 use super::chain::{joint_motion, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
-use super::dynamics::BodyInertia;
+use super::inertia::BodyInertia;
 use super::pose::Pose;
 use super::so3;
 use crate::{Matrix, Vector};

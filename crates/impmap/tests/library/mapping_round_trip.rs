@@ -179,17 +179,11 @@ fn inverse_mappings_report_their_errors() {
     let ldmm = map_to_joint(Method::Ldmm, &kin, &cart);
     assert!(matches!(
         map_to_cartesian(Method::Ldmm, &kin, &smm),
-        Err(Error::StiffnessKind {
-            method: Method::Ldmm,
-            ..
-        })
+        Err(Error::StiffnessKind { method: "LDMM", .. })
     ));
     assert!(matches!(
         map_to_cartesian(Method::Smm, &kin, &ldmm),
-        Err(Error::StiffnessKind {
-            method: Method::Smm,
-            ..
-        })
+        Err(Error::StiffnessKind { method: "SMM", .. })
     ));
     assert!(matches!(
         smm_parallel_to_cartesian(&kin.j, &ldmm),

@@ -11,7 +11,7 @@
 use crate::error::{AppError, AppResult};
 use crate::io::provenance::LogRecord;
 use crate::io::toml_util::{core_message, core_reason, file_name, finite, numbers, CoreTable, Locator};
-use crate::simulate::scenario::{build_simulation, pulse_shape, RawSimulation};
+use crate::simulate::scenario::{build_simulation, pulse_shape, RawSimulation, SimulationParts};
 use impmap::control::damping_from_ratio;
 use impmap::force::{ForceProfile, ForceSegment, PulseShape};
 use impmap::integrate::Solver;
@@ -364,8 +364,14 @@ struct RawSegment {
 
 fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainScenario> {
     let name = file_name(loc, &raw.name, "ur5-pose")?;
-    let (solver, step, end_time, output_interval, methods, threshold) =
-        build_simulation(loc, &raw.simulation)?;
+    let SimulationParts {
+        solver,
+        step,
+        end_time,
+        output_interval,
+        methods,
+        singularity_threshold: threshold,
+    } = build_simulation(loc, &raw.simulation)?;
     let ArmParts {
         urdf,
         urdf_record,
