@@ -72,7 +72,7 @@ test('the summary of the canonical scenario equals the command line\'s summary.j
   const paper = JSON.parse(fs.readFileSync(path.join(paperOut, 'summary.json'), 'utf8'));
   // Every number agrees to its last printed digit, and to within 1e-12 relative in full: the
   // browser's sin and cos (Rust's libm, compiled in) may differ from the native C library's in
-  // the last bit, which moves a few results by an ulp or two (see BENCHMARKS.md, section 9).
+  // the last bit, which moves a few results by an ulp or two (see BENCHMARKS.md, section 10).
   let worst = 0;
   const close = (a, b, where) => {
     if (typeof a === 'number' && typeof b === 'number') {
