@@ -10,7 +10,8 @@
 //!   written last, so a folder whose manifest is missing, or does not match its files, is
 //!   incomplete. A run removes the earlier outputs that the previous manifest lists, that it
 //!   does not produce again and that are unchanged since; it never touches a file no manifest
-//!   lists.
+//!   lists, nor one a manifest names by anything but a plain file name of a regular file in
+//!   the folder (a path such as `../x` or `/x`, a symlink).
 //! - One writer at a time: [`Staged::new`] takes an advisory lock on the output folder
 //!   ([`LOCK_PREFIX`]); a second run on the same folder fails at once, saying so.
 //! - No debris: staging folders carry their process id; SIGINT and SIGTERM remove the
@@ -162,21 +163,71 @@ pub struct Manifest {
     pub files: Vec<ManifestEntry>,
 }
 
+/// Most bytes of a `manifest.json` that is read back: a manifest lists a few hundred files at
+/// most (about 150 bytes each), so a larger one is not impmap's and is ignored.
+pub const MAX_MANIFEST_BYTES: u64 = 4 << 20;
+
+/// Whether `name`, read from a manifest, may name one of a command's outputs: a plain file
+/// name (one normal path component: no separator, not `.` or `..`, not absolute, no NUL) that
+/// is not impmap's own bookkeeping (the manifest, the lock, staging folders and temporary
+/// files all start with `.impmap-` or are [`MANIFEST_FILE`]).
+#[must_use]
+pub fn is_plain_output_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(
+        (parts.next(), parts.next()),
+        (Some(std::path::Component::Normal(n)), None) if n == std::ffi::OsStr::new(name)
+    ) && !name.contains(['/', '\\', '\0'])
+        && !name.starts_with(".impmap-")
+        && name != MANIFEST_FILE
+}
+
+/// The regular file (not a symlink, a device or a folder) `name` of `dir`, when `name` is a
+/// plain output name ([`is_plain_output_name`]): the only files a manifest may make a run read
+/// or remove.
+fn listed_file(dir: &Path, name: &str) -> Option<PathBuf> {
+    if !is_plain_output_name(name) {
+        return None;
+    }
+    let path = dir.join(name);
+    std::fs::symlink_metadata(&path)
+        .is_ok_and(|m| m.file_type().is_file())
+        .then_some(path)
+}
+
 impl Manifest {
-    /// Reads the manifest of `dir`, if there is a valid one.
+    /// Reads the manifest of `dir`, if there is a valid one: a regular file (not a symlink) of
+    /// at most [`MAX_MANIFEST_BYTES`] holding a manifest's JSON. Anything else is no manifest.
     #[must_use]
     pub fn read(dir: &Path) -> Option<Self> {
-        let text = std::fs::read_to_string(dir.join(MANIFEST_FILE)).ok()?;
+        use std::io::Read;
+        let path = dir.join(MANIFEST_FILE);
+        let meta = std::fs::symlink_metadata(&path).ok()?;
+        if !meta.file_type().is_file() || meta.len() > MAX_MANIFEST_BYTES {
+            return None;
+        }
+        let mut text = String::new();
+        std::fs::File::open(&path)
+            .ok()?
+            .take(MAX_MANIFEST_BYTES + 1)
+            .read_to_string(&mut text)
+            .ok()?;
+        if text.len() as u64 > MAX_MANIFEST_BYTES {
+            return None;
+        }
         serde_json::from_str(&text).ok()
     }
 
     /// Whether every file the manifest lists is in `dir` with its size and SHA-256: `false`
-    /// for a folder a run left incomplete (or that was changed since).
+    /// for a folder a run left incomplete (or that was changed since), and for a manifest that
+    /// lists anything but plain file names of regular files in `dir` (a path, a symlink).
     #[must_use]
     pub fn matches(&self, dir: &Path) -> bool {
         self.files.iter().all(|f| {
-            crate::io::provenance::sha256_file(&dir.join(&f.name))
-                .is_ok_and(|(sha, bytes)| sha == f.sha256 && bytes == f.bytes)
+            listed_file(dir, &f.name).is_some_and(|path| {
+                crate::io::provenance::sha256_file(&path)
+                    .is_ok_and(|(sha, bytes)| sha == f.sha256 && bytes == f.bytes)
+            })
         })
     }
 }
@@ -462,13 +513,17 @@ impl Staged {
             std::fs::rename(self.dir().join(name), &dest).map_err(io(&dest))?;
         }
         // The previous run's own outputs that this run does not produce, if unchanged.
+        // Only a plain file name of a regular file in the folder is removed: never a path
+        // (`../x`, `/x`), a symlink or anything else a crafted manifest could point at.
         if let Some(prev) = previous {
             for old in prev
                 .files
                 .iter()
                 .filter(|o| !files.iter().any(|f| f.name == o.name))
             {
-                let path = self.target.join(&old.name);
+                let Some(path) = listed_file(&self.target, &old.name) else {
+                    continue;
+                };
                 if crate::io::provenance::sha256_file(&path)
                     .is_ok_and(|(sha, bytes)| sha == old.sha256 && bytes == old.bytes)
                 {
@@ -600,6 +655,141 @@ mod tests {
         assert_eq!(staged.dir().parent(), Some(root.path()));
         drop(staged);
         assert_eq!(names(root.path()), vec!["existing".to_string()]);
+    }
+
+    /// A manifest written by `name, bytes` of the files `(name, content)`.
+    fn manifest_of(entries: &[(&str, &[u8])]) -> String {
+        let files: Vec<ManifestEntry> = entries
+            .iter()
+            .map(|(name, bytes)| ManifestEntry {
+                name: (*name).to_string(),
+                bytes: bytes.len() as u64,
+                sha256: crate::io::provenance::sha256_hex(bytes),
+            })
+            .collect();
+        serde_json::to_string(&Manifest {
+            impmap_version: "0".into(),
+            date: "1970-01-01T00:00:00Z".into(),
+            files,
+        })
+        .unwrap()
+    }
+
+    fn commit_one(target: &Path) {
+        let staged = Staged::new(target).unwrap();
+        write_atomic(&staged.dir().join(LAST_FILE), b"{}").unwrap();
+        staged.commit().unwrap();
+    }
+
+    #[test]
+    fn only_plain_file_names_may_be_outputs() {
+        for ok in ["a.csv", "summary.json", "smm_mass.svg", "..a", "a..b"] {
+            assert!(is_plain_output_name(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            ".",
+            "..",
+            "../a",
+            "a/b",
+            "/a",
+            "a/",
+            "./a",
+            "a\\b",
+            "a\0b",
+            MANIFEST_FILE,
+            LOCK_PREFIX,
+            ".impmap-staging-1-x",
+            ".impmap-abc.tmp",
+        ] {
+            assert!(!is_plain_output_name(bad), "{bad:?}");
+        }
+    }
+
+    /// A crafted manifest that lists files outside the folder by a relative or an absolute
+    /// path, with their true size and SHA-256, removes neither; nor a symlink it lists, nor the
+    /// file the symlink points to.
+    #[test]
+    fn a_crafted_manifest_removes_nothing_outside_the_folder() {
+        let root = tempfile::tempdir().unwrap();
+        let victim = root.path().join("victim");
+        std::fs::create_dir(&victim).unwrap();
+        let keep = victim.join("keep.txt");
+        let other = victim.join("other.txt");
+        std::fs::write(&keep, b"precious").unwrap();
+        std::fs::write(&other, b"also precious").unwrap();
+        let target = root.path().join("out");
+        std::fs::create_dir(&target).unwrap();
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(&other, target.join("link.txt")).unwrap();
+        std::fs::write(target.join("old.csv"), b"old").unwrap();
+        let abs = keep.to_str().unwrap().to_string();
+        std::fs::write(
+            target.join(MANIFEST_FILE),
+            manifest_of(&[
+                ("../victim/keep.txt", b"precious"),
+                (&abs, b"precious"),
+                ("link.txt", b"also precious"),
+                ("old.csv", b"old"),
+            ]),
+        )
+        .unwrap();
+        commit_one(&target);
+        assert_eq!(std::fs::read(&keep).unwrap(), b"precious");
+        assert_eq!(std::fs::read(&other).unwrap(), b"also precious");
+        #[cfg(unix)]
+        assert!(std::fs::symlink_metadata(target.join("link.txt")).is_ok_and(|m| m.file_type().is_symlink()));
+        // The plain name of a regular output is still cleaned.
+        assert!(!target.join("old.csv").exists());
+    }
+
+    /// A manifest beyond [`MAX_MANIFEST_BYTES`], a symlinked one, or one of another shape is
+    /// no manifest: nothing is cleaned, and the commit succeeds.
+    #[test]
+    fn an_oversized_or_misshapen_manifest_is_ignored() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("old.csv"), b"old").unwrap();
+        let mut big = manifest_of(&[("old.csv", b"old")]);
+        big.push_str(&" ".repeat(MAX_MANIFEST_BYTES as usize));
+        std::fs::write(target.join(MANIFEST_FILE), &big).unwrap();
+        commit_one(&target);
+        assert_eq!(std::fs::read(target.join("old.csv")).unwrap(), b"old");
+
+        std::fs::write(target.join(MANIFEST_FILE), r#"{"files": "old.csv"}"#).unwrap();
+        commit_one(&target);
+        assert_eq!(std::fs::read(target.join("old.csv")).unwrap(), b"old");
+
+        #[cfg(unix)]
+        {
+            let elsewhere = root.path().join("m.json");
+            std::fs::write(&elsewhere, manifest_of(&[("old.csv", b"old")])).unwrap();
+            std::fs::remove_file(target.join(MANIFEST_FILE)).unwrap();
+            std::os::unix::fs::symlink(&elsewhere, target.join(MANIFEST_FILE)).unwrap();
+            assert!(Manifest::read(&target).is_none());
+            std::os::unix::fs::symlink("/dev/zero", root.path().join("zero")).unwrap();
+            std::fs::rename(root.path().join("zero"), target.join(MANIFEST_FILE)).unwrap();
+            assert!(Manifest::read(&target).is_none());
+        }
+    }
+
+    /// `matches` reads only plain names of regular files: a manifest listing a path, or a
+    /// device, does not match (and is not read through).
+    #[cfg(unix)]
+    #[test]
+    fn matches_reads_no_path_and_no_device() {
+        let root = tempfile::tempdir().unwrap();
+        std::fs::write(root.path().join("a.csv"), b"a").unwrap();
+        let inside: Manifest = serde_json::from_str(&manifest_of(&[("a.csv", b"a")])).unwrap();
+        assert!(inside.matches(root.path()));
+        let sub = root.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        let outside: Manifest = serde_json::from_str(&manifest_of(&[("../a.csv", b"a")])).unwrap();
+        assert!(!outside.matches(&sub));
+        std::os::unix::fs::symlink("/dev/zero", sub.join("z.csv")).unwrap();
+        let device: Manifest = serde_json::from_str(&manifest_of(&[("z.csv", b"")])).unwrap();
+        assert!(!device.matches(&sub));
     }
 
     #[test]

@@ -135,3 +135,48 @@ fn sigterm_removes_the_runs_staging_folder() {
     assert_eq!(staging(), 0, "staging left: {:?}", listing(&res));
     assert!(listing(&res).is_empty(), "{:?}", listing(&res));
 }
+
+/// A results folder someone else produced may carry a crafted manifest that lists files
+/// outside it, by a relative or an absolute path, with their true size and SHA-256: refreshing
+/// the folder removes neither, nor a listed symlink or the file it points to.
+#[test]
+fn a_crafted_manifest_deletes_nothing_outside_the_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"ldmm\"]")).unwrap();
+    let victim = dir.path().join("victim");
+    std::fs::create_dir(&victim).unwrap();
+    std::fs::write(victim.join("keep.txt"), "precious").unwrap();
+    std::fs::write(victim.join("abs.txt"), "precious too").unwrap();
+    std::fs::write(victim.join("linked.txt"), "linked").unwrap();
+    let res = dir.path().join("res");
+    std::fs::create_dir(&res).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(victim.join("linked.txt"), res.join("link.txt")).unwrap();
+    let entry = |name: &str, file: &Path| {
+        serde_json::json!({
+            "name": name,
+            "bytes": std::fs::metadata(file).unwrap().len(),
+            "sha256": sha(file),
+        })
+    };
+    let manifest = serde_json::json!({
+        "impmap_version": "0.0.0",
+        "date": "2026-01-01T00:00:00Z",
+        "files": [
+            entry("../victim/keep.txt", &victim.join("keep.txt")),
+            entry(victim.join("abs.txt").to_str().unwrap(), &victim.join("abs.txt")),
+            entry("link.txt", &victim.join("linked.txt")),
+        ],
+    });
+    std::fs::write(res.join("manifest.json"), manifest.to_string()).unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(listing(&victim), ["abs.txt", "keep.txt", "linked.txt"]);
+    assert_eq!(
+        std::fs::read_to_string(victim.join("keep.txt")).unwrap(),
+        "precious"
+    );
+    #[cfg(unix)]
+    assert!(std::fs::symlink_metadata(res.join("link.txt")).is_ok_and(|m| m.file_type().is_symlink()));
+    assert!(res.join("summary.json").is_file());
+}
