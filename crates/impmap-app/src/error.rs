@@ -52,11 +52,20 @@ pub enum AppError {
     /// Invalid command-line usage.
     #[error("{0}")]
     Usage(String),
+    /// An input file cannot be read as one: not a regular file, or larger than the input cap
+    /// ([`crate::io::input::MAX_INPUT_BYTES`]).
+    #[error("{0}")]
+    Input(String),
+    /// An output could not be written: the output folder is busy (another run holds its
+    /// lock), or a folder is in the way of an output file.
+    #[error("{0}")]
+    Output(String),
 }
 
 impl AppError {
     /// The process exit code: 2 for usage errors (a wrong flag value, an unknown link or
-    /// joint, a URDF that cannot be used), 1 for everything else.
+    /// joint, a URDF that cannot be used), 1 for everything else: an input refused, or an
+    /// output that could not be written ([`AppError::Output`], [`AppError::Io`]).
     #[must_use]
     pub fn exit_code(&self) -> u8 {
         match self {

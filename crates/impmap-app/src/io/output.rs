@@ -12,8 +12,15 @@
 //!   does not produce again and that are unchanged since; it never touches a file no manifest
 //!   lists, nor one a manifest names by anything but a plain file name of a regular file in
 //!   the folder (a path such as `../x` or `/x`, a symlink).
-//! - One writer at a time: [`Staged::new`] takes an advisory lock on the output folder
-//!   ([`LOCK_PREFIX`]); a second run on the same folder fails at once, saying so.
+//! - One writer at a time: [`Staged::new`] creates the output folder if needed and takes an
+//!   advisory lock on [`LOCK_FILE`] inside it: one lock per folder, whatever existed before,
+//!   and the same file whichever path (a symlink, `./`) names the folder. A second run on the
+//!   same folder fails at once, saying so. A folder the run created and leaves empty (it
+//!   failed) is removed again.
+//! - Inputs are safe: every file a run reads is registered ([`protect_input`]); a commit
+//!   neither replaces nor removes one, paths compared canonically.
+//! - No folder that holds far more than outputs: `/`, the home folder and the folders that
+//!   contain the current one are refused as output folders ([`check_target`]).
 //! - No debris: staging folders carry their process id; SIGINT and SIGTERM remove the
 //!   process's own ([`install_signal_cleanup`]), and the next run removes those of processes
 //!   that no longer exist.
@@ -36,12 +43,70 @@ pub const LAST_FILE: &str = "summary.json";
 /// The manifest of an output folder, written after every output is in place.
 pub const MANIFEST_FILE: &str = "manifest.json";
 
-/// Prefix of the lock file of an output folder: `.impmap-lock` inside it, or
-/// `.impmap-lock-<name>` beside a folder that does not exist yet.
-pub const LOCK_PREFIX: &str = ".impmap-lock";
+/// The lock file of an output folder, inside it: one per folder, whatever the path that
+/// names the folder.
+pub const LOCK_FILE: &str = ".impmap-lock";
 
-/// Staging folders and lock files of this process, for [`install_signal_cleanup`].
-static ACTIVE_STAGING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+/// What an interrupted run of this process leaves, for [`install_signal_cleanup`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Debris {
+    /// A staging folder, removed with its contents.
+    Staging(PathBuf),
+    /// A lock file.
+    Lock(PathBuf),
+    /// An output folder the run created, removed only when empty.
+    Created(PathBuf),
+}
+
+/// Staging folders, lock files and created folders of this process, in the order they are
+/// to be removed on a signal.
+static ACTIVE_STAGING: std::sync::Mutex<Vec<Debris>> = std::sync::Mutex::new(Vec::new());
+
+/// Files this process read as inputs, each in its canonical forms ([`input_forms`]).
+static INPUTS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// The path `path` as named (its folder resolved, the last component kept, so a symlink is
+/// itself) and the file it resolves to, when they can be told.
+fn input_forms(path: &Path) -> Vec<PathBuf> {
+    let mut forms = Vec::with_capacity(2);
+    if let (Some(parent), Some(name)) = (path.parent(), path.file_name()) {
+        let parent = if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        };
+        if let Ok(p) = parent.canonicalize() {
+            forms.push(p.join(name));
+        }
+    }
+    if let Ok(real) = path.canonicalize() {
+        if !forms.contains(&real) {
+            forms.push(real);
+        }
+    }
+    forms
+}
+
+/// Registers `path` as an input of this run, so that no commit of this process replaces or
+/// removes it (as named, or the file it resolves to). The readers of every input call it.
+pub fn protect_input(path: &Path) {
+    let forms = input_forms(path);
+    if let Ok(mut inputs) = INPUTS.lock() {
+        for f in forms {
+            if !inputs.contains(&f) {
+                inputs.push(f);
+            }
+        }
+    }
+}
+
+/// Whether `path` (as named, or what it resolves to) is an input of this run.
+fn is_input(path: &Path) -> bool {
+    let forms = input_forms(path);
+    INPUTS
+        .lock()
+        .is_ok_and(|inputs| forms.iter().any(|f| inputs.contains(f)))
+}
 
 /// Removes this process's staging folders and lock files on SIGINT (Ctrl-C) and SIGTERM,
 /// then exits with code 130, so an interrupted run leaves its output folder as it was. Call
@@ -53,12 +118,12 @@ pub fn install_signal_cleanup() {
             eprintln!("interrupted: finishing the work in progress and keeping what is done (Ctrl-C again stops at once, keeping nothing)");
             return;
         }
-        if let Ok(dirs) = ACTIVE_STAGING.lock() {
-            for d in dirs.iter() {
-                let _ = if d.is_dir() {
-                    std::fs::remove_dir_all(d)
-                } else {
-                    std::fs::remove_file(d)
+        if let Ok(debris) = ACTIVE_STAGING.lock() {
+            for d in debris.iter() {
+                let _ = match d {
+                    Debris::Staging(p) => std::fs::remove_dir_all(p),
+                    Debris::Lock(p) => std::fs::remove_file(p),
+                    Debris::Created(p) => std::fs::remove_dir(p),
                 };
             }
         }
@@ -234,33 +299,76 @@ impl Manifest {
 
 /// The outputs of one command, staged before they reach their folder.
 ///
-/// `Staged::new(target)` creates an empty staging folder `.impmap-staging-*` inside `target`
-/// when it exists, else beside it (so always on `target`'s file system); the command renders every output into [`Staged::dir`]; then
-/// [`Staged::commit`] creates `target` if needed and renames each staged file into it,
-/// replacing files of the same name and leaving every other entry of `target` alone. Dropping
-/// a `Staged` without committing (any error before the move) removes the staging folder and
-/// leaves `target` untouched.
+/// `Staged::new(target)` creates `target` if needed, locks it and creates an empty staging
+/// folder `.impmap-staging-*` inside it (so always on `target`'s file system); the command
+/// renders every output into [`Staged::dir`]; then [`Staged::commit`] renames each staged file
+/// into `target`, replacing files of the same name and leaving every other entry of `target`
+/// alone. Dropping a `Staged` without committing (any error before the move) removes the
+/// staging folder and leaves `target` as it was (removed again if this run created it).
 #[derive(Debug)]
 pub struct Staged {
     target: PathBuf,
-    staging: TempDir,
+    /// The staging folder; `None` once removed (in [`Drop`]).
+    staging: Option<TempDir>,
     /// The advisory lock on the output folder and its file, held until `self` is dropped.
     lock: Option<(std::fs::File, PathBuf)>,
+    /// The folders [`Staged::new`] created (the output folder and missing parents), innermost
+    /// first: removed again on drop when they are empty (the run wrote nothing).
+    created: Vec<PathBuf>,
 }
 
 impl Drop for Staged {
     fn drop(&mut self) {
+        let staging = self.staging.take();
+        let staging_path = staging.as_ref().map(|s| s.path().to_path_buf());
         let lock_path = self.lock.as_ref().map(|(_, p)| p.clone());
-        if let Ok(mut dirs) = ACTIVE_STAGING.lock() {
-            dirs.retain(|d| d != self.staging.path() && Some(d) != lock_path.as_ref());
+        if let Ok(mut debris) = ACTIVE_STAGING.lock() {
+            debris.retain(|d| match d {
+                Debris::Staging(p) => Some(p) != staging_path.as_ref(),
+                Debris::Lock(p) => Some(p) != lock_path.as_ref(),
+                Debris::Created(p) => !self.created.contains(p),
+            });
         }
+        drop(staging);
         // Unlinked while still held: a run that opened it meanwhile sees a stale file and
         // retries ([`take_lock`]).
         if let Some((file, path)) = self.lock.take() {
             let _ = std::fs::remove_file(&path);
             drop(file);
         }
+        for dir in &self.created {
+            // Only an empty folder goes: one that holds outputs or partial results stays.
+            let _ = std::fs::remove_dir(dir);
+        }
     }
+}
+
+/// Creates `dir` and its missing parents; returns the folders it created, innermost first.
+fn create_missing(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut at = Some(dir);
+    while let Some(d) = at.filter(|d| !d.as_os_str().is_empty()) {
+        if std::fs::symlink_metadata(d).is_ok() {
+            break;
+        }
+        missing.push(d.to_path_buf());
+        at = d.parent();
+    }
+    let mut created = Vec::with_capacity(missing.len());
+    for d in missing.iter().rev() {
+        match std::fs::create_dir(d) {
+            Ok(()) => created.push(d.clone()),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
+            Err(e) => {
+                for c in created.iter().rev() {
+                    let _ = std::fs::remove_dir(c);
+                }
+                return Err(e);
+            }
+        }
+    }
+    created.reverse();
+    Ok(created)
 }
 
 /// Takes the advisory lock `path` of the output folder `target`, failing at once when another
@@ -272,16 +380,29 @@ fn take_lock(path: &Path, target: &Path) -> AppResult<std::fs::File> {
         source,
     };
     for _ in 0..100 {
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(path)
-            .map_err(io)?;
+        let open = || {
+            std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(path)
+        };
+        let file = match open() {
+            // The folder was removed meanwhile (a run that created it failed and left it
+            // empty): create it again.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                std::fs::create_dir_all(target).map_err(|source| AppError::Io {
+                    path: target.to_path_buf(),
+                    source,
+                })?;
+                continue;
+            }
+            r => r.map_err(io)?,
+        };
         match file.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(AppError::Usage(format!(
+                return Err(AppError::Output(format!(
                     "{}: another impmap run is writing this output folder (it holds {}); wait for it to finish or choose another --out",
                     target.display(),
                     path.display()
@@ -293,7 +414,7 @@ fn take_lock(path: &Path, target: &Path) -> AppResult<std::fs::File> {
             return Ok(file);
         }
     }
-    Err(AppError::Usage(format!(
+    Err(AppError::Output(format!(
         "{}: could not take the lock {} (it kept being replaced)",
         target.display(),
         path.display()
@@ -317,18 +438,53 @@ fn same_file(file: &std::fs::File, path: &Path) -> bool {
     }
 }
 
-/// Checks that `target` can be an output folder: absent, or an existing folder.
+/// Checks that `target` can be an output folder: absent, or an existing folder; and not one
+/// that holds far more than a run's outputs — the root `/`, the home folder (`$HOME`), or a
+/// folder that contains the current one (`..`). The current folder itself and every folder
+/// below it may be used.
 ///
 /// # Errors
-/// [`AppError::Usage`] naming `target` when it exists and is not a folder.
+/// [`AppError::Usage`] naming `target` when it exists and is not a folder, or is one of the
+/// folders above.
 pub fn check_target(target: &Path) -> AppResult<()> {
-    match std::fs::metadata(target) {
-        Ok(m) if !m.is_dir() => Err(AppError::Usage(format!(
-            "{}: is a file, not a folder; give --out a folder for the outputs",
-            target.display()
-        ))),
-        _ => Ok(()),
+    if let Ok(m) = std::fs::metadata(target) {
+        if !m.is_dir() {
+            return Err(AppError::Usage(format!(
+                "{}: is a file, not a folder; give --out a folder for the outputs",
+                target.display()
+            )));
+        }
     }
+    let folder = canonical(target);
+    let refuse = |why: &str| {
+        Err(AppError::Usage(format!(
+            "{}: {why}, so it cannot be an output folder; give --out a folder of its own for the outputs (e.g. {})",
+            target.display(),
+            target.join("results").display()
+        )))
+    };
+    if folder.parent().is_none() {
+        return Err(AppError::Usage(format!(
+            "{}: the root folder cannot be an output folder; give --out a folder of its own for the outputs",
+            target.display()
+        )));
+    }
+    let home = std::env::var_os("HOME")
+        .filter(|h| !h.is_empty())
+        .and_then(|h| Path::new(&h).canonicalize().ok());
+    if home.as_ref() == Some(&folder) {
+        return Err(AppError::Usage(format!(
+            "{}: the home folder cannot be an output folder; give --out a folder of its own for the outputs (e.g. {})",
+            target.display(),
+            target.join("results").display()
+        )));
+    }
+    if let Ok(cwd) = std::env::current_dir().and_then(|d| d.canonicalize()) {
+        if cwd != folder && cwd.starts_with(&folder) {
+            return refuse("contains the current folder");
+        }
+    }
+    Ok(())
 }
 
 /// The canonical form of `path`: itself when it exists, else its canonical parent joined with
@@ -372,6 +528,7 @@ fn may_be_output(name: &std::ffi::OsStr, outputs: &[&str]) -> bool {
 pub fn refuse_overwriting_inputs(out: &Path, outputs: &[&str], inputs: &[&Path]) -> AppResult<()> {
     let out_dir = canonical(out);
     for input in inputs {
+        protect_input(input);
         let Ok(real) = input.canonicalize() else { continue };
         // The input as named (its folder resolved) and the file it points to, if a symlink:
         // either inside the output folder under an output's name is replaced by the run.
@@ -401,58 +558,66 @@ pub fn refuse_overwriting_inputs(out: &Path, outputs: &[&str], inputs: &[&Path])
 }
 
 impl Staged {
-    /// Creates the staging folder for the output folder `target`: inside `target` when it
-    /// already exists (so the final renames never cross a file system, even when `target` is a
-    /// mount point), else in `target`'s parent (created if missing), where the new `target`
-    /// will be created too. The staging folder is removed when `self` is dropped.
+    /// Creates the output folder `target` (and its missing parents) if needed, takes its lock
+    /// ([`LOCK_FILE`] inside it) and creates the staging folder inside it, so the final renames
+    /// never cross a file system, even when `target` is a mount point. The staging folder is
+    /// removed when `self` is dropped, and so are the folders created here if they are left
+    /// empty.
     ///
     /// # Errors
-    /// As [`check_target`]; [`AppError::Io`] naming the folder that cannot hold the staging
-    /// folder.
+    /// As [`check_target`]; [`AppError::Output`] when another run holds the lock;
+    /// [`AppError::Io`] naming the folder that cannot be created or hold the staging folder.
     pub fn new(target: &Path) -> AppResult<Self> {
         check_target(target)?;
-        let home = if target.is_dir() {
-            target.to_path_buf()
-        } else {
-            match target.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-                _ => PathBuf::from("."),
-            }
-        };
-        std::fs::create_dir_all(&home).map_err(|source| AppError::Io {
-            path: home.clone(),
+        let created = create_missing(target).map_err(|source| AppError::Io {
+            path: target.to_path_buf(),
             source,
         })?;
-        let lock_path = if home == target {
-            home.join(LOCK_PREFIX)
-        } else {
-            let name = target
-                .file_name()
-                .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-            home.join(format!("{LOCK_PREFIX}-{name}"))
+        let undo = |created: &[PathBuf]| {
+            for d in created {
+                let _ = std::fs::remove_dir(d);
+            }
         };
-        let lock = take_lock(&lock_path, target)?;
-        remove_stale_staging(&home);
+        let lock_path = target.join(LOCK_FILE);
+        let lock = match take_lock(&lock_path, target) {
+            Ok(l) => l,
+            Err(e) => {
+                undo(&created);
+                return Err(e);
+            }
+        };
+        remove_stale_staging(target);
         let prefix = format!("{STAGING_PREFIX}{}-", std::process::id());
-        let staging = tempfile::Builder::new()
-            .prefix(&prefix)
-            .tempdir_in(&home)
-            .map_err(|source| AppError::Io { path: home, source })?;
-        if let Ok(mut dirs) = ACTIVE_STAGING.lock() {
-            dirs.push(staging.path().to_path_buf());
-            dirs.push(lock_path.clone());
+        let staging = match tempfile::Builder::new().prefix(&prefix).tempdir_in(target) {
+            Ok(s) => s,
+            Err(source) => {
+                let _ = std::fs::remove_file(&lock_path);
+                undo(&created);
+                return Err(AppError::Io {
+                    path: target.to_path_buf(),
+                    source,
+                });
+            }
+        };
+        if let Ok(mut debris) = ACTIVE_STAGING.lock() {
+            debris.push(Debris::Staging(staging.path().to_path_buf()));
+            debris.push(Debris::Lock(lock_path.clone()));
+            debris.extend(created.iter().cloned().map(Debris::Created));
         }
         Ok(Self {
             target: target.to_path_buf(),
-            staging,
+            staging: Some(staging),
             lock: Some((lock, lock_path)),
+            created,
         })
     }
 
     /// The staging folder: write every output of the command here.
     #[must_use]
     pub fn dir(&self) -> &Path {
-        self.staging.path()
+        self.staging
+            .as_ref()
+            .map_or_else(|| self.target.as_path(), TempDir::path)
     }
 
     /// Moves every staged file into the output folder (created if needed), in name order with
@@ -463,9 +628,12 @@ impl Staged {
     /// Before anything is created or moved, every destination is checked: an existing folder
     /// where a staged file should go is an error, and the output folder is left untouched.
     ///
+    /// Nothing a run read ([`protect_input`]) is replaced or removed.
+    ///
     /// # Errors
-    /// [`AppError::Usage`] naming a destination that is a folder, or the output folder when it
-    /// has become a file ([`check_target`]); [`AppError::Io`] naming the
+    /// [`AppError::Output`] naming a destination that is a folder; [`AppError::Usage`] naming
+    /// one that is an input of the run, or the output folder when it has become a file
+    /// ([`check_target`]); [`AppError::Io`] naming the
     /// file when listing, creating or renaming fails (a rename failing after earlier ones,
     /// which the checks above make unlikely, leaves the files moved so far).
     pub fn commit(self) -> AppResult<()> {
@@ -483,8 +651,15 @@ impl Staged {
         for name in &names {
             let dest = self.target.join(name);
             if std::fs::symlink_metadata(&dest).is_ok_and(|m| m.is_dir()) {
-                return Err(AppError::Usage(format!(
+                return Err(AppError::Output(format!(
                     "{}: is a folder, so the output file of that name cannot replace it; nothing was written to {}",
+                    dest.display(),
+                    self.target.display()
+                )));
+            }
+            if is_input(&dest) {
+                return Err(AppError::Usage(format!(
+                    "{}: is an input of this run, so the output of that name cannot replace it; nothing was written to {}",
                     dest.display(),
                     self.target.display()
                 )));
@@ -524,6 +699,10 @@ impl Staged {
                 let Some(path) = listed_file(&self.target, &old.name) else {
                     continue;
                 };
+                // Nothing this run read goes, however it was named.
+                if is_input(&path) {
+                    continue;
+                }
                 if crate::io::provenance::sha256_file(&path)
                     .is_ok_and(|(sha, bytes)| sha == old.sha256 && bytes == old.bytes)
                 {
@@ -634,8 +813,9 @@ mod tests {
         v
     }
 
-    /// An existing output folder holds its own staging folder, so the final renames stay on
-    /// its file system (it may be a mount point); a new one is staged beside it.
+    /// The output folder holds its own staging folder, so the final renames stay on its file
+    /// system (it may be a mount point); a new one is created for it, and removed again when
+    /// nothing was committed.
     #[test]
     fn staging_lives_on_the_targets_file_system() {
         let root = tempfile::tempdir().unwrap();
@@ -652,7 +832,7 @@ mod tests {
 
         let fresh = root.path().join("fresh");
         let staged = Staged::new(&fresh).unwrap();
-        assert_eq!(staged.dir().parent(), Some(root.path()));
+        assert_eq!(staged.dir().parent(), Some(fresh.as_path()));
         drop(staged);
         assert_eq!(names(root.path()), vec!["existing".to_string()]);
     }
@@ -698,7 +878,7 @@ mod tests {
             "a\\b",
             "a\0b",
             MANIFEST_FILE,
-            LOCK_PREFIX,
+            LOCK_FILE,
             ".impmap-staging-1-x",
             ".impmap-abc.tmp",
         ] {
@@ -792,16 +972,75 @@ mod tests {
         assert!(!device.matches(&sub));
     }
 
+    /// A file registered as an input is neither removed by the cleanup of stale outputs nor
+    /// replaced by an output of its name, as named or through a symlink.
+    #[test]
+    fn inputs_are_neither_cleaned_nor_replaced() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("input.toml"), b"read me").unwrap();
+        std::fs::write(target.join("stale.csv"), b"old").unwrap();
+        std::fs::write(
+            target.join(MANIFEST_FILE),
+            manifest_of(&[("input.toml", b"read me"), ("stale.csv", b"old")]),
+        )
+        .unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(target.join("input.toml"), root.path().join("link.toml")).unwrap();
+            protect_input(&root.path().join("link.toml"));
+        }
+        #[cfg(not(unix))]
+        protect_input(&target.join("input.toml"));
+        commit_one(&target);
+        assert_eq!(std::fs::read(target.join("input.toml")).unwrap(), b"read me");
+        assert!(!target.join("stale.csv").exists());
+
+        let staged = Staged::new(&target).unwrap();
+        write_atomic(&staged.dir().join("input.toml"), b"new").unwrap();
+        let e = staged.commit().unwrap_err();
+        assert!(
+            matches!(&e, AppError::Usage(m) if m.contains("is an input of this run")),
+            "{e}"
+        );
+        assert_eq!(std::fs::read(target.join("input.toml")).unwrap(), b"read me");
+    }
+
+    /// One lock per folder: held through one name of the folder, it refuses a run through
+    /// another (a symlink), whether the folder existed first or not.
+    #[cfg(unix)]
+    #[test]
+    fn one_lock_per_folder_whatever_names_it() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        let held = Staged::new(&target).unwrap();
+        assert!(target.join(LOCK_FILE).is_file());
+        std::os::unix::fs::symlink(&target, root.path().join("alias")).unwrap();
+        for other in [target.clone(), root.path().join("alias"), target.join(".")] {
+            let e = Staged::new(&other).unwrap_err();
+            assert!(
+                matches!(&e, AppError::Output(m) if m.contains("another impmap run is writing this output folder")),
+                "{e}"
+            );
+            assert_eq!(e.exit_code(), 1);
+        }
+        drop(held);
+        assert!(!target.exists(), "the empty folder it created is left");
+        assert!(Staged::new(&target).is_ok());
+    }
+
     #[test]
     fn an_uncommitted_set_creates_nothing_and_leaves_no_staging() {
         let root = tempfile::tempdir().unwrap();
         let target = root.path().join("sub").join("out");
         let staged = Staged::new(&target).unwrap();
         write_atomic(&staged.dir().join("a.csv"), b"a").unwrap();
-        assert!(staged.dir().starts_with(root.path().join("sub")));
+        assert!(staged.dir().starts_with(&target));
         drop(staged);
         assert!(!target.exists());
-        assert!(names(&root.path().join("sub")).is_empty());
+        // The parent it created for the output folder goes too.
+        assert!(names(root.path()).is_empty());
     }
 
     #[test]
@@ -832,9 +1071,11 @@ mod tests {
         }
         let e = staged.commit().unwrap_err();
         assert!(
-            matches!(&e, AppError::Usage(m) if m.contains("b.png") && m.contains("is a folder")),
+            matches!(&e, AppError::Output(m) if m.contains("b.png") && m.contains("is a folder")),
             "{e}"
         );
+        // An output that could not be written, not a usage error.
+        assert_eq!(e.exit_code(), 1);
         assert_eq!(names(&target), ["b.png"]);
         assert!(names(&target.join("b.png")).is_empty());
         assert_eq!(names(root.path()), ["out"]);

@@ -109,7 +109,7 @@ fn model_values(s: &ModelSeries, i: usize, out: &mut Vec<f64>) {
 /// non-finite values and samples after a model's failure are empty cells.
 ///
 /// # Errors
-/// [`AppError::Usage`] if the CSV encoder fails (it writes to memory, so only on a defect).
+/// [`AppError::Output`] if the CSV encoder fails (it writes to memory, so only on a defect).
 #[cfg(test)]
 pub fn timeseries_csv(rec: &RunRecord) -> AppResult<Vec<u8>> {
     let capacity = rec.t.len() * timeseries_header(rec).len() * 12;
@@ -158,7 +158,7 @@ fn timeseries_into<W: std::io::Write>(rec: &RunRecord, w: W) -> AppResult<W> {
 /// whatever the number of rows: only one row is held at a time.
 ///
 /// # Errors
-/// [`AppError::Usage`] naming `name` when writing fails.
+/// [`AppError::Output`] naming `name` when writing fails (a full disk).
 pub(crate) fn numeric_csv_into<W: std::io::Write>(
     w: W,
     name: &str,
@@ -194,8 +194,9 @@ impl<W: std::io::Write> NumericCsv<W> {
         })
     }
 
+    /// A write of `name` that failed (a full disk): an output that could not be written.
     fn error(name: &str, e: &dyn std::fmt::Display) -> AppError {
-        AppError::Usage(format!("writing {name}: {e}"))
+        AppError::Output(format!("writing {name}: {e}"))
     }
 
     /// Writes one row, whose cells `fill` pushes.

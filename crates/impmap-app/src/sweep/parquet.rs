@@ -51,7 +51,7 @@ fn bad(column: &str, value: &str) -> AppError {
 /// The Parquet bytes of the finished cells `results` (by cell index) of `job`.
 ///
 /// # Errors
-/// [`AppError::Usage`] if a rendered value does not fit its column's type or the writer fails
+/// [`AppError::Usage`] if a rendered value does not fit its column's type; [`AppError::Output`] if the writer fails
 /// (it writes to memory).
 pub fn render<J: Job>(job: &J, cells: &[J::Cell], results: &[Option<J::Result>]) -> AppResult<Vec<u8>> {
     let header = job.header();
@@ -110,7 +110,7 @@ pub fn render<J: Job>(job: &J, cells: &[J::Cell], results: &[Option<J::Result>])
             }
         }
     }
-    let err = |e: &dyn std::fmt::Display| AppError::Usage(format!("{PARQUET_FILE}: {e}"));
+    let err = |e: &dyn std::fmt::Display| AppError::Output(format!("{PARQUET_FILE}: {e}"));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| err(&e))?;
     let mut buf = Vec::new();

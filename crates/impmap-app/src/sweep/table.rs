@@ -113,7 +113,7 @@ pub(crate) fn planar_row(sweep: &Sweep, cell: &Cell, r: &CellResult) -> Vec<Stri
 /// kind of sweep `job`, in cell order, after the optional first line `preamble`.
 ///
 /// # Errors
-/// [`AppError::Usage`] if the CSV writer fails (it writes to memory).
+/// [`AppError::Output`] if the CSV writer fails (it writes to memory).
 pub fn render<J: Job>(
     job: &J,
     cells: &[J::Cell],
@@ -126,7 +126,7 @@ pub fn render<J: Job>(
         buf.push(b'\n');
     }
     let mut w = csv::WriterBuilder::new().from_writer(buf);
-    let err = |e: csv::Error| AppError::Usage(format!("sweep.csv: {e}"));
+    let err = |e: csv::Error| AppError::Output(format!("sweep.csv: {e}"));
     w.write_record(job.header()).map_err(err)?;
     for (cell, r) in cells.iter().zip(results) {
         if let Some(r) = r {
@@ -134,7 +134,7 @@ pub fn render<J: Job>(
         }
     }
     w.into_inner()
-        .map_err(|e| AppError::Usage(format!("sweep.csv: {e}")))
+        .map_err(|e| AppError::Output(format!("sweep.csv: {e}")))
 }
 
 /// The first line of the partial-results file of `sweep` run as `shard` (`(index, count)`).

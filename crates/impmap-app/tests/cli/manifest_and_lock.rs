@@ -84,7 +84,8 @@ fn a_locked_folder_is_refused_and_dead_staging_is_removed() {
     let lock = std::fs::File::create(res.join(".impmap-lock")).unwrap();
     lock.lock().unwrap();
     let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // An output that cannot be written, not a usage error.
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("another impmap run is writing this output folder"),
         "{}",
@@ -179,4 +180,82 @@ fn a_crafted_manifest_deletes_nothing_outside_the_output_folder() {
     #[cfg(unix)]
     assert!(std::fs::symlink_metadata(res.join("link.txt")).is_ok_and(|m| m.file_type().is_symlink()));
     assert!(res.join("summary.json").is_file());
+}
+
+/// Whether a staging folder of a run is in `dir` or in `dir/res`.
+fn staging_in(dir: &Path) -> bool {
+    [dir.to_path_buf(), dir.join("res")].iter().any(|d| {
+        std::fs::read_dir(d).is_ok_and(|mut e| {
+            e.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().starts_with(".impmap-staging-")))
+        })
+    })
+}
+
+/// One lock per output folder, whatever exists yet: a run that starts while the folder does
+/// not exist and a run that starts once it does (created meanwhile by `mkdir`, or by the first
+/// run's checkpoint) take the same lock, so the second is refused while the first writes.
+#[cfg(unix)]
+#[test]
+fn runs_on_either_side_of_the_folders_creation_take_one_lock() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = replace_line(&first_pulse_only(CANONICAL), "end_time =", "end_time = 5000.0");
+    let t = replace_line(&t, "output_interval =", "output_interval = 10.0");
+    std::fs::write(dir.path().join("long.toml"), t).unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"ldmm\"]")).unwrap();
+    let res = dir.path().join("res");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_impmap"))
+        .current_dir(dir.path())
+        .args(["simulate", "long.toml", "--out", "res", "-q"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !staging_in(dir.path()) && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(staging_in(dir.path()), "the first run never started");
+    std::fs::create_dir_all(&res).unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    let _ = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let first = child.wait().unwrap();
+    assert_eq!(first.code(), Some(130));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another impmap run is writing this output folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!res.join("summary.json").exists());
+    // Once the first run is gone the folder is free, and no lock file is left anywhere.
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let locks = |d: &Path| {
+        listing(d)
+            .into_iter()
+            .filter(|n| n.starts_with(".impmap-lock"))
+            .collect::<Vec<_>>()
+    };
+    assert!(locks(dir.path()).is_empty(), "{:?}", listing(dir.path()));
+    assert!(locks(&res).is_empty(), "{:?}", listing(&res));
+}
+
+/// A lock file left by a process killed with SIGKILL (the lock itself died with it) is taken
+/// by the next run and removed when it is done.
+#[test]
+fn a_killed_runs_lock_file_is_taken_and_removed() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("s.toml"), short("[\"ldmm\"]")).unwrap();
+    let res = dir.path().join("res");
+    std::fs::create_dir(&res).unwrap();
+    std::fs::write(res.join(".impmap-lock"), "").unwrap();
+    let o = impmap(dir.path(), &["simulate", "s.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !listing(&res).iter().any(|n| n.starts_with(".impmap-lock")),
+        "{:?}",
+        listing(&res)
+    );
+    assert!(!listing(dir.path()).iter().any(|n| n.starts_with(".impmap-lock")));
 }

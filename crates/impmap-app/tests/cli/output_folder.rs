@@ -87,3 +87,55 @@ fn a_fresh_nested_target_is_created_with_no_staging_left() {
     );
     assert_eq!(listing(&dir.path().join("a/b")), ["res"]);
 }
+
+/// Folders that hold far more than a run's outputs are refused as output folders (exit 2,
+/// before anything runs): the root `/`, the home folder, and any folder that contains the
+/// current one (`..`). The current folder itself, and any folder below it, may be used.
+#[test]
+fn the_root_the_home_and_the_folders_above_the_current_one_are_refused() {
+    let dir = setup();
+    let work = dir.path().join("work");
+    let home = dir.path().join("home");
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::create_dir_all(&home).unwrap();
+    let t = replace_line(&first_pulse_only(CANONICAL), "end_time =", "end_time = 1.0");
+    std::fs::write(work.join("s.toml"), &t).unwrap();
+    let run = |out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_impmap"))
+            .current_dir(&work)
+            .env("HOME", &home)
+            .args(["simulate", "s.toml", "-q", "--out", out])
+            .output()
+            .unwrap()
+    };
+    let home_s = home.to_str().unwrap().to_string();
+    let parent = dir.path().to_str().unwrap().to_string();
+    for (out, says) in [
+        ("/", "/: the root folder cannot be an output folder"),
+        (home_s.as_str(), "the home folder cannot be an output folder"),
+        (
+            "..",
+            "..: contains the current folder, so it cannot be an output folder",
+        ),
+        (
+            parent.as_str(),
+            "contains the current folder, so it cannot be an output folder",
+        ),
+    ] {
+        let o = run(out);
+        assert_eq!(o.status.code(), Some(2), "--out {out}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(says),
+            "--out {out}: expected {says:?} in {}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(listing(&home), Vec::<String>::new());
+    assert_eq!(listing(dir.path()), ["home", "p.toml", "push.csv", "work"]);
+    // Below the home folder is fine, and so is the current folder.
+    let o = run(&format!("{home_s}/res"));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(".");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(work.join("summary.json").is_file());
+}

@@ -100,3 +100,58 @@ fn an_output_folder_reached_through_a_symlink_counts() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(dir.path().join("mine.toml")).unwrap(), t);
 }
+
+/// A run's cleanup of the previous run's outputs never removes what the run reads: an
+/// experiment's `experiment.toml`, replayed from its own folder into that folder, stays byte
+/// for byte, whether named directly or through a symlink from elsewhere.
+#[test]
+fn a_replay_keeps_the_experiment_file_it_reads_from_the_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let exp = std::fs::read_to_string(repo().join("scenarios/paper-experiment.toml")).unwrap();
+    let exp = replace_line(&exp, "end_time = 20.0", "end_time = 2.0");
+    std::fs::write(dir.path().join("e.toml"), &exp).unwrap();
+    let log = std::fs::read_to_string(repo().join("scenarios/example-push.csv")).unwrap();
+    std::fs::write(dir.path().join("push.csv"), &log).unwrap();
+    let o = impmap(dir.path(), &["experiment", "e.toml", "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let copy = dir.path().join("res/experiment.toml");
+    assert_eq!(std::fs::read_to_string(&copy).unwrap(), exp);
+    let o = impmap(
+        dir.path(),
+        &[
+            "replay",
+            "push.csv",
+            "--config",
+            "res/experiment.toml",
+            "--out",
+            "res",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&copy).unwrap(), exp, "the input changed");
+    // The experiment's figures, which the replay does not read, are stale and go.
+    assert!(!listing(&dir.path().join("res"))
+        .iter()
+        .any(|n| n.ends_with(".svg")));
+
+    // The same through a symlink outside the folder.
+    let o = impmap(dir.path(), &["experiment", "e.toml", "--out", "res2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(
+            dir.path().join("res2/experiment.toml"),
+            dir.path().join("cfg.toml"),
+        )
+        .unwrap();
+        let o = impmap(
+            dir.path(),
+            &["replay", "push.csv", "--config", "cfg.toml", "--out", "res2"],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("res2/experiment.toml")).unwrap(),
+            exp
+        );
+    }
+}
