@@ -99,6 +99,7 @@ fn sweep_throughput(c: &mut Criterion) {
             out: dir.join(format!("out-{threads}")),
             shard: None,
             resume: false,
+            discard_partial: false,
             max_cells: None,
             threads: Some(threads),
             quiet: true,

@@ -344,8 +344,13 @@ pub struct SweepArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// Continue from the partial results an interrupted run left in the output folder.
+    /// Without it (or --discard-partial), partial results there refuse the run.
     #[arg(long)]
     pub resume: bool,
+    /// Start over, ignoring the partial results an interrupted run left in the output folder
+    /// (this run's replace them).
+    #[arg(long, conflicts_with = "resume")]
+    pub discard_partial: bool,
     /// Run at most K new cells, then keep them as partial results and exit with code 5 (for
     /// time-boxed jobs; --resume continues).
     #[arg(long, value_name = "K")]

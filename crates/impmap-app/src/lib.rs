@@ -92,7 +92,8 @@ pub fn simulate_scenario(source: ScenarioSource<'_>, allow_unstable: bool) -> Ap
     match source {
         ScenarioSource::Canonical => planar(Scenario::canonical()?, "paper", false, started),
         ScenarioSource::File(path) => {
-            let urdf = std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t));
+            let urdf =
+                crate::io::input::read_input_text(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t));
             if urdf {
                 chain_run(ChainScenario::load(path)?, allow_unstable, started)
             } else {

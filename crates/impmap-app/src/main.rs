@@ -33,7 +33,7 @@ fn preflight(p: &verdict::Preflight, allow_unstable: bool) -> AppResult<()> {
 }
 
 /// Runs the command; returns its exit code (see [`verdict`]: 0, or 3 and 4 for runs whose
-/// models or reference stopped).
+/// models or reference stopped: `simulate`, `paper`, `sweep`, `experiment` and `replay`).
 fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
     let quiet = cli.quiet;
     match cli.command {
@@ -125,8 +125,9 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 let exp = experiment::chain::config::ChainExperiment::load(f)?;
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f, &exp.urdf])?;
-                print!("{}", experiment::chain::command(&exp, &out, started, quiet)?);
-                return Ok(verdict::EXIT_OK);
+                let (text, code) = experiment::chain::command(&exp, &out, started, quiet)?;
+                print!("{text}");
+                return Ok(code);
             }
             let exp = match &file {
                 Some(f) => experiment::config::Experiment::load(f)?,
@@ -136,8 +137,9 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             if let Some(f) = &file {
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
             }
-            print!("{}", experiment::command(&exp, &out, started, quiet)?);
-            Ok(verdict::EXIT_OK)
+            let (text, code) = experiment::command(&exp, &out, started, quiet)?;
+            print!("{text}");
+            Ok(code)
         }
         Command::Sweep(args) => match args.action {
             Some(cli::SweepAction::Merge { dirs, out }) => sweep::merge(&dirs, out.as_deref(), quiet),
@@ -153,6 +155,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                     out: args.out.unwrap_or_else(|| PathBuf::from("out").join(name)),
                     shard,
                     resume: args.resume,
+                    discard_partial: args.discard_partial,
                     max_cells: args.max_cells,
                     threads: args.threads.map(usize::from),
                     quiet,
@@ -207,22 +210,20 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 )))
                 }
             };
-            print!(
-                "{}",
-                experiment::replay::command(
-                    &exp,
-                    mode,
-                    &args.log,
-                    &out,
-                    experiment::replay::ReplayOptions {
-                        every: args.every as usize,
-                        columns,
-                        quiet,
-                    },
-                    started,
-                )?
-            );
-            Ok(verdict::EXIT_OK)
+            let (text, code) = experiment::replay::command(
+                &exp,
+                mode,
+                &args.log,
+                &out,
+                experiment::replay::ReplayOptions {
+                    every: args.every as usize,
+                    columns,
+                    quiet,
+                },
+                started,
+            )?;
+            print!("{text}");
+            Ok(code)
         }
     }
 }
@@ -294,22 +295,20 @@ fn replay_urdf(
             }
         }
     };
-    print!(
-        "{}",
-        replay::command(
-            &exp,
-            &modes,
-            &args.log,
-            &out,
-            replay::ReplayOptions {
-                every: args.every as usize,
-                columns,
-                quiet,
-            },
-            started,
-        )?
-    );
-    Ok(verdict::EXIT_OK)
+    let (text, code) = replay::command(
+        &exp,
+        &modes,
+        &args.log,
+        &out,
+        replay::ReplayOptions {
+            every: args.every as usize,
+            columns,
+            quiet,
+        },
+        started,
+    )?;
+    print!("{text}");
+    Ok(code)
 }
 
 /// What `impmap check` was given.
@@ -327,7 +326,7 @@ enum InputKind {
 /// The kind of the file at `path`, from its extension and content; a file that cannot be read
 /// is left to the scenario reader, whose error names it.
 fn input_kind(path: &std::path::Path) -> InputKind {
-    let Ok(text) = std::fs::read_to_string(path) else {
+    let Ok(text) = impmap_app::io::input::read_input_text(path) else {
         return InputKind::Scenario;
     };
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
@@ -367,7 +366,7 @@ fn check_experiment(exp: &experiment::config::Experiment) -> String {
 /// Whether the scenario file at `path` names a URDF robot; an unreadable file is left to the
 /// planar reader, whose error names it.
 fn is_urdf_scenario(path: &std::path::Path) -> bool {
-    std::fs::read_to_string(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t))
+    impmap_app::io::input::read_input_text(path).is_ok_and(|t| ChainScenario::is_urdf_scenario(&t))
 }
 
 fn main() -> ExitCode {

@@ -14,6 +14,7 @@
 //! compared with it from then on.
 
 use crate::error::{AppError, AppResult};
+use crate::record::FailureRecord;
 use impmap::integrate::stability::StabilityCheck;
 use impmap::integrate::Solver;
 
@@ -35,6 +36,27 @@ pub const GROWTH_LIMIT: f64 = 1e3;
 
 /// A pulse lasting fewer steps than this is warned about.
 pub const MIN_PULSE_STEPS: f64 = 4.0;
+
+/// How the reason of a closed-loop run's failure begins when its CIC twin (the reference it is
+/// compared with) stopped: `impmap_sim::Failure`'s text for `Stage::Twin`.
+pub const TWIN_STOPPED: &str = "the CIC twin stopped";
+
+/// The exit code of closed-loop runs (`experiment`, `replay`), each beside its own CIC twin,
+/// from their failures (`None`: ran to the end): [`EXIT_REFERENCE_FAILED`] when some run's
+/// twin stopped (its model is not comparable from then on), [`EXIT_MODEL_FAILED`] when some
+/// run stopped itself (its plant, a non-finite command), [`EXIT_OK`] otherwise — what the
+/// codes mean for `simulate`.
+pub fn loop_exit_code<'a>(failures: impl IntoIterator<Item = Option<&'a FailureRecord>>) -> u8 {
+    let (mut twin, mut run) = (false, false);
+    for f in failures.into_iter().flatten() {
+        if f.reason.starts_with(TWIN_STOPPED) {
+            twin = true;
+        } else {
+            run = true;
+        }
+    }
+    exit_code(twin, run)
+}
 
 /// The exit code of a run with these failures.
 #[must_use]
@@ -137,4 +159,35 @@ pub fn preflight(p: &Preflight, allow_unstable: bool) -> AppResult<Vec<String>> 
         }
     }
     Ok(warnings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stopped(reason: &str) -> FailureRecord {
+        FailureRecord {
+            time: 0.01,
+            reason: reason.to_string(),
+        }
+    }
+
+    /// The reason a stopped twin gives is the one the closed loop writes.
+    #[test]
+    fn a_stopped_twin_reads_as_the_reference() {
+        let twin = impmap_sim::Failure {
+            time: 0.01,
+            stage: impmap_sim::Stage::Twin,
+            error: impmap::Error::NonFinite { what: "state" },
+        };
+        let plant = impmap_sim::Failure {
+            stage: impmap_sim::Stage::Plant,
+            ..twin.clone()
+        };
+        let (t, p) = (stopped(&twin.to_string()), stopped(&plant.to_string()));
+        assert_eq!(loop_exit_code([None, Some(&t)]), EXIT_REFERENCE_FAILED);
+        assert_eq!(loop_exit_code([Some(&p), None]), EXIT_MODEL_FAILED);
+        assert_eq!(loop_exit_code([Some(&p), Some(&t)]), EXIT_REFERENCE_FAILED);
+        assert_eq!(loop_exit_code([None, None]), EXIT_OK);
+    }
 }

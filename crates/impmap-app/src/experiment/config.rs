@@ -131,10 +131,7 @@ impl Experiment {
     /// # Errors
     /// [`AppError::Io`] when the file cannot be read; see [`Experiment::parse`].
     pub fn load(path: &Path) -> AppResult<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::io::input::read_input_text(path)?;
         let mut e = Self::parse(&text, &path.display().to_string())?;
         if e.name.is_empty() {
             e.name = path

@@ -47,11 +47,13 @@ pub fn impedances(exp: &Experiment, runs: &[RunSeries]) -> Vec<Vec<[[f64; 4]; 3]
 /// `impmap experiment`: runs every method of `exp` and writes `timeseries.csv`,
 /// `experiment.toml` (a copy of the input), the figures, `report.html` and `summary.json`
 /// into `out`, as one set ([`Staged`]: rendered aside, then moved in together, so `out` gets
-/// all of them or is left as it was); returns the terminal summary.
+/// all of them or is left as it was); returns the terminal summary and the exit code
+/// ([`crate::verdict::loop_exit_code`]: 4 when a run's twin stopped, 3 when a run stopped).
 ///
 /// # Errors
-/// Any write or figure error; a run that stops early is not an error (it is in the summary).
-pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> AppResult<String> {
+/// Any write or figure error; a run that stops early is not an error (it is in the summary
+/// and the exit code).
+pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> AppResult<(String, u8)> {
     // The staging folder first: an output folder that cannot be written fails before the run.
     let staged = Staged::new(out)?;
     let total = (exp.cycles() * exp.methods.len()) as u64;
@@ -113,7 +115,8 @@ pub fn command(exp: &Experiment, out: &Path, started: Instant, quiet: bool) -> A
         out.display(),
         figs.len()
     ));
-    Ok(text)
+    let code = crate::verdict::loop_exit_code(stats.iter().map(|s| s.failure.as_ref()));
+    Ok((text, code))
 }
 
 /// The terminal summary of an experiment: one row per run against its CIC twin, the setup and

@@ -83,10 +83,7 @@ pub fn read_log(path: &Path) -> AppResult<Log> {
 /// # Errors
 /// As [`read_log`], and [`AppError::Csv`] on line 1 for a named column missing from the header.
 pub fn read_log_columns(path: &Path, columns: &[&str; 3]) -> AppResult<Log> {
-    let bytes = std::fs::read(path).map_err(|source| AppError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::io::input::read_input(path)?;
     let file = path.display().to_string();
     let record = LogRecord::of(&file, &bytes);
     // The message of `std::fs::read_to_string` for the same failure.
@@ -481,7 +478,8 @@ pub struct ReplayOptions<'a> {
 }
 
 /// The whole command: read, validate, run, write `commands.csv` and `summary.json` into `out`
-/// as one set ([`Staged`]), return the terminal summary.
+/// as one set ([`Staged`]), return the terminal summary and the exit code
+/// ([`crate::verdict::loop_exit_code`]).
 ///
 /// # Errors
 /// Any read, validation or write error; nothing is written unless the inputs are valid.
@@ -492,7 +490,7 @@ pub fn command(
     out: &Path,
     opts: ReplayOptions<'_>,
     started: Instant,
-) -> AppResult<String> {
+) -> AppResult<(String, u8)> {
     let ReplayOptions {
         every,
         columns,
@@ -529,10 +527,11 @@ pub fn command(
     json.push(b'\n');
     write_atomic(&staged.dir().join("summary.json"), &json)?;
     staged.commit()?;
-    Ok(
+    Ok((
         summary_table(exp, &r, &log.file)
             + &format!("wrote {} (commands.csv, summary.json)\n", out.display()),
-    )
+        crate::verdict::loop_exit_code([r.stats.failure.as_ref()]),
+    ))
 }
 
 #[cfg(test)]

@@ -34,16 +34,14 @@ pub(crate) type SPair = Spanned<Vec<Spanned<f64>>>;
 /// Shared by every file format, so each reads, labels and names its file alike.
 ///
 /// # Errors
-/// [`AppError::Io`] when the file cannot be read; the errors of `parse`.
+/// [`AppError::Io`] when the file cannot be read; [`AppError::Input`] when it is not a
+/// regular file or is too large ([`crate::io::input::read_input`]); the errors of `parse`.
 pub(crate) fn load_named<T>(
     path: &std::path::Path,
     parse: impl FnOnce(&str, &str, Option<&std::path::Path>) -> AppResult<T>,
     name_of: impl FnOnce(&mut T) -> &mut String,
 ) -> AppResult<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::io::input::read_input_text(path)?;
     let mut v = parse(&text, &path.display().to_string(), path.parent())?;
     let name = name_of(&mut v);
     if name.is_empty() {

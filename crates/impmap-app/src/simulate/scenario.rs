@@ -335,11 +335,15 @@ fn build_force(
                 Some(d) if rel.is_relative() => d.join(rel),
                 _ => rel.to_path_buf(),
             };
-            let text = std::fs::read_to_string(&path).map_err(|e| {
+            let text = crate::io::input::read_input_text(&path).map_err(|e| {
+                let why = match e {
+                    AppError::Io { source, .. } => format!("cannot read {}: {source}", path.display()),
+                    e => e.to_string(),
+                };
                 loc.err(
                     c.span(),
                     "force.csv",
-                    format!("cannot read {}: {e}; the path is relative to the scenario file", path.display()),
+                    format!("{why}; the path is relative to the scenario file"),
                 )
             })?;
             let samples = read_force_csv(&text, &path.display().to_string())?;

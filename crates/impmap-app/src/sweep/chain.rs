@@ -301,7 +301,7 @@ impl ChainSweep {
         if total > MAX_CELLS {
             return Err(loc.table_err(
                 "sweep",
-                format!("the axes span {total} cells; at most {MAX_CELLS} fit one sweep (split it, or use --shard)"),
+                format!("the axes span {total} cells; at most {MAX_CELLS} fit one sweep (split the axes over several sweep files)"),
             ));
         }
         let mut sweep = ChainSweep {

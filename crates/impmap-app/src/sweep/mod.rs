@@ -30,7 +30,9 @@ pub mod summary;
 pub mod table;
 
 use crate::error::{AppError, AppResult};
-use crate::io::output::{refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Staged};
+use crate::io::output::{
+    refuse_overwriting_inputs, write_atomic, CooperativeInterrupt, Manifest, Staged, MANIFEST_FILE,
+};
 use crate::io::provenance::sha256_hex;
 use crate::render::figure::Figure;
 use run::CellResult;
@@ -186,6 +188,9 @@ pub struct Options {
     pub shard: Option<(usize, usize)>,
     /// Continue from the output folder's partial results.
     pub resume: bool,
+    /// Start over, ignoring the output folder's partial results (they are replaced by this
+    /// run's). Without it, or `resume`, partial results in the folder refuse the run.
+    pub discard_partial: bool,
     /// Run at most this many new cells, then keep them as partial results.
     pub max_cells: Option<usize>,
     /// Worker threads (`None`: rayon's default, all cores or `RAYON_NUM_THREADS`).
@@ -328,14 +333,19 @@ pub fn check_summary(sweep: &Sweep) -> String {
 /// errors.
 pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u8> {
     let started = Instant::now();
+    if opts.resume && opts.discard_partial {
+        return Err(AppError::Usage(
+            "--resume continues from the partial results and --discard-partial ignores them; give one of them".into(),
+        ));
+    }
     if is_chain_sweep(file)? {
         let job = chain::ChainSweep::load(file, allow_unstable)?;
         refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file, &job.base.urdf])?;
-        return run_job(&job, opts, started);
+        return run_job(&job, file, opts, started);
     }
     let sweep = load(file, allow_unstable)?;
     refuse_overwriting_inputs(&opts.out, OUTPUTS, &[file])?;
-    run_job(&sweep, opts, started)
+    run_job(&sweep, file, opts, started)
 }
 
 /// Whether the sweep file at `path` is one of a URDF arm (its `[robot]` has `urdf`).
@@ -343,10 +353,7 @@ pub fn command(file: &Path, allow_unstable: bool, opts: &Options) -> AppResult<u
 /// # Errors
 /// [`AppError::Io`] when it cannot be read.
 pub fn is_chain_sweep(path: &Path) -> AppResult<bool> {
-    let text = std::fs::read_to_string(path).map_err(|source| AppError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::io::input::read_input_text(path)?;
     Ok(crate::simulate::chain::scenario::ChainScenario::is_urdf_scenario(
         &text,
     ))
@@ -367,14 +374,30 @@ pub fn check(path: &Path, allow_unstable: bool) -> AppResult<String> {
     }
 }
 
-/// Runs the cells of `job` (all, or this shard's) with `opts` and writes its outputs.
-fn run_job<J: Job>(job: &J, opts: &Options, started: Instant) -> AppResult<u8> {
+/// Runs the cells of `job` (all, or this shard's), read from `file`, with `opts` and writes
+/// its outputs.
+fn run_job<J: Job>(job: &J, file: &Path, opts: &Options, started: Instant) -> AppResult<u8> {
     let sha = sha256_hex(job.text().as_bytes());
     let (cells, skipped) = job.cells();
+    if cells.is_empty() {
+        return Err(AppError::Input(format!(
+            "{}: no cell of this sweep can run: all {skipped} are skipped {}; move the grid where the arm can hold it",
+            file.display(),
+            job.skipped_what()
+        )));
+    }
     let shard_of = opts.shard.unwrap_or((0, 1));
     let mine: Vec<usize> = (0..cells.len())
         .filter(|i| i % shard_of.1 == shard_of.0)
         .collect();
+    if mine.is_empty() {
+        return Err(AppError::Usage(format!(
+            "--shard {}/{}: this shard has no cell; the sweep has {} (give at most that many shards)",
+            shard_of.0,
+            shard_of.1,
+            cells.len()
+        )));
+    }
     // Signals are handled cooperatively from the moment the output folder is staged, so an
     // interruption always leaves the partial results (possibly of no cell) and a clean exit.
     let interrupt = CooperativeInterrupt::new();
@@ -382,11 +405,14 @@ fn run_job<J: Job>(job: &J, opts: &Options, started: Instant) -> AppResult<u8> {
     let partial_path = opts.out.join(table::PARTIAL_FILE);
     let preamble = table::partial_preamble(&sha, shard_of);
     let mut results: Vec<Option<J::Result>> = vec![None; cells.len()];
+    if !opts.resume && !opts.discard_partial && partial_path.is_file() {
+        return Err(AppError::Usage(format!(
+            "{}: partial results of an earlier run are here; run again with --resume to continue from them, or with --discard-partial to start over (they are then replaced)",
+            partial_path.display()
+        )));
+    }
     if opts.resume && partial_path.is_file() {
-        let text = std::fs::read_to_string(&partial_path).map_err(|source| AppError::Io {
-            path: partial_path.clone(),
-            source,
-        })?;
+        let text = crate::io::input::read_input_text(&partial_path)?;
         results = table::read(
             job,
             &cells,
@@ -513,16 +539,24 @@ fn write_partial<J: Job>(
 /// `summary.json`, figures and report). Returns the exit code over all cells.
 ///
 /// # Errors
+/// [`AppError::Input`] naming the shard's folder when its `manifest.json` is missing or one of
+/// its files (`sweep.csv`, `sweep.toml`, `summary.json`) no longer matches it;
 /// [`AppError::Usage`] when the folders are not the complete, distinct shards of one sweep
 /// (naming the folder and what is wrong); the CSV errors of a shard's table (file, line).
 pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8> {
     let _ = quiet;
     let started = Instant::now();
-    let read = |p: PathBuf| std::fs::read_to_string(&p).map_err(|source| AppError::Io { path: p, source });
     let mut shards = Vec::new();
     for d in dirs {
-        let text = read(d.join(SWEEP_FILE))?;
-        let s: serde_json::Value = serde_json::from_str(&read(d.join("summary.json"))?)
+        let Some(manifest) = Manifest::read(d) else {
+            return Err(AppError::Input(format!(
+                "{}: {MANIFEST_FILE} is missing (or not a manifest): this folder is not the complete output of a shard; rerun the shard into it",
+                d.display()
+            )));
+        };
+        let read = |name: &str| shard_file(d, &manifest, name);
+        let text = read(SWEEP_FILE)?;
+        let s: serde_json::Value = serde_json::from_str(&read("summary.json")?)
             .map_err(|e| AppError::Usage(format!("{}: summary.json is not JSON: {e}", d.display())))?;
         let shard = (
             s["shard"]["index"].as_u64().map(|v| v as usize),
@@ -534,7 +568,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
                 d.display()
             )));
         };
-        shards.push((d.clone(), text, s, i, n));
+        shards.push((d.clone(), text, s, i, n, manifest));
     }
     let Some(first) = shards.first() else {
         return Err(AppError::Usage(
@@ -551,7 +585,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
         first.4,
     );
     let mut seen = vec![false; count];
-    for (d, t, s, i, n) in &shards {
+    for (d, t, s, i, n, _) in &shards {
         if *t != text || s["input"]["sha256"] != first.2["input"]["sha256"] {
             return Err(AppError::Usage(format!(
                 "{}: a shard of another sweep than {} (its sweep.toml differs)",
@@ -595,8 +629,26 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>, quiet: bool) -> AppResult<u8>
     merge_job(&sweep, &shards, count, out, dirs, started)
 }
 
-/// A shard's folder, its sweep text, its summary, and its `(index, count)`.
-type ShardDir = (PathBuf, String, serde_json::Value, usize, usize);
+/// A shard's folder, its sweep text, its summary, its `(index, count)` and its manifest.
+type ShardDir = (PathBuf, String, serde_json::Value, usize, usize, Manifest);
+
+/// The text of the output `name` of the shard folder `dir`, checked against the shard's
+/// `manifest`: it must be listed there and still have the listed size and SHA-256.
+///
+/// # Errors
+/// [`AppError::Input`] naming the folder and the file when it is not listed or was changed
+/// since the shard wrote it; the errors of [`crate::io::input::read_input_text`].
+fn shard_file(dir: &Path, manifest: &Manifest, name: &str) -> AppResult<String> {
+    let text = crate::io::input::read_input_text(&dir.join(name))?;
+    let listed = manifest.files.iter().find(|f| f.name == name);
+    if !listed.is_some_and(|f| f.bytes == text.len() as u64 && f.sha256 == sha256_hex(text.as_bytes())) {
+        return Err(AppError::Input(format!(
+            "{}: {name} does not match its manifest (size or SHA-256): it was changed since the shard wrote it; rerun the shard",
+            dir.display()
+        )));
+    }
+    Ok(text)
+}
 
 /// Joins the checked shards of `job` into `out`.
 fn merge_job<J: Job>(
@@ -607,16 +659,15 @@ fn merge_job<J: Job>(
     dirs: &[PathBuf],
     started: Instant,
 ) -> AppResult<u8> {
-    let read = |p: PathBuf| std::fs::read_to_string(&p).map_err(|source| AppError::Io { path: p, source });
     let sha = sha256_hex(job.text().as_bytes());
     let (cells, skipped) = job.cells();
     let mut results: Vec<Option<J::Result>> = vec![None; cells.len()];
-    for (d, _, _, i, n) in shards {
+    for (d, _, _, i, n, manifest) in shards {
         let path = d.join(table::CSV_FILE);
         let part = table::read(
             job,
             &cells,
-            &read(path.clone())?,
+            &shard_file(d, manifest, table::CSV_FILE)?,
             &path.display().to_string(),
             None,
         )?;

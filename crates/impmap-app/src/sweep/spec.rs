@@ -323,7 +323,7 @@ impl Sweep {
         if total > MAX_CELLS {
             return Err(loc.table_err(
                 "sweep",
-                format!("the axes span {total} cells; at most {MAX_CELLS} fit one sweep (split it, or use --shard)"),
+                format!("the axes span {total} cells; at most {MAX_CELLS} fit one sweep (split the axes over several sweep files)"),
             ));
         }
         sweep.check_stability(&loc, &raw, allow_unstable)?;

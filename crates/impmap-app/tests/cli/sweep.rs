@@ -289,16 +289,13 @@ fn ctrl_c_keeps_the_finished_cells() {
         .spawn()
         .unwrap();
     let partial = dir.path().join("part").join("sweep.partial.csv");
-    // Wait until the run has started (its staging folder exists: the file is read and the
-    // cells are about to run), however loaded the machine, then let a cell get under way and
-    // interrupt.
+    // Wait until the run has started (its staging folder exists in the output folder: the
+    // file is read and the cells are about to run), however loaded the machine, then let a
+    // cell get under way and interrupt.
     let started = std::time::Instant::now();
     while started.elapsed() < std::time::Duration::from_secs(60)
-        && !std::fs::read_dir(dir.path()).unwrap().any(|e| {
-            e.unwrap()
-                .file_name()
-                .to_string_lossy()
-                .starts_with(".impmap-staging")
+        && !std::fs::read_dir(dir.path().join("part")).is_ok_and(|mut d| {
+            d.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().starts_with(".impmap-staging")))
         })
     {
         std::thread::sleep(std::time::Duration::from_millis(10));
@@ -538,4 +535,131 @@ fn the_parquet_table_equals_the_csv() {
     assert_eq!(n, rows.len());
     // The models that do not fail leave their failure cells empty; every row has numbers.
     assert!(nulls > 0 && numbers > 10 * n, "{nulls} nulls, {numbers} numbers");
+}
+
+/// `sweep merge` checks each shard against its manifest: a shard whose `manifest.json` is
+/// missing, or whose `sweep.csv` was changed since it was written, is refused by name (exit 1:
+/// the input was refused), and nothing is written.
+#[test]
+fn merge_refuses_a_shard_without_its_manifest_or_changed_since() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = sweep_text(GRID);
+    for i in 0..2 {
+        let o = run(
+            dir.path(),
+            &text,
+            &["--out", &format!("shard{i}"), "--shard", &format!("{i}/2")],
+        );
+        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    }
+    let merge = |out: &str| impmap(dir.path(), &["sweep", "merge", "shard0", "shard1", "--out", out]);
+    let o = merge("good");
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+
+    let manifest = dir.path().join("shard0/manifest.json");
+    let kept = std::fs::read(&manifest).unwrap();
+    std::fs::remove_file(&manifest).unwrap();
+    let o = merge("bad");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("shard0: manifest.json is missing"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("bad").exists());
+    std::fs::write(&manifest, kept).unwrap();
+
+    // A blank line added: the table still reads the same, but it is not what the shard wrote.
+    let csv = dir.path().join("shard1/sweep.csv");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    std::fs::write(&csv, format!("{table}\n")).unwrap();
+    let o = merge("bad");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("shard1: sweep.csv does not match its manifest"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("bad").exists());
+}
+
+/// A sweep without `--resume` does not discard the partial results left in its output folder:
+/// it is refused (exit 2), pointing at `--resume` and `--discard-partial`, and the file is
+/// kept byte for byte; `--discard-partial` starts over.
+#[test]
+fn partial_results_are_not_discarded_without_being_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = sweep_text(GRID);
+    let o = run(dir.path(), &text, &["--out", "part", "--max-cells", "5"]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let partial = dir.path().join("part/sweep.partial.csv");
+    let kept = std::fs::read(&partial).unwrap();
+    let o = run(dir.path(), &text, &["--out", "part", "--max-cells", "2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("part/sweep.partial.csv")
+            && err.contains("--resume")
+            && err.contains("--discard-partial"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&partial).unwrap(), kept);
+    let o = run(
+        dir.path(),
+        &text,
+        &["--out", "part", "--max-cells", "2", "--discard-partial"],
+    );
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let now = std::fs::read_to_string(&partial).unwrap();
+    assert_eq!(now.lines().count(), 2 + 2, "{now}");
+    let o = impmap(dir.path(), &["sweep", "--help"]);
+    assert!(stdout(&o).contains("--discard-partial"), "{}", stdout(&o));
+    let o = run(
+        dir.path(),
+        &text,
+        &["--out", "x", "--resume", "--discard-partial"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// The cell cap applies to the whole sweep, sharded or not, so its message does not offer
+/// `--shard`; it says how to split.
+#[test]
+fn the_cell_cap_gives_advice_that_works() {
+    let text = sweep_text(
+        "pose = \"cartesian\"\nx = [-0.5, 0.5, 1000]\ny = [-0.5, 0.5, 1000]\namplitudes = [1.0, 2.0]",
+    );
+    crate::common::fails_at(
+        "sweep.toml",
+        &text,
+        &["sweep", "sweep.toml", "--shard", "0/4", "--out", "o"],
+        "[sweep]",
+        "`sweep`: the axes span 2000000 cells; at most 1000000 fit one sweep (split the axes over several sweep files)",
+    );
+}
+
+/// A sweep none of whose cells can run (every pose outside the workspace), or a shard that
+/// gets no cell, is refused (exit 1, and 2 for the `--shard` value) instead of writing NaN
+/// statistics with exit 0.
+#[test]
+fn a_sweep_with_no_cell_to_run_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = sweep_text("pose = \"cartesian\"\nx = [2.0, 3.0, 2]\ny = [2.0, 3.0, 2]");
+    let o = run(dir.path(), &text, &["--out", "res"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("sweep.toml: no cell of this sweep can run: all 4 are skipped"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("res").exists());
+    let text = sweep_text("amplitudes = [5.0, 10.0]");
+    let o = run(dir.path(), &text, &["--out", "res", "--shard", "3/4"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--shard 3/4: this shard has no cell; the sweep has 2"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("res").exists());
 }

@@ -81,14 +81,44 @@ impl ChainSelection {
 /// [`UrdfError`] when the file cannot be read or parsed, or the chain is refused (see
 /// [`chain_from_urdf_str`]).
 pub fn chain_from_urdf_file(path: &Path, sel: &ChainSelection) -> Result<ChainSpec, UrdfError> {
+    use std::io::Read;
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+    let refuse = |reason: String| UrdfError {
         file: file.clone(),
         line: None,
         element: None,
-        reason: format!("cannot read the URDF file: {e}"),
-    })?;
+        reason,
+    };
+    // Inspected before it is opened or read: a device or a pipe would be read without end.
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => {
+            return Err(refuse(
+                "not a regular file (a device, a pipe or a folder); give a URDF file".to_owned(),
+            ))
+        }
+        Ok(m) if m.len() > MAX_URDF_BYTES => return Err(refuse(too_big(m.len()))),
+        _ => {}
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_URDF_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| refuse(format!("cannot read the URDF file: {e}")))?;
+    if text.len() as u64 > MAX_URDF_BYTES {
+        return Err(refuse(too_big(text.len() as u64)));
+    }
     chain_from_urdf_str(&text, &file, sel)
+}
+
+/// Most bytes of a URDF file [`chain_from_urdf_file`] reads: 256 MiB (the shipped arms' are
+/// tens of kB).
+pub const MAX_URDF_BYTES: u64 = 256 << 20;
+
+/// The refusal of a URDF file of `bytes` bytes, beyond [`MAX_URDF_BYTES`].
+fn too_big(bytes: u64) -> String {
+    format!(
+        "{bytes} bytes; a URDF file may have at most {MAX_URDF_BYTES} bytes ({} MiB)",
+        MAX_URDF_BYTES >> 20
+    )
 }
 
 /// Reads the chain `sel` out of the URDF text `text`; `file` names it in errors.

@@ -500,7 +500,7 @@ fn singularity_threshold(loc: &Locator, c: &RawController) -> AppResult<f64> {
 /// refuses negative masses and inertia tensors that are not positive semi-definite (its error
 /// names the URDF file, line and link, and is reported at `robot.urdf`).
 fn check_inertials(loc: &Locator, r: &RawRobot, chain: &AnyChain, urdf: &Path) -> AppResult<()> {
-    let text = std::fs::read_to_string(urdf).unwrap_or_default();
+    let text = crate::io::input::read_input_text(urdf).unwrap_or_default();
     let names = chain.joint_names().to_vec();
     let empty: Option<usize> = with_chain!(chain, c, _N => c
         .inertias()

@@ -237,12 +237,13 @@ fn plant_kind(k: PlantKind) -> &'static str {
 
 /// `impmap experiment` on a URDF arm: runs every method of `exp` and writes
 /// `timeseries.csv`, `summary.json`, `experiment.toml`, the figures and `report.html` into
-/// `out` as one set; returns the terminal summary.
+/// `out` as one set; returns the terminal summary and the exit code
+/// ([`crate::verdict::loop_exit_code`]: 4 when a run's twin stopped, 3 when a run stopped).
 ///
 /// # Errors
 /// Any write or figure error, or a controller or plant that cannot be built; a run that stops
-/// early is not an error (it is in the summary).
-pub fn command(exp: &ChainExperiment, out: &Path, started: Instant, quiet: bool) -> AppResult<String> {
+/// early is not an error (it is in the summary and the exit code).
+pub fn command(exp: &ChainExperiment, out: &Path, started: Instant, quiet: bool) -> AppResult<(String, u8)> {
     let staged = Staged::new(out)?;
     let dir = staged.dir();
     let cycles = exp.cycles();
@@ -281,7 +282,8 @@ pub fn command(exp: &ChainExperiment, out: &Path, started: Instant, quiet: bool)
         out.display(),
         figures.len()
     );
-    Ok(text)
+    let code = crate::verdict::loop_exit_code(s.models.values().map(|m| m.failure.as_ref()));
+    Ok((text, code))
 }
 
 /// The terminal table: one row per run against its own twin.

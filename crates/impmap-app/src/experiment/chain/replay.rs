@@ -54,10 +54,7 @@ pub struct Log6 {
 /// [`AppError::Io`] when it cannot be read; [`AppError::Csv`] naming the line of a malformed
 /// row, or line 1 for a named column missing from the header.
 pub fn read_log6(path: &Path, columns: &[&str; 7]) -> AppResult<Log6> {
-    let bytes = std::fs::read(path).map_err(|source| AppError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = crate::io::input::read_input(path)?;
     let file = path.display().to_string();
     let record = LogRecord::of(&file, &bytes);
     let text = String::from_utf8(bytes).map_err(|_| AppError::Io {
@@ -192,7 +189,8 @@ type ModeResult = (Mode, LaneStats, Vec<f64>);
 
 /// The whole command: read the log, run each of `modes` through `exp`'s controller and its own
 /// arm and twin, write `commands.csv` and `summary.json` into `out` as one set; returns the
-/// terminal summary.
+/// terminal summary (a mode that stopped says when and why) and the exit code
+/// ([`crate::verdict::loop_exit_code`]).
 ///
 /// # Errors
 /// Any read, validation or write error; nothing is written unless the inputs are valid.
@@ -203,7 +201,7 @@ pub fn command(
     out: &Path,
     opts: ReplayOptions<'_>,
     started: Instant,
-) -> AppResult<String> {
+) -> AppResult<(String, u8)> {
     if modes.is_empty() {
         return Err(AppError::Usage("replay: give at least one --method".into()));
     }
@@ -314,7 +312,7 @@ pub fn command(
         let m = &summary.models[*label];
         let _ = writeln!(
             text,
-            "{label}: max |p_cmd − p_twin| = {} m{}, max |p − p_cmd| = {} m, peak |f| = {:.2} N, held {} cycles, limited {}, saturated {}",
+            "{label}: max |p_cmd − p_twin| = {} m{}, max |p − p_cmd| = {} m, peak |f| = {:.2} N, held {} cycles, limited {}, saturated {}{}",
             crate::render::text::sci(m.max_error_norm),
             m.max_rotation_error
                 .map_or_else(String::new, |r| format!(", max rotation {} rad", crate::render::text::sci(r))),
@@ -322,11 +320,17 @@ pub fn command(
             m.peak_force,
             m.held_cycles,
             m.limited_cycles,
-            m.torque_saturated_periods
+            m.torque_saturated_periods,
+            m.failure.as_ref().map_or_else(String::new, |f| format!(
+                "; stopped at t = {:.4} s: {}",
+                log.t0 + f.time,
+                f.reason
+            ))
         );
     }
     let _ = writeln!(text, "wrote {} (commands.csv, summary.json)", out.display());
-    Ok(text)
+    let code = crate::verdict::loop_exit_code(summary.models.values().map(|m| m.failure.as_ref()));
+    Ok((text, code))
 }
 
 /// The replay loop's arguments, run on the chain and task by [`on_task`].

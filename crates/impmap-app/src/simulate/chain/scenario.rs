@@ -529,14 +529,15 @@ fn build_chain(loc: &Locator, r: &RawRobot, base_dir: Option<&Path>) -> AppResul
         Some(d) if Path::new(rel).is_relative() => d.join(rel),
         _ => PathBuf::from(rel),
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = crate::io::input::read_input_text(&path).map_err(|e| {
+        let why = match e {
+            AppError::Io { source, .. } => format!("cannot read {}: {source}", path.display()),
+            e => e.to_string(),
+        };
         loc.err(
             r.urdf.span(),
             "robot.urdf",
-            format!(
-                "cannot read {}: {e}; the path is relative to the scenario file",
-                path.display()
-            ),
+            format!("{why}; the path is relative to the scenario file"),
         )
     })?;
     let mut lock = BTreeMap::new();
