@@ -78,7 +78,10 @@ pub(crate) fn app_err(e: impmap_app::AppError) -> PyErr {
     use impmap_app::AppError as A;
     let msg = e.to_string();
     match e {
-        A::Scenario { .. } | A::Csv { .. } | A::Io { .. } | A::Usage(_) => ScenarioError::new_err(msg),
+        A::Scenario { .. } | A::Csv { .. } | A::Io { .. } | A::Usage(_) | A::Input(_) => {
+            ScenarioError::new_err(msg)
+        }
+        A::Output(_) => ImpmapRuntimeError::new_err(msg),
         A::Urdf(_) => UrdfError::new_err(msg),
         A::Core(c) => core_err(c),
         A::Plot { .. } => ImpmapRuntimeError::new_err(msg),

@@ -13,7 +13,7 @@
 //! | `GainError` | `ImpmapValueError` | gains that fail validation (the CLI's message) |
 //! | `ScenarioError` | `ImpmapValueError` | a scenario that cannot be read or is invalid (file, line, key) |
 //! | `UrdfError` | `ImpmapValueError` | a URDF that cannot be read or whose chain is refused |
-//! | `ImpmapRuntimeError` | `RuntimeError` | a failure of a valid computation (base of the one below) |
+//! | `ImpmapRuntimeError` | `RuntimeError` | a failure of a valid computation, or an output that could not be written (base of the one below) |
 //! | `SingularityError` | `ImpmapRuntimeError` | a singular Jacobian or joint mass matrix |
 //! | `ScenarioWarning` | `UserWarning` | a warning of the scenario preflight (issued, not raised) |
 
