@@ -22,9 +22,11 @@ if ! command -v cmake >/dev/null || ! command -v g++ >/dev/null; then
 fi
 
 # The library, the Rust reference loop the ros2_control-shaped test compares with, and the
-# command-line tool the kinematics and mappings are compared with.
-cargo build --release --quiet -p impmap-c --lib --example reference_loop
-cargo build --release --quiet -p impmap-app --bin impmap
+# command-line tool the kinematics and mappings are compared with. One build of the whole
+# workspace, so that its features are unified as in `cargo test --workspace` and nothing that
+# command built is rebuilt here (building `-p impmap-c` and `-p impmap-app` apart would each
+# resolve other features of the shared dependencies, and rebuild them).
+cargo build --release --quiet --workspace --lib --bins --example reference_loop
 target_dir="$(cargo metadata --format-version 1 --no-deps | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')"
 release="$target_dir/release"
 

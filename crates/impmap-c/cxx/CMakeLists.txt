@@ -35,7 +35,7 @@ enable_testing()
 
 function(impmap_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE impmap::impmap)
+  target_link_libraries(${name} PRIVATE impmap::impmap m)
   add_test(NAME ${name} COMMAND ${name} ${ARGN})
 endfunction()
 

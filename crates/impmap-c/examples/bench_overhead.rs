@@ -39,22 +39,47 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(100);
+    let rounds: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(100);
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let file = root.join("scenarios/panda-experiment.toml");
     let exp = ChainExperiment::load(&file).expect("the shipped experiment reads");
     let toml = CString::new(std::fs::read_to_string(&file).expect("readable")).expect("no NUL");
-    let urdf = CString::new(std::fs::read_to_string(root.join("robots/panda/panda.urdf")).expect("readable")).expect("no NUL");
+    let urdf = CString::new(std::fs::read_to_string(root.join("robots/panda/panda.urdf")).expect("readable"))
+        .expect("no NUL");
     let tip = CString::new("panda_hand_tcp").expect("no NUL");
-    let names = [CString::new("panda_finger_joint1").expect("no NUL"), CString::new("panda_finger_joint2").expect("no NUL")];
+    let names = [
+        CString::new("panda_finger_joint1").expect("no NUL"),
+        CString::new("panda_finger_joint2").expect("no NUL"),
+    ];
     let name_ptrs = [names[0].as_ptr(), names[1].as_ptr()];
     let values = [0.0, 0.0];
     let (mut model, mut ctl) = (std::ptr::null_mut(), std::ptr::null_mut());
     // SAFETY: valid strings and arrays; the handles are freed below.
     unsafe {
-        let s = impmap_model_from_urdf(urdf.as_ptr(), std::ptr::null(), tip.as_ptr(), name_ptrs.as_ptr(), values.as_ptr(), 2, IMPMAP_TASK_POSE, &mut model, std::ptr::null_mut(), 0);
+        let s = impmap_model_from_urdf(
+            urdf.as_ptr(),
+            std::ptr::null(),
+            tip.as_ptr(),
+            name_ptrs.as_ptr(),
+            values.as_ptr(),
+            2,
+            IMPMAP_TASK_POSE,
+            &mut model,
+            std::ptr::null_mut(),
+            0,
+        );
         assert_eq!(s, impmap_status::IMPMAP_OK);
-        let s = impmap_controller_new(model, toml.as_ptr(), IMPMAP_LDMM, &mut ctl, std::ptr::null_mut(), 0);
+        let s = impmap_controller_new(
+            model,
+            toml.as_ptr(),
+            IMPMAP_LDMM,
+            &mut ctl,
+            std::ptr::null_mut(),
+            0,
+        );
         assert_eq!(s, impmap_status::IMPMAP_OK);
     }
     let (rust_ns, c_ns) = with_chain!(&exp.chain, c, N => {

@@ -69,7 +69,13 @@ where
                 *t = t.clamp(-lim, lim);
             }
         }
-        for x in out.q_cmd.iter().chain(&out.qd_cmd).chain(&out.qdd_cmd).chain(&tau) {
+        for x in out
+            .q_cmd
+            .iter()
+            .chain(&out.qd_cmd)
+            .chain(&out.qdd_cmd)
+            .chain(&tau)
+        {
             let _ = write!(text, "{} ", hex(*x));
         }
         let _ = writeln!(text, "{:04x}", status.bits());

@@ -55,7 +55,8 @@ struct GainError : Error { using Error::Error; };
 struct InternalError : Error { using Error::Error; };
 
 /// Throws the typed error of a status that is not IMPMAP_OK, with `message` (or the status's
-/// own sentence when `message` is empty).
+/// own sentence when `message` is empty). Call it after the C call has written its message:
+/// `throw_if(impmap_x(..., e.text, ...), e.text)` would read the buffer before the call.
 inline void throw_if(impmap_status s, const std::string& message = std::string()) {
   if (s == IMPMAP_OK) return;
   const std::string m = message.empty() ? std::string(impmap_status_message(s)) : message;
@@ -155,7 +156,8 @@ class Model {
   static Model fum_scara() {
     detail::ErrBuf e;
     impmap_model* m = nullptr;
-    throw_if(impmap_model_fum_scara(&m, e.text, sizeof e.text), e.text);
+    const impmap_status s = impmap_model_fum_scara(&m, e.text, sizeof e.text);
+    throw_if(s, e.text);
     return Model(m);
   }
 
@@ -164,7 +166,8 @@ class Model {
     detail::ErrBuf e;
     impmap_model* m = nullptr;
     const double l[2] = {l1, l2};
-    throw_if(impmap_model_planar(l, 2, &m, e.text, sizeof e.text), e.text);
+    const impmap_status s = impmap_model_planar(l, 2, &m, e.text, sizeof e.text);
+    throw_if(s, e.text);
     return Model(m);
   }
 
@@ -233,7 +236,8 @@ class Gains {
     if (!detail::fits(Mx.size(), m * m) || !detail::fits(Dx.size(), m * m) || !detail::fits(Kx.size(), m * m))
       throw DimensionError(IMPMAP_DIMENSION, "Gains: Mx, Dx and Kx need m*m values each");
     detail::ErrBuf e;
-    throw_if(impmap_gains_new(m, Mx.data(), Dx.data(), Kx.data(), &g_, e.text, sizeof e.text), e.text);
+    const impmap_status s = impmap_gains_new(m, Mx.data(), Dx.data(), Kx.data(), &g_, e.text, sizeof e.text);
+    throw_if(s, e.text);
   }
   Gains(Gains&& o) noexcept : g_(std::exchange(o.g_, nullptr)) {}
   Gains& operator=(Gains&& o) noexcept {
@@ -264,9 +268,9 @@ class Controller {
   /// DimensionError, OutOfRangeError, NonFiniteError, SingularError.
   Controller(const Model& model, const std::string& config_toml, Method method) {
     detail::ErrBuf e;
-    throw_if(impmap_controller_new(model.get(), config_toml.c_str(), static_cast<impmap_method>(method), &c_, e.text,
-                                   sizeof e.text),
-             e.text);
+    const impmap_status s = impmap_controller_new(model.get(), config_toml.c_str(), static_cast<impmap_method>(method),
+                                                  &c_, e.text, sizeof e.text);
+    throw_if(s, e.text);
   }
   Controller(Controller&& o) noexcept : c_(std::exchange(o.c_, nullptr)) {}
   Controller& operator=(Controller&& o) noexcept {

@@ -21,13 +21,15 @@
 // `!(x > t)` is deliberate: it is true for NaN, which must count as failing.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::impmap_status::{IMPMAP_DIMENSION, IMPMAP_GAIN, IMPMAP_NON_FINITE, IMPMAP_OUT_OF_RANGE, IMPMAP_PARSE, IMPMAP_SINGULAR};
+use crate::impmap_status::{
+    IMPMAP_DIMENSION, IMPMAP_GAIN, IMPMAP_NON_FINITE, IMPMAP_OUT_OF_RANGE, IMPMAP_PARSE, IMPMAP_SINGULAR,
+};
 use crate::model::Task;
 use crate::{impmap_status, Failure};
 use impmap::control::wrench::{SensorMount, Tool};
 use impmap::control::{
-    damping_from_ratio, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_GAIN_TIME_CONSTANT, DEFAULT_MAX_DT,
-    DEFAULT_SINGULARITY_WARNING,
+    damping_from_ratio, ControllerConfig, Limits, Mode, SensorConfig, DEFAULT_GAIN_TIME_CONSTANT,
+    DEFAULT_MAX_DT, DEFAULT_SINGULARITY_WARNING,
 };
 use impmap::integrate::Solver;
 use impmap::law::nullspace::NullSpaceGains;
@@ -134,14 +136,26 @@ impl Locator<'_> {
         let end = span.start.min(self.src.len());
         self.src.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
     }
-    fn err(&self, status: impmap_status, span: &Range<usize>, key: &str, reason: impl std::fmt::Display) -> Failure {
+    fn err(
+        &self,
+        status: impmap_status,
+        span: &Range<usize>,
+        key: &str,
+        reason: impl std::fmt::Display,
+    ) -> Failure {
         Failure::new(
             status,
-            format!("controller configuration, line {}: `{key}`: {reason}", self.line(span)),
+            format!(
+                "controller configuration, line {}: `{key}`: {reason}",
+                self.line(span)
+            ),
         )
     }
     fn missing(&self, table: &str, reason: impl std::fmt::Display) -> Failure {
-        Failure::new(IMPMAP_PARSE, format!("controller configuration: `[{table}]`: {reason}"))
+        Failure::new(
+            IMPMAP_PARSE,
+            format!("controller configuration: `[{table}]`: {reason}"),
+        )
     }
 }
 
@@ -204,7 +218,11 @@ fn num(x: &toml::Value) -> Option<f64> {
 fn square(loc: &Locator, v: &SValue, key: &str, d: usize, scalar: bool) -> Result<Vec<f64>, Failure> {
     let shape = format!(
         "expected {}a diagonal of {d} numbers or a full {d}×{d} matrix of numbers (rows)",
-        if scalar { "one number (times the identity), " } else { "" }
+        if scalar {
+            "one number (times the identity), "
+        } else {
+            ""
+        }
     );
     let bad = |why: &str| loc.err(IMPMAP_PARSE, &v.span(), key, format!("{why}; {shape}"));
     let mut out = vec![0.0; d * d];
@@ -220,14 +238,19 @@ fn square(loc: &Locator, v: &SValue, key: &str, d: usize, scalar: bool) -> Resul
                 out[i * d + i] = num(x).unwrap_or(f64::NAN);
             }
         }
-        toml::Value::Array(rows) if rows.len() == d && rows.iter().all(|r| matches!(r, toml::Value::Array(_))) => {
+        toml::Value::Array(rows)
+            if rows.len() == d && rows.iter().all(|r| matches!(r, toml::Value::Array(_))) =>
+        {
             for (i, r) in rows.iter().enumerate() {
-                let toml::Value::Array(r) = r else { return Err(bad("not a matrix")) };
+                let toml::Value::Array(r) = r else {
+                    return Err(bad("not a matrix"));
+                };
                 if r.len() != d {
                     return Err(bad(&format!("row {i} has {} entries", r.len())));
                 }
                 for (j, x) in r.iter().enumerate() {
-                    out[i * d + j] = num(x).ok_or_else(|| bad(&format!("entry [{i}][{j}] is not a number")))?;
+                    out[i * d + j] =
+                        num(x).ok_or_else(|| bad(&format!("entry [{i}][{j}] is not a number")))?;
                 }
             }
         }
@@ -235,13 +258,25 @@ fn square(loc: &Locator, v: &SValue, key: &str, d: usize, scalar: bool) -> Resul
         _ => return Err(bad("not a number or an array")),
     }
     if let Some(i) = out.iter().position(|x| !x.is_finite()) {
-        return Err(loc.err(IMPMAP_NON_FINITE, &v.span(), key, format!("entry {i} is not finite")));
+        return Err(loc.err(
+            IMPMAP_NON_FINITE,
+            &v.span(),
+            key,
+            format!("entry {i} is not finite"),
+        ));
     }
     Ok(out)
 }
 
 /// `n` finite numbers at `key`, each passing `ok` (described by `what`).
-fn list(loc: &Locator, v: &SList, key: &str, n: usize, what: &str, ok: fn(f64) -> bool) -> Result<Vec<f64>, Failure> {
+fn list(
+    loc: &Locator,
+    v: &SList,
+    key: &str,
+    n: usize,
+    what: &str,
+    ok: fn(f64) -> bool,
+) -> Result<Vec<f64>, Failure> {
     let items = v.get_ref();
     if items.len() != n {
         return Err(loc.err(
@@ -257,9 +292,19 @@ fn list(loc: &Locator, v: &SList, key: &str, n: usize, what: &str, ok: fn(f64) -
         .map(|(i, x)| {
             let a = *x.get_ref();
             if !a.is_finite() {
-                Err(loc.err(IMPMAP_NON_FINITE, &x.span(), &format!("{key}[{i}]"), format!("{a} is not finite")))
+                Err(loc.err(
+                    IMPMAP_NON_FINITE,
+                    &x.span(),
+                    &format!("{key}[{i}]"),
+                    format!("{a} is not finite"),
+                ))
             } else if !ok(a) {
-                Err(loc.err(IMPMAP_OUT_OF_RANGE, &x.span(), &format!("{key}[{i}]"), format!("{a} is not {what}")))
+                Err(loc.err(
+                    IMPMAP_OUT_OF_RANGE,
+                    &x.span(),
+                    &format!("{key}[{i}]"),
+                    format!("{a} is not {what}"),
+                ))
             } else {
                 Ok(a)
             }
@@ -273,7 +318,11 @@ fn per_joint(loc: &Locator, v: &SValue, key: &str, n: usize, what: &str) -> Resu
         x if num(x).is_some() => vec![num(x).unwrap_or(f64::NAN); n],
         toml::Value::Array(items) if items.len() == n => items
             .iter()
-            .map(|x| num(x).ok_or_else(|| loc.err(IMPMAP_PARSE, &v.span(), key, format!("expected numbers ({what})"))))
+            .map(|x| {
+                num(x).ok_or_else(|| {
+                    loc.err(IMPMAP_PARSE, &v.span(), key, format!("expected numbers ({what})"))
+                })
+            })
             .collect::<Result<_, _>>()?,
         toml::Value::Array(items) => {
             return Err(loc.err(
@@ -283,18 +332,45 @@ fn per_joint(loc: &Locator, v: &SValue, key: &str, n: usize, what: &str) -> Resu
                 format!("has {} entries; expected one number or {n} ({what})", items.len()),
             ))
         }
-        _ => return Err(loc.err(IMPMAP_PARSE, &v.span(), key, format!("expected a number or {n} numbers ({what})"))),
+        _ => {
+            return Err(loc.err(
+                IMPMAP_PARSE,
+                &v.span(),
+                key,
+                format!("expected a number or {n} numbers ({what})"),
+            ))
+        }
     };
-    if let Some((i, a)) = vals.iter().enumerate().find(|(_, a)| !(a.is_finite() && **a >= 0.0)) {
-        return Err(loc.err(IMPMAP_OUT_OF_RANGE, &v.span(), &format!("{key}[{i}]"), format!("{a} is not {what}")));
+    if let Some((i, a)) = vals
+        .iter()
+        .enumerate()
+        .find(|(_, a)| !(a.is_finite() && **a >= 0.0))
+    {
+        return Err(loc.err(
+            IMPMAP_OUT_OF_RANGE,
+            &v.span(),
+            &format!("{key}[{i}]"),
+            format!("{a} is not {what}"),
+        ));
     }
     Ok(vals)
 }
 
-fn finite_at(loc: &Locator, v: &Spanned<f64>, key: &str, what: &str, ok: fn(f64) -> bool) -> Result<f64, Failure> {
+fn finite_at(
+    loc: &Locator,
+    v: &Spanned<f64>,
+    key: &str,
+    what: &str,
+    ok: fn(f64) -> bool,
+) -> Result<f64, Failure> {
     let a = *v.get_ref();
     if !a.is_finite() {
-        return Err(loc.err(IMPMAP_NON_FINITE, &v.span(), key, format!("{a} is not finite; expected {what}")));
+        return Err(loc.err(
+            IMPMAP_NON_FINITE,
+            &v.span(),
+            key,
+            format!("{a} is not finite; expected {what}"),
+        ));
     }
     if !ok(a) {
         return Err(loc.err(IMPMAP_OUT_OF_RANGE, &v.span(), key, format!("{a} is not {what}")));
@@ -338,7 +414,10 @@ pub(crate) struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     pub(crate) fn new(src: &'a str, raw: &'a RawFile) -> Self {
-        Self { loc: Locator { src }, raw }
+        Self {
+            loc: Locator { src },
+            raw,
+        }
     }
 
     fn controller(&self) -> Option<&RawController> {
@@ -362,12 +441,20 @@ impl<'a> Reader<'a> {
             "controller.sensor.keep_axes" => s.and_then(|s| s.keep_axes.as_ref()).map(Spanned::span),
             "controller.sensor.max_force" => s.and_then(|s| s.max_force.as_ref()).map(Spanned::span),
             "controller.limits.max_velocity" => l.and_then(|l| l.max_velocity.as_ref()).map(Spanned::span),
-            "controller.limits.max_acceleration" => l.and_then(|l| l.max_acceleration.as_ref()).map(Spanned::span),
-            "controller.singularity_threshold" => c.and_then(|c| c.singularity_threshold.as_ref()).map(Spanned::span),
-            "controller.singularity_warning" => c.and_then(|c| c.singularity_warning.as_ref()).map(Spanned::span),
+            "controller.limits.max_acceleration" => {
+                l.and_then(|l| l.max_acceleration.as_ref()).map(Spanned::span)
+            }
+            "controller.singularity_threshold" => c
+                .and_then(|c| c.singularity_threshold.as_ref())
+                .map(Spanned::span),
+            "controller.singularity_warning" => {
+                c.and_then(|c| c.singularity_warning.as_ref()).map(Spanned::span)
+            }
             "controller.substeps" => c.and_then(|c| c.substeps.as_ref()).map(Spanned::span),
             "controller.max_dt" => c.and_then(|c| c.max_dt.as_ref()).map(Spanned::span),
-            "controller.gain_time_constant" => c.and_then(|c| c.gain_time_constant.as_ref()).map(Spanned::span),
+            "controller.gain_time_constant" => {
+                c.and_then(|c| c.gain_time_constant.as_ref()).map(Spanned::span)
+            }
             "gains.mass" => self.raw.gains.as_ref().map(|g| g.get_ref().mass.span()),
             "gains.stiffness" => self.raw.gains.as_ref().map(|g| g.get_ref().stiffness.span()),
             "gains.damping" => self.raw.gains.as_ref().map(|g| {
@@ -407,7 +494,12 @@ impl<'a> Reader<'a> {
                 };
                 self.loc.err(status, &self.span_of(&key), &key, reason)
             }
-            None => self.loc.err(status, &self.span_of("equilibrium.joints"), "equilibrium.joints", e),
+            None => self.loc.err(
+                status,
+                &self.span_of("equilibrium.joints"),
+                "equilibrium.joints",
+                e,
+            ),
         }
     }
 
@@ -421,7 +513,10 @@ impl<'a> Reader<'a> {
                         IMPMAP_PARSE,
                         &m.span(),
                         "controller.methods",
-                        format!("unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\"", m.get_ref()),
+                        format!(
+                            "unknown method `{}`; valid methods: \"smm\", \"cct\", \"ldmm\"",
+                            m.get_ref()
+                        ),
                     ));
                 }
             }
@@ -447,7 +542,12 @@ impl<'a> Reader<'a> {
             .raw
             .equilibrium
             .as_ref()
-            .ok_or_else(|| self.loc.missing("equilibrium", "is missing; give `joints = [...]` (one per moving joint) and `unit`"))?
+            .ok_or_else(|| {
+                self.loc.missing(
+                    "equilibrium",
+                    "is missing; give `joints = [...]` (one per moving joint) and `unit`",
+                )
+            })?
             .get_ref();
         let scale = match e.unit.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
             None | Some(("rad", _)) => 1.0,
@@ -462,10 +562,21 @@ impl<'a> Reader<'a> {
             }
         };
         let n = j.names.len();
-        let vals = list(&self.loc, &e.joints, "equilibrium.joints", n, "joint positions, one per moving joint", |_| true)?;
+        let vals = list(
+            &self.loc,
+            &e.joints,
+            "equilibrium.joints",
+            n,
+            "joint positions, one per moving joint",
+            |_| true,
+        )?;
         let mut q = Vec::with_capacity(n);
         for (i, v) in vals.iter().enumerate() {
-            let si = if j.kinds[i] == JointKind::Revolute { v * scale } else { *v };
+            let si = if j.kinds[i] == JointKind::Revolute {
+                v * scale
+            } else {
+                *v
+            };
             let (lo, hi) = j.limits[i];
             if !(si >= lo - 1e-12 && si <= hi + 1e-12) {
                 return Err(self.loc.err(
@@ -489,9 +600,16 @@ impl<'a> Reader<'a> {
             .raw
             .gains
             .as_ref()
-            .ok_or_else(|| self.loc.missing("gains", "is missing; give mass, stiffness and damping (or damping_ratio)"))?
+            .ok_or_else(|| {
+                self.loc.missing(
+                    "gains",
+                    "is missing; give mass, stiffness and damping (or damping_ratio)",
+                )
+            })?
             .get_ref();
-        let m = |v: &SValue, key: &str| square(&self.loc, v, key, M, false).map(|e| Matrix::<M, M>::from_row_slice(&e));
+        let m = |v: &SValue, key: &str| {
+            square(&self.loc, v, key, M, false).map(|e| Matrix::<M, M>::from_row_slice(&e))
+        };
         let mass = m(&g.mass, "gains.mass")?;
         let stiffness = m(&g.stiffness, "gains.stiffness")?;
         let damping = match (&g.damping, &g.damping_ratio) {
@@ -540,15 +658,25 @@ impl<'a> Reader<'a> {
         let c = self.controller();
         let threshold = match c.and_then(|c| c.singularity_threshold.as_ref()) {
             None => DEFAULT_SINGULARITY_THRESHOLD,
-            Some(v) => finite_at(loc, v, "controller.singularity_threshold", "a number in [0, 1)", |t| {
-                (0.0..1.0).contains(&t)
-            })?,
+            Some(v) => finite_at(
+                loc,
+                v,
+                "controller.singularity_threshold",
+                "a number in [0, 1)",
+                |t| (0.0..1.0).contains(&t),
+            )?,
         };
         cfg.singularity_threshold = threshold;
         cfg.singularity_warning = match c.and_then(|c| c.singularity_warning.as_ref()) {
             None => DEFAULT_SINGULARITY_WARNING.max(threshold * 2.0),
             Some(v) => {
-                let w = finite_at(loc, v, "controller.singularity_warning", "a number above singularity_threshold", |_| true)?;
+                let w = finite_at(
+                    loc,
+                    v,
+                    "controller.singularity_warning",
+                    "a number above singularity_threshold",
+                    |_| true,
+                )?;
                 if !(w > threshold) {
                     return Err(loc.err(
                         IMPMAP_OUT_OF_RANGE,
@@ -569,14 +697,22 @@ impl<'a> Reader<'a> {
                         IMPMAP_PARSE,
                         &s.span(),
                         "controller.solver",
-                        format!("unknown solver `{}`; valid solvers: \"ode1\" … \"ode5\"", s.get_ref()),
+                        format!(
+                            "unknown solver `{}`; valid solvers: \"ode1\" … \"ode5\"",
+                            s.get_ref()
+                        ),
                     )
                 })?;
         }
         if let Some(s) = c.and_then(|c| c.substeps.as_ref()) {
             let v = *s.get_ref();
             cfg.substeps = usize::try_from(v).map_err(|_| {
-                loc.err(IMPMAP_OUT_OF_RANGE, &s.span(), "controller.substeps", format!("{v} is not a count >= 1"))
+                loc.err(
+                    IMPMAP_OUT_OF_RANGE,
+                    &s.span(),
+                    "controller.substeps",
+                    format!("{v} is not a count >= 1"),
+                )
             })?;
         }
         cfg.max_dt = match c.and_then(|c| c.max_dt.as_ref()) {
@@ -585,11 +721,19 @@ impl<'a> Reader<'a> {
         };
         cfg.gain_time_constant = match c.and_then(|c| c.gain_time_constant.as_ref()) {
             None => DEFAULT_GAIN_TIME_CONSTANT,
-            Some(v) => finite_at(loc, v, "controller.gain_time_constant", "a time >= 0 [s]", |t| t >= 0.0)?,
+            Some(v) => finite_at(loc, v, "controller.gain_time_constant", "a time >= 0 [s]", |t| {
+                t >= 0.0
+            })?,
         };
         let reset_tolerance = match c.and_then(|c| c.reset_tolerance.as_ref()) {
             None => IMPMAP_DEFAULT_RESET_TOLERANCE,
-            Some(v) => finite_at(loc, v, "controller.reset_tolerance", "a distance >= 0 [rad or m]", |t| t >= 0.0)?,
+            Some(v) => finite_at(
+                loc,
+                v,
+                "controller.reset_tolerance",
+                "a distance >= 0 [rad or m]",
+                |t| t >= 0.0,
+            )?,
         };
         if let Some(s) = c.and_then(|c| c.sensor.as_ref()) {
             cfg.sensor = self.sensor::<M>(s, task)?;
@@ -597,11 +741,17 @@ impl<'a> Reader<'a> {
         if let Some(l) = c.and_then(|c| c.limits.as_ref()) {
             let lim = |v: &Option<SList>, key: &str, what: &str| -> Result<Option<Vector<N>>, Failure> {
                 v.as_ref()
-                    .map(|v| list(loc, v, key, N, what, |a| a > 0.0).map(|x| Vector::<N>::from_column_slice(&x)))
+                    .map(|v| {
+                        list(loc, v, key, N, what, |a| a > 0.0).map(|x| Vector::<N>::from_column_slice(&x))
+                    })
                     .transpose()
             };
             cfg.limits = Limits {
-                max_velocity: lim(&l.max_velocity, "controller.limits.max_velocity", "a velocity limit > 0 [rad/s]")?,
+                max_velocity: lim(
+                    &l.max_velocity,
+                    "controller.limits.max_velocity",
+                    "a velocity limit > 0 [rad/s]",
+                )?,
                 max_acceleration: lim(
                     &l.max_acceleration,
                     "controller.limits.max_acceleration",
@@ -652,8 +802,20 @@ impl<'a> Reader<'a> {
                     ));
                 }
                 let t = t.get_ref();
-                let kp = per_joint(loc, &t.stiffness, "controller.tracking.stiffness", N, "a joint stiffness K_p >= 0 [N·m/rad]")?;
-                let kd = per_joint(loc, &t.damping, "controller.tracking.damping", N, "a joint damping K_d >= 0 [N·m·s/rad]")?;
+                let kp = per_joint(
+                    loc,
+                    &t.stiffness,
+                    "controller.tracking.stiffness",
+                    N,
+                    "a joint stiffness K_p >= 0 [N·m/rad]",
+                )?;
+                let kd = per_joint(
+                    loc,
+                    &t.damping,
+                    "controller.tracking.damping",
+                    N,
+                    "a joint damping K_d >= 0 [N·m·s/rad]",
+                )?;
                 let gravity = match &t.gravity {
                     None => GRAVITY,
                     Some(g) => Vector::<3>::from_column_slice(&list(
@@ -698,25 +860,47 @@ impl<'a> Reader<'a> {
                 _ => Ok(()),
             }
         };
-        pose_only(s.mount_rpy_deg.as_ref().map(Spanned::span), "controller.sensor.mount_rpy_deg")?;
-        pose_only(s.mount_offset.as_ref().map(Spanned::span), "controller.sensor.mount_offset")?;
-        pose_only(s.tool_mass.as_ref().map(Spanned::span), "controller.sensor.tool_mass")?;
-        pose_only(s.tool_com.as_ref().map(Spanned::span), "controller.sensor.tool_com")?;
+        pose_only(
+            s.mount_rpy_deg.as_ref().map(Spanned::span),
+            "controller.sensor.mount_rpy_deg",
+        )?;
+        pose_only(
+            s.mount_offset.as_ref().map(Spanned::span),
+            "controller.sensor.mount_offset",
+        )?;
+        pose_only(
+            s.tool_mass.as_ref().map(Spanned::span),
+            "controller.sensor.tool_mass",
+        )?;
+        pose_only(
+            s.tool_com.as_ref().map(Spanned::span),
+            "controller.sensor.tool_com",
+        )?;
         let v3 = |v: &Option<SList>, key: &str, what: &str| -> Result<Vector<3>, Failure> {
             Ok(match v {
                 None => Vector::<3>::zeros(),
                 Some(v) => Vector::<3>::from_column_slice(&list(loc, v, key, 3, what, |_| true)?),
             })
         };
-        if task == Task::Pose && (s.mount_rpy_deg.is_some() || s.mount_offset.is_some() || s.tool_mass.is_some()) {
-            let rpy = v3(&s.mount_rpy_deg, "controller.sensor.mount_rpy_deg", "roll, pitch, yaw [deg] of the sensor in the tip frame")?;
+        if task == Task::Pose
+            && (s.mount_rpy_deg.is_some() || s.mount_offset.is_some() || s.tool_mass.is_some())
+        {
+            let rpy = v3(
+                &s.mount_rpy_deg,
+                "controller.sensor.mount_rpy_deg",
+                "roll, pitch, yaw [deg] of the sensor in the tip frame",
+            )?;
             sensor.mount = Some(SensorMount {
                 rotation: if s.mount_rpy_deg.is_some() {
                     so3::from_rpy(rpy[0].to_radians(), rpy[1].to_radians(), rpy[2].to_radians())
                 } else {
                     Matrix::<3, 3>::identity()
                 },
-                offset: v3(&s.mount_offset, "controller.sensor.mount_offset", "the sensor origin [x, y, z] in the tip frame [m]")?,
+                offset: v3(
+                    &s.mount_offset,
+                    "controller.sensor.mount_offset",
+                    "the sensor origin [x, y, z] in the tip frame [m]",
+                )?,
             });
         }
         match (&s.tool_mass, &s.tool_com) {
@@ -731,22 +915,41 @@ impl<'a> Reader<'a> {
             (Some(m), _) => {
                 sensor.tool = Some(Tool {
                     mass: *m.get_ref(),
-                    com: v3(&s.tool_com, "controller.sensor.tool_com", "the tool's centre of mass [x, y, z] in the sensor frame [m]")?,
+                    com: v3(
+                        &s.tool_com,
+                        "controller.sensor.tool_com",
+                        "the tool's centre of mass [x, y, z] in the sensor frame [m]",
+                    )?,
                 });
             }
             (None, None) => {}
         }
         let vm = |v: &SList, key: &str, what: &str| -> Result<Vector<M>, Failure> {
-            Ok(Vector::<M>::from_column_slice(&list(loc, v, key, M, what, |_| true)?))
+            Ok(Vector::<M>::from_column_slice(&list(
+                loc,
+                v,
+                key,
+                M,
+                what,
+                |_| true,
+            )?))
         };
         if let Some(b) = &s.bias {
-            sensor.bias = Some(vm(b, &format!("{t}.bias"), "the bias per axis, sensor axes [N, N·m]")?);
+            sensor.bias = Some(vm(
+                b,
+                &format!("{t}.bias"),
+                "the bias per axis, sensor axes [N, N·m]",
+            )?);
         }
         if let Some(f) = &s.cutoff_hz {
             sensor.cutoff_hz = Some(*f.get_ref());
         }
         if let Some(d) = &s.dead_band {
-            sensor.dead_band = Some(vm(d, &format!("{t}.dead_band"), "dead-band widths per base axis [N, N·m], each >= 0")?);
+            sensor.dead_band = Some(vm(
+                d,
+                &format!("{t}.dead_band"),
+                "dead-band widths per base axis [N, N·m], each >= 0",
+            )?);
         }
         if let Some(k) = &s.keep_axes {
             let items = k.get_ref();
@@ -755,7 +958,10 @@ impl<'a> Reader<'a> {
                     IMPMAP_DIMENSION,
                     &k.span(),
                     "controller.sensor.keep_axes",
-                    format!("has {} entries; expected {M} booleans, one per base axis", items.len()),
+                    format!(
+                        "has {} entries; expected {M} booleans, one per base axis",
+                        items.len()
+                    ),
                 ));
             }
             sensor.keep_axes = Some(std::array::from_fn(|i| *items[i].get_ref()));

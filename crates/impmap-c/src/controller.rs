@@ -179,7 +179,13 @@ impl<const N: usize> Dynamics<N> for Chain<N> {
 }
 
 impl Dynamics<2> for PlanarArm<2> {
-    fn inverse_dynamics(&self, _q: &Vector<2>, _qd: &Vector<2>, _qdd: &Vector<2>, _g: &Vector<3>) -> Vector<2> {
+    fn inverse_dynamics(
+        &self,
+        _q: &Vector<2>,
+        _qd: &Vector<2>,
+        _qdd: &Vector<2>,
+        _g: &Vector<3>,
+    ) -> Vector<2> {
         // Never called: the reader refuses `[controller.tracking]` for the planar arm.
         Vector::zeros()
     }
@@ -306,7 +312,12 @@ where
         }
     }
 
-    fn reset(&mut self, q: &[f64], qd: Option<&[f64]>, out: Option<&mut impmap_controller_output>) -> impmap_status {
+    fn reset(
+        &mut self,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        out: Option<&mut impmap_controller_output>,
+    ) -> impmap_status {
         if !(finite(q) && qd.is_none_or(finite)) {
             return IMPMAP_NON_FINITE;
         }
@@ -427,7 +438,10 @@ fn chain_lane<const N: usize>(
     let q0 = Vector::<N>::from_column_slice(&reader.equilibrium(&joints)?);
     // The singularity measure is 1 at θ₀, as the experiment's chain (the thresholds are
     // fractions of the equilibrium's dexterity).
-    let chain = c.clone().with_reference(&q0).map_err(|e| reader.model_error(&e))?;
+    let chain = c
+        .clone()
+        .with_reference(&q0)
+        .map_err(|e| reader.model_error(&e))?;
     let any: &dyn std::any::Any = &chain;
     let wrong = || {
         Failure::new(
@@ -507,7 +521,13 @@ pub unsafe extern "C" fn impmap_controller_new(
                     kinds: &[JointKind::Revolute; 2],
                     limits: &[(f64::NEG_INFINITY, f64::INFINITY); 2],
                 };
-                AnyLane::Planar(build_lane::<PlanarArm<2>, 2, 2>(*arm, Task::Planar, method, &reader, &joints)?)
+                AnyLane::Planar(build_lane::<PlanarArm<2>, 2, 2>(
+                    *arm,
+                    Task::Planar,
+                    method,
+                    &reader,
+                    &joints,
+                )?)
             }
         };
         let c = Box::new(impmap_controller { lane, n: m.dof() });
@@ -592,9 +612,11 @@ pub unsafe extern "C" fn impmap_controller_update(
 ) -> impmap_status {
     realtime(|| {
         // SAFETY: NULL or live objects, used by this thread only.
-        let (Some(c), Some(inp), Some(out)) = (unsafe { controller.as_mut() }, unsafe { input.as_ref() }, unsafe {
-            output.as_mut()
-        }) else {
+        let (Some(c), Some(inp), Some(out)) = (
+            unsafe { controller.as_mut() },
+            unsafe { input.as_ref() },
+            unsafe { output.as_mut() },
+        ) else {
             return IMPMAP_NULL_ARG;
         };
         lane!(&mut c.lane, l => l.update(inp, out))
@@ -648,12 +670,21 @@ pub unsafe extern "C" fn impmap_gains_new(
         }
         // SAFETY: non-NULL.
         unsafe { *out = std::ptr::null_mut() };
-        fn make<const M: usize>(mx: *const f64, dx: *const f64, kx: *const f64) -> Result<CartesianGains<M>, Failure> {
+        fn make<const M: usize>(
+            mx: *const f64,
+            dx: *const f64,
+            kx: *const f64,
+        ) -> Result<CartesianGains<M>, Failure> {
             // SAFETY: the contract gives M·M values at each non-NULL pointer.
-            let (Some(mass), Some(damping), Some(stiffness)) =
-                (unsafe { matrix::<M, M>(mx) }, unsafe { matrix::<M, M>(dx) }, unsafe { matrix::<M, M>(kx) })
-            else {
-                return Err(Failure::new(IMPMAP_NULL_ARG, "`Mx`, `Dx` and `Kx` must all be given"));
+            let (Some(mass), Some(damping), Some(stiffness)) = (
+                unsafe { matrix::<M, M>(mx) },
+                unsafe { matrix::<M, M>(dx) },
+                unsafe { matrix::<M, M>(kx) },
+            ) else {
+                return Err(Failure::new(
+                    IMPMAP_NULL_ARG,
+                    "`Mx`, `Dx` and `Kx` must all be given",
+                ));
             };
             CartesianGains::new(CartesianImpedance {
                 mass,
@@ -666,12 +697,12 @@ pub unsafe extern "C" fn impmap_gains_new(
             2 => Gains::G2(make::<2>(Mx, Dx, Kx)?),
             3 => Gains::G3(make::<3>(Mx, Dx, Kx)?),
             6 => Gains::G6(make::<6>(Mx, Dx, Kx)?),
-            other => {
-                return Err(Failure::new(
-                    IMPMAP_DIMENSION,
-                    format!("`m` is {other}; gains are for a task of dimension 2 (planar), 3 (position) or 6 (pose)"),
-                ))
-            }
+            other => return Err(Failure::new(
+                IMPMAP_DIMENSION,
+                format!(
+                    "`m` is {other}; gains are for a task of dimension 2 (planar), 3 (position) or 6 (pose)"
+                ),
+            )),
         };
         // SAFETY: non-NULL.
         unsafe { *out = Box::into_raw(Box::new(impmap_gains { gains })) };
@@ -700,9 +731,19 @@ mod tests {
         let mut ctl = std::ptr::null_mut();
         let cfg = std::ffi::CString::new(src).unwrap();
         unsafe {
-            assert_eq!(crate::model::impmap_model_fum_scara(&mut model, std::ptr::null_mut(), 0), IMPMAP_OK);
             assert_eq!(
-                impmap_controller_new(model, cfg.as_ptr(), crate::IMPMAP_LDMM, &mut ctl, std::ptr::null_mut(), 0),
+                crate::model::impmap_model_fum_scara(&mut model, std::ptr::null_mut(), 0),
+                IMPMAP_OK
+            );
+            assert_eq!(
+                impmap_controller_new(
+                    model,
+                    cfg.as_ptr(),
+                    crate::IMPMAP_LDMM,
+                    &mut ctl,
+                    std::ptr::null_mut(),
+                    0
+                ),
                 IMPMAP_OK
             );
             let mut out = impmap_controller_output::default();

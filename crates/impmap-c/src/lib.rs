@@ -130,7 +130,9 @@ pub(crate) fn status_of(e: &impmap::Error) -> impmap_status {
     use impmap::Error;
     match e {
         Error::InvalidGain { .. } => impmap_status::IMPMAP_GAIN,
-        Error::Singular { .. } | Error::SingularJacobian | Error::SingularMass => impmap_status::IMPMAP_SINGULAR,
+        Error::Singular { .. } | Error::SingularJacobian | Error::SingularMass => {
+            impmap_status::IMPMAP_SINGULAR
+        }
         Error::NonFinite { .. } => impmap_status::IMPMAP_NON_FINITE,
         _ => impmap_status::IMPMAP_OUT_OF_RANGE,
     }
@@ -155,7 +157,11 @@ pub(crate) unsafe fn write_message(err: *mut c_char, len: usize, msg: &str) {
 
 /// Runs a non-real-time entry point: its failure becomes a status and a message, a panic
 /// becomes `IMPMAP_INTERNAL`; success clears the buffer.
-pub(crate) fn guarded(err: *mut c_char, err_len: usize, f: impl FnOnce() -> Result<(), Failure>) -> impmap_status {
+pub(crate) fn guarded(
+    err: *mut c_char,
+    err_len: usize,
+    f: impl FnOnce() -> Result<(), Failure>,
+) -> impmap_status {
     let r = catch_unwind(AssertUnwindSafe(f));
     let (status, msg) = match r {
         Ok(Ok(())) => (impmap_status::IMPMAP_OK, String::new()),
@@ -186,7 +192,10 @@ pub(crate) fn realtime(f: impl FnOnce() -> impmap_status) -> impmap_status {
 /// A C string argument as UTF-8, naming `what` in the refusal.
 pub(crate) unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
     if p.is_null() {
-        return Err(Failure::new(impmap_status::IMPMAP_NULL_ARG, format!("`{what}` is NULL")));
+        return Err(Failure::new(
+            impmap_status::IMPMAP_NULL_ARG,
+            format!("`{what}` is NULL"),
+        ));
     }
     // SAFETY: non-NULL, and the contract is a NUL-terminated string.
     unsafe { std::ffi::CStr::from_ptr(p) }

@@ -2,7 +2,7 @@
 //! and joint-space mappings at one state, as plain functions over it.
 
 use crate::{
-    c_str, guarded, method_of, realtime, status_of, Failure, impmap_method, impmap_status, impmap_task,
+    c_str, guarded, impmap_method, impmap_status, impmap_task, method_of, realtime, status_of, Failure,
     IMPMAP_TASK_PLANAR, IMPMAP_TASK_POSE, IMPMAP_TASK_POSITION,
 };
 use impmap::law::nullspace;
@@ -11,7 +11,9 @@ use impmap::robot::{chain_from_urdf_str, AnyChain, Chain, ChainSelection, Planar
 use impmap::{with_chain, CartesianImpedance, Matrix, Vector};
 use std::ffi::{c_char, CString};
 
-use impmap_status::{IMPMAP_DIMENSION, IMPMAP_NON_FINITE, IMPMAP_NULL_ARG, IMPMAP_OK, IMPMAP_OUT_OF_RANGE, IMPMAP_PARSE};
+use impmap_status::{
+    IMPMAP_DIMENSION, IMPMAP_NON_FINITE, IMPMAP_NULL_ARG, IMPMAP_OK, IMPMAP_OUT_OF_RANGE, IMPMAP_PARSE,
+};
 
 /// The task a model controls.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -144,19 +146,21 @@ pub unsafe extern "C" fn impmap_model_from_urdf(
         let task = match task {
             IMPMAP_TASK_POSE => Task::Pose,
             IMPMAP_TASK_POSITION => Task::Position,
-            other => {
-                return Err(Failure::new(
-                    IMPMAP_OUT_OF_RANGE,
-                    format!("`task` is {other}; a URDF model takes IMPMAP_TASK_POSE (0) or IMPMAP_TASK_POSITION (1)"),
-                ))
-            }
+            other => return Err(Failure::new(
+                IMPMAP_OUT_OF_RANGE,
+                format!(
+                    "`task` is {other}; a URDF model takes IMPMAP_TASK_POSE (0) or IMPMAP_TASK_POSITION (1)"
+                ),
+            )),
         };
         let mut lock = Vec::with_capacity(n_locked);
         if n_locked > 0 {
             if locked_names.is_null() || locked_values.is_null() {
                 return Err(Failure::new(
                     IMPMAP_NULL_ARG,
-                    format!("`locked_names` and `locked_values` must both be given for n_locked = {n_locked}"),
+                    format!(
+                        "`locked_names` and `locked_values` must both be given for n_locked = {n_locked}"
+                    ),
                 ));
             }
             for i in 0..n_locked {
@@ -175,7 +179,8 @@ pub unsafe extern "C" fn impmap_model_from_urdf(
         let sel = ChainSelection { base, tip, lock };
         let spec = chain_from_urdf_str(text, "robot_description", &sel)
             .map_err(|e| Failure::new(IMPMAP_PARSE, e.to_string()))?;
-        let chain = AnyChain::new(&spec).map_err(|e| Failure::new(IMPMAP_PARSE, format!("robot_description: {e}")))?;
+        let chain = AnyChain::new(&spec)
+            .map_err(|e| Failure::new(IMPMAP_PARSE, format!("robot_description: {e}")))?;
         let m = impmap_model::boxed(Robot::Chain(chain), task)?;
         // SAFETY: non-NULL.
         unsafe { set_out(out, m) };
@@ -454,20 +459,26 @@ unsafe fn map_of<R: SerialChain<N, M>, const N: usize, const M: usize>(
         Ok(s) => s,
         Err(e) => return e,
     };
-    let (Some(mx), Some(dx), Some(kx)) = (unsafe { matrix::<M, M>(mx) }, unsafe { matrix::<M, M>(dx) }, unsafe {
-        matrix::<M, M>(kx)
-    }) else {
+    let (Some(mx), Some(dx), Some(kx)) = (
+        unsafe { matrix::<M, M>(mx) },
+        unsafe { matrix::<M, M>(dx) },
+        unsafe { matrix::<M, M>(kx) },
+    ) else {
         return IMPMAP_NULL_ARG;
     };
-    let null = (unsafe { matrix::<N, N>(mn) }, unsafe { matrix::<N, N>(dn) }, unsafe {
-        matrix::<N, N>(kn)
-    });
+    let null = (
+        unsafe { matrix::<N, N>(mn) },
+        unsafe { matrix::<N, N>(dn) },
+        unsafe { matrix::<N, N>(kn) },
+    );
     let ns = match null {
         (None, None, None) => None,
         (Some(a), Some(b), Some(c)) => Some((a, b, c)),
         _ => return IMPMAP_NULL_ARG,
     };
-    let all_finite = [mx.as_slice(), dx.as_slice(), kx.as_slice()].into_iter().all(finite)
+    let all_finite = [mx.as_slice(), dx.as_slice(), kx.as_slice()]
+        .into_iter()
+        .all(finite)
         && ns.is_none_or(|(a, b, c)| [a.as_slice(), b.as_slice(), c.as_slice()].into_iter().all(finite));
     if !all_finite {
         return IMPMAP_NON_FINITE;

@@ -155,7 +155,8 @@ int main(int argc, char** argv) {
   CHECK(impmap_controller_new(model, cfg.c_str(), IMPMAP_LDMM, &ctl, err, sizeof err) == IMPMAP_DIMENSION);
   CHECK_MSG(has(err, "equilibrium.joints") && has(err, "expected 7"), "%s", err);
   cfg = experiment;
-  cfg.replace(cfg.find("methods = [\"smm\", \"cct\", \"ldmm\"]"), 30, "methods = [\"smm\"]");
+  const std::string methods = "methods = [\"smm\", \"cct\", \"ldmm\"]";
+  cfg.replace(cfg.find(methods), methods.size(), "methods = [\"smm\"]");
   CHECK(impmap_controller_new(model, cfg.c_str(), IMPMAP_LDMM, &ctl, err, sizeof err) == IMPMAP_OUT_OF_RANGE);
   CHECK_MSG(has(err, "controller.methods"), "%s", err);
   cfg = experiment.substr(0, experiment.find("[nullspace]"));
