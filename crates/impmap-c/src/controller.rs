@@ -389,6 +389,8 @@ pub struct impmap_gains {
     gains: Gains,
 }
 
+// Built once and boxed in its handle, never moved in the loop: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum Gains {
     G2(CartesianGains<2>),
     G3(CartesianGains<3>),
@@ -697,12 +699,14 @@ pub unsafe extern "C" fn impmap_gains_new(
             2 => Gains::G2(make::<2>(Mx, Dx, Kx)?),
             3 => Gains::G3(make::<3>(Mx, Dx, Kx)?),
             6 => Gains::G6(make::<6>(Mx, Dx, Kx)?),
-            other => return Err(Failure::new(
-                IMPMAP_DIMENSION,
-                format!(
+            other => {
+                return Err(Failure::new(
+                    IMPMAP_DIMENSION,
+                    format!(
                     "`m` is {other}; gains are for a task of dimension 2 (planar), 3 (position) or 6 (pose)"
                 ),
-            )),
+                ))
+            }
         };
         // SAFETY: non-NULL.
         unsafe { *out = Box::into_raw(Box::new(impmap_gains { gains })) };

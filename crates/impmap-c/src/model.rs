@@ -48,7 +48,9 @@ impl Task {
 }
 
 /// The robot of a model.
+/// Built once inside the boxed model and only borrowed afterwards, so it is not boxed itself.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 pub enum Robot {
     /// A URDF chain, `N = 1 ..= 7` (singularity measure not normalised: the controller
     /// normalises its own copy at its equilibrium).
@@ -146,12 +148,14 @@ pub unsafe extern "C" fn impmap_model_from_urdf(
         let task = match task {
             IMPMAP_TASK_POSE => Task::Pose,
             IMPMAP_TASK_POSITION => Task::Position,
-            other => return Err(Failure::new(
-                IMPMAP_OUT_OF_RANGE,
-                format!(
+            other => {
+                return Err(Failure::new(
+                    IMPMAP_OUT_OF_RANGE,
+                    format!(
                     "`task` is {other}; a URDF model takes IMPMAP_TASK_POSE (0) or IMPMAP_TASK_POSITION (1)"
                 ),
-            )),
+                ))
+            }
         };
         let mut lock = Vec::with_capacity(n_locked);
         if n_locked > 0 {
