@@ -1,4 +1,4 @@
-// Helpers shared by the C++ tests: checks that report and count, file reading, a
+// What the C++ tests share: checks that report and count, file reading, a
 // deterministic random stream, and the numbers of a JSON array read back exactly.
 #ifndef IMPMAP_TEST_COMMON_HPP
 #define IMPMAP_TEST_COMMON_HPP
