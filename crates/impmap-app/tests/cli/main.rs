@@ -12,6 +12,7 @@ mod check_and_map;
 mod early_failures;
 mod experiment_bad_config;
 mod experiment_findings;
+mod explore_limits;
 mod force_log;
 mod manifest_and_lock;
 mod output_folder;
