@@ -65,7 +65,8 @@ pub struct ModelSeries {
     /// Joint velocities `θ̇` [rad/s], `N` per sample.
     pub qd: Vec<f64>,
     /// End-effector task coordinates `X(θ)` [m] (a 6-D pose: position, then rotation vector
-    /// [rad]), `M` per sample.
+    /// [rad], unwrapped from sample to sample so that it stays continuous through the log
+    /// map's cut at π: its norm may exceed π), `M` per sample.
     pub x: Vec<f64>,
     /// Error against CIC, `X_model ⊖ X_CIC` [m], `M` per sample.
     pub error: Vec<f64>,

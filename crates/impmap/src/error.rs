@@ -105,6 +105,17 @@ pub enum Error {
         /// The bound it passed.
         bound: f64,
     },
+    /// The Cartesian reference left the robot's reachable workspace (the ball, or the planar
+    /// annulus, that no configuration of the arm gets outside of; see
+    /// [`crate::robot::SerialChain::reachable`]): no joint model can follow it, so nothing is
+    /// compared with it from then on (see [`crate::sim::Comparison::cic_left_workspace`]).
+    #[error(
+        "the reference left the robot's reachable workspace, {displacement:.3e} m from the equilibrium, so no joint configuration can follow it; if the force cannot push it that far, the step is beyond the solver's stability limit for these gains"
+    )]
+    OutOfReach {
+        /// The reference's distance from the equilibrium position, `‖p − p₀‖` \[m\].
+        displacement: f64,
+    },
     /// The joint-space mass matrix `Jᵀ M_x J` could not be inverted.
     #[error("the joint-space mass matrix Jᵀ M_x J is not invertible")]
     SingularMass,

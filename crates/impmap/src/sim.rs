@@ -421,6 +421,15 @@ where
                         && self.robot.reachable(&self.robot.task_compose(&self.x0, &s.pos)) == Some(false)
                     {
                         self.cic_left_workspace = Some(t_new);
+                        // A reference out of reach has failed: nothing can follow it.
+                        if self.cic_failure.is_none() {
+                            self.cic_failure = Some(Failure {
+                                time: t,
+                                error: Error::OutOfReach {
+                                    displacement: s.pos.norm(),
+                                },
+                            });
+                        }
                     }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),

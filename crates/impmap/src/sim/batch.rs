@@ -985,12 +985,17 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
             let inside = V::and(V::le(r, p.reach + tol), V::ge(r + tol, p.inner));
             let out = V::andnot(inside, ok);
             if V::any(out) {
-                let out = V::bits(out);
+                let bits = V::bits(out);
                 for i in 0..LANES {
-                    if out[i] && cic.left[i].is_none() {
+                    if bits[i] && cic.left[i].is_none() {
                         cic.left[i] = Some(t_new);
                     }
                 }
+                // A reference out of reach has failed (after the guard's errors, as in the
+                // scalar engine).
+                note::<V>(errs, &mut bad, out, |i| Error::OutOfReach {
+                    displacement: lane(dn, i),
+                });
             }
             if V::any(bad) {
                 for i in 0..LANES {
@@ -1260,8 +1265,16 @@ impl<'a, F: ForceInput<2>> Batch<'a, F> {
         let r = norm([p.x0[0] + q[0], p.x0[1] + q[1]]);
         let tol = V::c(1e-12) * p.reach;
         let inside = V::and(V::le(r, p.reach + tol), V::ge(r + tol, p.inner));
-        if V::any(V::andnot(inside, cic_ok)) && cic.left[C].is_none() {
-            cic.left[C] = Some(t_new);
+        let out = V::andnot(inside, cic_ok);
+        if V::any(out) {
+            if cic.left[C].is_none() {
+                cic.left[C] = Some(t_new);
+            }
+            // A reference out of reach has failed (after the guard's errors, as in the scalar
+            // engine).
+            note::<V>(errs, &mut bad, out, |i| Error::OutOfReach {
+                displacement: lane(dn, i),
+            });
         }
         // CIC's new Xₑ in every lane, and whether it passed this step.
         let xe_cic = [q[0].splat_last(), q[1].splat_last()];

@@ -101,6 +101,9 @@ pub struct PoseComparison<R: SerialChain<N, 6, Pose = Pose>, F, const N: usize> 
     cic_peak_displacement: f64,
     cic_peak_rotation: f64,
     cic_left_workspace: Option<f64>,
+    /// `log(R_CIC R₀ᵀ)^∨` at the last step \[rad\].
+    cic_rotation: Vector<3>,
+    cic_reached_pi: Option<f64>,
     lanes: Vec<PoseLane<N>>,
     force: F,
     solver: Solver,
@@ -168,6 +171,8 @@ where
             cic_peak_displacement: 0.0,
             cic_peak_rotation: 0.0,
             cic_left_workspace: None,
+            cic_rotation: Vector::zeros(),
+            cic_reached_pi: None,
             lanes,
             force,
             solver: cfg.solver,
@@ -211,6 +216,15 @@ where
     #[must_use]
     pub fn cic_left_workspace(&self) -> Option<f64> {
         self.cic_left_workspace
+    }
+    /// When the CIC reference's rotation error `log(R_CIC R₀ᵀ)^∨` first reached π \[s\], if it
+    /// did (see [`crosses_cut_locus`]): π is the log map's cut locus, where the rotation vector
+    /// jumps from `π u` to `−π u` and its derivative is singular, so from then on every
+    /// rotation error against the reference is taken across that jump and a mapping that is
+    /// exact through `log` (LDMM) is no longer exact there.
+    #[must_use]
+    pub fn cic_rotation_reached_pi(&self) -> Option<f64> {
+        self.cic_reached_pi
     }
     /// The joint models, in the order of `methods`.
     #[must_use]
@@ -288,10 +302,24 @@ where
                     {
                         self.cic_failure = Some(Failure { time: t, error });
                     }
+                    let rotation = e.fixed_rows::<3>(3).into_owned();
+                    if self.cic_reached_pi.is_none() && crosses_cut_locus(&self.cic_rotation, &rotation) {
+                        self.cic_reached_pi = Some(t_new);
+                    }
+                    self.cic_rotation = rotation;
                     if self.cic_left_workspace.is_none()
                         && self.robot.reachable(&CicPoseLaw::pose(&s)) == Some(false)
                     {
                         self.cic_left_workspace = Some(t_new);
+                        // A reference out of reach has failed: nothing can follow it.
+                        if self.cic_failure.is_none() {
+                            self.cic_failure = Some(Failure {
+                                time: t,
+                                error: Error::OutOfReach {
+                                    displacement: e.fixed_rows::<3>(0).norm(),
+                                },
+                            });
+                        }
                     }
                 }
                 Err(error) => self.cic_failure = Some(Failure { time: t, error }),
@@ -359,5 +387,34 @@ where
             self.step();
         }
         Ok(steps)
+    }
+}
+
+/// Whether a rotation vector that went from `before` to `after` in one step \[rad\] reached
+/// the log map's cut locus at π: `‖after‖` within 1e-9 rad of π, or the two pointing apart
+/// with `‖before‖ + ‖after‖ > π` — across π the vector jumps from about `π u` to about `−π u`,
+/// while through 0 (the other way to turn it around) the two norms sum to about the step's
+/// small rotation.
+#[must_use]
+pub fn crosses_cut_locus(before: &Vector<3>, after: &Vector<3>) -> bool {
+    use std::f64::consts::PI;
+    after.norm() >= PI - 1e-9 || (before.dot(after) < 0.0 && before.norm() + after.norm() > PI)
+}
+
+#[cfg(test)]
+mod cut_locus_tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn a_rotation_through_pi_is_seen_and_one_through_zero_is_not() {
+        let u = Vector::<3>::new(0.0, 0.6, 0.8);
+        // 3.1 rad about u, then 0.1 rad further: log gives 3.2 rad as −(2π − 3.2) u.
+        assert!(crosses_cut_locus(&(u * 3.1), &(-u * (2.0 * PI - 3.2))));
+        // Through zero, the other way to turn the vector around.
+        assert!(!crosses_cut_locus(&(u * 0.05), &(-u * 0.05)));
+        // Close to π but not there, and exactly there.
+        assert!(!crosses_cut_locus(&(u * 3.0), &(u * 3.1)));
+        assert!(crosses_cut_locus(&(u * 3.0), &(u * PI)));
     }
 }

@@ -372,6 +372,7 @@ where
             cic_peak_rotation: pose.then_some(ref_peak.1),
             cic_failure: None,
             cic_left_workspace: None,
+            cic_rotation_reached_pi: None,
             arm,
             windows: Vec::new(),
             steps: cycles as u64,

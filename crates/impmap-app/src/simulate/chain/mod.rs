@@ -81,6 +81,9 @@ pub fn simulate(
             f.time, f.reason
         );
     }
+    if let Some(t) = outcome.cic_rotation_reached_pi {
+        eprintln!("warning: {}", rotation_at_pi_text(t));
+    }
     println!(
         "wrote {} (timeseries.csv, summary.json, scenario.toml, {} figures, report.html)",
         out.display(),
@@ -175,7 +178,17 @@ fn table(s: &ChainSummary, scn: &ChainScenario) -> String {
             "the CIC reference left the arm's reach at t = {t:.4} s: no joint model can follow it from then on\n"
         ));
     }
+    if let Some(t) = s.cic.rotation_reached_pi_at {
+        out.push_str(&format!("{}\n", rotation_at_pi_text(t)));
+    }
     out
+}
+
+/// What reaching π means for a run's rotation errors (the table's note and the warning).
+fn rotation_at_pi_text(t: f64) -> String {
+    format!(
+        "the CIC reference's rotation error reached π at t = {t:.4} s: π is the cut locus of the log map, where log(R R0ᵀ) jumps from π·u to −π·u (as do the rotation columns of timeseries.csv) and is not differentiable, so the rotation errors against the reference, LDMM's included, are not exact from then on; a smaller moment or a stiffer rotation keeps the reference below π"
+    )
 }
 
 /// The one-page HTML report.
@@ -213,6 +226,9 @@ fn report(
             "<p class=\"fail\">The CIC reference {}.</p>",
             crate::render::html::left_workspace_text(t)
         );
+    }
+    if let Some(t) = s.cic.rotation_reached_pi_at {
+        let _ = writeln!(h, "<p class=\"fail\">{}.</p>", escape(&rotation_at_pi_text(t)));
     }
     figure_nav(&mut h, figures);
     h.push_str(

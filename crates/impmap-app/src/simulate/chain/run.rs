@@ -59,6 +59,9 @@ pub struct ChainOutcome {
     pub cic_failure: Option<FailureRecord>,
     /// When the CIC reference first left the robot's reachable workspace [s], if it did.
     pub cic_left_workspace: Option<f64>,
+    /// When the CIC reference's rotation error first reached π, the log map's cut locus [s]
+    /// (pose task; see `impmap::sim::pose::PoseComparison::cic_rotation_reached_pi`).
+    pub cic_rotation_reached_pi: Option<f64>,
     /// Base, joint origins and tip at `θ₀`, base frame [m]: the arm drawn in the figures.
     pub arm: Vec<[f64; 3]>,
     /// Error windows `[start, end]` [s].
@@ -250,6 +253,7 @@ where
         cic_peak_rotation: None,
         cic_failure: sim.cic_failure().map(failure_record),
         cic_left_workspace: sim.cic_left_workspace(),
+        cic_rotation_reached_pi: None,
         arm: Vec::new(),
         windows,
         steps: sim.steps_done(),
@@ -324,14 +328,15 @@ fn run_pose<const N: usize>(
         .map(|p| TimeseriesStream::create(p, &record, (steps / stride + 1) as usize))
         .transpose()?;
     let mut kin = KinematicState::default();
-    sample_pose(&sim, &mut record, &mut kin);
+    let mut columns = PoseColumns::new(scn.methods.len());
+    sample_pose(&sim, &mut record, &mut kin, &mut columns);
     let integration = drive(
         &mut sim,
         steps,
         stride,
         PoseComparison::step,
         |s| {
-            sample_pose(s, &mut record, &mut kin);
+            sample_pose(s, &mut record, &mut kin, &mut columns);
             if let Some(st) = stream.as_mut() {
                 st.take(&mut record);
             }
@@ -377,6 +382,7 @@ fn run_pose<const N: usize>(
         cic_peak_rotation: Some(sim.cic_peak_rotation()),
         cic_failure: sim.cic_failure().map(failure_record),
         cic_left_workspace: sim.cic_left_workspace(),
+        cic_rotation_reached_pi: sim.cic_rotation_reached_pi(),
         arm: Vec::new(),
         windows,
         steps: sim.steps_done(),
@@ -389,12 +395,54 @@ fn coordinates(p: &Pose) -> Vector<6> {
     p.deviation_from(&Pose::origin())
 }
 
+/// The rotation vector of the same rotation as `r` [rad] (`(|r| + 2πk) r/|r|` for a whole
+/// `k`) that is nearest `prev`: a column written sample by sample stays continuous through the
+/// log map's cut locus at π, where `log(R)^∨` itself jumps from `π u` to `−π u`; its norm may
+/// then exceed π.
+fn unwrap_rotation(r: Vector<3>, prev: &Vector<3>) -> Vector<3> {
+    use std::f64::consts::TAU;
+    let a = r.norm();
+    if !(a > 1e-12 && a.is_finite() && prev.iter().all(|v| v.is_finite())) {
+        return r;
+    }
+    let u = r / a;
+    let k = ((prev.dot(&u) - a) / TAU).round();
+    u * (a + TAU * k)
+}
+
+/// The pose columns of a comparison's models (the reference first), each with its rotation
+/// vector unwrapped against the one written before it ([`unwrap_rotation`]).
+struct PoseColumns {
+    last: Vec<Option<Vector<3>>>,
+}
+
+impl PoseColumns {
+    fn new(models: usize) -> Self {
+        Self {
+            last: vec![None; models + 1],
+        }
+    }
+
+    /// The coordinates of pose `p` in column group `slot` (0: the reference).
+    fn of(&mut self, slot: usize, p: &Pose) -> Vector<6> {
+        let mut x = coordinates(p);
+        if let Some(last) = self.last.get_mut(slot) {
+            let r = x.fixed_rows::<3>(3).into_owned();
+            let r = last.as_ref().map_or(r, |prev| unwrap_rotation(r, prev));
+            x.fixed_rows_mut::<3>(3).copy_from(&r);
+            *last = Some(r);
+        }
+        x
+    }
+}
+
 /// Appends one sample of every live model of a pose comparison: the pose coordinates, the
 /// error `[p − p_CIC; log(R R_CICᵀ)^∨]`, the measure and the joint impedance.
 fn sample_pose<R, F, const N: usize>(
     sim: &PoseComparison<R, F, N>,
     rec: &mut RunRecord,
     kin: &mut KinematicState<N, 6, Pose>,
+    columns: &mut PoseColumns,
 ) where
     R: SerialChain<N, 6, Pose = Pose>,
     F: ForceInput<6>,
@@ -403,8 +451,9 @@ fn sample_pose<R, F, const N: usize>(
     let w = sim.force().force(t);
     let cic = sim.cic_failure().is_none().then(|| sim.cic_pose());
     let nan = Vector::<6>::repeat(f64::NAN);
-    rec.push_reference(t, &w, &cic.as_ref().map_or(nan, coordinates));
-    for (m, lane) in rec.models.iter_mut().zip(sim.lanes()) {
+    let reference = cic.as_ref().map_or(nan, |c| columns.of(0, c));
+    rec.push_reference(t, &w, &reference);
+    for (i, (m, lane)) in rec.models.iter_mut().zip(sim.lanes()).enumerate() {
         if lane.failure().is_some() {
             continue;
         }
@@ -413,7 +462,13 @@ fn sample_pose<R, F, const N: usize>(
         let error = cic.as_ref().map_or(nan, |c| robot.task_error(&kin.x, c));
         let measure = robot.singularity_measure(&kin.j);
         let st = lane.state();
-        m.series
-            .push(&st.pos, &st.vel, &coordinates(&kin.x), &error, measure, &imp);
+        m.series.push(
+            &st.pos,
+            &st.vel,
+            &columns.of(i + 1, &kin.x),
+            &error,
+            measure,
+            &imp,
+        );
     }
 }

@@ -91,6 +91,13 @@ pub struct ChainCicSummary {
     /// When the reference first left the arm's reach (`|p − o₁|` beyond the longest the chain
     /// can stretch) [s], else `null`: from then on no joint model can follow it.
     pub left_workspace_at: Option<f64>,
+    /// When the reference's rotation error `log(R_CIC R₀ᵀ)^∨` first reached π [s], else
+    /// `null` (pose tasks only): π is the log map's cut locus, where the rotation vector jumps
+    /// from `π u` to `−π u` (so do the rotation columns of `timeseries.csv`) and its derivative
+    /// is singular, so rotation errors against the reference, LDMM's included, are no longer
+    /// exact from then on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotation_reached_pi_at: Option<f64>,
 }
 
 /// The null-space gains of a redundant arm, each as rows.
@@ -254,6 +261,7 @@ pub fn build(command: &str, scn: &ChainScenario, out: &ChainOutcome, total: Dura
             peak_rotation: out.cic_peak_rotation,
             failure: out.cic_failure.clone(),
             left_workspace_at: out.cic_left_workspace,
+            rotation_reached_pi_at: out.cic_rotation_reached_pi,
         },
         models,
         timing: TimingSummary {
