@@ -17,6 +17,16 @@ pub enum AppError {
         /// What is wrong and what would be valid.
         message: String,
     },
+    /// A TOML file is not TOML: a syntax error outside any key the file names.
+    #[error("{file}:{line}: TOML syntax: {message}")]
+    Syntax {
+        /// The file, as named in messages.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// What the parser expected.
+        message: String,
+    },
     /// A CSV input (force log) is malformed.
     #[error("{file}:{line}: {message}")]
     Csv {
@@ -93,6 +103,44 @@ pub fn tidy_numbers(text: &str) -> String {
             out.push_str(&rest[..c]);
             rest = &rest[c..];
         }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// [`tidy_numbers`], and every decimal of 16 or more significant digits (`10.049999999999999`,
+/// the sum or product of round values in binary) rounded to 12 of them (`10.05`): for text
+/// that people read, such as `check`'s summary and `map`'s tables, never for data files.
+#[must_use]
+pub fn human_numbers(text: &str) -> String {
+    let tidy = tidy_numbers(text);
+    let is_num = |c: char| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E');
+    let mut out = String::with_capacity(tidy.len());
+    let mut rest = tidy.as_str();
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        // A number glued to a word (`ode3`, `q1`) is part of a name: keep it.
+        let glued = rest[..start]
+            .chars()
+            .next_back()
+            .is_some_and(|c| c.is_alphanumeric() || c == '_');
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let len = tail.find(|c: char| !is_num(c)).unwrap_or(tail.len());
+        let token = tail[..len].trim_end_matches(['.', '-', '+', 'e', 'E']);
+        let mantissa = token.split(['e', 'E']).next().unwrap_or("");
+        let digits = mantissa
+            .trim_start_matches(['0', '.'])
+            .chars()
+            .filter(char::is_ascii_digit)
+            .count();
+        match token.parse::<f64>() {
+            Ok(v) if !glued && digits >= 16 && mantissa.contains('.') => {
+                let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+                out.push_str(&format!("{r}"));
+            }
+            _ => out.push_str(token),
+        }
+        rest = &tail[token.len()..];
     }
     out.push_str(rest);
     out

@@ -7,6 +7,7 @@ use cli::{Cli, Command, ReplayMethod, ReplayPlant};
 use error::AppResult;
 use impmap::control::Mode;
 use impmap::mapping::Method;
+use impmap_app::render::text::{human_numbers, tidy_numbers};
 use impmap_app::simulate::chain::scenario::ChainScenario;
 use impmap_app::{
     cli, commands, error, experiment, explore, io::output, kinematics, simulate::scenario, sweep, verdict,
@@ -23,6 +24,23 @@ const SIMULATE_OUTPUTS: &[&str] = &["timeseries.csv", "summary.json", "scenario.
 const EXPERIMENT_OUTPUTS: &[&str] = &["timeseries.csv", "summary.json", "experiment.toml"];
 /// The fixed output files of `replay`.
 const REPLAY_OUTPUTS: &[&str] = &["commands.csv", "summary.json", "timeseries.csv"];
+
+/// Text for the terminal with its numbers in [`human_numbers`]' form; JSON as it is (its
+/// numbers are data, in their shortest round-trip form already).
+fn for_people(text: String, json: bool) -> String {
+    if json {
+        text
+    } else {
+        human_numbers(&text)
+    }
+}
+
+/// Prints warnings to stderr, each on its own line.
+fn warn_all(warnings: Vec<String>) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
 
 /// Prints the preflight's warnings of a scenario, or refuses it.
 fn preflight(p: &verdict::Preflight, allow_unstable: bool) -> AppResult<()> {
@@ -47,6 +65,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             out,
             allow_unstable,
         } => {
+            expect_kind(&file, InputKind::Scenario)?;
             if is_urdf_scenario(&file) {
                 let scn = ChainScenario::load(&file)?;
                 preflight(&scn.preflight(), allow_unstable)?;
@@ -69,11 +88,13 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 InputKind::Experiment => {
                     if is_urdf_scenario(&file) {
                         let exp = experiment::chain::config::ChainExperiment::load(&file)?;
-                        print!("{}", experiment::chain::check_summary(&exp));
+                        warn_all(verdict::controller_preflight(&exp.preflight(), allow_unstable)?);
+                        print!("{}", human_numbers(&experiment::chain::check_summary(&exp)));
                         return Ok(verdict::EXIT_OK);
                     }
                     let exp = experiment::config::Experiment::load(&file)?;
-                    print!("{}", check_experiment(&exp));
+                    warn_all(verdict::controller_preflight(&exp.preflight(), allow_unstable)?);
+                    print!("{}", human_numbers(&check_experiment(&exp)));
                     return Ok(verdict::EXIT_OK);
                 }
                 InputKind::ForceLog => {
@@ -100,29 +121,39 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             if is_urdf_scenario(&file) {
                 let scn = ChainScenario::load(&file)?;
                 preflight(&scn.preflight(), allow_unstable)?;
-                print!("{}", impmap_app::simulate::chain::check_summary(&scn));
+                print!(
+                    "{}",
+                    human_numbers(&impmap_app::simulate::chain::check_summary(&scn))
+                );
                 return Ok(verdict::EXIT_OK);
             }
             let scn = Scenario::load(&file)?;
             preflight(&scn.preflight(), allow_unstable)?;
-            print!("{}", commands::check_summary(&scn));
+            print!("{}", human_numbers(&commands::check_summary(&scn)));
             Ok(verdict::EXIT_OK)
         }
         Command::Map(args) => {
             if args.chain.urdf.is_some() {
-                print!("{}", kinematics::map(&args)?);
+                print!("{}", for_people(kinematics::map(&args)?, args.json));
             } else {
-                print!("{}", commands::map(&args)?);
+                print!("{}", for_people(commands::map(&args)?, args.json));
             }
             Ok(verdict::EXIT_OK)
         }
         Command::Kinematics(args) => {
-            print!("{}", kinematics::kinematics(&args)?);
+            let text = kinematics::kinematics(&args)?;
+            // Full precision for copying (no rounding), but never a 300-digit number.
+            print!("{}", if args.json { text } else { tidy_numbers(&text) });
             Ok(verdict::EXIT_OK)
         }
         Command::Experiment { file, out } => {
+            if let Some(f) = &file {
+                expect_kind(f, InputKind::Experiment)?;
+            }
             if let Some(f) = file.as_ref().filter(|f| is_urdf_scenario(f)) {
                 let exp = experiment::chain::config::ChainExperiment::load(f)?;
+                // `experiment` has no --allow-unstable: beyond the limit is a warning here.
+                warn_all(verdict::controller_preflight(&exp.preflight(), true)?);
                 let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f, &exp.urdf])?;
                 print!("{}", experiment::chain::command(&exp, &out, started, quiet)?);
@@ -132,6 +163,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 Some(f) => experiment::config::Experiment::load(f)?,
                 None => experiment::config::Experiment::paper()?,
             };
+            warn_all(verdict::controller_preflight(&exp.preflight(), true)?);
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
             if let Some(f) = &file {
                 refuse_overwriting_inputs(&out, EXPERIMENT_OUTPUTS, &[f])?;
@@ -145,6 +177,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 let Some(file) = args.file else {
                     return Err(error::AppError::Usage("impmap sweep: give a sweep file".into()));
                 };
+                expect_kind(&file, InputKind::Sweep)?;
                 let shard = args.shard.as_deref().map(sweep::parse_shard).transpose()?;
                 let name = file
                     .file_stem()
@@ -165,6 +198,9 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
             Ok(verdict::EXIT_OK)
         }
         Command::Replay(args) => {
+            if let Some(f) = &args.scenario {
+                expect_kind(f, InputKind::Experiment)?;
+            }
             if let Some(f) = args.scenario.as_ref().filter(|f| is_urdf_scenario(f)) {
                 return replay_urdf(&args, f, started, quiet);
             }
@@ -172,6 +208,7 @@ fn dispatch(cli: Cli, started: Instant) -> AppResult<u8> {
                 Some(f) => experiment::config::Experiment::load(f)?,
                 None => experiment::config::Experiment::paper()?,
             };
+            warn_all(verdict::controller_preflight(&exp.preflight(), true)?);
             let exp = match args.plant {
                 ReplayPlant::Ideal => exp.with_ideal_plant(),
                 ReplayPlant::Scenario => exp,
@@ -255,6 +292,7 @@ fn replay_urdf(
 ) -> AppResult<u8> {
     use experiment::chain::{config::ChainExperiment, replay};
     let exp = ChainExperiment::load(file)?;
+    warn_all(verdict::controller_preflight(&exp.preflight(), true)?);
     let exp = match args.plant {
         ReplayPlant::Ideal => exp.with_ideal_plant(),
         ReplayPlant::Scenario => exp,
@@ -313,6 +351,7 @@ fn replay_urdf(
 }
 
 /// What `impmap check` was given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum InputKind {
     /// A scenario (planar or URDF).
     Scenario,
@@ -349,6 +388,48 @@ fn input_kind(path: &std::path::Path) -> InputKind {
         }
         _ => InputKind::Scenario,
     }
+}
+
+impl InputKind {
+    /// The kind as named in messages, with its article.
+    fn name(self) -> &'static str {
+        match self {
+            InputKind::Scenario => "a scenario file",
+            InputKind::Experiment => "an experiment file",
+            InputKind::ForceLog => "a force log",
+            InputKind::Sweep => "a sweep file",
+        }
+    }
+}
+
+/// Refuses `file` when it is of another kind than `expected` (told apart as `check` does),
+/// naming what it is and the command that reads it; a file that cannot be read is left to the
+/// reader, whose error names it.
+fn expect_kind(file: &std::path::Path, expected: InputKind) -> AppResult<()> {
+    if !file.is_file() {
+        return Ok(());
+    }
+    let found = input_kind(file);
+    if found == expected {
+        return Ok(());
+    }
+    let f = file.display();
+    let (what, command) = match found {
+        InputKind::Sweep => (
+            "a sweep file (it has a [sweep] table)",
+            format!("impmap sweep {f}"),
+        ),
+        InputKind::Experiment => (
+            "an experiment file (it has [controller], [plant] or [operator])",
+            format!("impmap experiment {f}"),
+        ),
+        InputKind::ForceLog => ("a force log (CSV)", format!("impmap replay {f}")),
+        InputKind::Scenario => ("a scenario file", format!("impmap simulate {f}")),
+    };
+    Err(error::AppError::Usage(format!(
+        "{f}: this is {what}, not {}; use `{command}`",
+        expected.name()
+    )))
 }
 
 /// What `check` says about a valid experiment file.

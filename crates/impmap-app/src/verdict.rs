@@ -78,6 +78,145 @@ fn floor_2sig(v: f64) -> f64 {
     (v / p).floor() * p
 }
 
+/// The solvers that keep an undamped mode bounded for small enough steps (ode3, ode4, ode5:
+/// their stability regions contain a piece of the imaginary axis), less `chosen`, as
+/// "ode4 or ode5".
+fn other_solvers(chosen: Solver) -> String {
+    let names: Vec<&str> = [Solver::Ode3, Solver::Ode4, Solver::Ode5]
+        .into_iter()
+        .filter(|&s| s != chosen)
+        .map(Solver::name)
+        .collect();
+    match names.as_slice() {
+        [a, b] => format!("{a} or {b}"),
+        [a, b, c] => format!("{a}, {b} or {c}"),
+        _ => names.join(", "),
+    }
+}
+
+/// A per-step amplification for messages: `1.306` below a million, `6.053e30` beyond.
+fn per_step(a: f64) -> String {
+    if a < 1e6 {
+        format!("{a:.3}")
+    } else {
+        format!("{a:.3e}")
+    }
+}
+
+/// A growth factor for messages: `1.23e5-fold`, or `more than 1e308-fold` once it overflows.
+fn fold(growth: f64) -> String {
+    if growth.is_finite() {
+        format!("{growth:.2e}-fold")
+    } else {
+        "more than 1e308-fold".to_string()
+    }
+}
+
+/// How `s` limits the step: the limit and the stiffest mode, or the undamped mode that no step
+/// of this solver keeps (without advice on what to choose).
+fn limit_text(s: &StabilityCheck) -> String {
+    let (re, im) = s.limiting_mode;
+    if s.step_limit > 0.0 {
+        format!(
+            "h ≤ {:.3e} s (the stiffest mode λ = {re:.3e} ± {:.3e}i 1/s)",
+            s.step_limit,
+            im.abs()
+        )
+    } else {
+        format!(
+            "which has no stable step for the undamped mode λ = {re:.3e} ± {:.3e}i 1/s",
+            im.abs()
+        )
+    }
+}
+
+/// What the stability check of an admittance controller's integration needs: its
+/// impedance is integrated by `solver` with `substeps` steps of `period / substeps` per
+/// control cycle.
+#[derive(Debug, Clone)]
+pub struct ControllerPreflight<'a> {
+    /// The experiment file, as named in messages.
+    pub file: &'a str,
+    /// 1-based line of `key`.
+    pub line: usize,
+    /// The written key that sets the step: `controller.substeps`, else `plant.control_period`.
+    pub key: &'static str,
+    /// The controller's solver.
+    pub solver: Solver,
+    /// Control period \[s\].
+    pub period: f64,
+    /// Solver steps per control cycle, `≥ 1`.
+    pub substeps: usize,
+    /// Control cycles of one run.
+    pub cycles: u64,
+    /// The stability of `solver` with the step `period / substeps` on the experiment's gains.
+    pub stability: StabilityCheck,
+}
+
+/// The warning of `p`, or the error that refuses it: as [`preflight`] for a scenario's step,
+/// with the controller's step `h = period / substeps` and the steps of one run.
+///
+/// # Errors
+/// [`AppError::Scenario`] at `p.key` when the run would grow its fastest mode more than
+/// [`GROWTH_LIMIT`]-fold and `allow_unstable` is false.
+pub fn controller_preflight(p: &ControllerPreflight, allow_unstable: bool) -> AppResult<Vec<String>> {
+    let s = &p.stability;
+    if s.is_stable() {
+        return Ok(Vec::new());
+    }
+    let substeps = p.substeps.max(1);
+    let h = p.period / substeps as f64;
+    let steps = p.cycles.saturating_mul(substeps as u64);
+    let advice = if s.step_limit > 0.0 {
+        let needed = (p.period / (0.9 * s.step_limit)).ceil();
+        if needed <= 1e6 {
+            format!("; choose controller.substeps >= {needed:.0}")
+        } else {
+            "; lower the gains' stiffness or raise their mass".to_string()
+        }
+    } else {
+        format!(
+            "; add damping or choose controller.solver = {}",
+            other_solvers(p.solver)
+        )
+    };
+    let text = format!(
+        "the controller's step h = control_period / substeps = {} s / {substeps} = {h:e} s is beyond the linear stability limit of {} for these gains, {}: each step amplifies that mode {}-fold, {} over the {steps} steps of a run{advice}",
+        p.period,
+        p.solver,
+        limit_text(s),
+        per_step(s.amplification),
+        fold(s.growth_over(steps)),
+    );
+    if s.growth_over(steps) > GROWTH_LIMIT && !allow_unstable {
+        return Err(AppError::Scenario {
+            file: p.file.to_string(),
+            line: p.line,
+            key: p.key.into(),
+            message: format!("{text}; every run would diverge (pass --allow-unstable to check it anyway)"),
+        });
+    }
+    Ok(vec![format!("{}:{}: `{}`: {text}", p.file, p.line, p.key)])
+}
+
+/// The warning for a replayed log whose samples at `times` [s] are closer than the
+/// controller's `period` [s] somewhere, or `None`: the controller reads the force once per
+/// cycle, so what the log holds between two cycles is never seen (as by a real controller at
+/// that rate).
+#[must_use]
+pub fn log_finer_than_period(file: &str, times: &[f64], period: f64) -> Option<String> {
+    let dt = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    (dt < period * (1.0 - 1e-9)).then(|| {
+        let dt = crate::simulate::scenario::tidy(dt);
+        format!(
+            "{file}: the log has samples {dt:e} s apart, finer than the control period {period} s; the controller reads the force once per cycle, so what the log holds between two cycles is not seen (resample it to the control rate, or choose a shorter plant.control_period)"
+        )
+    })
+}
+
 /// The warnings of `p`, or the error that refuses it.
 ///
 /// # Errors
@@ -91,7 +230,7 @@ pub fn preflight(p: &Preflight, allow_unstable: bool) -> AppResult<Vec<String>> 
         let growth = s.growth_over(p.steps);
         let suggestion = floor_2sig(0.9 * s.step_limit);
         let suggestion = format!("{suggestion:.1e}");
-        let limit = if s.step_limit > 1e-9 {
+        let limit = if s.step_limit > 0.0 {
             format!(
                 "h ≤ {:.3e} s (the stiffest mode λ = {re:.3e} ± {:.3e}i 1/s); choose step <= {suggestion}",
                 s.step_limit,
@@ -99,13 +238,18 @@ pub fn preflight(p: &Preflight, allow_unstable: bool) -> AppResult<Vec<String>> 
             )
         } else {
             format!(
-                "which has no stable step for the undamped mode λ = {re:.3e} ± {:.3e}i 1/s; add damping or choose ode3, ode4 or ode5",
-                im.abs()
+                "which has no stable step for the undamped mode λ = {re:.3e} ± {:.3e}i 1/s; add damping or choose {}",
+                im.abs(),
+                other_solvers(p.solver)
             )
         };
         let text = format!(
-            "h = {} s is beyond the linear stability limit of {} for these gains, {limit}: each step amplifies that mode {:.3}-fold, {growth:.2e}-fold over the {} steps",
-            p.step, p.solver, s.amplification, p.steps
+            "h = {} s is beyond the linear stability limit of {} for these gains, {limit}: each step amplifies that mode {}-fold, {} over the {} steps",
+            p.step,
+            p.solver,
+            per_step(s.amplification),
+            fold(growth),
+            p.steps
         );
         if growth > GROWTH_LIMIT && !allow_unstable {
             return Err(AppError::Scenario {
@@ -137,4 +281,50 @@ pub fn preflight(p: &Preflight, allow_unstable: bool) -> AppResult<Vec<String>> 
         }
     }
     Ok(warnings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use impmap::integrate::stability::check;
+    use impmap::CartesianGains;
+
+    /// An undamped 2-D impedance of stiffness `k` [N/m] on 1 kg: no step of ode1 or ode2 keeps
+    /// it bounded; ode3 does for `h ω < √3`.
+    fn undamped(k: f64) -> CartesianGains<2> {
+        CartesianGains::diagonal([1.0, 1.0], [0.0, 0.0], [k, k]).unwrap()
+    }
+
+    fn refusal(solver: Solver, k: f64, steps: u64) -> String {
+        let p = Preflight {
+            file: "s.toml",
+            step_line: 7,
+            solver,
+            step: 0.5,
+            steps,
+            stability: check(solver, 0.5, &undamped(k)),
+            pulses: Vec::new(),
+            log_interval: None,
+        };
+        match preflight(&p, false) {
+            Err(e) => e.to_string(),
+            Ok(w) => panic!("not refused: {w:?}"),
+        }
+    }
+
+    #[test]
+    fn advice_never_names_the_solver_already_chosen_nor_prints_inf_fold() {
+        let ode3 = refusal(Solver::Ode3, 100.0, 1_000_000_000);
+        assert!(!ode3.contains("inf-fold"), "{ode3}");
+        assert!(ode3.contains("more than 1e308-fold"), "{ode3}");
+        // ω = 1e15 rad/s: ode3's limit is about 1.7e-15 s, tiny but a limit, not a reason to
+        // choose ode3.
+        let stiff = refusal(Solver::Ode3, 1e30, 10);
+        assert!(!stiff.contains("choose ode3"), "{stiff}");
+        assert!(stiff.contains("h ≤ 1.732e-15 s"), "{stiff}");
+        let ode1 = refusal(Solver::Ode1, 100.0, 10_000);
+        assert!(ode1.contains("choose ode3, ode4 or ode5"), "{ode1}");
+        assert_eq!(other_solvers(Solver::Ode3), "ode4 or ode5");
+        assert_eq!(other_solvers(Solver::Ode5), "ode3 or ode4");
+    }
 }

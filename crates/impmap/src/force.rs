@@ -347,6 +347,21 @@ impl<const M: usize> SampledForce<M> {
     /// [`Error::InvalidParameter`] naming the sample (`samples`) whose index is given in the
     /// reason, when times do not increase or a value is not finite.
     pub fn new(t: Vec<f64>, f: Vec<Vector<M>>) -> Result<Self> {
+        Self::checked(t, f, false)
+    }
+
+    /// [`SampledForce::new`] with non-finite forces kept as they are: a sensor's dropped
+    /// readings (`NaN`), for a consumer that handles them, such as the admittance controller,
+    /// which holds its command on a non-finite wrench. Between such a sample and its
+    /// neighbours the interpolated force is non-finite too.
+    ///
+    /// # Errors
+    /// As [`SampledForce::new`], for the times and the lengths only.
+    pub fn with_gaps(t: Vec<f64>, f: Vec<Vector<M>>) -> Result<Self> {
+        Self::checked(t, f, true)
+    }
+
+    fn checked(t: Vec<f64>, f: Vec<Vector<M>>, gaps: bool) -> Result<Self> {
         if t.len() != f.len() || t.is_empty() {
             return Err(Error::InvalidParameter {
                 field: "samples".into(),
@@ -358,7 +373,7 @@ impl<const M: usize> SampledForce<M> {
             });
         }
         for i in 0..t.len() {
-            if !t[i].is_finite() || f[i].iter().any(|v| !v.is_finite()) {
+            if !t[i].is_finite() || (!gaps && f[i].iter().any(|v| !v.is_finite())) {
                 return Err(Error::InvalidParameter {
                     field: "samples".into(),
                     reason: format!("sample {i} is not finite"),

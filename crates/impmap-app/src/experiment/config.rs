@@ -115,6 +115,10 @@ pub struct Experiment {
     pub end_time: f64,
     /// Interval of the rows of `timeseries.csv` [s], a whole number of control periods.
     pub output_interval: f64,
+    /// 1-based line and dotted key of the written value that sets the controller's step
+    /// `control_period / substeps`: `controller.substeps` when given, else
+    /// `plant.control_period` (for the stability check's messages).
+    pub controller_step_at: (usize, &'static str),
 }
 
 impl Experiment {
@@ -164,6 +168,25 @@ impl Experiment {
     #[must_use]
     pub fn cycles(&self) -> usize {
         (self.end_time / self.control_period()).round() as usize
+    }
+
+    /// What the stability check of the controller's integration needs: its solver with
+    /// `substeps` steps of `control_period / substeps` per cycle on the gains' modes
+    /// ([`crate::verdict::controller_preflight`]).
+    #[must_use]
+    pub fn preflight(&self) -> crate::verdict::ControllerPreflight<'_> {
+        let c = &self.controller;
+        let h = self.control_period() / c.substeps.max(1) as f64;
+        crate::verdict::ControllerPreflight {
+            file: &self.file,
+            line: self.controller_step_at.0,
+            key: self.controller_step_at.1,
+            solver: c.solver,
+            period: self.control_period(),
+            substeps: c.substeps,
+            cycles: self.cycles() as u64,
+            stability: impmap::integrate::stability::check(c.solver, h, &self.gains),
+        }
     }
 
     /// Control cycles between two rows of `timeseries.csv` (≥ 1).
@@ -418,6 +441,13 @@ fn build(loc: &Locator, raw: Raw) -> AppResult<Experiment> {
         sensor,
         end_time: cycles * period,
         output_interval,
+        controller_step_at: match &raw.controller.substeps {
+            Some(v) => (loc.line(v.span().start), "controller.substeps"),
+            None => (
+                loc.line(raw.plant.control_period.span().start),
+                "plant.control_period",
+            ),
+        },
     };
     // Build one controller per method now, so that nothing the core rejects reaches a run.
     for &m in &exp.methods {

@@ -22,7 +22,7 @@ use crate::error::{AppError, AppResult};
 use crate::io::output::{write_atomic, Staged};
 use crate::io::provenance::{LogRecord, Provenance};
 use crate::render::text::render;
-use crate::simulate::scenario::read_force_columns;
+use crate::simulate::scenario::{read_force_columns, ForceGaps};
 use crate::simulate::summary::TimingSummary;
 use impmap::control::{Mode, Status};
 use impmap::force::SampledForce;
@@ -97,10 +97,10 @@ pub fn read_log_columns(path: &Path, columns: &[&str; 3]) -> AppResult<Log> {
             "stream did not contain valid UTF-8",
         ),
     })?;
-    let (log, last_line) = read_force_columns(&text, &file, columns)?;
+    let (log, last_line) = read_force_columns(&text, &file, columns, ForceGaps::Keep)?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
-    let force = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
+    let force = SampledForce::with_gaps(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
         file: file.clone(),
         line: last_line,
         message: e.to_string(),
@@ -503,6 +503,10 @@ pub fn command(
     let staged = Staged::new(out)?;
     let log = read_log_columns(log_path, columns)?;
     let cycles = replay_cycles(exp, &log)?;
+    if let Some(w) = crate::verdict::log_finer_than_period(&log.file, log.force.times(), exp.control_period())
+    {
+        eprintln!("warning: {w}");
+    }
     let path = staged.dir().join("commands.csv");
     let mut r = None;
     crate::io::output::write_atomic_with(&path, ".csv", |tmp| {

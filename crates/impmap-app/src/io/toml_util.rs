@@ -173,7 +173,27 @@ impl Locator<'_> {
             }
         }
         if key.is_empty() {
-            key = "<document>".into();
+            // A key written twice at the top level, or under a table: name it.
+            if let Some(dup) = message
+                .strip_prefix("duplicate key `")
+                .and_then(|r| r.split('`').next())
+            {
+                key = match message
+                    .split("in table `")
+                    .nth(1)
+                    .and_then(|r| r.split('`').next())
+                {
+                    Some(table) => format!("{table}.{dup}"),
+                    None => dup.to_string(),
+                };
+            } else {
+                // Not inside any key: a syntax error, located by its line only.
+                return AppError::Syntax {
+                    file: self.file.to_string(),
+                    line,
+                    message,
+                };
+            }
         }
         let message = match (message.starts_with("missing field `"), key.as_str()) {
             (true, "equilibrium.unit") => format!("{message}; expected \"deg\" or \"rad\""),

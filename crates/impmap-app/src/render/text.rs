@@ -1,7 +1,7 @@
 //! Plain-text tables and number formats for the terminal: column alignment ([`render`]) and
 //! the short number forms every command prints.
 
-pub use crate::error::tidy_numbers;
+pub use crate::error::{human_numbers, tidy_numbers};
 
 /// Aligns `rows` (the first is the header) into columns separated by two spaces, with a rule
 /// under the header: the first `left` columns left-aligned (labels), the rest right-aligned
@@ -88,6 +88,23 @@ mod tests {
         );
         let plain = "0.0001 s is not a whole multiple of h = 3e-5 s; try 0.00009 – `gains.mass`";
         assert_eq!(tidy_numbers(plain), plain);
+    }
+
+    #[test]
+    fn numbers_for_people_are_rounded_where_binary_sums_show() {
+        let t = format!("h = {} s to {} s (67 steps), ode3, q1 = 0.1", 0.15, 67.0 * 0.15);
+        assert_eq!(t, "h = 0.15 s to 10.049999999999999 s (67 steps), ode3, q1 = 0.1");
+        assert_eq!(
+            human_numbers(&t),
+            "h = 0.15 s to 10.05 s (67 steps), ode3, q1 = 0.1"
+        );
+        assert_eq!(human_numbers("0.30000000000000004."), "0.3.");
+        assert_eq!(
+            human_numbers(&format!("F = ({}, {}) N", 0.0, -1e300)),
+            "F = (0, -1e300) N"
+        );
+        // A value a user wrote with 15 digits is theirs.
+        assert_eq!(human_numbers("3.14159265358979 rad"), "3.14159265358979 rad");
     }
 
     #[test]

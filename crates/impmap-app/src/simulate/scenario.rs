@@ -565,11 +565,22 @@ pub fn read_force_csv(text: &str, file: &str) -> AppResult<SampledForce<2>> {
 /// # Errors
 /// As [`read_force_csv`].
 pub fn read_force_rows(text: &str, file: &str) -> AppResult<(SampledForce<2>, usize)> {
-    read_force_columns(text, file, &DEFAULT_LOG_COLUMNS)
+    read_force_columns(text, file, &DEFAULT_LOG_COLUMNS, ForceGaps::Refuse)
 }
 
 /// The columns a force log is read from by default: time, then the force along x and y.
 pub const DEFAULT_LOG_COLUMNS: [&str; 3] = ["t", "Fx", "Fy"];
+
+/// What a force log reader does with a non-finite force cell (`NaN`, `inf`); a non-finite
+/// time is always refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceGaps {
+    /// Refuse it, naming its line: a scenario's force drives every model and must be finite.
+    Refuse,
+    /// Keep it: a replay feeds it to the admittance controller, which holds its command on a
+    /// non-finite wrench and counts the held cycles.
+    Keep,
+}
 
 /// [`read_force_rows`] with the columns to read named: `columns = [time, x force, y force]`,
 /// matched case-insensitively against the header (`replay --columns t,Fy,Fz` takes the y and z
@@ -583,11 +594,13 @@ pub fn read_force_columns(
     text: &str,
     file: &str,
     columns: &[&str; 3],
+    gaps: ForceGaps,
 ) -> AppResult<(SampledForce<2>, usize)> {
     read_sampled_columns(
         text,
         file,
         columns,
+        gaps,
         "time [s], force [N] along x and y; other columns, such as a six-axis log's Fz,Mx,My,Mz, are ignored",
     )
 }
@@ -602,6 +615,7 @@ pub fn read_sampled_columns<const D: usize>(
     text: &str,
     file: &str,
     columns: &[&str],
+    gaps: ForceGaps,
     what: &str,
 ) -> AppResult<(SampledForce<D>, usize)> {
     if columns.len() != D + 1 || D > 7 {
@@ -702,6 +716,8 @@ pub fn read_sampled_columns<const D: usize>(
             let cell = record.get(k).unwrap_or("");
             *v = match cell.parse::<f64>() {
                 Ok(x) if x.is_finite() => x,
+                // A force (not the time) the reader keeps non-finite.
+                Ok(x) if gaps == ForceGaps::Keep && col != &columns[0] => x,
                 Ok(x) => {
                     return Err(csv_err(
                         line,
@@ -737,7 +753,11 @@ pub fn read_sampled_columns<const D: usize>(
             format!("the log has no rows; expected rows of {}", columns.join(",")),
         ));
     }
-    let samples = SampledForce::new(t, f).map_err(|e| csv_err(last_line, core_reason(&e)))?;
+    let samples = match gaps {
+        ForceGaps::Refuse => SampledForce::new(t, f),
+        ForceGaps::Keep => SampledForce::with_gaps(t, f),
+    }
+    .map_err(|e| csv_err(last_line, core_reason(&e)))?;
     Ok((samples, last_line as usize))
 }
 

@@ -149,6 +149,10 @@ pub struct ChainExperiment {
     pub end_time: f64,
     /// Interval of the rows of `timeseries.csv` [s], a whole number of control periods.
     pub output_interval: f64,
+    /// 1-based line and dotted key of the written value that sets the controller's step
+    /// `control_period / substeps`: `controller.substeps` when given, else
+    /// `plant.control_period` (for the stability check's messages).
+    pub controller_step_at: (usize, &'static str),
 }
 
 impl ChainExperiment {
@@ -194,6 +198,31 @@ impl ChainExperiment {
     #[must_use]
     pub fn cycles(&self) -> usize {
         (self.end_time / self.control_period()).round() as usize
+    }
+
+    /// What the stability check of the controller's integration needs: its solver with
+    /// `substeps` steps of `control_period / substeps` per cycle on the task gains' modes
+    /// ([`crate::verdict::controller_preflight`]).
+    #[must_use]
+    pub fn preflight(&self) -> crate::verdict::ControllerPreflight<'_> {
+        use impmap::integrate::stability::check;
+        let c = &self.controller;
+        let h = self.control_period() / c.substeps.max(1) as f64;
+        let stability = match &self.gains {
+            TaskGains::Pose(g) => check(c.solver, h, g),
+            TaskGains::Position(g) => check(c.solver, h, g),
+            TaskGains::Planar(g) => check(c.solver, h, g),
+        };
+        crate::verdict::ControllerPreflight {
+            file: &self.file,
+            line: self.controller_step_at.0,
+            key: self.controller_step_at.1,
+            solver: c.solver,
+            period: self.control_period(),
+            substeps: c.substeps,
+            cycles: self.cycles() as u64,
+            stability,
+        }
     }
 
     /// Control cycles between two rows of `timeseries.csv` (≥ 1).
@@ -473,6 +502,13 @@ fn build(loc: &Locator, raw: Raw, base_dir: Option<&Path>) -> AppResult<ChainExp
         sensor,
         end_time: cycles * period,
         output_interval,
+        controller_step_at: match &raw.controller.substeps {
+            Some(v) => (loc.line(v.span().start), "controller.substeps"),
+            None => (
+                loc.line(raw.plant.control_period.span().start),
+                "plant.control_period",
+            ),
+        },
     })
 }
 

@@ -71,11 +71,12 @@ pub fn read_log6(path: &Path, columns: &[&str; 7]) -> AppResult<Log6> {
         &text,
         &file,
         columns,
+        crate::simulate::scenario::ForceGaps::Keep,
         "time [s], then the wrench in sensor axes: force [N] along x, y, z and moment [N·m] about x, y, z; other columns are ignored",
     )?;
     let t0 = log.times()[0];
     let t: Vec<f64> = log.times().iter().map(|t| t - t0).collect();
-    let force = SampledForce::new(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
+    let force = SampledForce::with_gaps(t, log.forces().to_vec()).map_err(|e| AppError::Csv {
         file: file.clone(),
         line: last_line,
         message: e.to_string(),
@@ -210,6 +211,10 @@ pub fn command(
     let staged = Staged::new(out)?;
     let log = read_log6(log_path, &opts.columns)?;
     let cycles = replay_cycles(exp, &log)?;
+    if let Some(w) = crate::verdict::log_finer_than_period(&log.file, log.force.times(), exp.control_period())
+    {
+        eprintln!("warning: {w}");
+    }
     let path = staged.dir().join("commands.csv");
     let mut result: Option<Vec<ModeResult>> = None;
     crate::io::output::write_atomic_with(&path, ".csv", |tmp| {
