@@ -26,6 +26,7 @@ fn twisted() -> (tempfile::TempDir, std::process::Output, serde_json::Value) {
     let text = ur5(|t| {
         t.replace("moment = [3.0, 0.0, 3.0]", "moment = [0.0, 0.0, 1000.0]")
             .replace("end_time = 10.0", "end_time = 6.0")
+            .replace("output_interval = 0.01", "output_interval = 0.002")
     });
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("twist.toml"), &text).unwrap();
@@ -69,7 +70,7 @@ fn the_rotation_columns_stay_continuous_through_the_cut_locus() {
     for row in rdr.records() {
         let row = row.unwrap();
         let v = |i: usize| row[i].parse::<f64>().unwrap();
-        // Until 5.6 s the twist turns the reference less than 1 rad per 10 ms row.
+        // Until 5.6 s the twist turns the reference less than 0.3 rad per 2 ms row.
         if v(t) > 5.6 {
             break;
         }

@@ -120,8 +120,12 @@ fn a_diverging_reference_is_refused_or_stopped_and_not_compared() {
     let s = summary(&dir.path().join("res"));
     let f = &s["cic"]["failure"];
     let reason = f["reason"].as_str().unwrap();
+    // It stops as soon as it goes non-finite, past the divergence bound, or out of the arm's
+    // reach, whichever comes first.
     assert!(
-        reason.contains("non-finite") || reason.contains("diverged"),
+        reason.contains("non-finite")
+            || reason.contains("diverged")
+            || reason.contains("left the robot's reachable workspace"),
         "{f}"
     );
     for m in ["SMM", "CCT", "LDMM"] {
@@ -163,11 +167,9 @@ fn the_issue_stiff_scenario_no_longer_passes_as_a_result() {
     );
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     let s = summary(&dir.path().join("res"));
+    let reason = s["cic"]["failure"]["reason"].as_str().unwrap();
     assert!(
-        s["cic"]["failure"]["reason"]
-            .as_str()
-            .unwrap()
-            .contains("diverged"),
+        reason.contains("diverged") || reason.contains("left the robot's reachable workspace"),
         "{}",
         s["cic"]
     );
@@ -208,15 +210,22 @@ fn a_pulse_shorter_than_a_few_steps_is_warned_about() {
 #[test]
 fn a_reference_beyond_reach_is_named_as_the_cause() {
     // 60 N along +x from X₀ = (0.4, 0.3) m with K = 100 N/m asks for |X| ≈ 0.95 m, beyond the
-    // FUM SCARA's 0.7 m reach: the reference leaves the workspace, and the joint models that
-    // stop afterwards say that is why.
+    // FUM SCARA's 0.7 m reach: the reference leaves the workspace and stops there, and the
+    // joint models that stop afterwards say that is why.
     let t = replace_line(CANONICAL, "amplitude =", "amplitude = 60.0");
     let t = replace_line(&t, "direction =", "direction = [1.0, 0.0]");
     let t = replace_line(&first_pulse_only(&t), "end_time =", "end_time = 6.0");
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("far.toml"), t).unwrap();
     let o = impmap(dir.path(), &["simulate", "far.toml", "--out", "res"]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    // The reference out of reach has failed: exit 4, and it says why.
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: the CIC reference stopped at t = ")
+            && stderr(&o).contains("the reference left the robot's reachable workspace"),
+        "{}",
+        stderr(&o)
+    );
     assert!(
         stdout(&o).contains("left the robot's reachable workspace at t = "),
         "{}",

@@ -422,8 +422,12 @@ fn bad_sweep_files_are_located() {
     let text = sweep_text("").replace("[sweep]\n", "");
     let dir = tempfile::tempdir().unwrap();
     let o = run(dir.path(), &text, &[]);
+    // It is a scenario file, and is named as one (tests/cli/wrong_kind_files.rs).
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("sweep.toml:1: `sweep`: a sweep file needs a [sweep] table"),
+        stderr(&o).contains(
+            "sweep.toml: this is a scenario file, not a sweep file; use `impmap simulate sweep.toml`"
+        ),
         "{}",
         stderr(&o)
     );

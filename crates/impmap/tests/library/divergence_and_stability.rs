@@ -105,7 +105,12 @@ fn a_diverging_reference_and_model_stop_with_the_reason() {
     assert!(c.step_limit < 0.03 && c.step_limit > 0.02, "{}", c.step_limit);
     let sim = stiff_run(Solver::Ode4, 0.05);
     let cic = sim.cic_failure().expect("the reference diverges");
-    assert!(matches!(cic.error, Error::Diverged { .. }), "{:?}", cic.error);
+    // Past the divergence bound, or first out of the arm's reach: both stop it.
+    assert!(
+        matches!(cic.error, Error::Diverged { .. } | Error::OutOfReach { .. }),
+        "{:?}",
+        cic.error
+    );
     assert!(cic.time < 2.0);
     assert!(
         sim.cic_peak_displacement() < 1e6,
