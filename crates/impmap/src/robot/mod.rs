@@ -26,7 +26,9 @@ pub use planar::{PlanarArm, PlanarPoseArm};
 pub use plane::PlanarChain;
 pub use pose::{Pose, TaskPose};
 #[cfg(feature = "urdf")]
-pub use urdf::{chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError};
+pub use urdf::{
+    chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError, MAX_URDF_DEPTH, MAX_URDF_LENGTH,
+};
 
 use crate::{Matrix, Vector};
 

@@ -21,6 +21,17 @@ use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::Path;
 
+/// The deepest element nesting a URDF may have, `<robot>` being level 1. A URDF needs about
+/// six levels (`robot/link/visual/geometry/mesh`); the XML reader recurses once per level, so
+/// deeper files are refused by a linear scan before they are parsed (15,000 levels overflowed
+/// its stack).
+pub const MAX_URDF_DEPTH: usize = 100;
+
+/// The largest length a URDF may give [m]: every coordinate of a joint's or an inertial's
+/// origin. Larger values (a robot is not a kilometre long) only serve to overflow the
+/// kinematics to `inf` and `NaN`.
+pub const MAX_URDF_LENGTH: f64 = 1e6;
+
 /// What a URDF reader refuses, with where: the file, the line (when it can be located) and
 /// the joint or link concerned.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +116,22 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         element,
         reason,
     };
+    if text.trim().is_empty() {
+        return Err(err(
+            None,
+            None,
+            "the file is empty; a URDF is a <robot> element holding links and joints".into(),
+        ));
+    }
+    if let Some(at) = too_deep_at(text) {
+        return Err(err(
+            Some(line_at(text, at)),
+            None,
+            format!(
+                "its elements are nested more than {MAX_URDF_DEPTH} levels deep (a URDF needs about six); refused before parsing"
+            ),
+        ));
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| {
         let msg = e.to_string();
         err(
@@ -113,14 +140,33 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
             format!("not a valid URDF: {msg}"),
         )
     })?;
+    if robot.links.is_empty() {
+        return Err(err(
+            None,
+            None,
+            "the file defines no link; a chain needs its links and the joints between them".into(),
+        ));
+    }
     let joint_line = |name: &str| line_of(text, "joint", name);
     let link_line = |name: &str| line_of(text, "link", name);
 
-    let links: HashSet<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-    let mut parent_joint: HashMap<&str, usize> = HashMap::new();
+    // Names are keys: a second link or joint of the same name is refused where it stands.
+    let mut link_index: HashMap<&str, usize> = HashMap::with_capacity(robot.links.len());
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_index.insert(l.name.as_str(), i).is_some() {
+            return Err(twice(text, file, "link", &l.name));
+        }
+    }
+    let mut joint_index: HashMap<&str, usize> = HashMap::with_capacity(robot.joints.len());
+    for (i, j) in robot.joints.iter().enumerate() {
+        if joint_index.insert(j.name.as_str(), i).is_some() {
+            return Err(twice(text, file, "joint", &j.name));
+        }
+    }
+    let mut parent_joint: HashMap<&str, usize> = HashMap::with_capacity(robot.joints.len());
     for (i, j) in robot.joints.iter().enumerate() {
         for (role, l) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-            if !links.contains(l.as_str()) {
+            if !link_index.contains_key(l.as_str()) {
                 return Err(err(
                     joint_line(&j.name),
                     Some(format!("joint `{}`", j.name)),
@@ -135,27 +181,50 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
                 "has more than one parent joint; a URDF must be a tree".into(),
             ));
         }
+        let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
+        if let Some(reason) = origin_fault(&xyz, &rpy) {
+            return Err(err(
+                joint_line(&j.name),
+                Some(format!("joint `{}`", j.name)),
+                reason,
+            ));
+        }
     }
     let link_list = || {
         let mut v: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
         v.sort_unstable();
         v.join(", ")
     };
-    // A URDF is a tree: walking up from any link must reach a root within as many steps as
-    // there are joints (a joint whose child is its own ancestor would loop forever).
-    for l in &robot.links {
-        let mut cur = l.name.as_str();
-        let mut steps = 0;
-        while let Some(&i) = parent_joint.get(cur) {
-            steps += 1;
-            if steps > robot.joints.len() {
-                return Err(err(
-                    joint_line(&robot.joints[i].name),
-                    Some(format!("joint `{}`", robot.joints[i].name)),
-                    format!("the joints form a loop through link `{cur}`; a URDF must be a tree"),
-                ));
+    // A URDF is a tree: walking up from any link must reach a root (a joint whose child is
+    // its own ancestor would loop forever). Each link is walked through once: a walk stops at
+    // a link already known to reach a root, so the check is linear in the number of links.
+    const NEW: u8 = 0;
+    const ON_WALK: u8 = 1;
+    const ROOTED: u8 = 2;
+    let mut state = vec![NEW; robot.links.len()];
+    let mut walk = Vec::new();
+    for start in 0..robot.links.len() {
+        let mut cur = start;
+        walk.clear();
+        while state[cur] == NEW {
+            state[cur] = ON_WALK;
+            walk.push(cur);
+            match parent_joint.get(robot.links[cur].name.as_str()) {
+                Some(&i) => cur = link_index[robot.joints[i].parent.link.as_str()],
+                None => break,
             }
-            cur = robot.joints[i].parent.link.as_str();
+        }
+        if state[cur] == ON_WALK && parent_joint.contains_key(robot.links[cur].name.as_str()) {
+            let name = robot.links[cur].name.as_str();
+            let i = parent_joint[name];
+            return Err(err(
+                joint_line(&robot.joints[i].name),
+                Some(format!("joint `{}`", robot.joints[i].name)),
+                format!("the joints form a loop through link `{name}`; a URDF must be a tree"),
+            ));
+        }
+        for &w in &walk {
+            state[w] = ROOTED;
         }
     }
     let roots: Vec<&str> = robot
@@ -188,7 +257,7 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
         },
     };
     for (what, l) in [("base", &base), ("tip", &sel.tip)] {
-        if !links.contains(l.as_str()) {
+        if !link_index.contains_key(l.as_str()) {
             return Err(err(
                 None,
                 Some(format!("link `{l}`")),
@@ -199,10 +268,10 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
             ));
         }
     }
-    // Locks: every named joint must exist, with a finite value.
+    // Locks: every named joint must exist and move, with a finite value within its limits.
     let mut locks: HashMap<&str, f64> = HashMap::new();
     for (name, v) in &sel.lock {
-        if !robot.joints.iter().any(|j| &j.name == name) {
+        let Some(&ji) = joint_index.get(name.as_str()) else {
             let mut names: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
             names.sort_unstable();
             return Err(err(
@@ -213,13 +282,29 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
                     names.join(", ")
                 ),
             ));
-        }
+        };
+        let j = &robot.joints[ji];
+        let lock_err = |reason: String| err(joint_line(name), Some(format!("joint `{name}`")), reason);
         if !v.is_finite() {
-            return Err(err(
-                joint_line(name),
-                Some(format!("joint `{name}`")),
-                format!("lock value {v} is not finite"),
-            ));
+            return Err(lock_err(format!("lock value {v} is not finite")));
+        }
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            ref other => {
+                return Err(lock_err(format!(
+                    "it is a {} joint and cannot be locked (only revolute, continuous and prismatic joints hold a value)",
+                    format!("{other:?}").to_lowercase()
+                )))
+            }
+        };
+        let l = limits_of(j);
+        if !(l.lower <= *v && *v <= l.upper) {
+            let unit = if kind == JointKind::Revolute { "rad" } else { "m" };
+            return Err(lock_err(format!(
+                "lock value {v} lies outside its limits [{}, {}] [{unit}]",
+                l.lower, l.upper
+            )));
         }
         locks.insert(name.as_str(), *v);
     }
@@ -251,16 +336,8 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
     owner.insert(base.as_str(), (None, Pose::identity()));
     for &i in &path {
         let j = &robot.joints[i];
-        let element = Some(format!("joint `{}`", j.name));
-        let line = joint_line(&j.name);
+        let at = |reason: String| err(joint_line(&j.name), Some(format!("joint `{}`", j.name)), reason);
         let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
-        if xyz.iter().chain(rpy.iter()).any(|v| !v.is_finite()) {
-            return Err(err(
-                line,
-                element,
-                format!("its origin xyz={xyz:?} rpy={rpy:?} is not finite"),
-            ));
-        }
         let origin = Pose::new(Vector::<3>::from(xyz), so3::from_rpy(rpy[0], rpy[1], rpy[2]));
         let placement = acc.compose(&origin);
         let kind = match j.joint_type {
@@ -272,69 +349,30 @@ pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Resu
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
             ref other => {
-                return Err(err(
-                    line,
-                    element,
-                    format!(
-                        "a {} joint cannot be part of a serial chain (only revolute, continuous, prismatic and fixed)",
-                        format!("{other:?}").to_lowercase()
-                    ),
-                ))
+                return Err(at(format!(
+                    "a {} joint cannot be part of a serial chain (only revolute, continuous, prismatic and fixed)",
+                    format!("{other:?}").to_lowercase()
+                )))
             }
         };
-        let a = Vector::<3>::from(j.axis.xyz.0);
-        let norm = a.norm();
-        if !(a.iter().all(|v| v.is_finite()) && norm > 1e-12) {
-            return Err(err(
-                line,
-                element,
-                format!(
-                    "its axis {:?} is zero or not finite; give a non-zero direction",
-                    j.axis.xyz.0
-                ),
-            ));
-        }
-        let axis = a / norm;
+        let axis = unit_axis(&j.axis.xyz.0).map_err(&at)?;
         if let Some(&v) = locks.get(j.name.as_str()) {
             acc = placement.compose(&joint_motion(kind, &axis, v));
             owner.insert(j.child.link.as_str(), (joints.len().checked_sub(1), acc));
             continue;
         }
         if let Some(m) = &j.mimic {
-            return Err(err(
-                line,
-                element,
-                format!(
-                    "it mimics joint `{}`; a mimic joint on the chain must be locked explicitly (e.g. --lock {}=0)",
-                    m.joint, j.name
-                ),
-            ));
+            return Err(at(format!(
+                "it mimics joint `{}`; a mimic joint on the chain must be locked explicitly (e.g. --lock {}=0)",
+                m.joint, j.name
+            )));
         }
-        let l = &j.limit;
-        let given = |v: f64| if v == 0.0 { f64::INFINITY } else { v };
-        let no_limit_element = l.lower == 0.0 && l.upper == 0.0 && l.velocity == 0.0 && l.effort == 0.0;
-        let limits = if no_limit_element {
-            JointLimits::NONE
-        } else if j.joint_type == urdf_rs::JointType::Continuous {
-            JointLimits {
-                velocity: given(l.velocity),
-                effort: given(l.effort),
-                ..JointLimits::NONE
-            }
-        } else {
-            JointLimits {
-                lower: l.lower,
-                upper: l.upper,
-                velocity: given(l.velocity),
-                effort: given(l.effort),
-            }
-        };
+        let limits = limits_of(j);
         if limits.lower.is_nan() || limits.upper.is_nan() || limits.lower > limits.upper {
-            return Err(err(
-                line,
-                element,
-                format!("its limits lower={} upper={} are not ordered", l.lower, l.upper),
-            ));
+            return Err(at(format!(
+                "its limits lower={} upper={} are not ordered",
+                j.limit.lower, j.limit.upper
+            )));
         }
         joints.push(JointSpec {
             name: j.name.clone(),
@@ -393,6 +431,7 @@ fn bodies_of<'a>(
     // Resolve each link: walk up to a link of the path, then compose back down.
     let mut placed: HashMap<&str, Option<(Option<usize>, Pose)>> = HashMap::new();
     let mut unmodelled = Vec::new();
+    let mut seen: HashSet<&str> = HashSet::new();
     for l in &robot.links {
         let mut chain_up = Vec::new();
         let mut cur = l.name.as_str();
@@ -419,8 +458,19 @@ fn bodies_of<'a>(
                 Some((body, t)) => {
                     let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
                     let origin = Pose::new(Vector::<3>::from(xyz), so3::from_rpy(rpy[0], rpy[1], rpy[2]));
-                    let a = Vector::<3>::from(j.axis.xyz.0);
-                    let unit = if a.norm() > 1e-12 { a / a.norm() } else { a };
+                    // A locked joint's axis must be a direction; others are not used.
+                    let unit = match (unit_axis(&j.axis.xyz.0), locks.contains_key(j.name.as_str())) {
+                        (Ok(u), _) => u,
+                        (Err(reason), true) => {
+                            return Err(UrdfError {
+                                file: file.to_owned(),
+                                line: line_of(text, "joint", &j.name),
+                                element: Some(format!("joint `{}`", j.name)),
+                                reason,
+                            })
+                        }
+                        (Err(_), false) => Vector::zeros(),
+                    };
                     let moving = match j.joint_type {
                         urdf_rs::JointType::Fixed => Some(Pose::identity()),
                         urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => locks
@@ -435,7 +485,7 @@ fn bodies_of<'a>(
                         Some(m) if body.is_some() => Some((body, t.compose(&origin).compose(&m))),
                         Some(_) => None, // rides on the base: not part of the dynamics
                         None => {
-                            if body.is_some() && !unmodelled.contains(&j.name) {
+                            if body.is_some() && seen.insert(j.name.as_str()) {
                                 unmodelled.push(j.name.clone());
                             }
                             None
@@ -477,6 +527,9 @@ fn bodies_of<'a>(
         {
             return Err(bad("its inertial has a non-finite number".into()));
         }
+        if let Some(reason) = origin_fault(&xyz, &rpy) {
+            return Err(bad(reason.replacen("its origin", "its inertial's origin", 1)));
+        }
         if !positive_semidefinite(&tensor) {
             return Err(bad(format!(
                 "its inertia tensor (ixx {} iyy {} izz {} ixy {} ixz {} iyz {}) is not positive semi-definite",
@@ -496,6 +549,147 @@ fn bodies_of<'a>(
     Ok((bodies, unmodelled))
 }
 
+/// A joint's limits as [`JointLimits`]: see the module's documentation for what a missing
+/// `<limit>` element, a continuous joint and a zero velocity or effort mean.
+fn limits_of(j: &urdf_rs::Joint) -> JointLimits {
+    let l = &j.limit;
+    let given = |v: f64| if v == 0.0 { f64::INFINITY } else { v };
+    let no_limit_element = l.lower == 0.0 && l.upper == 0.0 && l.velocity == 0.0 && l.effort == 0.0;
+    if no_limit_element {
+        JointLimits::NONE
+    } else if j.joint_type == urdf_rs::JointType::Continuous {
+        JointLimits {
+            velocity: given(l.velocity),
+            effort: given(l.effort),
+            ..JointLimits::NONE
+        }
+    } else {
+        JointLimits {
+            lower: l.lower,
+            upper: l.upper,
+            velocity: given(l.velocity),
+            effort: given(l.effort),
+        }
+    }
+}
+
+/// What is wrong with an origin `(xyz [m], rpy [rad])`, if anything: a non-finite number, or a
+/// coordinate or angle beyond [`MAX_URDF_LENGTH`] in magnitude.
+fn origin_fault(xyz: &[f64; 3], rpy: &[f64; 3]) -> Option<String> {
+    if xyz.iter().chain(rpy.iter()).any(|v| !v.is_finite()) {
+        return Some(format!("its origin xyz={xyz:?} rpy={rpy:?} is not finite"));
+    }
+    if xyz.iter().chain(rpy.iter()).any(|v| v.abs() > MAX_URDF_LENGTH) {
+        return Some(format!(
+            "its origin xyz={xyz:?} rpy={rpy:?} is too large: each coordinate must be at most {MAX_URDF_LENGTH:e} m (and each angle {MAX_URDF_LENGTH:e} rad) in magnitude"
+        ));
+    }
+    None
+}
+
+/// The unit vector along a joint's `axis`, or why there is none: a non-finite component, a
+/// component beyond [`MAX_URDF_LENGTH`] in magnitude (its norm could overflow), or a norm of at
+/// most 1e-12.
+fn unit_axis(a: &[f64; 3]) -> Result<Vector<3>, String> {
+    if a.iter().any(|v| v.is_finite() && v.abs() > MAX_URDF_LENGTH) {
+        return Err(format!(
+            "its axis {a:?} has a component beyond {MAX_URDF_LENGTH:e} in magnitude (at most 1e6 each); give a direction such as a unit vector"
+        ));
+    }
+    let v = Vector::<3>::from(*a);
+    let norm = v.norm();
+    if !(a.iter().all(|v| v.is_finite()) && norm > 1e-12) {
+        return Err(format!(
+            "its axis {a:?} is zero or not finite; give a non-zero direction"
+        ));
+    }
+    Ok(v / norm)
+}
+
+/// The refusal of a second `<tag name="name">`, located at it and naming the first.
+fn twice(text: &str, file: &str, tag: &str, name: &str) -> UrdfError {
+    let first = line_of_nth(text, tag, name, 0);
+    UrdfError {
+        file: file.to_owned(),
+        line: line_of_nth(text, tag, name, 1),
+        element: Some(format!("{tag} `{name}`")),
+        reason: match first {
+            Some(l) => format!("is defined twice (first on line {l}); names must be unique"),
+            None => "is defined twice; names must be unique".into(),
+        },
+    }
+}
+
+/// The byte offset of the first start tag nested deeper than [`MAX_URDF_DEPTH`], if any: one
+/// linear pass over the text counting start and end tags, skipping comments, CDATA sections,
+/// processing instructions, declarations, self-closing tags and quoted attribute values. It
+/// does not check the XML (the parser does that, once the depth is known to be safe).
+fn too_deep_at(text: &str) -> Option<usize> {
+    let b = text.as_bytes();
+    let skip_past = |from: usize, end: &str| text[from..].find(end).map_or(b.len(), |e| from + e + end.len());
+    let mut depth = 0usize;
+    let mut i = 0;
+    while let Some(off) = text[i..].find('<') {
+        let at = i + off;
+        let rest = &text[at..];
+        if rest.starts_with("<!--") {
+            i = skip_past(at + 4, "-->");
+        } else if rest.starts_with("<![CDATA[") {
+            i = skip_past(at + 9, "]]>");
+        } else if rest.starts_with("<?") {
+            i = skip_past(at + 2, "?>");
+        } else if rest.starts_with("<!") {
+            // A declaration such as <!DOCTYPE …>, whose internal subset `[…]` may hold tags.
+            let mut brackets = 0usize;
+            let mut j = at + 2;
+            while j < b.len() && !(b[j] == b'>' && brackets == 0) {
+                match b[j] {
+                    b'[' => brackets += 1,
+                    b']' => brackets = brackets.saturating_sub(1),
+                    _ => {}
+                }
+                j += 1;
+            }
+            i = (j + 1).min(b.len());
+        } else if rest.starts_with("</") {
+            depth = depth.saturating_sub(1);
+            i = skip_past(at + 2, ">");
+        } else {
+            let mut j = at + 1;
+            let mut quote = None;
+            while j < b.len() {
+                match (quote, b[j]) {
+                    (Some(q), c) if c == q => quote = None,
+                    (None, c @ (b'"' | b'\'')) => quote = Some(c),
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                j += 1;
+            }
+            if !(j < b.len() && b[j - 1] == b'/') {
+                depth += 1;
+                if depth > MAX_URDF_DEPTH {
+                    return Some(at);
+                }
+            }
+            i = (j + 1).min(b.len());
+        }
+        if i >= b.len() {
+            break;
+        }
+    }
+    None
+}
+
+/// The 1-based line of byte offset `at` of `text`.
+fn line_at(text: &str, at: usize) -> usize {
+    text.as_bytes()[..at.min(text.len())]
+        .iter()
+        .filter(|&&c| c == b'\n')
+        .count()
+        + 1
+}
+
 /// All principal minors of the symmetric 3×3 `a` are ≥ 0 (to round-off).
 fn positive_semidefinite(a: &crate::Matrix<3, 3>) -> bool {
     let tol = 1e-12 * a.amax().max(f64::MIN_POSITIVE);
@@ -507,8 +701,15 @@ fn positive_semidefinite(a: &crate::Matrix<3, 3>) -> bool {
         && a.determinant() >= -tol * a.amax() * a.amax()
 }
 
-/// 1-based line of the `<tag … name="name"` element in `text`, if it can be found.
+/// 1-based line of the first `<tag … name="name"` element in `text`, if it can be found.
+/// Linear in the text; called only to locate an error.
 fn line_of(text: &str, tag: &str, name: &str) -> Option<usize> {
+    line_of_nth(text, tag, name, 0)
+}
+
+/// 1-based line of the `k`-th (from 0) `<tag … name="name"` element in `text`, if there is one.
+fn line_of_nth(text: &str, tag: &str, name: &str, k: usize) -> Option<usize> {
+    let mut found = Vec::new();
     for quote in ['"', '\''] {
         let needle = format!("name={quote}{name}{quote}");
         let mut from = 0;
@@ -520,13 +721,14 @@ fn line_of(text: &str, tag: &str, name: &str) -> Option<usize> {
                     && head[tag.len()..].starts_with(char::is_whitespace)
                     && !head.contains('>')
                 {
-                    return Some(text[..lt].matches('\n').count() + 1);
+                    found.push(lt);
                 }
             }
             from = at + needle.len();
         }
     }
-    None
+    found.sort_unstable();
+    found.get(k).map(|&lt| line_at(text, lt))
 }
 
 /// The line of an XML parser's message, when it carries one (`line N` / `row N`, or a byte

@@ -12,6 +12,7 @@ mod controller_robustness;
 mod controller_tool_gravity;
 mod dynamics_pinocchio;
 mod golden_pinocchio;
+mod hostile_urdf;
 mod kinematics_allocates_nothing;
 mod law_matches_assembled_mass;
 mod ldmm_matches_cic_on_se3;
