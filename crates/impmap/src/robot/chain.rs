@@ -43,6 +43,15 @@ use std::sync::Arc;
 /// The largest number of moving joints a chain may have (the monomorphs of [`AnyChain`]).
 pub const MAX_JOINTS: usize = 7;
 
+/// A pose is singular, for normalising the singularity measure there, when
+/// `σ_min ≤ SINGULAR_RATIO · σ_max` of the scaled Jacobian (6-row `diag(I/L, I) J` or 3-row
+/// `J_v / L`), both taken by a singular value decomposition (accurate to about `1e-16 σ_max`).
+/// The measure itself comes from the Gram matrix `J Jᵀ`, accurate to about `1e-8 σ_max`; at a
+/// reference above this ratio its normalising value is therefore good to 1 % or better, while
+/// at a singular pose `σ_min` is round-off (1e-9 to 1e-8 on the stretched Panda), which no
+/// absolute threshold tells from a small but true value.
+pub const SINGULAR_RATIO: f64 = 1e-6;
+
 /// How a moving joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -234,8 +243,11 @@ pub struct Chain<const N: usize> {
     limits: [JointLimits; N],
     inertias: [BodyInertia; N],
     length_scale: f64,
-    /// `σ_min` of the scaled 6×N and 3×N Jacobians at the reference pose.
+    /// `σ_min` of the scaled 6×N and 3×N Jacobians at the reference pose (1 for a task the
+    /// reference is singular for).
     sigma_ref: [f64; 2],
+    /// Whether `sigma_ref` is the value at the reference (6-row, 3-row task).
+    normalised: [bool; 2],
     reference: Vector<N>,
     /// The first joint's origin (fixed in the base) and an upper bound on the distance of the
     /// tip from it over every configuration [m]; `None` when a prismatic joint has no finite
@@ -254,8 +266,21 @@ pub(crate) struct Frames<const N: usize> {
 }
 
 impl<const N: usize> Chain<N> {
-    /// Compiles `spec` for `N` joints. The singularity measure is normalised at the reference
-    /// pose `θ = 0`; use [`Chain::with_reference`] to normalise it at the equilibrium.
+    /// Compiles `spec` for `N` joints. The singularity measure is normalised at the default
+    /// reference pose, the first of these that is not singular for either task (see
+    /// [`SINGULAR_RATIO`]):
+    /// 1. `θ = 0`;
+    /// 2. the middle of the joint limits, `θᵢ = (lowerᵢ + upperᵢ) / 2` (0 for a joint without
+    ///    finite limits);
+    /// 3. the middle plus 0.5 rad on every revolute joint, clamped to its limits
+    ///    (prismatic joints stay in the middle).
+    ///
+    /// `θ = 0` is the stretched, singular arm of the Panda, the xArm 7 and the UR5; the Panda's
+    /// and the xArm's reference is the middle of their limits, the UR5's (limits ±2π) the third pose. When none of the three
+    /// is regular for both tasks, the first regular for one of them is taken and the other
+    /// task's measure is `σ_min` itself, not normalised ([`Chain::singularity_normalised`]);
+    /// with none regular at all, `θ = 0` and neither is normalised. Use
+    /// [`Chain::with_reference`] to normalise the measure at the equilibrium.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `joints` when the spec has another number of joints
@@ -301,6 +326,7 @@ impl<const N: usize> Chain<N> {
             inertias,
             length_scale,
             sigma_ref: [1.0, 1.0],
+            normalised: [false, false],
             reference: Vector::zeros(),
             reach: None,
             info: Arc::new(ChainInfo {
@@ -311,16 +337,76 @@ impl<const N: usize> Chain<N> {
                 unmodelled: spec.unmodelled.clone(),
             }),
         };
-        let q0 = Vector::<N>::zeros();
         chain.reach = chain.reach_bound();
-        chain.sigma_ref = chain.raw_sigmas(&q0);
-        // A singular θ = 0 (a stretched arm) leaves the measure unnormalised there.
-        for s in &mut chain.sigma_ref {
-            if s.is_nan() || *s <= 1e-9 {
-                *s = 1.0;
+        let candidates = chain.reference_candidates();
+        let regular: Vec<[bool; 2]> = candidates.iter().map(|q| chain.regular_at(q)).collect();
+        let pick = (0..candidates.len())
+            .find(|&k| regular[k] == [true, true])
+            .or_else(|| (0..candidates.len()).find(|&k| regular[k].contains(&true)));
+        if let Some(k) = pick {
+            let s = chain.raw_sigmas(&candidates[k]);
+            for t in 0..2 {
+                if regular[k][t] {
+                    chain.sigma_ref[t] = s[t];
+                    chain.normalised[t] = true;
+                }
             }
+            chain.reference = candidates[k];
         }
         Ok(chain)
+    }
+
+    /// The default reference's candidates, in order (see [`Chain::new`]).
+    fn reference_candidates(&self) -> [Vector<N>; 3] {
+        let mut mid = Vector::<N>::zeros();
+        let mut bent = Vector::<N>::zeros();
+        for i in 0..N {
+            let l = self.limits[i];
+            let m = if l.lower.is_finite() && l.upper.is_finite() {
+                0.5 * (l.lower + l.upper)
+            } else {
+                0.0
+            };
+            mid[i] = m;
+            bent[i] = match self.kinds[i] {
+                JointKind::Revolute => (m + 0.5).clamp(l.lower, l.upper),
+                JointKind::Prismatic => m,
+            };
+        }
+        [Vector::zeros(), mid, bent]
+    }
+
+    /// Whether `q` is regular for the pose (6-row) and the position (3-row) task: `σ_min` of the
+    /// scaled Jacobian above [`SINGULAR_RATIO`] `σ_max`, both by a singular value decomposition.
+    fn regular_at(&self, q: &Vector<N>) -> [bool; 2] {
+        let r = self.singular_ratios(q);
+        [r[0] > SINGULAR_RATIO, r[1] > SINGULAR_RATIO]
+    }
+
+    /// `σ_min / σ_max` of the scaled 6-row and 3-row Jacobians at `q`, by a singular value
+    /// decomposition (0 when it does not converge or the Jacobian is not finite). Allocates:
+    /// for building and checking references, not for the hot path.
+    fn singular_ratios(&self, q: &Vector<N>) -> [f64; 2] {
+        let j = self.scaled(&self.jacobian6(q));
+        let ratio = |rows: usize| {
+            let m = nalgebra::DMatrix::from_fn(rows, N, |r, c| j[(r, c)]);
+            if m.iter().any(|v| !v.is_finite()) {
+                return 0.0;
+            }
+            match nalgebra::linalg::SVD::try_new(m, false, false, f64::EPSILON, 1000) {
+                Some(svd) => {
+                    let s = &svd.singular_values;
+                    let (lo, hi) = (s.min(), s.max());
+                    if hi > 0.0 && lo.is_finite() {
+                        lo / hi
+                    } else {
+                        0.0
+                    }
+                }
+                None => 0.0,
+            }
+        };
+        [ratio(6), ratio(3)]
     }
 
     /// The first joint's origin `o₁` (base frame, fixed whatever the configuration) and the
@@ -365,11 +451,14 @@ impl<const N: usize> Chain<N> {
         ((p - o).norm() > r * (1.0 + 1e-12)).then_some(false)
     }
 
-    /// The same chain with its singularity measure normalised at `q0` (so it is 1 there).
+    /// The same chain with its singularity measure normalised at `q0` (so it is 1 there),
+    /// for both tasks.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `equilibrium` for a non-finite `q0`;
-    /// [`Error::Singular`] when the chain is singular at `q0` (either task).
+    /// [`Error::Singular`] when the chain is singular at `q0` for either task: `σ_min` of the
+    /// scaled Jacobian at most [`SINGULAR_RATIO`] `σ_max` (the error's `measure` is that ratio,
+    /// its `threshold` [`SINGULAR_RATIO`]).
     pub fn with_reference(mut self, q0: &Vector<N>) -> Result<Self> {
         if q0.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidParameter {
@@ -377,25 +466,33 @@ impl<const N: usize> Chain<N> {
                 reason: "joint positions must be finite".into(),
             });
         }
-        let s = self.raw_sigmas(q0);
-        for &v in &s {
-            if v.is_nan() || v <= 1e-12 {
-                return Err(Error::Singular {
-                    measure: v,
-                    threshold: 1e-12,
-                });
-            }
+        let ratios = self.singular_ratios(q0);
+        let worst = ratios[0].min(ratios[1]);
+        if !(worst > SINGULAR_RATIO) {
+            return Err(Error::Singular {
+                measure: worst,
+                threshold: SINGULAR_RATIO,
+            });
         }
-        self.sigma_ref = s;
+        self.sigma_ref = self.raw_sigmas(q0);
+        self.normalised = [true, true];
         self.reference = *q0;
         Ok(self)
     }
 
-    /// The pose at which the singularity measure is 1 (`θ = 0` unless set by
-    /// [`Chain::with_reference`]; at a singular `θ = 0` the measure is not normalised).
+    /// The pose at which the singularity measure is 1: the default of [`Chain::new`] unless
+    /// set by [`Chain::with_reference`].
     #[must_use]
     pub fn reference(&self) -> &Vector<N> {
         &self.reference
+    }
+
+    /// Whether the singularity measure is normalised at [`Chain::reference`] for the pose
+    /// (6-row) and the position (3-row) task; `false` when the chain has no regular pose for
+    /// that task among [`Chain::new`]'s candidates, and the measure is `σ_min` itself.
+    #[must_use]
+    pub fn singularity_normalised(&self) -> [bool; 2] {
+        self.normalised
     }
     /// The base link's name.
     #[must_use]

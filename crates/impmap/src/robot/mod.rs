@@ -18,7 +18,7 @@ mod urdf;
 
 pub use chain::{
     sigma_min, sigma_min_above, sigma_min_above_with_factor, AnyChain, Chain, ChainSpec, JointKind,
-    JointLimits, JointSpec, MAX_JOINTS,
+    JointLimits, JointSpec, MAX_JOINTS, SINGULAR_RATIO,
 };
 pub use dynamics::{BodyInertia, GRAVITY};
 pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};

@@ -173,3 +173,114 @@ fn the_measure_hands_on_the_cholesky_factor_of_j_jt() {
     let five = Matrix::<6, 5>::from_fn(|r, col| j[(r, col)]);
     assert!(impmap::robot::sigma_min_above_with_factor(&five, 0.0).1.is_none());
 }
+
+fn shipped<const N: usize>(urdf: &str, tip: &str, lock: &[&str]) -> Chain<N> {
+    let sel = ChainSelection {
+        base: None,
+        tip: tip.into(),
+        lock: lock.iter().map(|j| (j.to_string(), 0.0)).collect(),
+    };
+    Chain::<N>::new(&chain_from_urdf_file(&repo().join(urdf), &sel).unwrap()).unwrap()
+}
+
+/// σ_min / σ_max of the scaled 6-row Jacobian by an SVD, independent of the chain's own method.
+fn svd_ratio<const N: usize>(c: &Chain<N>, q: &Vector<N>) -> f64 {
+    let mut j = c.jacobian6(q);
+    for r in 0..3 {
+        for col in 0..N {
+            j[(r, col)] /= c.length_scale();
+        }
+    }
+    let s = nalgebra::DMatrix::from_column_slice(6, N, j.as_slice()).singular_values();
+    s.min() / s.max()
+}
+
+#[test]
+fn the_default_reference_is_not_singular_for_the_panda_the_xarm_and_the_ur5() {
+    // θ = 0 is the stretched, singular arm for all three: the measure used to be normalised
+    // by round-off there (about 1e-9), so it read 1e7 at ordinary poses.
+    let panda = shipped::<7>(
+        "robots/panda/panda.urdf",
+        "panda_hand",
+        &["panda_finger_joint1", "panda_finger_joint2"],
+    );
+    let xarm = shipped::<7>("robots/xarm7/xarm7.urdf", "link_eef", &[]);
+    let ur5 = shipped::<6>("robots/ur5/ur5.urdf", "tool0", &[]);
+    assert!(svd_ratio(&panda, &Vector::zeros()) < 1e-6);
+    assert!(svd_ratio(&xarm, &Vector::zeros()) < 1e-6);
+    assert!(svd_ratio(&ur5, &Vector::zeros()) < 1e-6);
+    // The Panda's and the xArm's limits are not centred on 0: the middle of the limits, with
+    // the elbow bent, is their reference.
+    let mid = |c: &Chain<7>| {
+        Vector::<7>::from_fn(|i, _| {
+            let l = c.joint_limits()[i];
+            0.5 * (l.lower + l.upper)
+        })
+    };
+    assert_eq!(panda.reference(), &mid(&panda));
+    assert_eq!(xarm.reference(), &mid(&xarm));
+    // The UR5's are (±2π): the middle is θ = 0 again, so the reference is the middle plus
+    // 0.5 rad on every revolute joint, clamped to the limits.
+    for (i, v) in ur5.reference().iter().enumerate() {
+        let l = ur5.joint_limits()[i];
+        assert_eq!(
+            *v,
+            (0.5 * (l.lower + l.upper) + 0.5).clamp(l.lower, l.upper),
+            "ur5 joint {i}"
+        );
+    }
+    assert!(svd_ratio(&panda, panda.reference()) > 1e-3);
+    assert!(svd_ratio(&xarm, xarm.reference()) > 1e-3);
+    assert!(svd_ratio(&ur5, ur5.reference()) > 1e-3);
+    // 1 at the reference, of order 1 at an ordinary pose, 0 at θ = 0.
+    let q = Vector::<7>::from_column_slice(&[0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7]);
+    for c in [&panda, &xarm] {
+        let at = |q: &Vector<7>| SerialChain::<7, 6>::singularity_measure(c, &c.jacobian6(q));
+        assert!((at(c.reference()) - 1.0).abs() < 1e-12);
+        let m = at(&q);
+        assert!(m > 0.05 && m < 20.0, "{m}");
+        assert!(at(&Vector::zeros()) < 1e-5, "{}", at(&Vector::zeros()));
+        assert_eq!(c.singularity_normalised(), [true, true]);
+    }
+}
+
+#[test]
+fn a_reference_is_singular_relative_to_the_largest_singular_value() {
+    // At θ = 0 σ_min of the Panda's scaled Jacobian is round-off (1e-9 to 1e-8 σ_max), which
+    // passed the old absolute 1e-12.
+    let panda = shipped::<7>(
+        "robots/panda/panda.urdf",
+        "panda_hand",
+        &["panda_finger_joint1", "panda_finger_joint2"],
+    );
+    match panda.clone().with_reference(&Vector::zeros()) {
+        Err(impmap::Error::Singular { measure, threshold }) => {
+            assert!(
+                measure < threshold && threshold == impmap::robot::SINGULAR_RATIO,
+                "{measure:e} {threshold:e}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // A position task whose Jacobian has a zero column at every pose: the third joint turns
+    // about an axis through the tip, so J_v (3×3) has rank 2 everywhere (its third column is
+    // round-off, which passed the old absolute 1e-12).
+    let text = "<robot name=\"a\"><link name=\"b\"/><link name=\"l1\"/><link name=\"l2\"/><link name=\"l3\"/><link name=\"t\"/>\
+        <joint name=\"j1\" type=\"revolute\"><parent link=\"b\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/></joint>\
+        <joint name=\"j2\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><origin xyz=\"0 0 0.3\"/><axis xyz=\"0 1 0\"/></joint>\
+        <joint name=\"j3\" type=\"revolute\"><parent link=\"l2\"/><child link=\"l3\"/><origin xyz=\"0.4 0 0\" rpy=\"0.3 0.2 0.1\"/><axis xyz=\"1 0 0\"/></joint>\
+        <joint name=\"jt\" type=\"fixed\"><parent link=\"l3\"/><child link=\"t\"/><origin xyz=\"0.1 0 0\"/></joint></robot>";
+    let c =
+        Chain::<3>::new(&chain_from_urdf_str(text, "a.urdf", &ChainSelection::to_tip("t")).unwrap()).unwrap();
+    for q in [[0.2, -0.4, 1.1], [1.0, 0.7, -0.3]] {
+        let q = Vector::<3>::from_column_slice(&q);
+        let j3 = SerialChain::<3, 3>::jacobian(&c, &q);
+        assert!(j3.column(2).amax() < 1e-15);
+        assert!(
+            matches!(c.clone().with_reference(&q), Err(impmap::Error::Singular { .. })),
+            "{q:?}"
+        );
+    }
+    // No pose normalises its position measure, so it stays σ_min itself.
+    assert!(!c.singularity_normalised()[1]);
+}
