@@ -110,6 +110,7 @@ fn joint_state<const N: usize>(
         .ok_or_else(|| AppError::Usage("--q Q1,Q2,... is required with --urdf".into()))?;
     let unit = args.unit.unwrap_or(AngleUnit::Rad);
     let q = joint_vector(c, "--q", &parse_list("--q", q_text)?, unit)?;
+    within_limits(c, &q)?;
     let qd = match &args.qd {
         Some(t) => joint_vector(c, "--qd", &parse_list("--qd", t)?, unit)?,
         None => Vector::zeros(),
@@ -119,6 +120,54 @@ fn joint_state<const N: usize>(
         None => None,
     };
     Ok((q, qd, q0))
+}
+
+/// Every joint position of `--q` within its URDF limits (to 1e-12, as a scenario's
+/// equilibrium).
+///
+/// # Errors
+/// [`AppError::Usage`] naming the first joint outside, its value and its limits.
+fn within_limits<const N: usize>(c: &Chain<N>, q: &Vector<N>) -> AppResult<()> {
+    for (i, l) in c.joint_limits().iter().enumerate() {
+        if !(q[i] >= l.lower - 1e-12 && q[i] <= l.upper + 1e-12) {
+            let unit = match c.joint_kinds()[i] {
+                JointKind::Revolute => "rad",
+                JointKind::Prismatic => "m",
+            };
+            return Err(AppError::Usage(format!(
+                "--q: joint `{}` at {} {unit} is outside its URDF limits [{}, {}] {unit}",
+                c.joint_names()[i],
+                q[i],
+                l.lower,
+                l.upper
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a state whose kinematics overflowed: `p` or any entry of `J`, `J̇` or `K_g` not
+/// finite (URDF lengths are capped, but joint values and wrenches can still be too large).
+///
+/// # Errors
+/// [`AppError::Usage`] quoting the tip position.
+fn finite_state<const N: usize, const M: usize, P>(
+    p: &Vector<3>,
+    kin: &KinematicState<N, M, P>,
+) -> AppResult<()> {
+    let mut all = p
+        .iter()
+        .chain(kin.j.iter())
+        .chain(kin.j_dot.iter())
+        .chain(kin.k_g.iter());
+    if all.all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(AppError::Usage(format!(
+            "the kinematics at this state are not finite (p = {:?} m); the joint values, the wrench or the URDF's lengths are too large",
+            p.as_slice()
+        )))
+    }
 }
 
 /// The wrench of `--wrench` with `m` entries (6, or 3 for a position task); zero by default.
@@ -173,8 +222,9 @@ fn kinematics_of<const N: usize>(c: &Chain<N>, args: &KinematicsArgs) -> AppResu
     let c = referenced(c, q0)?;
     let mut kin = KinematicState::<N, 6, Pose>::default();
     c.kinematics_into(&q, &qd, &w, &mut kin);
+    finite_state(&kin.x.position, &kin)?;
     let measure = SerialChain::<N, 6>::singularity_measure(&c, &kin.j);
-    let normalised = q0.is_some() || SerialChain::<N, 6>::manipulability_scale(&c) != 1.0;
+    let normalised = c.singularity_normalised()[0];
     if args.json {
         let v = json!({
             "base": c.base_name(),
@@ -300,6 +350,7 @@ where
     let g = gains::<M>(args)?;
     let c = referenced(c, q0)?;
     let kin = SerialChain::<N, M>::kinematic_state(&c, &q, &qd, &w);
+    finite_state(&c.pose(&q).position, &kin)?;
     let measure = SerialChain::<N, M>::singularity_measure(&c, &kin.j);
     let maps: Vec<(Method, impmap::mapping::JointImpedance<N, M>)> = Method::ALL
         .iter()

@@ -29,6 +29,7 @@ mod sweep;
 mod sweep_urdf;
 mod unknown_table;
 mod urdf_experiment;
+mod urdf_hostile;
 mod urdf_kinematics_and_map;
 mod urdf_position_task;
 mod urdf_replay;
