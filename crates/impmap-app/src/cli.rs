@@ -217,8 +217,9 @@ pub struct ChainArgs {
     /// documented on each].
     #[arg(long, value_enum)]
     pub unit: Option<AngleUnit>,
-    /// Where the singularity measure is 1 (same units as --q) [default: θ = 0 when it is not
-    /// singular there, else the measure is σ_min itself, not normalised].
+    /// Where the singularity measure is 1 (same units as --q) [default: the first regular pose
+    /// of θ = 0, the middle of the joint limits, and the middle plus 0.5 rad on each revolute
+    /// joint; with none regular the measure is σ_min itself, not normalised].
     #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
     pub q0: Option<String>,
 }

@@ -11,6 +11,11 @@
 //! none; a `velocity` or `effort` of 0 (what URDF 1.0 leaves when the attribute is missing)
 //! means "not given" and is kept as `+∞`. A joint with no `<limit>` element at all has no
 //! limits.
+//!
+//! Caps: elements nest at most [`MAX_URDF_DEPTH`] levels deep, and every origin coordinate
+//! (joints' and inertials') and axis component is at most [`MAX_URDF_LENGTH`] in magnitude;
+//! names of links and of joints are unique. Each refusal names the file, the line and the
+//! element.
 
 use super::chain::{joint_motion, ChainSpec, JointKind, JointLimits, JointSpec, MAX_JOINTS};
 use super::dynamics::BodyInertia;
@@ -104,11 +109,18 @@ pub fn chain_from_urdf_file(path: &Path, sel: &ChainSelection) -> Result<ChainSp
 
 /// Reads the chain `sel` out of the URDF text `text`; `file` names it in errors.
 ///
+/// Linear in the size of the text: each link is walked through once, and lines are located
+/// only for an error.
+///
 /// # Errors
-/// [`UrdfError`] for malformed XML; a missing base, tip or parent link; a tip not downstream
-/// of the base; a floating, planar or spherical joint on the chain; a zero or non-finite axis
-/// or origin; a `<mimic>` joint on the chain that is not locked; a locked joint that does not
-/// exist or a non-finite lock value; more than [`MAX_JOINTS`] moving joints.
+/// [`UrdfError`] for an empty file; elements nested deeper than [`MAX_URDF_DEPTH`] (refused
+/// before parsing); malformed XML; a file without links; two links or two joints of one name;
+/// a missing base, tip or parent link; a tip not downstream of the base; a floating, planar or
+/// spherical joint on the chain; a zero or non-finite axis, or one with a component beyond
+/// [`MAX_URDF_LENGTH`]; a non-finite origin or one beyond [`MAX_URDF_LENGTH`] (any joint's, or
+/// an inertial's); a `<mimic>` joint on the chain that is not locked; a locked joint that does
+/// not exist, is not revolute, continuous or prismatic, or whose lock value is not finite or
+/// lies outside its limits; more than [`MAX_JOINTS`] moving joints.
 pub fn chain_from_urdf_str(text: &str, file: &str, sel: &ChainSelection) -> Result<ChainSpec, UrdfError> {
     let err = |line: Option<usize>, element: Option<String>, reason: String| UrdfError {
         file: file.to_owned(),
