@@ -468,7 +468,7 @@ impl<const N: usize> Chain<N> {
         }
         let ratios = self.singular_ratios(q0);
         let worst = ratios[0].min(ratios[1]);
-        if !(worst > SINGULAR_RATIO) {
+        if worst.is_nan() || worst <= SINGULAR_RATIO {
             return Err(Error::Singular {
                 measure: worst,
                 threshold: SINGULAR_RATIO,
