@@ -5,7 +5,7 @@
 #![no_main]
 
 use impmap::force::ForceInput;
-use impmap_app::scenario::read_force_rows;
+use impmap_app::simulate::scenario::read_force_rows;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -5,7 +5,7 @@
 
 #![no_main]
 
-use impmap_app::scenario::Scenario;
+use impmap_app::simulate::scenario::Scenario;
 use impmap_app::verdict::preflight;
 use libfuzzer_sys::fuzz_target;
 
