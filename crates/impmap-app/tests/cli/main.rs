@@ -38,6 +38,7 @@ mod sweep_urdf;
 mod toml_syntax_errors;
 mod unknown_table;
 mod urdf_experiment;
+mod urdf_hostile;
 mod urdf_kinematics_and_map;
 mod urdf_position_task;
 mod urdf_replay;

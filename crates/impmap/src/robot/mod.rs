@@ -20,7 +20,7 @@ mod urdf;
 
 pub use chain::{
     sigma_min, sigma_min_above, sigma_min_above_with_factor, AnyChain, Chain, ChainSpec, JointKind,
-    JointLimits, JointSpec, MAX_JOINTS,
+    JointLimits, JointSpec, MAX_JOINTS, SINGULAR_RATIO,
 };
 pub use dynamics::GRAVITY;
 pub use ik::{Elbow, IkError, InverseKinematics, NoInverseKinematics};
@@ -32,4 +32,6 @@ pub use serial_chain::{
     geometric_stiffness_from_hessian, jacobian_dot_from_hessian, KinematicState, SerialChain,
 };
 #[cfg(feature = "urdf")]
-pub use urdf::{chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError};
+pub use urdf::{
+    chain_from_urdf_file, chain_from_urdf_str, ChainSelection, UrdfError, MAX_URDF_DEPTH, MAX_URDF_LENGTH,
+};
