@@ -69,7 +69,7 @@ pub(crate) fn core_err(e: impmap::Error) -> PyErr {
         E::InvalidGain { .. } => GainError::new_err(msg),
         E::InvalidParameter { .. } | E::StiffnessKind { .. } => ImpmapValueError::new_err(msg),
         E::Singular { .. } | E::SingularJacobian | E::SingularMass => SingularityError::new_err(msg),
-        E::NonFinite { .. } | E::Diverged { .. } => ImpmapRuntimeError::new_err(msg),
+        E::NonFinite { .. } | E::Diverged { .. } | E::OutOfReach { .. } => ImpmapRuntimeError::new_err(msg),
     }
 }
 
@@ -78,7 +78,7 @@ pub(crate) fn app_err(e: impmap_app::AppError) -> PyErr {
     use impmap_app::AppError as A;
     let msg = e.to_string();
     match e {
-        A::Scenario { .. } | A::Csv { .. } | A::Io { .. } | A::Usage(_) | A::Input(_) => {
+        A::Scenario { .. } | A::Syntax { .. } | A::Csv { .. } | A::Io { .. } | A::Usage(_) | A::Input(_) => {
             ScenarioError::new_err(msg)
         }
         A::Output(_) => ImpmapRuntimeError::new_err(msg),
