@@ -604,6 +604,25 @@ where
         state.prepared_valid = false;
     }
 
+    /// Puts `state` at rest at the measured joint positions `q` [rad or m] instead of at the
+    /// equilibrium, as a controller activated on a robot that is not at `θ₀` must start: the
+    /// command begins where the robot is (no jump), at rest, and the admittance model then
+    /// pulls it toward `θ₀` with the impedance's own dynamics. Everything else is as
+    /// [`ControllerModel::reset`] leaves it. A `q` whose entries are not all finite leaves
+    /// `state` at the equilibrium (the plain reset). Allocation-free.
+    pub fn reset_at(&self, state: &mut ControllerState<N, M, R::Pose>, q: &Vector<N>) {
+        self.reset(state);
+        if !q.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let x = self.robot.forward_kinematics(q);
+        state.joint = PhaseState::new(*q, Vector::zeros());
+        state.task = R::Pose::cic_state(&self.x0, &x, &Vector::zeros());
+        state.x_cmd = x;
+        self.robot.jacobian_into(q, &mut state.kin.j);
+        state.measure = self.robot.singularity_measure(&state.kin.j);
+    }
+
     /// Changes the Cartesian gains of `state` while running. The gains in effect move toward
     /// `gains` with the first-order filter `G ← G + (1 − exp(−dt/τ)) (G_target − G)` per cycle
     /// (`τ` = `gain_time_constant`; the exact discretisation of `τ Ġ = G_target − G`), applied
@@ -1151,6 +1170,11 @@ where
     /// Puts the controller back at rest (see [`ControllerModel::reset`]).
     pub fn reset(&mut self) {
         self.model.reset(&mut self.state);
+    }
+    /// Puts the controller at rest at the measured joint positions `q` (see
+    /// [`ControllerModel::reset_at`]).
+    pub fn reset_at(&mut self, q: &Vector<N>) {
+        self.model.reset_at(&mut self.state, q);
     }
     /// Changes the Cartesian gains while running (see [`ControllerModel::set_gains`]).
     pub fn set_gains(&mut self, gains: CartesianGains<M>) {

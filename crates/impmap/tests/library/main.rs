@@ -21,6 +21,7 @@ mod controller_damping_design;
 mod controller_gain_blend;
 mod controller_hold_deceleration;
 mod controller_matches_joint_law;
+mod controller_reset_at;
 mod controller_safety;
 mod controller_sensor;
 mod controller_static_equilibrium;
