@@ -43,7 +43,10 @@ fn ldmm_reset_at_a_measured_pose_returns_to_the_equilibrium_as_cartesian_impedan
             worst = worst.max((e[a] - free_decay(m, d, k, e0[a], t)).abs());
         }
     }
-    assert!(worst < 1e-7, "LDMM's command leaves the free decay of Cartesian impedance by {worst:e} m");
+    assert!(
+        worst < 1e-7,
+        "LDMM's command leaves the free decay of Cartesian impedance by {worst:e} m"
+    );
     // After 3 s, six of the envelope's time constants 1/(ζ ω_n) = 0.5 s, it is back near X₀.
     let e = arm.forward_kinematics(&out.q_cmd) - x0;
     assert!(e.amax() < 0.01 * e0.amax(), "{e}");
