@@ -39,8 +39,8 @@ fn ldmm_reset_at_a_measured_pose_returns_to_the_equilibrium_as_cartesian_impedan
         assert!(!s.is_held(), "{s}");
         let e = arm.forward_kinematics(&out.q_cmd) - x0;
         let t = n as f64 * h;
-        for a in 0..2 {
-            worst = worst.max((e[a] - free_decay(m, d, k, e0[a], t)).abs());
+        for (ea, e0a) in e.iter().zip(e0.iter()) {
+            worst = worst.max((ea - free_decay(m, d, k, *e0a, t)).abs());
         }
     }
     assert!(
