@@ -32,7 +32,7 @@ use std::path::Path;
 /// its stack).
 pub const MAX_URDF_DEPTH: usize = 100;
 
-/// The largest length a URDF may give [m]: every coordinate of a joint's or an inertial's
+/// The largest length a URDF may give \[m\]: every coordinate of a joint's or an inertial's
 /// origin. Larger values (a robot is not a kilometre long) only serve to overflow the
 /// kinematics to `inf` and `NaN`.
 pub const MAX_URDF_LENGTH: f64 = 1e6;
