@@ -6,6 +6,7 @@
 #include <impmap.hpp>
 
 #include <array>
+#include <utility>
 #include <cmath>
 #include <vector>
 
@@ -45,6 +46,9 @@ void same(const char* what, const std::vector<double>& c, const std::vector<doub
 struct Arm {
   std::string file, tip, lock_flags;
   std::vector<std::pair<std::string, double>> locked;
+  // Where each joint's random position is drawn [rad]: inside its URDF limits, which
+  // `impmap kinematics` and `impmap map` enforce.
+  std::vector<std::pair<double, double>> range;
 };
 
 }  // namespace
@@ -56,10 +60,11 @@ int main(int argc, char** argv) {
   }
   const std::string root = argv[1], bin = argv[2];
   const Arm arms[] = {
-      {root + "/robots/ur5/ur5.urdf", "tool0", "", {}},
+      {root + "/robots/ur5/ur5.urdf", "tool0", "", {}, std::vector<std::pair<double, double>>(6, {-1.5, 1.5})},
       {root + "/robots/panda/panda.urdf", "panda_hand_tcp",
        " --lock panda_finger_joint1=0 --lock panda_finger_joint2=0",
-       {{"panda_finger_joint1", 0.0}, {"panda_finger_joint2", 0.0}}},
+       {{"panda_finger_joint1", 0.0}, {"panda_finger_joint2", 0.0}},
+       {{-1.5, 1.5}, {-1.5, 1.5}, {-1.5, 1.5}, {-3.0, -0.1}, {-1.5, 1.5}, {0.1, 3.6}, {-1.5, 1.5}}},
   };
   test::Rng rng(12345);
   for (const Arm& arm : arms) {
@@ -69,7 +74,7 @@ int main(int argc, char** argv) {
       const std::size_t n = model.dof(), m = model.task_dim();
       for (int s = 0; s < 3; ++s) {
         std::vector<double> q(n), qd(n), w(6);
-        for (auto& x : q) x = rng.uniform(-1.5, 1.5);
+        for (std::size_t i = 0; i < n; ++i) q[i] = rng.uniform(arm.range[i].first, arm.range[i].second);
         for (auto& x : qd) x = rng.uniform(-1.0, 1.0);
         for (auto& x : w) x = rng.uniform(-10.0, 10.0);
         const std::string state = " --urdf '" + arm.file + "' --tip " + arm.tip + arm.lock_flags + " --q " + list(q) +
